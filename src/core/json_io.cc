@@ -1,0 +1,166 @@
+#include "terranav/core/json_io.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "terranav/core/error.h"
+#include "terranav/core/image_io.h"
+
+namespace terranav {
+namespace {
+
+using nlohmann::json;
+
+// Context for error messages: the file and the dotted path of the object being read.
+struct Where {
+  const std::string& source;
+  std::string path;
+  std::string Field(const std::string& f) const { return path.empty() ? f : path + "." + f; }
+};
+
+const json& Require(const json& j, const Where& w, const std::string& field) {
+  TN_CHECK(j.is_object(), IoError,
+           w.source << ": field '" << (w.path.empty() ? "(root)" : w.path) << "' must be an object");
+  auto it = j.find(field);
+  TN_CHECK(it != j.end(), IoError, w.source << ": missing field '" << w.Field(field) << "'");
+  return *it;
+}
+
+double ReadNumber(const json& j, const Where& w, const std::string& field) {
+  const json& v = Require(j, w, field);
+  TN_CHECK(v.is_number(), IoError,
+           w.source << ": field '" << w.Field(field) << "' = " << v.dump() << ": expected a number");
+  const double d = v.get<double>();
+  TN_CHECK(std::isfinite(d), IoError,
+           w.source << ": field '" << w.Field(field) << "' = " << d << ": must be finite");
+  return d;
+}
+
+int ReadPositiveInt(const json& j, const Where& w, const std::string& field) {
+  const json& v = Require(j, w, field);
+  TN_CHECK(v.is_number_integer() && v.get<long long>() > 0 && v.get<long long>() < (1 << 30), IoError,
+           w.source << ": field '" << w.Field(field) << "' = " << v.dump()
+                    << ": expected a positive integer");
+  return v.get<int>();
+}
+
+double ReadOptionalNumber(const json& j, const Where& w, const std::string& field, double dflt) {
+  if (!j.contains(field)) return dflt;
+  return ReadNumber(j, w, field);
+}
+
+std::vector<double> ReadArray(const json& j, const Where& w, const std::string& field, size_t n) {
+  const json& v = Require(j, w, field);
+  TN_CHECK(v.is_array() && v.size() == n, IoError,
+           w.source << ": field '" << w.Field(field) << "' = " << v.dump() << ": expected an array of "
+                    << n << " numbers");
+  std::vector<double> out;
+  for (size_t i = 0; i < n; ++i) {
+    TN_CHECK(v[i].is_number() && std::isfinite(v[i].get<double>()), IoError,
+             w.source << ": field '" << w.Field(field) << "[" << i << "]' = " << v[i].dump()
+                      << ": expected a finite number");
+    out.push_back(v[i].get<double>());
+  }
+  return out;
+}
+
+PinholeCamera CameraFromJson(const json& j, const Where& w) {
+  PinholeCamera c;
+  c.width = ReadPositiveInt(j, w, "width");
+  c.height = ReadPositiveInt(j, w, "height");
+  c.fx = ReadNumber(j, w, "fx");
+  c.fy = ReadNumber(j, w, "fy");
+  c.cx = ReadNumber(j, w, "cx");
+  c.cy = ReadNumber(j, w, "cy");
+  TN_CHECK(c.fx > 0, IoError, w.source << ": field '" << w.Field("fx") << "' = " << c.fx << ": must be > 0");
+  TN_CHECK(c.fy > 0, IoError, w.source << ": field '" << w.Field("fy") << "' = " << c.fy << ": must be > 0");
+  if (j.contains("distortion")) {
+    const json& d = j["distortion"];
+    Where wd{w.source, w.Field("distortion")};
+    TN_CHECK(d.is_object(), IoError,
+             w.source << ": field '" << wd.path << "' = " << d.dump() << ": expected an object");
+    c.distortion.k1 = ReadOptionalNumber(d, wd, "k1", 0);
+    c.distortion.k2 = ReadOptionalNumber(d, wd, "k2", 0);
+    c.distortion.p1 = ReadOptionalNumber(d, wd, "p1", 0);
+    c.distortion.p2 = ReadOptionalNumber(d, wd, "p2", 0);
+    c.distortion.k3 = ReadOptionalNumber(d, wd, "k3", 0);
+  }
+  return c;
+}
+
+json CameraToJson(const PinholeCamera& c) {
+  return json{{"width", c.width},
+              {"height", c.height},
+              {"fx", c.fx},
+              {"fy", c.fy},
+              {"cx", c.cx},
+              {"cy", c.cy},
+              {"distortion",
+               {{"k1", c.distortion.k1},
+                {"k2", c.distortion.k2},
+                {"p1", c.distortion.p1},
+                {"p2", c.distortion.p2},
+                {"k3", c.distortion.k3}}}};
+}
+
+json Parse(const std::string& text, const std::string& source) {
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    TN_THROW(IoError, source << ": malformed JSON at byte " << e.byte << ": " << e.what());
+  }
+}
+
+}  // namespace
+
+PinholeCamera CameraFromJsonText(const std::string& text, const std::string& source) {
+  const json j = Parse(text, source);
+  return CameraFromJson(j, Where{source, ""});
+}
+
+StereoRig RigFromJsonText(const std::string& text, const std::string& source) {
+  const json j = Parse(text, source);
+  StereoRig rig;
+  rig.left = CameraFromJson(Require(j, Where{source, ""}, "left"), Where{source, "left"});
+  rig.right = CameraFromJson(Require(j, Where{source, ""}, "right"), Where{source, "right"});
+  const json& t = Require(j, Where{source, ""}, "right_from_left");
+  Where wt{source, "right_from_left"};
+  const std::vector<double> q = ReadArray(t, wt, "rotation_wxyz", 4);
+  const std::vector<double> tr = ReadArray(t, wt, "translation_m", 3);
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  TN_CHECK(std::abs(norm - 1.0) < 1e-6, IoError,
+           source << ": field 'right_from_left.rotation_wxyz' has norm " << norm
+                  << ": must be a unit quaternion (|q| = 1 within 1e-6)");
+  rig.right_from_left = Rigid3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]),
+                                Eigen::Vector3d(tr[0], tr[1], tr[2]));
+  TN_CHECK(rig.BaselineM() > 0, IoError,
+           source << ": field 'right_from_left.translation_m' = [0,0,0]: baseline must be > 0");
+  return rig;
+}
+
+std::string CameraToJsonText(const PinholeCamera& camera) { return CameraToJson(camera).dump(2) + "\n"; }
+
+std::string RigToJsonText(const StereoRig& rig) {
+  const Eigen::Quaterniond& q = rig.right_from_left.rotation();
+  const Eigen::Vector3d& t = rig.right_from_left.translation();
+  json j{{"left", CameraToJson(rig.left)},
+         {"right", CameraToJson(rig.right)},
+         {"right_from_left",
+          {{"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}}, {"translation_m", {t.x(), t.y(), t.z()}}}}};
+  return j.dump(2) + "\n";
+}
+
+PinholeCamera ReadCameraJson(const std::string& path) {
+  return CameraFromJsonText(ReadFileToString(path), path);
+}
+StereoRig ReadRigJson(const std::string& path) { return RigFromJsonText(ReadFileToString(path), path); }
+void WriteCameraJson(const std::string& path, const PinholeCamera& camera) {
+  camera.Validate(path);
+  WriteFileAtomic(path, CameraToJsonText(camera));
+}
+void WriteRigJson(const std::string& path, const StereoRig& rig) {
+  rig.Validate(path);
+  WriteFileAtomic(path, RigToJsonText(rig));
+}
+
+}  // namespace terranav

@@ -1,0 +1,13 @@
+# The terranav CLI: one cmd_<name>.cc per subcommand, registered in main.cc.
+add_executable(terranav
+  main.cc
+  cli_common.cc
+  cmd_devices.cc
+  cmd_selftest.cc
+  selftest_stereo.cc
+)
+target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
+target_link_libraries(terranav PRIVATE terranav::terranav CLI11::CLI11 nlohmann_json::nlohmann_json terranav_warnings)
+target_include_directories(terranav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/shaders/include)
+target_link_libraries(terranav PRIVATE terranav_shaders)
+install(TARGETS terranav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,9 @@
+#include "cli_common.h"
+
+#include <iostream>
+
+namespace terranav::cli {
+
+void PrintLine(const std::string& line) { std::cout << line << '\n'; }
+
+}  // namespace terranav::cli

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Installs terranav's build and run-time dependencies on Debian 12 (the list in PLATFORM.md).
+# Idempotent: installs only what is missing; runs as root, or through sudo otherwise.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git ca-certificates
+  mesa-vulkan-drivers libvulkan-dev vulkan-tools vulkan-validationlayers
+  glslang-tools glslang-dev spirv-tools
+  libeigen3-dev libopencv-dev libegl-dev libgles-dev libopengl-dev libgl-dev
+  libgdal-dev gdal-bin libceres-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+# Extra peers used by some tests and benchmarks (skipped visibly when absent).
+if [[ "${TERRANAV_WITH_PEERS:-1}" == "1" ]]; then
+  PACKAGES+=(${TERRANAV_PEER_PACKAGES:-})
+fi
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]} == 0)); then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+SUDO=()
+if [[ "$(id -u)" != "0" ]]; then
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO=(sudo)
+  else
+    echo "install-deps: not root and no sudo; install these packages: ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${SUDO[@]}" apt-get update -qq
+"${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "install-deps: done"

@@ -1,0 +1,50 @@
+// terranav: the command-line tool. Catches terranav::Error, prints one clear line and exits with
+// 2 (arguments), 3 (I/O) or 4 (device).
+#include <iostream>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "terranav/core/error.h"
+
+int main(int argc, char** argv) {
+  using namespace terranav;
+  CLI::App app{"terranav: stereo, elevation models, horizons and navigation for planetary landers and rovers"};
+  app.set_version_flag("--version", std::string("terranav ") + TERRANAV_VERSION);
+  app.require_subcommand(1);
+  cli::Runner run;
+  cli::AddDevicesCommand(app, &run);
+  cli::AddSelftestCommand(app, &run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "terranav: " << e.what() << " (see --help)\n";
+    return cli::kExitUsage;
+  }
+  try {
+    return run ? run() : cli::kExitUsage;
+  } catch (const InvalidArgument& e) {
+    std::cerr << "terranav: error: " << e.what() << '\n';
+    return cli::kExitUsage;
+  } catch (const IoError& e) {
+    std::cerr << "terranav: error: " << e.what() << '\n';
+    return cli::kExitIo;
+  } catch (const DeviceUnavailableError& e) {
+    std::cerr << "terranav: error: " << e.what() << '\n';
+    return cli::kExitDevice;
+  } catch (const VulkanError& e) {
+    std::cerr << "terranav: error: " << e.what() << '\n';
+    return cli::kExitDevice;
+  } catch (const Error& e) {
+    std::cerr << "terranav: error: " << e.what() << '\n';
+    return cli::kExitFailed;
+  } catch (const std::exception& e) {
+    std::cerr << "terranav: internal error: " << e.what() << '\n';
+    return cli::kExitFailed;
+  }
+}

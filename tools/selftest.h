@@ -1,0 +1,31 @@
+// Kernel self-tests run by `terranav selftest`: each case runs one implementation (Vulkan on the
+// current device, or the fast CPU path) against its CPU reference on generated data.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "terranav/core/backend.h"
+#include "terranav/gpu/context.h"
+
+namespace terranav::cli {
+
+struct SelftestOutcome {
+  bool pass = false;
+  std::string detail;      // e.g. "0 of 307200 codes differ"
+  double reference_ms = 0;  // CPU reference wall time
+  double tested_ms = 0;     // the implementation under test (GPU: wall time incl. transfers)
+};
+
+struct SelftestCase {
+  std::string name;
+  // backend is kVulkan (ctx non-null) or kCpu.
+  std::function<SelftestOutcome(Backend backend, const std::shared_ptr<gpu::Context>& ctx)> run;
+};
+
+// One function per module; cmd_selftest.cc concatenates them.
+std::vector<SelftestCase> StereoSelftests();
+
+}  // namespace terranav::cli
