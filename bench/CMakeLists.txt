@@ -5,3 +5,13 @@ target_link_libraries(terranav_bench_common PUBLIC terranav_core terranav_gpu be
 
 terranav_add_bench(bench_census SOURCES bench_census.cc DEPS terranav_stereo terranav_bench_common terranav_shaders)
 target_include_directories(bench_census PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
+terranav_add_bench(bench_stereo SOURCES bench_stereo.cc DEPS terranav_stereo terranav_bench_common opencv_calib3d)
+terranav_add_bench(bench_horizon_detect SOURCES bench_horizon_detect.cc
+  DEPS terranav_horizon terranav_bench_common terranav_shaders)
+target_include_directories(bench_horizon_detect PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
+if(TERRANAV_WITH_EGL)
+  terranav_add_bench(bench_sim SOURCES bench_sim.cc DEPS terranav_sim terranav_bench_common)
+endif()
+terranav_add_bench(bench_horizon_render SOURCES bench_horizon_render.cc
+  DEPS terranav_horizon terranav_terrain terranav_bench_common GDAL::GDAL)
+target_compile_definitions(bench_horizon_render PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,4 +2,18 @@
 terranav_add_shaders(SOURCES
     gpu/add_u32.comp
     stereo/census.comp
+    stereo/cost_census.comp
+    stereo/cost_ncc.comp
+    stereo/ncc_stats.comp
+    stereo/sgm.comp
+    stereo/sgm_subgroup.comp
+    stereo/wta.comp
+    stereo/median3x3.comp
+    stereo/lr_check.comp
+    horizon/detect_edges.comp
+    horizon/detect_box_h.comp
+    horizon/detect_box_v.comp
+    horizon/detect_llr.comp
+    horizon/detect_prefix.comp
+    horizon/render_raycast.comp
 )

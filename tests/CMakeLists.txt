@@ -7,6 +7,12 @@ target_link_libraries(terranav_testing PUBLIC terranav_core terranav_gpu GTest::
 add_subdirectory(core)
 add_subdirectory(gpu)
 add_subdirectory(stereo)
+add_subdirectory(terrain)
+add_subdirectory(horizon)
+if(TERRANAV_WITH_EGL)
+  add_subdirectory(render)
+  add_subdirectory(sim)
+endif()
 add_subdirectory(tools)
 
 # An outside project finds and links the installed package (cmake --install + find_package).

@@ -4,6 +4,11 @@ add_executable(terranav
   cli_common.cc
   cmd_devices.cc
   cmd_selftest.cc
+  cmd_stereo.cc
+  cmd_simulate.cc
+  cmd_tiles.cc
+  cmd_horizon.cc
+  cmd_horizon_render.cc
   selftest_stereo.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")

@@ -12,5 +12,12 @@ using Runner = std::function<int()>;
 
 void AddDevicesCommand(CLI::App& app, Runner* run);
 void AddSelftestCommand(CLI::App& app, Runner* run);
+void AddStereoCommand(CLI::App& app, Runner* run);
+void AddSimulateCommand(CLI::App& app, Runner* run);
+void AddTilesCommand(CLI::App& app, Runner* run);
+// `horizon` group with `horizon detect` (cmd_horizon.cc); it calls AddHorizonRenderSubcommand.
+void AddHorizonCommand(CLI::App& app, Runner* run);
+// `horizon render` (cmd_horizon_render.cc), added to the `horizon` group by cmd_horizon.cc.
+void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run);
 
 }  // namespace terranav::cli

@@ -11,9 +11,10 @@ PACKAGES=(
   libgdal-dev gdal-bin libceres-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
-# Extra peers used by some tests and benchmarks (skipped visibly when absent).
+# Peers that tests and benchmarks compare against (they skip visibly when absent):
+# GRASS GIS r.horizon for the horizon renderer. TERRANAV_WITH_PEERS=0 leaves them out.
 if [[ "${TERRANAV_WITH_PEERS:-1}" == "1" ]]; then
-  PACKAGES+=(${TERRANAV_PEER_PACKAGES:-})
+  PACKAGES+=(grass-core)
 fi
 
 missing=()

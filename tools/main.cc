@@ -12,8 +12,17 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("terranav ") + TERRANAV_VERSION);
   app.require_subcommand(1);
   cli::Runner run;
-  cli::AddDevicesCommand(app, &run);
-  cli::AddSelftestCommand(app, &run);
+  try {
+    cli::AddDevicesCommand(app, &run);
+    cli::AddSelftestCommand(app, &run);
+    cli::AddStereoCommand(app, &run);
+    cli::AddSimulateCommand(app, &run);
+    cli::AddTilesCommand(app, &run);
+    cli::AddHorizonCommand(app, &run);
+  } catch (const std::exception& e) {  // a CLI definition error is a bug; still no abort
+    std::cerr << "terranav: internal error while setting up the command line: " << e.what() << '\n';
+    return cli::kExitFailed;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

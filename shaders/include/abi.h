@@ -17,5 +17,7 @@
 
 #include "gpu_abi.h"
 #include "stereo_abi.h"
+#include "horizon_abi.h"
+#include "terrain_abi.h"
 
 #endif  // TERRANAV_ABI_H_

@@ -77,9 +77,11 @@ class Context {
   std::unique_ptr<Impl> impl_;
 };
 
-// Resolves Backend::kAuto: kVulkan when Context::Default() exists (returned in *context),
-// otherwise kCpu with one log line. Other backends pass through; kVulkan without a device throws
-// DeviceUnavailableError. A non-null *context on entry is kept.
+// Resolves Backend::kAuto: kVulkan when a non-null *context is given, or when Context::Default()
+// is a GPU (returned in *context); otherwise kCpu with one log line (no device, or only a CPU
+// device such as lavapipe, where the fast CPU path is faster). kCpu and kCpuReference pass
+// through; kVulkan uses *context or Context::Default(), and throws DeviceUnavailableError
+// without a device.
 Backend ResolveBackend(Backend requested, std::shared_ptr<Context>* context);
 
 }  // namespace terranav::gpu

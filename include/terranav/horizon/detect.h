@@ -1,0 +1,146 @@
+// Horizon detection in rover images (Nefian et al. 2019, section 4.1): per-pixel intensity and
+// edge-density features, a hidden sky/ground label with four class-conditional feature
+// distributions (clear sky, cloudy sky, lit ground, shadowed ground; 2-D Gaussians over
+// (intensity / 255, edge density)), one sky-to-ground transition per column, transitions between
+// neighbouring columns limited to |k - l| <= N, and the maximum-likelihood curve by Viterbi
+// (Viterbi 1967). The class model starts from fixed, planet-independent priors and is
+// re-estimated on every image by MAP-EM on the pixels above and below the current curve.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "terranav/core/backend.h"
+#include "terranav/core/camera.h"
+#include "terranav/core/image.h"
+#include "terranav/core/timing.h"
+#include "terranav/core/transform.h"
+
+namespace terranav::gpu {
+class Context;
+}
+
+namespace terranav::horizon {
+
+// One class-conditional distribution: a 2-D Gaussian over x = (v / 255, edge density), v the
+// intensity relative to the sky's brightness plane (SkyTrend).
+struct FeatureGaussian {
+  double weight = 0.5;  // mixture weight inside its side (sky or ground), (0, 1]
+  double mean[2] = {0.5, 0.1};
+  double cov[3] = {0.01, 0.0, 0.01};  // xx, xy, yy
+};
+
+// The sky's brightness trend, so that a sky that brightens towards the horizon (every sky with
+// an atmosphere) is one tight class: the intensity feature is v = clamp(I - t(x, y) + 128, 0,
+// 255) with t(x, y) = row_base[y] + ((bx_q16 * x) >> 16) (16.16 fixed point, arithmetic shift:
+// the same integers on the CPU and in the shader). row_base comes from a least-squares fit
+// a + b y + c y^2 (+ the x slope) to the sky pixels; empty means t = 128, i.e. v = I.
+struct SkyTrend {
+  int32_t bx_q16 = 0;             // |slope| <= 1 grey level per pixel
+  std::vector<int32_t> row_base;  // empty, or one entry per image row
+};
+
+// The four classes of the paper. Sky = {clear, cloudy}; ground = {lit, shadowed}.
+struct SkyGroundModel {
+  FeatureGaussian clear_sky, cloudy_sky, lit_ground, shadowed_ground;
+  double sky_prior = 0.5;  // P(q = sky) of a pixel, (0, 1)
+  SkyTrend sky_trend;      // the intensity feature is relative to this plane
+
+  // The planet-independent starting point (README "Horizon detection" explains the numbers).
+  static SkyGroundModel Prior();
+};
+
+struct HorizonDetectorOptions {
+  int max_jump_px = 8;  // [px] N: |row(j) - row(j-1)| <= N between neighbouring columns, >= 1
+  int edge_threshold = 48;  // Sobel |gx|+|gy| of an edge pixel, [1, 2040]
+  int em_iterations = 3;  // two-component MAP-EM rounds (model -> curve -> model), [0, 10]
+  // [px] decimation of the model-estimation rounds, [1, 16]; 0: about 120 coarse rows.
+  int coarse_step_px = 0;
+  double max_abs_llr = 8.0;  // per-pixel log-likelihood ratio clamp [nats], > 0
+  // Entering or leaving a no-sky / no-ground column from an arbitrary row costs this [nats]
+  // (inside the band it is free), so that the rover's own body or a sky-only column does not
+  // drag the curve. >= 0.
+  double switch_penalty = 12.0;
+  // [px] intensity-only refinement around the Viterbi row (the 7x7 edge window blurs the edge
+  // density across a steep boundary by up to ~10 rows), [0, 32]
+  int refine_radius_px = 16;
+  // Image-level decision: no horizon when the mean column confidence is below this, [0, 1].
+  double min_mean_confidence = 0.5;
+  void Validate() const;  // throws InvalidArgument naming field, value and rule
+};
+
+enum class HorizonTermination {
+  kConverged,    // a horizon was found
+  kNoHorizon,    // sky and ground could not be told apart (mean confidence too low)
+  kAllSky,       // no column contains ground
+  kAllGround,    // no column contains sky
+  kImageTooSmall,  // fewer than 2 rows: there is no transition to find
+};
+const char* HorizonTerminationName(HorizonTermination t);
+
+struct HorizonDetectionResult {
+  bool success = false;
+  HorizonTermination termination = HorizonTermination::kNoHorizon;
+  // Per column, the sky/ground boundary, sub-pixel where the contrast allows: rows [0, b) are
+  // sky, a blended pixel counting by its share. 0: no sky in this column; height: no ground.
+  std::vector<float> rows;
+  // Per column, the first ground row (0-based): the first pixel at least half ground,
+  // round(rows), in [0, height].
+  std::vector<int> rows_int;
+  std::vector<float> confidence;  // per column, [0, 1]
+  std::vector<uint8_t> has_sky;    // 1 where 0 < row, i.e. the column has a transition or is sky
+  std::vector<uint8_t> has_ground; // 1 where row < height
+  double mean_confidence = 0;
+  SkyGroundModel model;  // the model re-estimated on this image
+  int width = 0, height = 0;
+};
+
+// A detected curve in angles: per column, azimuth [rad] clockwise from north (+y) and elevation
+// [rad] above the horizontal, of the boundary point (column, row - 0.5) seen through camera.
+struct HorizonAngles {
+  std::vector<double> azimuth_rad;
+  std::vector<double> elevation_rad;
+};
+// world_from_camera: camera frame (x right, y down, z forward) -> site frame (x east, y north,
+// z up); only its rotation is used. Throws InvalidArgument when the camera size differs.
+HorizonAngles HorizonToAngles(const HorizonDetectionResult& result, const PinholeCamera& camera,
+                              const Rigid3d& world_from_camera);
+// The camera orientation from azimuth (clockwise from north), pitch (up positive) and roll
+// (clockwise as seen by the camera) [rad]; a level camera with azimuth 0 looks north.
+Rigid3d CameraOrientation(double azimuth_rad, double pitch_rad, double roll_rad);
+
+class HorizonDetector {
+ public:
+  // Throws InvalidArgument for bad options; kVulkan without a device throws
+  // DeviceUnavailableError. Kernels are built here.
+  static std::unique_ptr<HorizonDetector> Create(const HorizonDetectorOptions& options = {},
+                                                 Backend backend = Backend::kAuto,
+                                                 std::shared_ptr<gpu::Context> context = nullptr,
+                                                 const VulkanTuning& tuning = {});
+  virtual ~HorizonDetector() = default;
+  // grey: 8-bit single channel. An empty image or one column throws InvalidArgument; one row
+  // returns kImageTooSmall.
+  virtual HorizonDetectionResult Detect(ImageView<const uint8_t> grey) = 0;
+  virtual const TimingReport& last_timing() const = 0;
+  virtual Backend backend() const = 0;
+};
+
+// Any 8/16-bit grey, BGR or BGRA image -> 8-bit grey (16-bit: value / 257 rounded; colour:
+// OpenCV's BGR2GRAY weights, alpha ignored).
+Image<uint8_t> ToGrey8(ImageView<const uint8_t> image);
+Image<uint8_t> ToGrey8(ImageView<const uint16_t> image);
+
+// CSV "column,row,confidence" (plus azimuth_deg,elevation_deg when angles is given), written
+// atomically.
+void WriteHorizonCsv(const std::string& path, const HorizonDetectionResult& result,
+                     const HorizonAngles* angles = nullptr);
+// The grey image in colour with the curve drawn in red (columns without a horizon not drawn),
+// written atomically as PNG.
+Image<uint8_t> DrawHorizonOverlay(ImageView<const uint8_t> grey, const HorizonDetectionResult& r);
+void WriteHorizonOverlayPng(const std::string& path, ImageView<const uint8_t> grey,
+                            const HorizonDetectionResult& result);
+
+}  // namespace terranav::horizon

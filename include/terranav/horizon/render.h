@@ -1,0 +1,134 @@
+// Horizon rendering from a tiled orbital DEM (SPEC.md 2.4, rover-localization paper): per azimuth
+// the highest elevation angle of the terrain seen from an observer, by ray marching the bilinear
+// surface with the level chosen by distance, and per image column of a posed camera the row
+// where sky meets ground. Empty-space skipping with maximum mipmaps (Tevs, Ihrke & Seidel 2008,
+// "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering").
+//
+// Conventions (SPEC.md 4): local frame x east, y north, z up [m]; azimuth clockwise from north
+// (+y); elevation above the local horizontal. Curvature: the map plane is taken as the tangent
+// plane with map distance = arc length on a sphere of radius R, so a point at map distance d and
+// height h lies at elevation atan2((R+h) cos(d/R) - (R+z0), (R+h) sin(d/R)) from an eye at z0.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "terranav/core/backend.h"
+#include "terranav/core/camera.h"
+#include "terranav/core/image.h"
+#include "terranav/core/timing.h"
+#include "terranav/terrain/tile_pyramid.h"
+
+namespace terranav::gpu {
+class Context;
+}
+
+namespace terranav::horizon {
+
+inline constexpr double kMarsRadiusM = 3389500.0;
+inline constexpr double kMoonRadiusM = 1737400.0;
+inline constexpr double kEarthRadiusM = 6371000.0;
+// "mars", "moon", "earth", "none" (0: no curvature) or a radius in metres; throws InvalidArgument.
+double ParseBodyRadius(std::string_view text, std::string_view field = "body");
+
+struct HorizonRenderOptions {
+  double azimuth_step_deg = 0.1;  // profile azimuth step [deg], in [0.001, 90]
+  double max_range_m = 10000;     // ray length [m], > 0
+  double body_radius_m = kMarsRadiusM;  // sphere radius [m]; 0: flat (no curvature)
+  // Ray-march step as a fraction of the post spacing of the level in use, (0, 1].
+  double step_fraction = 0.5;
+  // Fixed step [m] for every level instead (0: use step_fraction). For level-seam tests.
+  double fixed_step_m = 0;
+  // Level of detail: level L is used from distance E_L / tan(lod_error_deg) on, E_L being the
+  // level's height-error bound (LevelInfo::max_height_error_m). Every sample then differs from
+  // the finest level's bilinear surface by at most lod_error_deg in elevation angle; the
+  // horizon, a maximum over samples, inherits that bound (plus the step's sampling error).
+  double lod_error_deg = 0.01;  // (0, 10]
+  // Vulkan: memory budget of the GPU tile atlas [bytes] (also capped by the device's
+  // maxStorageBufferRange); batches whose tiles exceed it are split, LRU slots reused.
+  size_t gpu_tile_budget_bytes = size_t(1) << 30;
+  void Validate() const;  // throws InvalidArgument naming field, value and rule
+};
+
+// An observer: map position in the pyramid's local frame, eye height above ground (or absolute).
+struct Observer {
+  double x_m = 0, y_m = 0;
+  double height_m = 1.5;             // above the ground when height_above_ground, else absolute z
+  bool height_above_ground = true;
+};
+
+struct HorizonProfile {
+  double start_azimuth_rad = 0;   // azimuth of sample 0
+  double azimuth_step_rad = 0;
+  double eye_z_m = 0;             // absolute eye height used
+  std::vector<float> elevation_rad;  // per azimuth; NaN where no terrain lies within range
+  std::vector<float> distance_m;     // map distance of the horizon point; NaN as above
+  size_t size() const { return elevation_rad.size(); }
+};
+
+// Camera pose: position as an Observer; yaw = azimuth of the optical axis (clockwise from
+// north), pitch = its elevation (up positive), roll = rotation about the optical axis (positive
+// turns the camera's x axis towards its y axis, i.e. clockwise as seen from behind the camera).
+// world_from_camera = Rz(-yaw) * Rx(pitch) * R0 * Rz(roll), R0 mapping camera x, y, z to east,
+// down, north.
+struct CameraPose {
+  Observer position;
+  double roll_rad = 0, pitch_rad = 0, yaw_rad = 0;
+};
+Eigen::Matrix3d WorldFromCameraRotation(const CameraPose& pose);
+
+struct CameraHorizon {
+  // Per column: row of the sky-to-ground boundary, sub-pixel (linear between the pixel centres
+  // that straddle it); pixel (u, v) is sky iff v < row_px[u]. -1: the whole column is ground;
+  // height: the whole column is sky.
+  std::vector<float> row_px;
+  double eye_z_m = 0;
+};
+// 255 = sky, 0 = ground.
+Image<uint8_t> SkyMaskFromCurve(const CameraHorizon& curve, int width, int height);
+
+class HorizonRenderer {
+ public:
+  // Backend::kCpuReference: plain ray march (the specification); kCpu: the same samples with
+  // maximum-mipmap skipping and threads (bit-identical); kVulkan: compute ray casting through a
+  // GPU tile atlas; kAuto: Vulkan if a device exists, else kCpu.
+  static std::unique_ptr<HorizonRenderer> Create(std::shared_ptr<const terrain::TilePyramid> terrain,
+                                                 const HorizonRenderOptions& options,
+                                                 Backend backend = Backend::kAuto,
+                                                 std::shared_ptr<gpu::Context> context = nullptr,
+                                                 const VulkanTuning& tuning = {});
+  virtual ~HorizonRenderer() = default;
+
+  // Full 360-degree profile from azimuth 0 at options.azimuth_step_deg. Throws InvalidArgument
+  // when the observer lies outside the terrain, over no data, or under the terrain.
+  HorizonProfile Profile(const Observer& observer);
+  // Many observers in one call (tiles made resident once for all of them).
+  std::vector<HorizonProfile> Profiles(std::span<const Observer> observers);
+  // Per observer k a profile over `count` azimuths from start_azimuth_rad[k] at step_rad.
+  virtual std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers,
+                                                   std::span<const double> start_azimuth_rad,
+                                                   double step_rad, int count) = 0;
+
+  // Horizon row per image column of a camera at a pose; batch over many poses.
+  CameraHorizon CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
+  std::vector<CameraHorizon> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
+
+  virtual Backend backend() const = 0;
+  const HorizonRenderOptions& options() const { return options_; }
+  const terrain::TilePyramid& terrain() const { return *terrain_; }
+  // Absolute eye height of an observer (throws as Profile does).
+  double EyeHeight(const Observer& observer) const;
+  const TimingReport& last_timing() const { return timing_; }
+
+ protected:
+  HorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options)
+      : terrain_(std::move(terrain)), options_(options) {}
+  std::shared_ptr<const terrain::TilePyramid> terrain_;
+  HorizonRenderOptions options_;
+  TimingReport timing_;
+};
+
+}  // namespace terranav::horizon

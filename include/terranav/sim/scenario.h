@@ -1,0 +1,200 @@
+// Simulator scenarios with ground truth: stereo rendering with rectified ground-truth disparity,
+// the lander's pan-tilt ring/segment acquisition (lander paper, SPEC.md 1), a rover traverse with
+// a contact-plane gravity model and wheel odometry (rover paper, SPEC.md 2), the operator view
+// mosaic (SPEC.md 1.6), and the dataset layout they write (README "Simulated datasets").
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "terranav/core/camera.h"
+#include "terranav/core/image.h"
+#include "terranav/core/transform.h"
+#include "terranav/render/heightfield_renderer.h"
+#include "terranav/sim/terrain.h"
+
+namespace terranav::sim {
+
+// Called as progress(done, total) after each rendered frame or pair.
+using ProgressFn = std::function<void(int done, int total)>;
+
+// Sun direction (towards the sun) from azimuth (clockwise from north) and elevation [rad].
+Eigen::Vector3d SunDirection(double azimuth_rad, double elevation_rad);
+
+// A terrain (and an optional wide coarse one around it) uploaded to a renderer.
+class Scene {
+ public:
+  // coarse may be null; it is drawn outside `fine` only. `fine` is kept by reference and must
+  // outlive the Scene (the coarse grid is uploaded and may be freed).
+  Scene(std::shared_ptr<render::EglContext> context, const Terrain& fine, const Terrain* coarse = nullptr);
+  const Terrain& terrain() const { return fine_; }
+  render::HeightfieldRenderer& renderer() { return *renderer_; }
+  // Renders one view; throws InvalidArgument when the camera is outside the terrain's extent or
+  // below its surface.
+  render::RenderedView Render(const PinholeCamera& camera, const Rigid3d& site_from_camera,
+                              const render::RenderOptions& options);
+
+ private:
+  const Terrain& fine_;
+  std::unique_ptr<render::HeightfieldRenderer> renderer_;
+  double xmin_, xmax_, ymin_, ymax_;
+};
+
+// Rectification of a rig (rotations only, a common pinhole camera; Fusiello et al. 2000): both
+// rectified cameras share the orientation rect_from_left, their x axis along the baseline.
+struct Rectification {
+  PinholeCamera camera;         // shared by both rectified views, no distortion
+  double baseline_m = 0;
+  Rigid3d left_from_rect_left;  // rotation only
+  Rigid3d right_from_rect_right;
+};
+Rectification ComputeRectification(const StereoRig& rig);
+
+struct StereoRenderOptions {
+  render::RenderOptions render;
+  render::SensorOptions sensor;
+  bool rectified = true;   // also render the rectified pair and its ground-truth disparity
+};
+
+struct StereoFrame {
+  render::RenderedView left, right;          // raw cameras (depth along each optical axis)
+  Image<uint8_t> left_image, right_image;
+  Rectification rectification;
+  render::RenderedView rect_left, rect_right;
+  Image<uint8_t> rect_left_image, rect_right_image;
+  // d = f * B / Z in the rectified left (right) view, x_right = x_left - d; 0 on sky.
+  Image<float> disparity_left, disparity_right;
+};
+// When the rig is already rectified (no distortion, equal intrinsics, right_from_left a pure x
+// translation), the raw views are the rectified ones and are rendered once.
+StereoFrame RenderStereo(Scene& scene, const StereoRig& rig, const Rigid3d& site_from_left,
+                         const StereoRenderOptions& options, uint64_t noise_seed);
+
+// ---------- lander ----------
+struct Axis {
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
+};
+// Pan-tilt head: site_from_head(pan, tilt) = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt);
+// the mast frame is the site frame moved up by mast_height_m. At pan = tilt = 0 the head looks
+// north (head x east, y north, z up); pan is clockwise from north about the nominal axis (0,0,-1),
+// tilt the elevation of the optical axes about (1,0,0).
+struct PanTiltModel {
+  double mast_height_m = 1.5;
+  Axis pan_axis{Eigen::Vector3d(0, 0, -1), Eigen::Vector3d::Zero()};
+  Axis tilt_axis{Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero()};
+  Rigid3d head_from_left;
+  Rigid3d head_from_right;
+  Rigid3d SiteFromHead(double pan_rad, double tilt_rad) const;
+};
+
+struct LanderOptions {
+  int image_size_px = 1024;          // square cameras
+  double fov_rad = 23.0 * M_PI / 180;
+  double baseline_m = 0.5;
+  double vergence_rad = 1.5 * M_PI / 180;  // each camera toed in by this angle
+  double mast_height_m = 1.5;
+  double inner_range_m = 1.3;        // [m] ground distance of the first ring's lower edge
+  double max_range_m = 20;           // [m] rings until the upper edge reaches beyond this
+  double ring_overlap_rad = 2.0 * M_PI / 180;
+  double segment_overlap_rad = 4.0 * M_PI / 180;
+  int max_rings = 0;                 // 0: as many as max_range_m needs
+  // True minus nominal: axis directions tilted by up to this angle, axis points moved, the
+  // left-right rotation perturbed about a random axis, encoder readings with Gaussian noise.
+  double axis_perturbation_rad = 0.5 * M_PI / 180;
+  double axis_offset_m = 0.005;
+  double rig_rotation_perturbation_rad = 0.5 * M_PI / 180;
+  double rig_translation_perturbation_m = 0.005;
+  double encoder_noise_rad = 0.02 * M_PI / 180;
+  StereoRenderOptions stereo;
+  uint64_t seed = 1;
+  LanderOptions();                   // sensor defaults: vignetting 0.15, gradient 0.05, noise 1 DN
+  void Validate() const;
+};
+
+struct LanderPair {
+  int ring = 0, segment = 0;
+  double pan_rad = 0, tilt_rad = 0;                  // commanded = true angles
+  double pan_encoder_rad = 0, tilt_encoder_rad = 0;  // reported, with noise
+  Rigid3d site_from_left, site_from_right;
+};
+struct LanderResult {
+  PanTiltModel nominal, truth;
+  StereoRig nominal_rig, true_rig;
+  std::vector<LanderPair> pairs;
+  int visible_cells = 0;
+};
+// Renders every pair into out_dir (layout in the README) with manifest.json, true_terrain.tif and
+// true_visibility.tif. The terrain's site origin must be under the pan-tilt unit.
+LanderResult RunLanderScenario(Scene& scene, const LanderOptions& options, const std::string& out_dir,
+                               const ProgressFn& progress = nullptr);
+
+// ---------- rover ----------
+struct RoverOptions {
+  std::vector<Eigen::Vector2d> path_xy_m;   // waypoints in the site frame, >= 2, followed in order
+  double speed_mps = 0.8;
+  double frame_rate_hz = 2;
+  double max_duration_s = 0;                // 0: the whole path
+  // Stereo camera (rover paper: 1388x1038, 3.5 mm lens, 0.30 m baseline; 6.45 um pixels).
+  int width_px = 1388, height_px = 1038;
+  double focal_px = 3.5e-3 / 6.45e-6;
+  double baseline_m = 0.30;
+  double mast_height_m = 1.2;               // camera height above the rover origin
+  double mast_forward_m = 0.2;
+  double camera_tilt_rad = -15.0 * M_PI / 180;  // elevation of the optical axes in the rover frame
+  // Chassis: four contact points at (+-wheelbase/2, +-track/2); the rover rests on the least-
+  // squares plane through their heights (a rocker-bogie averages them).
+  double wheelbase_m = 0.8, track_m = 0.7;
+  double max_tilt_rad = 25.0 * M_PI / 180;  // steeper contact planes make the path impossible
+  // Wheel odometry: distance over-read by slip ~ N(mean, sigma) per step; heading drift.
+  double slip_mean = 0.05, slip_sigma = 0.03;
+  double heading_drift_rad_per_m = 0.3 * M_PI / 180;
+  double heading_noise_rad = 0.05 * M_PI / 180;  // per step
+  StereoRenderOptions stereo;
+  uint64_t seed = 1;
+  RoverOptions();
+  void Validate() const;
+};
+
+struct RoverFrame {
+  int index = 0;
+  double time_s = 0;
+  Rigid3d site_from_rover;     // rover frame: x forward, y left, z up; origin on the contact plane
+  Rigid3d site_from_left;      // left camera
+  Eigen::Vector3d odometry{0, 0, 0};  // x_m, y_m, yaw_rad (CCW from east) in the site frame
+};
+// Ground-truth poses along the path (no rendering): throws InvalidArgument for an impossible path
+// (off the terrain, too steep, fewer than two distinct waypoints).
+std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& options);
+// The rover pose at (x, y, yaw) on the terrain (the gravity model); throws for impossible poses.
+Rigid3d SettleRover(const Terrain& terrain, double x_m, double y_m, double yaw_rad, const RoverOptions& options);
+StereoRig RoverRig(const RoverOptions& options);
+Rigid3d RoverFromLeftCamera(const RoverOptions& options);
+
+struct TraverseResult {
+  std::vector<RoverFrame> frames;
+  StereoRig rig;
+};
+TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& options, const std::string& out_dir,
+                                   const ProgressFn& progress = nullptr);
+
+// ---------- operator view ----------
+struct OperatorViewOptions {
+  int panel_width_px = 640, panel_height_px = 480;
+  Eigen::Vector3d rover_pose{3, 4, 0.5};   // x_m, y_m, yaw_rad of the rover
+  render::RenderOptions render;
+  RoverOptions rover;                      // rig and chassis
+};
+// 2x2 mosaic: rover left and right camera, a free 3D view of the textured terrain with the rover
+// and the lander, the rover-cab view. 8-bit grey with labels.
+Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& options);
+
+// ---------- dataset ----------
+// Writes true_terrain.tif (+ albedo.png) and a manifest for a terrain-only dataset.
+void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uint64_t seed,
+                         const std::string& source);
+
+}  // namespace terranav::sim

@@ -1,0 +1,21 @@
+# Horizon module: detection in rover images (detect_*, features_*, viterbi_*, baselines_*).
+# Horizon rendering adds its render_* files to the list below.
+set(TERRANAV_HORIZON_SOURCES
+  features_cpu.cc
+  viterbi_cpu.cc
+  detect_model.cc
+  detect_cpu.cc
+  detect_vk.cc
+  detect.cc
+  detect_io.cc
+  baselines_cpu.cc
+  render.cc
+  render_cpu.cc
+  render_camera.cc
+  render_vk.cc
+)
+terranav_add_module(horizon
+  SOURCES ${TERRANAV_HORIZON_SOURCES}
+  DEPS terranav_core terranav_gpu terranav_terrain
+  PRIVATE_DEPS terranav_shaders)
+target_include_directories(terranav_horizon PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)

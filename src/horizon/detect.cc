@@ -1,0 +1,510 @@
+// HorizonDetector: features -> class model re-estimated by MAP-EM against the curve (coarse
+// rounds) -> full-resolution column prefix sums -> banded Viterbi -> intensity refinement,
+// sub-pixel row, confidence and the image-level decision (detect.h).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <Eigen/Dense>
+
+#include "horizon/internal/detect_dense.h"
+#include "horizon/internal/detect_stages.h"
+#include "terranav/core/log.h"
+#include "terranav/gpu/context.h"
+#include "terranav/horizon/viterbi.h"
+
+namespace terranav::horizon {
+
+void HorizonDetectorOptions::Validate() const {
+  TN_CHECK(max_jump_px >= 1, InvalidArgument,
+           "HorizonDetectorOptions.max_jump_px=" << max_jump_px << ": must be >= 1");
+  TN_CHECK(edge_threshold >= 1 && edge_threshold <= 2040, InvalidArgument,
+           "HorizonDetectorOptions.edge_threshold=" << edge_threshold << ": must be in [1, 2040]");
+  TN_CHECK(em_iterations >= 0 && em_iterations <= 10, InvalidArgument,
+           "HorizonDetectorOptions.em_iterations=" << em_iterations << ": must be in [0, 10]");
+  TN_CHECK(coarse_step_px >= 0 && coarse_step_px <= 16, InvalidArgument,
+           "HorizonDetectorOptions.coarse_step_px=" << coarse_step_px << ": must be in [0, 16]");
+  TN_CHECK(std::isfinite(max_abs_llr) && max_abs_llr > 0, InvalidArgument,
+           "HorizonDetectorOptions.max_abs_llr=" << max_abs_llr << ": must be finite and > 0");
+  TN_CHECK(std::isfinite(switch_penalty) && switch_penalty >= 0, InvalidArgument,
+           "HorizonDetectorOptions.switch_penalty=" << switch_penalty
+                                                    << ": must be finite and >= 0");
+  TN_CHECK(refine_radius_px >= 0 && refine_radius_px <= 32, InvalidArgument,
+           "HorizonDetectorOptions.refine_radius_px=" << refine_radius_px
+                                                      << ": must be in [0, 32]");
+  TN_CHECK(min_mean_confidence >= 0 && min_mean_confidence <= 1, InvalidArgument,
+           "HorizonDetectorOptions.min_mean_confidence=" << min_mean_confidence
+                                                         << ": must be in [0, 1]");
+}
+
+const char* HorizonTerminationName(HorizonTermination t) {
+  switch (t) {
+    case HorizonTermination::kConverged: return "converged";
+    case HorizonTermination::kNoHorizon: return "no-horizon";
+    case HorizonTermination::kAllSky: return "all-sky";
+    case HorizonTermination::kAllGround: return "all-ground";
+    case HorizonTermination::kImageTooSmall: return "image-too-small";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// Rows within this distance of the boundary see the horizon's own edge in their 7x7 window
+// (3 rows) or in the Sobel support (1 row): they are left out of the re-estimation and of the
+// confidence windows.
+constexpr int kEdgeReachPx = kEdgeWindow / 2 + 1;
+constexpr int kConfidenceWindowPx = 8;
+constexpr double kRefineMinGain = 1.0;  // [nats] a refinement must gain at least this
+constexpr double kMinUnmixContrast = 6.0;  // [grey levels] sky/ground contrast for sub-pixel rows
+
+// Image-level sanity of a sky/ground split, from the feature statistics of the two sides
+// (README "Horizon detection": on every real and synthetic view measured, the sky's mean edge
+// density is <= 0.011, the ground's 0.02 to 0.42).
+constexpr double kMaxSkyEdgeDensity = 0.08;
+constexpr double kSmoothSkyEdgeDensity = 0.03;  // the measured skies: <= 0.011
+// The two sides' single Gaussians must overlap less than exp(-1) (Bhattacharyya coefficient).
+constexpr double kMinSideSeparation = 1.0;
+// ... and differ by at least this much in mean intensity [grey levels] or edge density (so that
+// noise-free images with one-level differences are not split).
+constexpr double kMinSideContrastGrey = 3.0;
+constexpr double kMinSideContrastEdge = 0.05;
+// Without a valid split: an image of mean edge density above this is all ground, else all sky.
+constexpr double kAllGroundEdgeDensity = 0.04;
+
+// The features sampled on a grid of `step` pixels, and the coarse curve of a model.
+struct Coarse {
+  Image<uint8_t> g, e;
+  int s, w, h, full_h;
+  Coarse(ImageView<const uint8_t> grey, ImageView<const uint8_t> edges, int step)
+      : s(step),
+        w((grey.width() + step - 1) / step),
+        h((grey.height() + step - 1) / step),
+        full_h(grey.height()) {
+    g = Image<uint8_t>(w, h);
+    e = Image<uint8_t>(w, h);
+    for (int yc = 0; yc < h; ++yc) {
+      for (int xc = 0; xc < w; ++xc) {
+        g(xc, yc) = grey(xc * s, yc * s);
+        e(xc, yc) = edges(xc * s, yc * s);
+      }
+    }
+  }
+  int Bin(int xc, int yc, const SkyTrend& t) const {
+    return DetrendedIntensity(g(xc, yc), xc * s, yc * s, t) * kEdgeLevels + e(xc, yc);
+  }
+  // Viterbi on the coarse grid: a jump of N coarse rows per coarse column is N full-resolution
+  // rows per column.
+  std::vector<int> Curve(const SkyGroundModel& m, const HorizonDetectorOptions& o) const {
+    // The table only at the bins that occur (a few thousand of 12800).
+    Image<int> bins(w, h);
+    std::vector<uint8_t> seen(kLlrTableSize, 0);
+    std::vector<int> used;
+    for (int yc = 0; yc < h; ++yc) {
+      for (int xc = 0; xc < w; ++xc) {
+        const int b = Bin(xc, yc, m.sky_trend);
+        bins(xc, yc) = b;
+        if (!seen[b]) {
+          seen[b] = 1;
+          used.push_back(b);
+        }
+      }
+    }
+    std::vector<float> table(kLlrTableSize, 0.0f);
+    FillLlrTable(m, o.max_abs_llr, &used, &table);
+    Image<float> pc(w, h + 1);
+    for (int xc = 0; xc < w; ++xc) pc(xc, 0) = 0.0f;
+    for (int yc = 0; yc < h; ++yc) {
+      for (int xc = 0; xc < w; ++xc) pc(xc, yc + 1) = pc(xc, yc) + table[bins(xc, yc)];
+    }
+    return ViterbiHorizon(pc.view(), o.max_jump_px, o.switch_penalty).rows;
+  }
+  bool IsSky(const std::vector<int>& rows, int xc, int yc, int margin_px) const {
+    return yc * s < std::min(rows[xc] * s, full_h) - margin_px;
+  }
+  bool IsGround(const std::vector<int>& rows, int xc, int yc, int margin_px) const {
+    return yc * s >= std::min(rows[xc] * s, full_h) + margin_px;
+  }
+  // Histograms of the samples at least margin_px above (sky) and below (ground) the curve.
+  SideHistograms Partition(const std::vector<int>& rows, int margin_px, const SkyTrend& t) const {
+    SideHistograms hist;
+    for (int xc = 0; xc < w; ++xc) {
+      for (int yc = 0; yc < h; ++yc) {
+        if (IsSky(rows, xc, yc, margin_px)) {
+          hist.sky[Bin(xc, yc, t)] += 1.0;
+        } else if (IsGround(rows, xc, yc, margin_px)) {
+          hist.ground[Bin(xc, yc, t)] += 1.0;
+        }
+      }
+    }
+    return hist;
+  }
+  // Weighted least-squares fit I = a + bx x + c1 y + c2 y^2 + c3 y^3 of the sky samples
+  // [full-resolution pixels], as a SkyTrend (row_base per full-resolution row). The weights
+  // exp(-d / L) (d: height above the curve, L = H / 6) favour the sky next to the horizon, where
+  // the brightening is steepest and where the trend must tell sky from terrain.
+  SkyTrend FitTrend(const std::vector<int>& rows, int margin_px) const {
+    using Vec5 = Eigen::Matrix<double, 5, 1>;
+    using Mat5 = Eigen::Matrix<double, 5, 5>;
+    Mat5 ata = Mat5::Zero();
+    Vec5 atb = Vec5::Zero();
+    double n = 0;
+    const double ys = 1.0 / std::max(full_h, 1);  // y in image heights keeps the system scaled
+    const double inv_l = 6.0 / std::max(full_h, 1);
+    // exp(-(boundary - y) / L) = exp(-boundary / L) * exp(y / L): per-row moments of the weights,
+    // summed over each column's sky rows, then scaled by the column factor. The exp(y / L)
+    // are taken relative to the bottom row to stay below 1.
+    std::vector<double> fy(h);
+    std::vector<std::array<double, 7>> pre(h + 1);  // prefix sums of fy * y^p, p = 0..6
+    pre[0].fill(0.0);
+    for (int yc = 0; yc < h; ++yc) {
+      const double y = yc * s * ys;
+      fy[yc] = std::exp((yc * s - full_h) * inv_l);
+      double yp = 1.0;
+      for (int p = 0; p < 7; ++p, yp *= y) pre[yc + 1][p] = pre[yc][p] + fy[yc] * yp;
+    }
+    for (int xc = 0; xc < w; ++xc) {
+      const int boundary = std::min(rows[xc] * s, full_h);
+      // Sky rows of this column: yc * s < boundary - margin_px.
+      const int limit = boundary - margin_px;
+      const int ny = limit <= 0 ? 0 : std::min(h, (limit + s - 1) / s);
+      if (ny == 0) continue;
+      const double ex = std::exp((full_h - boundary) * inv_l);
+      const double x = xc * s * ys;
+      const std::array<double, 7>& m = pre[ny];
+      // Basis (1, x, y, y^2, y^3): entry (i, j) is x^(qi+qj) * m[pi+pj].
+      const int q[5] = {0, 1, 0, 0, 0}, pw[5] = {0, 0, 1, 2, 3};
+      for (int i = 0; i < 5; ++i) {
+        for (int j = 0; j < 5; ++j) {
+          const int qq = q[i] + q[j];
+          ata(i, j) += ex * (qq == 0 ? 1.0 : (qq == 1 ? x : x * x)) * m[pw[i] + pw[j]];
+        }
+      }
+      double gy[4] = {0, 0, 0, 0};
+      for (int yc = 0; yc < ny; ++yc) {
+        const double y = yc * s * ys;
+        const double v = fy[yc] * g(xc, yc);
+        gy[0] += v;
+        gy[1] += v * y;
+        gy[2] += v * y * y;
+        gy[3] += v * y * y * y;
+      }
+      atb(0) += ex * gy[0];
+      atb(1) += ex * x * gy[0];
+      atb(2) += ex * gy[1];
+      atb(3) += ex * gy[2];
+      atb(4) += ex * gy[3];
+      n += ex * m[0];
+    }
+    SkyTrend t;
+    if (n <= 0) return t;
+    // A little ridge keeps a narrow sky band (few rows or columns) well posed.
+    for (int i = 1; i < 5; ++i) ata(i, i) += 1e-6 * n;
+    const Vec5 p = ata.ldlt().solve(atb);
+    if (!p.allFinite()) return t;
+    t.bx_q16 = static_cast<int32_t>(std::lround(std::clamp(p(1) * ys, -1.0, 1.0) * 65536.0));
+    t.row_base.resize(full_h);
+    for (int y = 0; y < full_h; ++y) {
+      const double yy = y * ys;
+      const double v = p(0) + yy * (p(2) + yy * (p(3) + yy * p(4)));
+      t.row_base[y] = static_cast<int32_t>(std::lround(std::clamp(v, -255.0, 510.0)));
+    }
+    return t;
+  }
+};
+
+SkyGroundModel SingleModel(const FeatureGaussian& sky, const FeatureGaussian& ground,
+                           double n_sky, double n_ground, const SkyTrend& trend) {
+  SkyGroundModel m;
+  SplitGaussian(sky, &m.clear_sky, &m.cloudy_sky);
+  SplitGaussian(ground, &m.shadowed_ground, &m.lit_ground);
+  m.sky_prior = std::clamp(n_sky / std::max(n_sky + n_ground, 1.0), 0.25, 0.75);
+  m.sky_trend = trend;
+  return m;
+}
+
+double Count(const std::vector<double>& h) {
+  double n = 0;
+  for (double v : h) n += v;
+  return n;
+}
+
+// Multi-start hard EM with one Gaussian per side: starts at horizontal lines at 20, 40, 60 and
+// 80 % of the height and at the curve of the prior model; each alternates (fit the sky trend and
+// the two sides' Gaussians, Viterbi) three times; the split whose upper side is in the smoothest
+// tier wins, then the one of highest data log-likelihood. One Gaussian per side keeps the split
+// identifiable (two per side could model any partition).
+std::vector<int> SelectSplit(const Coarse& c, const HorizonDetectorOptions& o, int margin,
+                             SkyGroundModel* model) {
+  std::vector<std::vector<int>> starts;
+  for (int f = 1; f <= 4; ++f) starts.emplace_back(c.w, (c.h * f + 2) / 5);
+  starts.push_back(c.Curve(SkyGroundModel::Prior(), o));
+  double best_ll = -std::numeric_limits<double>::infinity();
+  int best_tier = -1;
+  std::vector<int> best_rows = starts.back();
+  *model = SkyGroundModel::Prior();
+  for (const std::vector<int>& start : starts) {
+    std::vector<int> rows = start;
+    bool ok = true;
+    for (int round = 0; round < 3 && ok; ++round) {
+      const SkyTrend trend;  // raw intensity: a trend could swallow a smooth plain (see below)
+      const SideHistograms hist = c.Partition(rows, margin, trend);
+      FeatureGaussian gs, gg;
+      ok = FitSingleGaussian(hist.sky, &gs) && FitSingleGaussian(hist.ground, &gg);
+      if (ok) rows = c.Curve(SingleModel(gs, gg, Count(hist.sky), Count(hist.ground), trend), o);
+    }
+    if (!ok) continue;
+    // The score uses the raw intensity: a flexible trend could turn a smooth plain below the
+    // sky into "sky" and so flatter a wrong split.
+    const SkyTrend trend = c.FitTrend(rows, 1);
+    const SideHistograms raw = c.Partition(rows, 0, SkyTrend{});
+    FeatureGaussian gs, gg;
+    if (!FitSingleGaussian(raw.sky, &gs) || !FitSingleGaussian(raw.ground, &gg)) continue;
+    const SideHistograms& hist = raw;
+    // Scored with one Gaussian for the (homogeneous) sky and two for the (heterogeneous) ground,
+    // so that a smooth plain below the horizon is not handed to the sky to tighten the ground.
+    const double ll = HistogramLogLikelihood(hist.sky, gs) + TwoComponentLogLikelihood(hist.ground, gg);
+    TN_LOG(kDebug, "horizon: start row " << start[0] << " -> mean row "
+                                         << std::accumulate(rows.begin(), rows.end(), 0.0) / rows.size()
+                                         << ", log-likelihood " << ll);
+    // The sky is smooth on every planet: a split whose upper side is as smooth as the skies
+    // measured (tier 2) beats one that is merely plausible (tier 1), which beats a textured one;
+    // the log-likelihood decides within a tier.
+    const double sky_d = MeanEdgeDensity(hist.sky);
+    const int tier = sky_d <= kSmoothSkyEdgeDensity ? 2 : (sky_d <= kMaxSkyEdgeDensity ? 1 : 0);
+    if (tier > best_tier || (tier == best_tier && ll > best_ll)) {
+      best_tier = tier;
+      best_ll = ll;
+      best_rows = rows;
+      const SideHistograms detrended = c.Partition(rows, 0, trend);
+      FitSingleGaussian(detrended.sky, &gs);
+      FitSingleGaussian(detrended.ground, &gg);
+      *model = SingleModel(gs, gg, Count(hist.sky), Count(hist.ground), trend);
+    }
+  }
+  return best_rows;
+}
+
+float Sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+
+class Detector final : public HorizonDetector {
+ public:
+  Detector(const HorizonDetectorOptions& options, Backend backend,
+           std::unique_ptr<DenseStages> dense)
+      : options_(options), backend_(backend), dense_(std::move(dense)) {}
+
+  HorizonDetectionResult Detect(ImageView<const uint8_t> grey) override;
+  const TimingReport& last_timing() const override { return timing_; }
+  Backend backend() const override { return backend_; }
+
+ private:
+  HorizonDetectorOptions options_;
+  Backend backend_;
+  std::unique_ptr<DenseStages> dense_;
+  TimingReport timing_;
+  Image<uint8_t> edges_;
+  Image<float> prefix_;
+};
+
+HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
+  timing_.Clear();
+  TN_CHECK(grey.channels() == 1, InvalidArgument,
+           "HorizonDetector::Detect: image has " << grey.channels()
+                                                 << " channels; convert with ToGrey8 first");
+  TN_CHECK(!grey.empty(), InvalidArgument,
+           "HorizonDetector::Detect: empty image (" << grey.width() << "x" << grey.height() << ")");
+  const int w = grey.width(), h = grey.height();
+  HorizonDetectionResult result;
+  result.width = w;
+  result.height = h;
+  result.model = SkyGroundModel::Prior();
+  if (h < 2) {
+    result.termination = HorizonTermination::kImageTooSmall;
+    return result;
+  }
+  if (edges_.width() != w || edges_.height() != h) edges_ = Image<uint8_t>(w, h);
+  if (prefix_.width() != w || prefix_.height() != h + 1) prefix_ = Image<float>(w, h + 1);
+  dense_->ComputeEdgeCount(grey, options_.edge_threshold, edges_.view(), timing_);
+
+  // 1. The class model, on a decimated grid (samples of the full-resolution features).
+  const int step = options_.coarse_step_px > 0 ? options_.coarse_step_px
+                                               : std::max(1, (h + 60) / 120);
+  SkyGroundModel model;
+  bool split_valid = false;
+  double image_edge_density = 0;
+  {
+    ScopedStageTimer t(timing_, "em");
+    const Coarse coarse(grey, edges_.view(), step);
+    const int margin = kEdgeReachPx + step;
+    const std::vector<int> rows = SelectSplit(coarse, options_, margin, &model);
+    // 1b. Two components per side (clear/cloudy sky, shadowed/lit ground), refitted by MAP-EM
+    //     on the pixels above and below the curve, the curve following the model.
+    std::vector<int> curve = rows;
+    const SkyGroundModel init = model;
+    SideHistograms hist;
+    for (int round = 0; round < std::max(options_.em_iterations, 1); ++round) {
+      const SkyTrend trend = coarse.FitTrend(curve, 1);
+      const SideHistograms next = coarse.Partition(curve, margin, trend);
+      // A round that empties a side (the model collapsed to all sky or all ground) is dropped:
+      // the previous model and its histograms stand.
+      if (round > 0 && (Count(next.sky) == 0 || Count(next.ground) == 0)) break;
+      hist = next;
+      model = ReestimateModel(init, model, hist, 4);
+      model.sky_trend = trend;
+      if (round + 1 < options_.em_iterations) curve = coarse.Curve(model, options_);
+      TN_LOG(kDebug, "horizon: round " << round << " mean row "
+                                       << std::accumulate(curve.begin(), curve.end(), 0.0) / curve.size());
+    }
+    const double sky_d = MeanEdgeDensity(hist.sky);
+    FeatureGaussian gs, gg;
+    split_valid = sky_d <= kMaxSkyEdgeDensity && FitSingleGaussian(hist.sky, &gs) &&
+                  FitSingleGaussian(hist.ground, &gg) &&
+                  BhattacharyyaDistance(gs, gg) >= kMinSideSeparation &&
+                  (std::abs(gs.mean[0] - gg.mean[0]) * 255.0 >= kMinSideContrastGrey ||
+                   std::abs(gs.mean[1] - gg.mean[1]) >= kMinSideContrastEdge);
+    TN_LOG(kDebug, "horizon: sky edge density " << sky_d << ", side separation "
+                                                << BhattacharyyaDistance(gs, gg) << ", sky I "
+                                                << gs.mean[0] << ", ground I " << gg.mean[0]);
+    SideHistograms all = coarse.Partition(std::vector<int>(coarse.w, 0), 0, SkyTrend{});
+    image_edge_density = MeanEdgeDensity(all.ground);
+  }
+  result.model = model;
+  if (!split_valid) {
+    // No part of the image is both smooth like a sky and above a textured ground.
+    const bool ground = image_edge_density >= kAllGroundEdgeDensity;
+    result.termination = ground ? HorizonTermination::kAllGround : HorizonTermination::kAllSky;
+    result.rows.assign(w, ground ? 0.0f : static_cast<float>(h));
+    result.rows_int.assign(w, ground ? 0 : h);
+    result.confidence.assign(w, 0.0f);
+    result.has_sky.assign(w, ground ? 0 : 1);
+    result.has_ground.assign(w, ground ? 1 : 0);
+    return result;
+  }
+
+  // 2. Full resolution: prefix sums and the banded Viterbi.
+  const std::vector<float> table = BuildLlrTable(model, options_.max_abs_llr);
+  const SkyTrend& trend = model.sky_trend;
+  dense_->ComputePrefix(grey, edges_.view(), table, trend, prefix_.view(), timing_);
+  ViterbiResult path;
+  {
+    ScopedStageTimer t(timing_, "viterbi");
+    path = ViterbiHorizon(prefix_.view(), options_.max_jump_px, options_.switch_penalty);
+  }
+
+  // 3. Per column: intensity refinement, sub-pixel row, confidence.
+  ScopedStageTimer t(timing_, "refine");
+  const std::vector<float> itable = BuildIntensityLlrTable(model, options_.max_abs_llr);
+  result.rows.assign(w, 0.0f);
+  result.rows_int.assign(w, 0);
+  result.confidence.assign(w, 0.0f);
+  result.has_sky.assign(w, 0);
+  result.has_ground.assign(w, 0);
+  const int r = options_.refine_radius_px;
+  double conf_sum = 0;
+  int n_sky = 0, n_ground = 0;
+  for (int x = 0; x < w; ++x) {
+    int k = path.rows[x];
+    if (k > 0 && k < h && r > 0) {
+      // Maximise sum_{a <= i < k'} L_I(i) - sum_{k' <= i < b} L_I(i) over |k' - k| <= r.
+      const int a = std::max(0, k - r - kEdgeReachPx), b = std::min(h, k + r + kEdgeReachPx);
+      double total = 0;
+      for (int i = a; i < b; ++i) total += itable[DetrendedIntensity(grey(x, i), x, i, trend)];
+      double above = 0;  // sum over [a, k')
+      double best = -1e300, at_k = 0;
+      int best_k = k;
+      for (int kk = a; kk <= b; ++kk) {
+        if (kk > a) above += itable[DetrendedIntensity(grey(x, kk - 1), x, kk - 1, trend)];
+        if (kk < std::max(1, k - r) || kk > std::min(h - 1, k + r)) continue;
+        const double score = above - (total - above);
+        if (kk == k) at_k = score;
+        if (score > best) {
+          best = score;
+          best_k = kk;
+        }
+      }
+      if (best >= at_k + kRefineMinGain) k = best_k;
+    }
+    float row = static_cast<float>(k);
+    if (k > 0 && k < h) {
+      // Sub-pixel by linear unmixing: with s the mean detrended intensity of the sky rows
+      // [k-6, k-2) and g that of the two rows [k+1, k+3) (the terrain right below the edge, not
+      // the foreground), the pixels k-1 and k are ground fractions f = (v - s) / (g - s) in
+      // [0, 1], and the boundary lies at k - 1 + sum (1 - f). Only where s and g differ by more
+      // than kMinUnmixContrast grey levels.
+      auto v_at = [&](int i) { return DetrendedIntensity(grey(x, i), x, i, trend); };
+      const int s0 = std::max(0, k - 6), s1 = k - 2, g0 = k + 1, g1 = std::min(h, k + 3);
+      if (s1 > s0 && g1 > g0) {
+        double sky_mean = 0, ground_mean = 0;
+        for (int i = s0; i < s1; ++i) sky_mean += v_at(i);
+        for (int i = g0; i < g1; ++i) ground_mean += v_at(i);
+        sky_mean /= s1 - s0;
+        ground_mean /= g1 - g0;
+        if (std::abs(ground_mean - sky_mean) >= kMinUnmixContrast) {
+          double b = k - 1;
+          for (int i = k - 1; i <= k; ++i) {
+            b += 1.0 - std::clamp((v_at(i) - sky_mean) / (ground_mean - sky_mean), 0.0, 1.0);
+          }
+          row = static_cast<float>(std::clamp(b, k - 1.0, k + 1.0));
+        }
+      }
+      row = std::clamp(row, 0.0f, static_cast<float>(h));
+    }
+    // The first ground row: the first pixel that is at least half ground.
+    result.rows_int[x] = std::clamp(static_cast<int>(std::lround(row)), 0, h);
+    result.rows[x] = row;
+    // Confidence: mean sky posterior of a window above the boundary minus that of a window
+    // below it, both clear of the rows that see the boundary's own edge.
+    auto mean_sky = [&](int from, int to, float empty) {
+      from = std::max(from, 0);
+      to = std::min(to, h);
+      if (from >= to) return empty;
+      float s = 0;
+      for (int i = from; i < to; ++i) s += Sigmoid(table[DetrendedIntensity(grey(x, i), x, i, trend) * kEdgeLevels + edges_(x, i)]);
+      return s / static_cast<float>(to - from);
+    };
+    const float above = mean_sky(k - kEdgeReachPx - kConfidenceWindowPx, k - kEdgeReachPx, 1.0f);
+    const float below = mean_sky(k + kEdgeReachPx, k + kEdgeReachPx + kConfidenceWindowPx, 0.0f);
+    const float c = std::clamp(above - below, 0.0f, 1.0f);
+    result.confidence[x] = c;
+    conf_sum += c;
+    result.has_sky[x] = k > 0 ? 1 : 0;
+    result.has_ground[x] = k < h ? 1 : 0;
+    n_sky += result.has_sky[x];
+    n_ground += result.has_ground[x];
+  }
+  result.mean_confidence = conf_sum / w;
+  if (n_sky == 0) {
+    result.termination = HorizonTermination::kAllGround;
+  } else if (n_ground == 0) {
+    result.termination = HorizonTermination::kAllSky;
+  } else if (result.mean_confidence < options_.min_mean_confidence) {
+    result.termination = HorizonTermination::kNoHorizon;
+  } else {
+    result.termination = HorizonTermination::kConverged;
+    result.success = true;
+  }
+  return result;
+}
+
+}  // namespace
+
+std::unique_ptr<HorizonDetector> HorizonDetector::Create(const HorizonDetectorOptions& options,
+                                                         Backend backend,
+                                                         std::shared_ptr<gpu::Context> context,
+                                                         const VulkanTuning& tuning) {
+  options.Validate();
+  const Backend resolved = gpu::ResolveBackend(backend, &context);
+  std::unique_ptr<DenseStages> dense;
+  if (resolved == Backend::kVulkan) {
+    dense = CreateVulkanDenseStages(context, tuning);
+  } else {
+    // kCpu and kCpuReference share one implementation: the reference stages are already
+    // O(1) per pixel (running sums, one fused lookup-and-add pass).
+    dense = CreateCpuDenseStages();
+  }
+  return std::make_unique<Detector>(options, resolved, std::move(dense));
+}
+
+}  // namespace terranav::horizon

@@ -1,0 +1,211 @@
+// Rover traverse: poses along a polyline at constant speed, attitude from the least-squares plane
+// through the four wheel contact heights (gravity model), wheel odometry with slip and drift.
+#include <cmath>
+#include <cstdio>
+
+#include "sim/internal/dataset.h"
+#include "sim/internal/random.h"
+#include "terranav/core/error.h"
+#include "terranav/sim/scenario.h"
+
+namespace terranav::sim {
+
+RoverOptions::RoverOptions() {
+  path_xy_m = {Eigen::Vector2d(2, -6), Eigen::Vector2d(3, -2), Eigen::Vector2d(5, 2)};
+  stereo.sensor.noise_sigma_dn = 1.0;
+  stereo.render.shadow_radius_m = 40;
+  stereo.render.sun_direction_world = SunDirection(135 * M_PI / 180, 35 * M_PI / 180);
+}
+
+void RoverOptions::Validate() const {
+  TN_CHECK(path_xy_m.size() >= 2, InvalidArgument,
+           "RoverOptions.path_xy_m: " << path_xy_m.size() << " waypoints; an impossible path needs at least 2");
+  for (size_t i = 0; i < path_xy_m.size(); ++i) {
+    TN_CHECK(path_xy_m[i].allFinite(), InvalidArgument, "RoverOptions.path_xy_m[" << i << "]: must be finite");
+  }
+  TN_CHECK(std::isfinite(speed_mps) && speed_mps > 0, InvalidArgument, "RoverOptions.speed_mps=" << speed_mps << ": must be > 0");
+  TN_CHECK(std::isfinite(frame_rate_hz) && frame_rate_hz > 0, InvalidArgument,
+           "RoverOptions.frame_rate_hz=" << frame_rate_hz << ": must be > 0");
+  TN_CHECK(max_duration_s >= 0, InvalidArgument, "RoverOptions.max_duration_s=" << max_duration_s << ": must be >= 0");
+  TN_CHECK(width_px >= 16 && height_px >= 16, InvalidArgument,
+           "RoverOptions: image " << width_px << "x" << height_px << " must be at least 16x16");
+  TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument, "RoverOptions: focal_px and baseline_m must be > 0");
+  TN_CHECK(mast_height_m > 0, InvalidArgument, "RoverOptions.mast_height_m=" << mast_height_m << ": must be > 0");
+  TN_CHECK(wheelbase_m > 0 && track_m > 0, InvalidArgument, "RoverOptions: wheelbase_m and track_m must be > 0");
+  TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,
+           "RoverOptions.max_tilt_rad=" << max_tilt_rad << ": must be in (0, pi/2)");
+  TN_CHECK(slip_mean >= 0 && slip_mean < 0.9 && slip_sigma >= 0, InvalidArgument,
+           "RoverOptions: slip_mean in [0, 0.9) and slip_sigma >= 0 required");
+  stereo.render.Validate();
+  stereo.sensor.Validate();
+}
+
+StereoRig RoverRig(const RoverOptions& o) {
+  PinholeCamera c;
+  c.width = o.width_px;
+  c.height = o.height_px;
+  c.fx = c.fy = o.focal_px;
+  c.cx = 0.5 * (c.width - 1);
+  c.cy = 0.5 * (c.height - 1);
+  StereoRig rig;
+  rig.left = rig.right = c;
+  rig.right_from_left = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-o.baseline_m, 0, 0));
+  return rig;
+}
+
+Rigid3d RoverFromLeftCamera(const RoverOptions& o) {
+  const double t = o.camera_tilt_rad;
+  const Eigen::Vector3d z(std::cos(t), 0, std::sin(t)), x(0, -1, 0);
+  Eigen::Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = z.cross(x);
+  r.col(2) = z;
+  return Rigid3d(r, Eigen::Vector3d(o.mast_forward_m, 0.5 * o.baseline_m, o.mast_height_m));
+}
+
+Rigid3d SettleRover(const Terrain& terrain, double x, double y, double yaw, const RoverOptions& o) {
+  Eigen::Matrix3d rot = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  double a = 0;
+  for (int iter = 0; iter < 4; ++iter) {
+    Eigen::Matrix<double, 4, 3> design;
+    Eigen::Vector4d z;
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector3d wheel((k & 1 ? 0.5 : -0.5) * o.wheelbase_m, (k & 2 ? 0.5 : -0.5) * o.track_m, 0);
+      const Eigen::Vector3d d = rot * wheel;
+      const double h = terrain.HeightAt(x + d.x(), y + d.y());
+      TN_CHECK(std::isfinite(h), InvalidArgument,
+               "impossible path: wheel contact at (" << x + d.x() << ", " << y + d.y() << ") m is off the terrain");
+      design.row(k) << 1, d.x(), d.y();
+      z(k) = h;
+    }
+    const Eigen::Vector3d plane = design.colPivHouseholderQr().solve(z);  // z = a + b dx + c dy
+    a = plane(0);
+    const Eigen::Vector3d n = Eigen::Vector3d(-plane(1), -plane(2), 1).normalized();
+    const double tilt = std::acos(std::clamp(n.z(), -1.0, 1.0));
+    TN_CHECK(tilt <= o.max_tilt_rad, InvalidArgument,
+             "impossible path: the rover at (" << x << ", " << y << ") m would tilt " << tilt * 180 / M_PI
+                                               << " deg, more than max_tilt " << o.max_tilt_rad * 180 / M_PI << " deg");
+    const Eigen::Vector3d heading(std::cos(yaw), std::sin(yaw), 0);
+    const Eigen::Vector3d fx = (heading - heading.dot(n) * n).normalized();
+    rot.col(0) = fx;
+    rot.col(1) = n.cross(fx);
+    rot.col(2) = n;
+  }
+  return Rigid3d(rot, Eigen::Vector3d(x, y, a));
+}
+
+std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& o) {
+  o.Validate();
+  std::vector<double> cum = {0};
+  for (size_t i = 1; i < o.path_xy_m.size(); ++i) cum.push_back(cum.back() + (o.path_xy_m[i] - o.path_xy_m[i - 1]).norm());
+  TN_CHECK(cum.back() > 0, InvalidArgument, "impossible path: the waypoints have zero total length");
+  double duration = cum.back() / o.speed_mps;
+  if (o.max_duration_s > 0) duration = std::min(duration, o.max_duration_s);
+  const int count = static_cast<int>(std::floor(duration * o.frame_rate_hz + 1e-9)) + 1;
+  internal::Rng rng(o.seed ^ 0x0D0E7E11ull);
+  const Rigid3d rover_from_left = RoverFromLeftCamera(o);
+  std::vector<RoverFrame> frames;
+  size_t seg = 0;
+  double prev_yaw = 0;
+  for (int k = 0; k < count; ++k) {
+    const double t = k / o.frame_rate_hz;
+    const double s = std::min(o.speed_mps * t, cum.back());
+    while (seg + 2 < cum.size() && s > cum[seg + 1]) ++seg;
+    while (seg + 1 < cum.size() && cum[seg + 1] - cum[seg] <= 0) ++seg;  // skip repeated waypoints
+    const Eigen::Vector2d a = o.path_xy_m[seg], b = o.path_xy_m[std::min(seg + 1, o.path_xy_m.size() - 1)];
+    const double len = (b - a).norm();
+    const Eigen::Vector2d p = len > 0 ? Eigen::Vector2d(a + (b - a) * ((s - cum[seg]) / len)) : a;
+    const double yaw = len > 0 ? std::atan2(b.y() - a.y(), b.x() - a.x()) : prev_yaw;
+    RoverFrame f;
+    f.index = k;
+    f.time_s = t;
+    f.site_from_rover = SettleRover(terrain, p.x(), p.y(), yaw, o);
+    f.site_from_left = f.site_from_rover * rover_from_left;
+    const Eigen::Vector3d cam = f.site_from_left.translation();
+    TN_CHECK(terrain.Contains(cam.x(), cam.y()) && cam.z() > terrain.HeightAt(cam.x(), cam.y()), InvalidArgument,
+             "impossible path: the camera at t=" << t << " s is off or under the terrain");
+    if (k == 0) {
+      f.odometry = Eigen::Vector3d(p.x(), p.y(), yaw);
+    } else {
+      const RoverFrame& prev = frames.back();
+      const double ds = (f.site_from_rover.translation().head<2>() - prev.site_from_rover.translation().head<2>()).norm();
+      const double dyaw = std::remainder(yaw - prev_yaw, 2 * M_PI);
+      const double slip = std::clamp(o.slip_mean + o.slip_sigma * rng.Normal(), 0.0, 0.9);
+      const double ds_odo = ds / (1 - slip);  // slipping wheels turn further than the rover moves
+      const double yaw0 = prev.odometry.z();
+      const double yaw1 = yaw0 + dyaw + o.heading_drift_rad_per_m * ds + o.heading_noise_rad * rng.Normal();
+      const double mid = 0.5 * (yaw0 + yaw1);
+      f.odometry = Eigen::Vector3d(prev.odometry.x() + ds_odo * std::cos(mid), prev.odometry.y() + ds_odo * std::sin(mid), yaw1);
+    }
+    prev_yaw = yaw;
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const std::string& out_dir,
+                                   const ProgressFn& progress) {
+  TraverseResult res;
+  res.frames = PlanTraverse(scene.terrain(), o);
+  res.rig = RoverRig(o);
+  internal::MakeDirs(out_dir + "/frames");
+  WriteTerrainGeoTiff(out_dir + "/true_terrain.tif", scene.terrain());
+  if (!scene.terrain().albedo.empty()) internal::WriteGray(out_dir + "/albedo.png", scene.terrain().albedo);
+  nlohmann::json frames = nlohmann::json::array();
+  for (const RoverFrame& fr : res.frames) {
+    const StereoFrame f = RenderStereo(scene, res.rig, fr.site_from_left, o.stereo, o.seed * 100003 + fr.index);
+    char stem[64];
+    std::snprintf(stem, sizeof(stem), "frames/f%04d_", fr.index);
+    const std::string s = stem;
+    internal::WriteGray(out_dir + "/" + s + "left.png", f.left_image);
+    internal::WriteGray(out_dir + "/" + s + "right.png", f.right_image);
+    internal::WriteFloat(out_dir + "/" + s + "left_depth.pfm", f.left.depth_m);
+    internal::WriteFloat(out_dir + "/" + s + "right_depth.pfm", f.right.depth_m);
+    internal::WriteGray(out_dir + "/" + s + "left_sky.png", f.left.sky_mask);
+    internal::WriteGray(out_dir + "/" + s + "right_sky.png", f.right.sky_mask);
+    internal::WriteFloat(out_dir + "/" + s + "disp_left.pfm", f.disparity_left);
+    internal::WriteFloat(out_dir + "/" + s + "disp_right.pfm", f.disparity_right);
+    const Rigid3d site_from_right = fr.site_from_left * res.rig.right_from_left.Inverse();
+    frames.push_back({{"index", fr.index},
+                      {"time_s", fr.time_s},
+                      {"left", {{"image", s + "left.png"}, {"depth", s + "left_depth.pfm"}, {"sky_mask", s + "left_sky.png"},
+                                {"disparity", s + "disp_left.pfm"}}},
+                      {"right", {{"image", s + "right.png"}, {"depth", s + "right_depth.pfm"}, {"sky_mask", s + "right_sky.png"},
+                                 {"disparity", s + "disp_right.pfm"}}},
+                      {"poses", {{"site_from_rover", internal::PoseJson(fr.site_from_rover)},
+                                 {"site_from_left_camera", internal::PoseJson(fr.site_from_left)},
+                                 {"site_from_right_camera", internal::PoseJson(site_from_right)}}},
+                      {"odometry", {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"yaw_rad", fr.odometry.z()}}}});
+    if (progress) progress(fr.index + 1, static_cast<int>(res.frames.size()));
+  }
+  nlohmann::json path = nlohmann::json::array();
+  for (const auto& p : o.path_xy_m) path.push_back({p.x(), p.y()});
+  nlohmann::json m = {
+      {"format", "terranav-sim-dataset"},
+      {"version", 1},
+      {"scenario", "traverse"},
+      {"seed", o.seed},
+      {"frame_definitions", {{"site", "x east, y north, z up, metres"},
+                      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
+                      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
+                      {"odometry", "dead reckoning in the site frame from the true start pose; yaw CCW from east"}}},
+      {"terrain", internal::TerrainJson(scene.terrain())},
+      {"render", internal::RenderJson(o.stereo.render, o.stereo.sensor)},
+      {"rig", internal::RigJson(res.rig)},
+      {"rover_from_left_camera", internal::PoseJson(RoverFromLeftCamera(o))},
+      {"path_xy_m", path},
+      {"speed_mps", o.speed_mps},
+      {"frame_rate_hz", o.frame_rate_hz},
+      {"chassis", {{"wheelbase_m", o.wheelbase_m}, {"track_m", o.track_m}}},
+      {"odometry_model", {{"slip_mean", o.slip_mean}, {"slip_sigma", o.slip_sigma},
+                          {"heading_drift_deg_per_m", o.heading_drift_rad_per_m * 180 / M_PI},
+                          {"heading_noise_deg", o.heading_noise_rad * 180 / M_PI}}},
+      {"depth", "PFM, metres along the optical axis, +inf on sky"},
+      {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},
+      {"sky_mask", "PNG, 255 sky, 0 ground"},
+      {"frames", frames}};
+  internal::WriteManifest(out_dir, m);
+  return res;
+}
+
+}  // namespace terranav::sim

@@ -1,0 +1,370 @@
+// Terrain: triangulated grid queries, the ray-cast oracle, the procedural generator.
+#include "terranav/sim/terrain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "sim/internal/random.h"
+#include "terranav/core/error.h"
+
+namespace terranav::sim {
+
+bool Terrain::Contains(double x, double y) const {
+  return !height_m.empty() && x >= XMin() && x <= XMax() && y >= YMin() && y <= YMax();
+}
+
+double Terrain::HeightAt(double x, double y) const {
+  if (!Contains(x, y)) return std::numeric_limits<double>::quiet_NaN();
+  const double u = (x - origin_x_m) / posting_m, v = (origin_y_m - y) / posting_m;
+  const int c = std::clamp(static_cast<int>(std::floor(u)), 0, width() - 2);
+  const int r = std::clamp(static_cast<int>(std::floor(v)), 0, height() - 2);
+  const double fu = std::clamp(u - c, 0.0, 1.0), fv = std::clamp(v - r, 0.0, 1.0);
+  const double h00 = height_m(c, r), h10 = height_m(c + 1, r), h01 = height_m(c, r + 1),
+               h11 = height_m(c + 1, r + 1);
+  if (fu >= fv) return h00 + fu * (h10 - h00) + fv * (h11 - h10);
+  return h00 + fv * (h01 - h00) + fu * (h11 - h01);
+}
+
+Eigen::Vector3d Terrain::NormalAt(double x, double y) const {
+  const double e = 0.5 * posting_m;
+  const double hx = HeightAt(std::min(x + e, XMax()), y) - HeightAt(std::max(x - e, XMin()), y);
+  const double hy = HeightAt(x, std::min(y + e, YMax())) - HeightAt(x, std::max(y - e, YMin()));
+  const double dx = std::min(x + e, XMax()) - std::max(x - e, XMin());
+  const double dy = std::min(y + e, YMax()) - std::max(y - e, YMin());
+  return Eigen::Vector3d(-hx / dx, -hy / dy, 1).normalized();
+}
+
+void Terrain::Validate(const std::string& name) const {
+  TN_CHECK(width() >= 2 && height() >= 2, InvalidArgument,
+           name << ".height_m: " << width() << "x" << height() << " must be at least 2x2 posts");
+  TN_CHECK(std::isfinite(posting_m) && posting_m > 0, InvalidArgument,
+           name << ".posting_m=" << posting_m << ": must be > 0");
+  TN_CHECK(std::isfinite(origin_x_m) && std::isfinite(origin_y_m), InvalidArgument,
+           name << ".origin: must be finite");
+  TN_CHECK(std::isfinite(body_radius_m) && body_radius_m >= 0, InvalidArgument,
+           name << ".body_radius_m=" << body_radius_m << ": must be >= 0");
+  for (int y = 0; y < height(); ++y) {
+    for (int x = 0; x < width(); ++x) {
+      TN_CHECK(std::isfinite(height_m(x, y)), InvalidArgument,
+               name << ".height_m(" << x << "," << y << ")=" << height_m(x, y) << ": must be finite");
+    }
+  }
+}
+
+double RayCastTerrain(const Terrain& t, const Eigen::Vector3d& o, const Eigen::Vector3d& direction,
+                      double max_range_m, double body_radius_m, const Eigen::Vector2d& centre) {
+  const Eigen::Vector3d d = direction.normalized();
+  auto gap = [&](double s) {
+    const Eigen::Vector3d p = o + s * d;
+    double h = t.HeightAt(p.x(), p.y());
+    if (std::isnan(h)) return std::numeric_limits<double>::infinity();
+    if (body_radius_m > 0) h -= (p.head<2>() - centre).squaredNorm() / (2 * body_radius_m);
+    return p.z() - h;
+  };
+  const double step = 0.25 * t.posting_m;
+  double prev_s = 0, prev_g = gap(0);
+  for (double s = step; s <= max_range_m + step; s += step) {
+    const double si = std::min(s, max_range_m);
+    const double g = gap(si);
+    if (std::isfinite(prev_g) && prev_g >= 0 && g < 0) {
+      double lo = prev_s, hi = si;
+      for (int k = 0; k < 60; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (gap(mid) >= 0 ? lo : hi) = mid;
+      }
+      return 0.5 * (lo + hi);
+    }
+    prev_s = si;
+    prev_g = g;
+    if (si >= max_range_m) break;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+void TerrainGenOptions::Validate() const {
+  TN_CHECK(std::isfinite(extent_m) && extent_m > 0, InvalidArgument,
+           "TerrainGenOptions.extent_m=" << extent_m << ": must be > 0");
+  TN_CHECK(std::isfinite(posting_m) && posting_m > 0, InvalidArgument,
+           "TerrainGenOptions.posting_m=" << posting_m << ": must be > 0");
+  TN_CHECK(extent_m / posting_m <= 16383 && extent_m / posting_m >= 1, InvalidArgument,
+           "TerrainGenOptions: extent_m / posting_m = " << extent_m / posting_m
+                                                        << " posts per side must be in [1, 16383]");
+  TN_CHECK(relief_amplitude_m >= 0, InvalidArgument,
+           "TerrainGenOptions.relief_amplitude_m=" << relief_amplitude_m << ": must be >= 0");
+  TN_CHECK(relief_wavelength_m > 0, InvalidArgument,
+           "TerrainGenOptions.relief_wavelength_m=" << relief_wavelength_m << ": must be > 0");
+  TN_CHECK(relief_persistence > 0 && relief_persistence < 1, InvalidArgument,
+           "TerrainGenOptions.relief_persistence=" << relief_persistence << ": must be in (0, 1)");
+  TN_CHECK(crater_sfd_a >= 0, InvalidArgument, "TerrainGenOptions.crater_sfd_a=" << crater_sfd_a << ": must be >= 0");
+  TN_CHECK(crater_sfd_b > 0, InvalidArgument, "TerrainGenOptions.crater_sfd_b=" << crater_sfd_b << ": must be > 0");
+  TN_CHECK(crater_min_diameter_m >= 0 && crater_max_diameter_m >= 0, InvalidArgument,
+           "TerrainGenOptions.crater_min/max_diameter_m: must be >= 0");
+  TN_CHECK(crater_depth_ratio >= 0 && crater_depth_ratio <= 0.5, InvalidArgument,
+           "TerrainGenOptions.crater_depth_ratio=" << crater_depth_ratio << ": must be in [0, 0.5]");
+  TN_CHECK(crater_rim_ratio >= 0 && crater_rim_ratio <= 0.2, InvalidArgument,
+           "TerrainGenOptions.crater_rim_ratio=" << crater_rim_ratio << ": must be in [0, 0.2]");
+  TN_CHECK(rock_k >= 0 && rock_k <= 0.5, InvalidArgument, "TerrainGenOptions.rock_k=" << rock_k << ": must be in [0, 0.5]");
+  TN_CHECK(rock_min_diameter_m >= 0 && rock_max_diameter_m > 0, InvalidArgument,
+           "TerrainGenOptions.rock_min/max_diameter_m: must be >= 0 and > 0");
+  TN_CHECK(body_radius_m >= 0, InvalidArgument, "TerrainGenOptions.body_radius_m=" << body_radius_m << ": must be >= 0");
+  TN_CHECK(albedo_oversample >= 1 && albedo_oversample <= 16, InvalidArgument,
+           "TerrainGenOptions.albedo_oversample=" << albedo_oversample << ": must be in [1, 16]");
+  TN_CHECK(static_cast<double>(extent_m / posting_m) * albedo_oversample <= 16383, InvalidArgument,
+           "TerrainGenOptions: albedo of " << extent_m / posting_m * albedo_oversample
+                                           << " texels per side exceeds 16383; lower albedo_oversample");
+  TN_CHECK(threads >= 0, InvalidArgument, "TerrainGenOptions.threads=" << threads << ": must be >= 0");
+}
+
+namespace {
+
+// Runs fn(row_begin, row_end) over `rows` split among threads.
+template <typename Fn>
+void ParallelRows(int rows, int threads, Fn fn) {
+  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n = std::max(1, std::min(n, rows));
+  if (n == 1) {
+    fn(0, rows);
+    return;
+  }
+  std::vector<std::thread> pool;
+  for (int k = 0; k < n; ++k) {
+    pool.emplace_back([&, k] { fn(rows * k / n, rows * (k + 1) / n); });
+  }
+  for (auto& t : pool) t.join();
+}
+
+struct Crater {
+  double x, y, radius, depth, rim;
+};
+struct Rock {
+  double x, y, a, b, cos_t, sin_t, top, base_offset;
+  uint8_t albedo;
+};
+
+}  // namespace
+
+Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
+  o.Validate();
+  const int n = static_cast<int>(std::lround(o.extent_m / o.posting_m)) + 1;
+  Terrain t;
+  t.posting_m = o.posting_m;
+  t.origin_x_m = -0.5 * (n - 1) * o.posting_m;
+  t.origin_y_m = 0.5 * (n - 1) * o.posting_m;
+  t.body_radius_m = o.body_radius_m;
+  t.height_m = Image<float>(n, n);
+  const uint64_t seed = o.seed;
+
+  // Relief.
+  std::vector<std::pair<double, double>> octaves;  // wavelength, amplitude
+  for (double lambda = o.relief_wavelength_m, amp = o.relief_amplitude_m; lambda >= 2 * o.posting_m && amp > 1e-5;
+       lambda *= 0.5, amp *= o.relief_persistence) {
+    octaves.emplace_back(lambda, amp);
+  }
+  ParallelRows(n, o.threads, [&](int r0, int r1) {
+    for (int r = r0; r < r1; ++r) {
+      const double y = t.origin_y_m - r * o.posting_m;
+      float* row = t.height_m.row(r);
+      for (int c = 0; c < n; ++c) {
+        const double x = t.origin_x_m + c * o.posting_m;
+        double h = 0;
+        for (size_t k = 0; k < octaves.size(); ++k) {
+          h += octaves[k].second * internal::GradientNoise(x / octaves[k].first, y / octaves[k].first, seed * 131 + k);
+        }
+        row[c] = static_cast<float>(h);
+      }
+    }
+  });
+
+  // Craters: sizes from the cumulative SFD by inverse transform, centres uniform over the grid
+  // grown by the ejecta reach of the largest crater.
+  internal::Rng rng(seed ^ 0xC0A7E125ull);
+  std::vector<Crater> craters;
+  double dmin = o.crater_min_diameter_m > 0 ? o.crater_min_diameter_m : 6 * o.posting_m;
+  const double dmax = o.crater_max_diameter_m > 0 ? o.crater_max_diameter_m : o.extent_m / 3;
+  if (o.crater_sfd_a > 0 && dmax > dmin) {
+    const double b = o.crater_sfd_b;
+    const double margin = 1.5 * dmax;
+    const double area = (o.extent_m + 2 * margin) * (o.extent_m + 2 * margin);
+    double count = area * o.crater_sfd_a * (std::pow(dmin, -b) - std::pow(dmax, -b));
+    const double cap = 200000;
+    if (count > cap) {  // raise the smallest diameter so that the count stays bounded
+      dmin = std::pow(cap / (area * o.crater_sfd_a) + std::pow(dmax, -b), -1 / b);
+      count = cap;
+    }
+    const int nc = static_cast<int>(std::lround(count));
+    for (int k = 0; k < nc; ++k) {
+      const double u = rng.Uniform();
+      const double d = std::pow(std::pow(dmin, -b) - u * (std::pow(dmin, -b) - std::pow(dmax, -b)), -1 / b);
+      const double freshness = 0.3 + 0.7 * rng.Uniform();  // degraded craters are shallower
+      Crater cr;
+      cr.x = (rng.Uniform() - 0.5) * (o.extent_m + 2 * margin);
+      cr.y = (rng.Uniform() - 0.5) * (o.extent_m + 2 * margin);
+      cr.radius = 0.5 * d;
+      cr.depth = o.crater_depth_ratio * d * freshness;
+      cr.rim = o.crater_rim_ratio * d * freshness;
+      craters.push_back(cr);
+    }
+  }
+  ParallelRows(n, o.threads, [&](int r0, int r1) {
+    for (const Crater& cr : craters) {
+      const double reach = 3 * cr.radius;
+      const int c_lo = std::max(0, static_cast<int>(std::floor((cr.x - reach - t.origin_x_m) / o.posting_m)));
+      const int c_hi = std::min(n - 1, static_cast<int>(std::ceil((cr.x + reach - t.origin_x_m) / o.posting_m)));
+      const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - cr.y - reach) / o.posting_m)));
+      const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - cr.y + reach) / o.posting_m)));
+      for (int r = row_lo; r <= row_hi; ++r) {
+        const double dy = t.origin_y_m - r * o.posting_m - cr.y;
+        float* row = t.height_m.row(r);
+        for (int c = c_lo; c <= c_hi; ++c) {
+          const double dx = t.origin_x_m + c * o.posting_m - cr.x;
+          const double rho2 = (dx * dx + dy * dy) / (cr.radius * cr.radius);
+          if (rho2 >= 9) continue;
+          double dh;
+          if (rho2 <= 1) {
+            dh = -cr.depth + (cr.depth + cr.rim) * rho2;  // parabolic bowl up to the rim crest
+          } else {
+            const double rho = std::sqrt(rho2);
+            dh = cr.rim * (1 / (rho2 * rho) - 1.0 / 27) / (1 - 1.0 / 27);  // ejecta ~ r^-3
+          }
+          row[c] += static_cast<float>(dh);
+        }
+      }
+    }
+  });
+
+  // Rocks: Golombek & Rapp 1997, number density n(D) = -dF/dD / (pi D^2 / 4).
+  std::vector<Rock> rocks;
+  double rmin = o.rock_min_diameter_m > 0 ? o.rock_min_diameter_m : std::max(4 * o.posting_m, 0.05);
+  const double rmax = o.rock_max_diameter_m;
+  if (o.rock_k > 0 && rmax > rmin) {
+    const double k = o.rock_k, q = 1.79 + 0.152 / k;
+    const int bins = 256;
+    std::vector<double> dgrid(bins + 1), cum(bins + 1, 0.0);
+    for (int i = 0; i <= bins; ++i) dgrid[i] = rmin * std::pow(rmax / rmin, double(i) / bins);
+    auto density = [&](double d) { return k * q * std::exp(-q * d) / (M_PI * d * d / 4); };
+    for (int i = 1; i <= bins; ++i) {
+      cum[i] = cum[i - 1] + 0.5 * (density(dgrid[i - 1]) + density(dgrid[i])) * (dgrid[i] - dgrid[i - 1]);
+    }
+    const double area = o.extent_m * o.extent_m;
+    const int nr = static_cast<int>(std::min(2.0e6, std::round(cum[bins] * area)));
+    internal::Rng rrng(seed ^ 0x50C4500Dull);
+    for (int i = 0; i < nr; ++i) {
+      const double u = rrng.Uniform() * cum[bins];
+      const int j = static_cast<int>(std::upper_bound(cum.begin(), cum.end(), u) - cum.begin());
+      const int jj = std::clamp(j, 1, bins);
+      const double f = (u - cum[jj - 1]) / std::max(cum[jj] - cum[jj - 1], 1e-300);
+      const double d = dgrid[jj - 1] + std::clamp(f, 0.0, 1.0) * (dgrid[jj] - dgrid[jj - 1]);
+      Rock rk;
+      rk.x = (rrng.Uniform() - 0.5) * o.extent_m;
+      rk.y = (rrng.Uniform() - 0.5) * o.extent_m;
+      // Elliptic footprint of the same area as the circle of diameter d (Golombek's F counts areas).
+      const double aspect = 0.6 + 0.4 * rrng.Uniform();
+      rk.a = 0.5 * d / std::sqrt(aspect);
+      rk.b = 0.5 * d * std::sqrt(aspect);
+      const double theta = rrng.Uniform() * M_PI;
+      rk.cos_t = std::cos(theta);
+      rk.sin_t = std::sin(theta);
+      rk.top = d * (0.3 + 0.3 * rrng.Uniform());  // height above its base
+      rk.base_offset = -0.15 * rk.top;             // partly buried
+      rk.albedo = static_cast<uint8_t>(70 + 90 * rrng.Uniform());
+      rocks.push_back(rk);
+    }
+    // Bases from the rock-free surface, so that overlapping rocks do not depend on their order.
+    std::vector<double> base(rocks.size());
+    for (size_t i = 0; i < rocks.size(); ++i) {
+      const double h = t.HeightAt(std::clamp(rocks[i].x, t.XMin(), t.XMax()), std::clamp(rocks[i].y, t.YMin(), t.YMax()));
+      base[i] = h + rocks[i].base_offset;
+    }
+    ParallelRows(n, o.threads, [&](int r0, int r1) {
+      for (size_t i = 0; i < rocks.size(); ++i) {
+        const Rock& rk = rocks[i];
+        const int c_lo = std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / o.posting_m)));
+        const int c_hi = std::min(n - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / o.posting_m)));
+        const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / o.posting_m)));
+        const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / o.posting_m)));
+        for (int r = row_lo; r <= row_hi; ++r) {
+          const double dy = t.origin_y_m - r * o.posting_m - rk.y;
+          float* row = t.height_m.row(r);
+          for (int c = c_lo; c <= c_hi; ++c) {
+            const double dx = t.origin_x_m + c * o.posting_m - rk.x;
+            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a, v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
+            const double rho2 = u * u + v * v;
+            if (rho2 >= 1) continue;
+            const float z = static_cast<float>(base[i] + rk.top * std::sqrt(1 - rho2));
+            if (z > row[c]) row[c] = z;
+          }
+        }
+      }
+    });
+    // Rock albedo painted at the texture's resolution (the highest rock surface wins).
+    MakeRegolithAlbedo(t, seed, o.albedo_oversample);
+    const int aw = t.albedo.width();
+    const double ap = o.posting_m / o.albedo_oversample;
+    Image<float> top(aw, aw, 1, -std::numeric_limits<float>::infinity());
+    ParallelRows(aw, o.threads, [&](int r0, int r1) {
+      for (size_t i = 0; i < rocks.size(); ++i) {
+        const Rock& rk = rocks[i];
+        const int c_lo = std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / ap)));
+        const int c_hi = std::min(aw - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / ap)));
+        const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / ap)));
+        const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / ap)));
+        for (int r = row_lo; r <= row_hi; ++r) {
+          const double dy = t.origin_y_m - r * ap - rk.y;
+          for (int c = c_lo; c <= c_hi; ++c) {
+            const double dx = t.origin_x_m + c * ap - rk.x;
+            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a, v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
+            const double rho2 = u * u + v * v;
+            if (rho2 >= 1) continue;
+            const float z = static_cast<float>(base[i] + rk.top * std::sqrt(1 - rho2));
+            if (z > top(c, r)) {
+              top(c, r) = z;
+              // Rock texture: its own albedo with grain.
+              const double g = 0.12 * (internal::HashUniform(c, r, seed * 7 + 2001) - 0.5);
+              t.albedo(c, r) = static_cast<uint8_t>(std::clamp(std::lround(rk.albedo * (1 + g)), 0L, 255L));
+            }
+          }
+        }
+      }
+    });
+  } else {
+    MakeRegolithAlbedo(t, seed, o.albedo_oversample);
+  }
+  // The site origin is on the ground.
+  const float h0 = static_cast<float>(t.HeightAt(0, 0));
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) t.height_m(c, r) -= h0;
+  }
+  t.crs_wkt = internal::SiteCrsWkt(o.body_radius_m);
+  if (stats) {
+    stats->craters = static_cast<int>(craters.size());
+    stats->rocks = static_cast<int>(rocks.size());
+  }
+  return t;
+}
+
+void MakeRegolithAlbedo(Terrain& t, uint64_t seed, int oversample) {
+  TN_CHECK(oversample >= 1 && oversample <= 16, InvalidArgument,
+           "MakeRegolithAlbedo: oversample=" << oversample << ": must be in [1, 16]");
+  const int w = (t.width() - 1) * oversample + 1, h = (t.height() - 1) * oversample + 1;
+  t.albedo = Image<uint8_t>(w, h);
+  const double p = t.posting_m / oversample;
+  ParallelRows(h, 0, [&](int r0, int r1) {
+    for (int r = r0; r < r1; ++r) {
+      const double y = t.origin_y_m - r * p;
+      for (int c = 0; c < w; ++c) {
+        const double x = t.origin_x_m + c * p;
+        double a = 0.55;
+        a += 0.10 * internal::GradientNoise(x / 8.0, y / 8.0, seed * 7 + 1001);
+        a += 0.06 * internal::GradientNoise(x / 1.0, y / 1.0, seed * 7 + 1002);
+        a += 0.05 * internal::GradientNoise(x / 0.1, y / 0.1, seed * 7 + 1003);
+        a += 0.05 * internal::GradientNoise(x / (3 * p), y / (3 * p), seed * 7 + 1005);
+        a += 0.06 * (internal::HashUniform(c, r, seed * 7 + 1004) - 0.5);  // grain at the texel
+        t.albedo(c, r) = static_cast<uint8_t>(std::clamp(std::lround(255 * a), 0L, 255L));
+      }
+    }
+  });
+}
+
+}  // namespace terranav::sim

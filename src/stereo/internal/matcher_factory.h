@@ -1,0 +1,22 @@
+// Factories of the StereoMatcher implementations, chosen by StereoMatcher::Create
+// (stereo_matcher.cc). Each is defined next to its class.
+#pragma once
+
+#include <memory>
+
+#include "terranav/core/backend.h"
+#include "terranav/stereo/stereo_matcher.h"
+
+namespace terranav::stereo {
+
+// The plain reference loops of stages_cpu.h (stereo_matcher.cc).
+std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatcherOptions& options);
+// The fast CPU path: threads over rows/columns, vectorised loops, row blocks (stereo_fast_cpu.cc).
+std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options);
+// Vulkan (stereo_matcher_vk.cc); hooked into Create where TERRANAV_HAVE_STEREO_MATCHER_VK is set
+// in stereo_matcher.cc.
+std::unique_ptr<StereoMatcher> CreateStereoMatcherVk(const StereoMatcherOptions& options,
+                                                     std::shared_ptr<gpu::Context> context,
+                                                     const VulkanTuning& tuning);
+
+}  // namespace terranav::stereo

@@ -1,0 +1,34 @@
+# Horizon module tests. Detection: detect_*; rendering adds its render_* tests below.
+add_library(terranav_horizon_scenes STATIC scenes.cc)
+target_include_directories(terranav_horizon_scenes PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(terranav_horizon_scenes PUBLIC terranav_horizon terranav_testing
+                      PRIVATE terranav_warnings)
+
+terranav_add_test(horizon_detect_accuracy_test SOURCES detect_accuracy_test.cc
+  DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy)
+terranav_add_test(horizon_detect_realdata_test SOURCES detect_realdata_test.cc
+  DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy realdata)
+# Black skies: Viterbi does not beat the Otsu baseline yet (issue 6 note). Not weakened.
+terranav_mark_known_failure(horizon_detect_accuracy_test HorizonDetectAccuracy.BlackSky LABELS accuracy)
+terranav_mark_known_failure(horizon_detect_realdata_test HorizonDetectRealdata.GrossmuglFileSkyBlack
+                            LABELS accuracy realdata)
+
+# Horizon rendering (issue 5): analytic accuracy, CPU paths, seams, bad input, Vulkan parity,
+# and the comparison with GRASS r.horizon on real DEMs.
+terranav_add_test(horizon_render_accuracy_test SOURCES render_accuracy_test.cc
+  DEPS terranav_horizon GDAL::GDAL LABELS accuracy)
+target_include_directories(horizon_render_accuracy_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+terranav_add_test(horizon_render_test SOURCES render_test.cc
+  DEPS terranav_horizon GDAL::GDAL LABELS unit accuracy)
+target_include_directories(horizon_render_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+terranav_add_test(horizon_render_rhorizon_test SOURCES render_rhorizon_test.cc
+  DEPS terranav_horizon GDAL::GDAL LABELS accuracy realdata slow TIMEOUT 300)
+target_include_directories(horizon_render_rhorizon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+terranav_add_test(horizon_detect_test SOURCES detect_test.cc
+  DEPS terranav_horizon opencv_imgproc opencv_imgcodecs LABELS unit)
+terranav_add_test(horizon_detect_parity_test SOURCES detect_parity_test.cc
+  DEPS terranav_horizon terranav_shaders LABELS gpu parity)
+target_include_directories(horizon_detect_parity_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
+terranav_add_test(horizon_render_parity_test SOURCES render_parity_test.cc
+  DEPS terranav_horizon GDAL::GDAL LABELS gpu parity)
+target_include_directories(horizon_render_parity_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

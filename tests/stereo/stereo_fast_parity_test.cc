@@ -1,0 +1,94 @@
+// Parity of the fast CPU stereo path (stereo_fast_cpu.cc) with the reference matcher: bit-exact
+// left and right maps for every cost, path count and filter setting, at awkward sizes (several
+// row blocks with a partial last one, padded strides, negative minimum disparity).
+#include <gtest/gtest.h>
+
+#include "terranav/stereo/stereo_matcher.h"
+#include "testing/images.h"
+#include "testing/tolerances.h"
+#include "stereo_scenes.h"
+
+namespace terranav::stereo {
+namespace {
+
+struct Case {
+  int w, h, min_d, num_d;
+};
+
+void ExpectParity(const StereoMatcherOptions& o, const Image<uint8_t>& left,
+                  const Image<uint8_t>& right, const std::string& what) {
+  auto ref = StereoMatcher::Create(o, Backend::kCpuReference);
+  auto fast = StereoMatcher::Create(o, Backend::kCpu);
+  const int w = left.width(), h = left.height();
+  Image<int16_t> dl_ref(w, h), dr_ref(w, h), dl_fast(w, h, 1, 0, w + 3), dr_fast(w, h);
+  ref->Compute(left, right, dl_ref, dr_ref);
+  fast->Compute(left, right, dl_fast, dr_fast);
+  EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dl_ref, dl_fast)) << what << " (left map)";
+  EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dr_ref, dr_fast)) << what << " (right map)";
+  EXPECT_GT(DisparityDensity(dl_fast), 0.0) << what;
+}
+
+TEST(StereoFastParity, CensusAllPathCountsAndFilters) {
+  const Case cases[] = {{37, 23, 0, 16}, {131, 67, 5, 32}, {64, 33, -7, 16}, {80, 17, 0, 48}};
+  for (const Case& c : cases) {
+    const auto scene = scenes::SlantedPlane(c.w, c.h, 4.0 + c.min_d, 0.05, 0.02);
+    Image<uint8_t> left(c.w, c.h, 1, 0, c.w + 5);  // padded stride
+    for (int y = 0; y < c.h; ++y)
+      for (int x = 0; x < c.w; ++x) left(x, y) = scene.left(x, y);
+    for (MatchingCost cost : {MatchingCost::kCensus9x7, MatchingCost::kCensus7x7, MatchingCost::kCensus5x5}) {
+      for (int paths : {1, 4, 8}) {
+        for (int variant = 0; variant < 2; ++variant) {
+          StereoMatcherOptions o;
+          o.min_disparity = c.min_d;
+          o.num_disparities = c.num_d;
+          o.cost = cost;
+          o.paths = paths;
+          o.p2_edge_adaptive = variant == 0;
+          o.subpixel = variant == 0;
+          o.lr_check = variant == 0;
+          o.median = variant == 1;
+          o.uniqueness_ratio = variant == 0 ? 10 : 0;
+          o.speckle_window_size = variant == 0 ? 20 : 0;
+          ExpectParity(o, left, scene.right,
+                       std::string(MatchingCostName(cost)) + " paths " + std::to_string(paths) +
+                           " variant " + std::to_string(variant) + " size " +
+                           std::to_string(c.w) + "x" + std::to_string(c.h));
+        }
+      }
+    }
+  }
+}
+
+TEST(StereoFastParity, RandomImagesWithSteps) {
+  const auto scene = scenes::Step(97, 51, 3, 11, 30, 60, 10, 40);
+  const Image<uint8_t> noise_l = terranav::testing::RandomImage<uint8_t>(97, 51, 7);
+  const Image<uint8_t> noise_r = terranav::testing::RandomImage<uint8_t>(97, 51, 8);
+  for (int paths : {4, 8}) {
+    StereoMatcherOptions o;
+    o.num_disparities = 32;
+    o.paths = paths;
+    ExpectParity(o, scene.left, scene.right, "step paths " + std::to_string(paths));
+    o.lr_check = false;  // independent noise: keep some output to compare
+    o.uniqueness_ratio = 0;
+    o.speckle_window_size = 0;
+    ExpectParity(o, noise_l, noise_r, "noise paths " + std::to_string(paths));
+  }
+}
+
+TEST(StereoFastParity, NccIsBitExact) {
+  // The fast path computes NCC with the reference function (per strip), so it is bit-exact too.
+  const auto scene = scenes::SlantedPlane(45, 21, 6.0, 0.03, 0.0);
+  StereoMatcherOptions o;
+  o.num_disparities = 16;
+  o.cost = MatchingCost::kNcc;
+  o.ncc_window = 5;
+  o.p1 = 4;
+  o.p2 = 60;
+  for (int paths : {1, 8}) {
+    o.paths = paths;
+    ExpectParity(o, scene.left, scene.right, "ncc paths " + std::to_string(paths));
+  }
+}
+
+}  // namespace
+}  // namespace terranav::stereo

@@ -1,0 +1,6 @@
+# Terrain module tests: the tile pyramid (issue 5).
+terranav_add_test(terrain_tile_pyramid_test
+  SOURCES tile_pyramid_test.cc
+  DEPS terranav_terrain GDAL::GDAL
+  LABELS unit accuracy)
+target_include_directories(terrain_tile_pyramid_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)

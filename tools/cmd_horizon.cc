@@ -1,0 +1,89 @@
+// terranav horizon: the `horizon` subcommand group. `horizon detect` finds the skyline in a rover
+// image (Bayesian sky/ground model + Viterbi, src/horizon/detect.cc); `horizon render` lives in
+// cmd_horizon_render.cc and is added to the group below.
+//
+//   terranav horizon detect IMAGE -o curve.csv [--camera cam.json] [--azimuth-deg A]
+//       [--pitch-deg P] [--roll-deg R] [--max-jump-px N] [--png overlay.png]
+//       [--backend auto|cpu|vulkan|cpu-reference]
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "terranav/core/backend.h"
+#include "terranav/core/error.h"
+#include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
+#include "terranav/core/log.h"
+#include "terranav/horizon/detect.h"
+
+namespace terranav::cli {
+
+namespace {
+
+struct DetectArgs {
+  std::string image, output, camera, png, backend = "auto";
+  int max_jump_px = horizon::HorizonDetectorOptions{}.max_jump_px;
+  double azimuth_deg = 0, pitch_deg = 0, roll_deg = 0;
+};
+
+int RunDetect(const DetectArgs& a) {
+  // Any 8/16-bit grey, colour or alpha image becomes 8-bit grey (ReadGray8 converts and names
+  // the file when it cannot be read).
+  const Image<uint8_t> grey = ReadGray8(a.image);
+  horizon::HorizonDetectorOptions options;
+  options.max_jump_px = a.max_jump_px;
+  auto detector = horizon::HorizonDetector::Create(options, ParseBackend(a.backend, "--backend"));
+  const horizon::HorizonDetectionResult r = detector->Detect(grey.view());
+  std::unique_ptr<horizon::HorizonAngles> angles;
+  if (!a.camera.empty()) {
+    const PinholeCamera camera = ReadCameraJson(a.camera);
+    TN_CHECK(camera.width == grey.width() && camera.height == grey.height(), InvalidArgument,
+             "--camera " << a.camera << ": camera is " << camera.width << "x" << camera.height
+                         << " but " << a.image << " is " << grey.width() << "x" << grey.height());
+    const double k = M_PI / 180.0;
+    angles = std::make_unique<horizon::HorizonAngles>(horizon::HorizonToAngles(
+        r, camera, horizon::CameraOrientation(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k)));
+  }
+  horizon::WriteHorizonCsv(a.output, r, angles.get());
+  if (!a.png.empty()) horizon::WriteHorizonOverlayPng(a.png, grey.view(), r);
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%s: %s, %dx%d, mean confidence %.2f, %s (%s)", a.image.c_str(),
+                horizon::HorizonTerminationName(r.termination), grey.width(), grey.height(),
+                r.mean_confidence, detector->last_timing().ToString().c_str(),
+                std::string(BackendName(detector->backend())).c_str());
+  PrintLine(buf);
+  // An image without a horizon is a result, not an error: the CSV says so (rows 0 or height).
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddHorizonCommand(CLI::App& app, Runner* run) {
+  CLI::App* horizon = app.add_subcommand("horizon", "Horizon detection in images and rendering from DEMs");
+  horizon->require_subcommand(1);
+
+  auto* detect = horizon->add_subcommand(
+      "detect", "Find the sky/ground boundary of a rover image (Bayesian model + Viterbi)");
+  auto a = std::make_shared<DetectArgs>();
+  detect->add_option("image", a->image, "Input image (8/16-bit grey or colour; converted to grey)")
+      ->required();
+  detect->add_option("-o,--output", a->output, "Output CSV: column,row,confidence[,azimuth_deg,elevation_deg]")
+      ->required();
+  detect->add_option("--camera", a->camera, "Camera JSON (intrinsics); adds azimuth/elevation columns");
+  detect->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north");
+  detect->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive");
+  detect->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees");
+  detect->add_option("--max-jump-px", a->max_jump_px,
+                     "Largest row change between neighbouring columns [px], >= 1");
+  detect->add_option("--png", a->png, "Overlay PNG: the image with the detected curve in red");
+  detect->add_option("--backend", a->backend, "auto|cpu|vulkan|cpu-reference");
+  detect->callback([run, a] { *run = [a]() { return RunDetect(*a); }; });
+
+  // horizon render: added by cmd_horizon_render.cc
+  AddHorizonRenderSubcommand(horizon, run);
+}
+
+}  // namespace terranav::cli

@@ -1,0 +1,282 @@
+// terranav horizon render (--tiles DIR | --dem FILE) (--at E,N | --poses poses.csv) ... -o OUT.csv
+// Horizon profiles (azimuth_deg, elevation_deg, distance_m) or, with --camera, camera horizon
+// curves (column, row) rendered from an elevation model (horizon/render.h).
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "terranav/core/error.h"
+#include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
+#include "terranav/core/log.h"
+#include "terranav/core/opencv.h"
+#include "terranav/gpu/context.h"
+#include "terranav/horizon/render.h"
+
+namespace terranav::cli {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct RenderArgs {
+  std::string tiles, dem, at, poses, camera, out, png;
+  std::string body = "mars", method = "raycast", backend = "auto";
+  double observer_height_m = 1.5, azimuth_step_deg = 0.1, max_range_m = 10000, lod_error_deg = 0.01;
+  double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
+  double host_budget_mib = 1024;
+  bool local = false;
+};
+
+std::vector<double> SplitNumbers(const std::string& line, const std::string& where) {
+  std::vector<double> v;
+  std::stringstream ss(line);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stod(item, &used));
+      while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
+      TN_CHECK(used == item.size(), InvalidArgument, where << ": '" << item << "' is not a number");
+    } catch (const std::logic_error&) {
+      TN_THROW(InvalidArgument, where << ": '" << item << "' is not a number");
+    }
+  }
+  return v;
+}
+
+// poses.csv: a header naming the columns, then one pose per line. Required: east, north;
+// optional: height_m (above ground, default --observer-height-m) or z_m (absolute),
+// roll_deg, pitch_deg, yaw_deg (default 0).
+std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double default_height) {
+  std::ifstream in(path);
+  TN_CHECK(in.good(), IoError, path << ": cannot open");
+  std::string header;
+  TN_CHECK(static_cast<bool>(std::getline(in, header)), IoError, path << ": empty file (need a header line)");
+  std::vector<std::string> cols;
+  {
+    std::stringstream ss(header);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      while (!c.empty() && std::isspace(static_cast<unsigned char>(c.back()))) c.pop_back();
+      while (!c.empty() && std::isspace(static_cast<unsigned char>(c.front()))) c.erase(c.begin());
+      cols.push_back(c);
+    }
+  }
+  auto find = [&](const char* name) -> int {
+    for (size_t i = 0; i < cols.size(); ++i)
+      if (cols[i] == name) return static_cast<int>(i);
+    return -1;
+  };
+  const int ie = find("east"), in_ = find("north"), ih = find("height_m"), iz = find("z_m");
+  const int ir = find("roll_deg"), ip = find("pitch_deg"), iy = find("yaw_deg");
+  TN_CHECK(ie >= 0 && in_ >= 0, IoError,
+           path << ": header '" << header << "' must name columns east,north (optional height_m or z_m, roll_deg, pitch_deg, yaw_deg)");
+  TN_CHECK(ih < 0 || iz < 0, IoError, path << ": give height_m or z_m, not both");
+  std::vector<horizon::CameraPose> poses;
+  std::string line;
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path + ":" + std::to_string(lineno);
+    const std::vector<double> v = SplitNumbers(line, where);
+    TN_CHECK(v.size() == cols.size(), IoError, where << ": " << v.size() << " values for " << cols.size() << " columns");
+    for (double x : v) TN_CHECK(std::isfinite(x), IoError, where << ": non-finite value");
+    horizon::CameraPose p;
+    p.position.x_m = v[ie];
+    p.position.y_m = v[in_];
+    p.position.height_m = ih >= 0 ? v[ih] : iz >= 0 ? v[iz] : default_height;
+    p.position.height_above_ground = iz < 0;
+    p.roll_rad = ir >= 0 ? v[ir] * kDeg : 0;
+    p.pitch_rad = ip >= 0 ? v[ip] * kDeg : 0;
+    p.yaw_rad = iy >= 0 ? v[iy] * kDeg : 0;
+    poses.push_back(p);
+  }
+  TN_CHECK(!poses.empty(), IoError, path << ": no poses");
+  return poses;
+}
+
+std::string Fmt(double v, int prec) {
+  if (std::isnan(v)) return "nan";
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(prec);
+  s << v;
+  return s.str();
+}
+
+// Elevation against azimuth, one colour per observer, grid every 30 degrees / 5 degrees.
+void PlotProfiles(const std::string& path, const std::vector<horizon::HorizonProfile>& profiles) {
+  double lo = 1e9, hi = -1e9;
+  for (const auto& p : profiles)
+    for (float e : p.elevation_rad)
+      if (!std::isnan(e)) {
+        lo = std::min(lo, e / kDeg);
+        hi = std::max(hi, e / kDeg);
+      }
+  if (lo > hi) lo = -1, hi = 1;
+  lo = std::floor(lo / 5) * 5 - 5;
+  hi = std::ceil(hi / 5) * 5 + 5;
+  const int w = 1440, h = 480, m = 40;
+  cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+  auto px = [&](double az_deg, double el_deg) {
+    return cv::Point(static_cast<int>(m + az_deg / 360.0 * (w - 2 * m)),
+                     static_cast<int>(h - m - (el_deg - lo) / (hi - lo) * (h - 2 * m)));
+  };
+  for (int a = 0; a <= 360; a += 30) {
+    cv::line(img, px(a, lo), px(a, hi), cv::Scalar(220, 220, 220));
+    cv::putText(img, std::to_string(a), px(a, lo) + cv::Point(-10, 18), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+  }
+  for (double e = lo; e <= hi + 1e-9; e += 5) {
+    cv::line(img, px(0, e), px(360, e), e == 0 ? cv::Scalar(120, 120, 120) : cv::Scalar(220, 220, 220));
+    cv::putText(img, Fmt(e, 0), px(0, e) + cv::Point(-34, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+  }
+  const cv::Scalar colours[] = {{200, 80, 0}, {0, 120, 0}, {0, 0, 200}, {150, 0, 150}, {0, 140, 200}};
+  for (size_t k = 0; k < profiles.size(); ++k) {
+    const auto& p = profiles[k];
+    std::vector<cv::Point> pts;
+    for (size_t i = 0; i < p.size(); ++i) {
+      const double az = std::fmod((p.start_azimuth_rad + i * p.azimuth_step_rad) / kDeg + 360.0, 360.0);
+      if (std::isnan(p.elevation_rad[i])) continue;
+      if (!pts.empty() && px(az, 0).x < pts.back().x) {
+        cv::polylines(img, pts, false, colours[k % 5], 1, cv::LINE_AA);
+        pts.clear();
+      }
+      pts.push_back(px(az, p.elevation_rad[i] / kDeg));
+    }
+    cv::polylines(img, pts, false, colours[k % 5], 1, cv::LINE_AA);
+  }
+  cv::putText(img, "horizon elevation [deg] vs azimuth [deg, clockwise from north]", cv::Point(m, 24),
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0));
+  WriteImage(path, FromCvMat<const uint8_t>(img));
+}
+
+// The implied sky mask (sky blue, ground brown) with the curve drawn over it.
+void PlotCurve(const std::string& path, const horizon::CameraHorizon& curve, const PinholeCamera& cam) {
+  const Image<uint8_t> mask = horizon::SkyMaskFromCurve(curve, cam.width, cam.height);
+  cv::Mat img(cam.height, cam.width, CV_8UC3);
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u)
+      img.at<cv::Vec3b>(v, u) = mask(u, v) ? cv::Vec3b(235, 206, 135) : cv::Vec3b(60, 90, 140);
+  std::vector<cv::Point> pts;
+  for (int u = 0; u < cam.width; ++u) {
+    const float r = curve.row_px[u];
+    if (r >= 0 && r < cam.height) pts.emplace_back(u, static_cast<int>(std::lround(r)));
+  }
+  if (!pts.empty()) cv::polylines(img, pts, false, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+  WriteImage(path, FromCvMat<const uint8_t>(img));
+}
+
+int RunRender(const RenderArgs& a) {
+  TN_CHECK(a.tiles.empty() != a.dem.empty(), InvalidArgument, "give exactly one of --tiles DIR or --dem FILE");
+  TN_CHECK(a.at.empty() != a.poses.empty(), InvalidArgument, "give exactly one of --at E,N or --poses poses.csv");
+  TN_CHECK(a.method == "raycast" || a.method == "raster", InvalidArgument,
+           "--method=" << a.method << ": must be raycast or raster");
+  TN_CHECK(a.method == "raycast", InvalidArgument,
+           "--method=raster: the EGL rasterisation path is not part of this build; use --method raycast");
+  TN_CHECK(std::isfinite(a.host_budget_mib) && a.host_budget_mib > 0, InvalidArgument,
+           "--host-budget-mib=" << a.host_budget_mib << ": must be > 0");
+  terrain::TileCacheOptions cache;
+  cache.host_budget_bytes = static_cast<size_t>(a.host_budget_mib * 1024 * 1024);
+  std::shared_ptr<terrain::TilePyramid> pyr =
+      a.tiles.empty() ? terrain::TilePyramid::FromDem(a.dem, 256, cache) : terrain::TilePyramid::Open(a.tiles, cache);
+
+  horizon::HorizonRenderOptions o;
+  o.azimuth_step_deg = a.azimuth_step_deg;
+  o.max_range_m = a.max_range_m;
+  o.body_radius_m = horizon::ParseBodyRadius(a.body, "--body");
+  o.lod_error_deg = a.lod_error_deg;
+  auto renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
+
+  std::vector<horizon::CameraPose> poses;
+  if (!a.at.empty()) {
+    const std::vector<double> en = SplitNumbers(a.at, "--at");
+    TN_CHECK(en.size() == 2, InvalidArgument, "--at=" << a.at << ": expected E,N");
+    horizon::CameraPose p;
+    p.position = {en[0], en[1], a.observer_height_m, true};
+    p.roll_rad = a.roll_deg * kDeg;
+    p.pitch_rad = a.pitch_deg * kDeg;
+    p.yaw_rad = a.yaw_deg * kDeg;
+    poses.push_back(p);
+  } else {
+    poses = ReadPoses(a.poses, a.observer_height_m);
+  }
+  if (!a.local) {
+    for (auto& p : poses) {
+      p.position.x_m = pyr->LocalX(p.position.x_m);
+      p.position.y_m = pyr->LocalY(p.position.y_m);
+    }
+  }
+  const bool batch = poses.size() > 1;
+  std::ostringstream csv;
+  if (a.camera.empty()) {
+    std::vector<horizon::Observer> obs;
+    for (const auto& p : poses) obs.push_back(p.position);
+    const std::vector<horizon::HorizonProfile> profiles = renderer->Profiles(obs);
+    csv << (batch ? "observer," : "") << "azimuth_deg,elevation_deg,distance_m\n";
+    for (size_t k = 0; k < profiles.size(); ++k) {
+      const auto& p = profiles[k];
+      for (size_t i = 0; i < p.size(); ++i) {
+        if (batch) csv << k << ",";
+        csv << Fmt((p.start_azimuth_rad + i * p.azimuth_step_rad) / kDeg, 4) << ","
+            << Fmt(p.elevation_rad[i] / kDeg, 5) << "," << Fmt(p.distance_m[i], 2) << "\n";
+      }
+    }
+    WriteFileAtomic(a.out, csv.str());
+    if (!a.png.empty()) PlotProfiles(a.png, profiles);
+    PrintLine("wrote " + std::to_string(profiles.size()) + " profile(s) of " + std::to_string(profiles[0].size()) +
+              " azimuths to " + a.out + " (" + std::string(BackendName(renderer->backend())) + ", " +
+              renderer->last_timing().ToString() + ")");
+  } else {
+    const PinholeCamera cam = ReadCameraJson(a.camera);
+    const std::vector<horizon::CameraHorizon> curves = renderer->CameraCurves(cam, poses);
+    csv << (batch ? "pose," : "") << "column,row\n";
+    for (size_t k = 0; k < curves.size(); ++k) {
+      for (size_t u = 0; u < curves[k].row_px.size(); ++u) {
+        if (batch) csv << k << ",";
+        csv << u << "," << Fmt(curves[k].row_px[u], 3) << "\n";
+      }
+    }
+    WriteFileAtomic(a.out, csv.str());
+    if (!a.png.empty()) PlotCurve(a.png, curves[0], cam);
+    PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " + std::to_string(cam.width) +
+              " columns to " + a.out + " (" + std::string(BackendName(renderer->backend())) + ", " +
+              renderer->last_timing().ToString() + ")");
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
+  auto* cmd = horizon->add_subcommand("render", "Render horizon profiles or camera horizon curves from a DEM");
+  auto a = std::make_shared<RenderArgs>();
+  cmd->add_option("--tiles", a->tiles, "Tile pyramid directory (terranav tiles build)");
+  cmd->add_option("--dem", a->dem, "A single DEM with square north-up pixels, used whole at its resolution");
+  cmd->add_option("--at", a->at, "Observer E,N in the map CRS (with --local: local frame metres)");
+  cmd->add_option("--poses", a->poses, "CSV: east,north[,height_m|z_m][,roll_deg,pitch_deg,yaw_deg]");
+  cmd->add_flag("--local", a->local, "Coordinates are in the pyramid's local frame, not map coordinates");
+  cmd->add_option("--observer-height-m", a->observer_height_m, "Eye height above ground [m]")->capture_default_str();
+  cmd->add_option("--azimuth-step-deg", a->azimuth_step_deg, "Profile azimuth step [deg]")->capture_default_str();
+  cmd->add_option("--max-range-m", a->max_range_m, "Maximum range [m]")->capture_default_str();
+  cmd->add_option("--body", a->body, "mars, moon, earth, none, or a radius in metres")->capture_default_str();
+  cmd->add_option("--lod-error-deg", a->lod_error_deg, "Level-of-detail angular error budget [deg]")
+      ->capture_default_str();
+  cmd->add_option("--camera", a->camera, "Camera intrinsics JSON: render camera curves instead of profiles");
+  cmd->add_option("--roll-deg", a->roll_deg, "Camera roll with --at [deg]")->capture_default_str();
+  cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")->capture_default_str();
+  cmd->add_option("--yaw-deg", a->yaw_deg, "Camera yaw (azimuth of the optical axis) with --at [deg]")
+      ->capture_default_str();
+  cmd->add_option("--method", a->method, "raycast (raster is not available in this build)")->capture_default_str();
+  cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")->capture_default_str();
+  cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")->capture_default_str();
+  cmd->add_option("-o,--output", a->out, "Output CSV")->required();
+  cmd->add_option("--png", a->png, "Plot of the profile (or the camera's sky mask and curve)");
+  cmd->callback([run, a] { *run = [a]() -> int { return RunRender(*a); }; });
+}
+
+}  // namespace terranav::cli
