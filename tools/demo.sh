@@ -1,21 +1,73 @@
 #!/usr/bin/env bash
-# The demo run by `tools/quickstart demo`: BUILD_DIR OUT_DIR. Each step does real work on real
-# data from ../shared/data where present, or on simulated data, and writes under OUT_DIR.
+# The demo run by `tools/quickstart demo`: tools/demo.sh BUILD_DIR OUT_DIR. Every step does real
+# work, on the real data in ../shared/data where present (or TERRANAV_DATA_DIR), otherwise on
+# simulated data, and writes under OUT_DIR.
 set -euo pipefail
 BUILD=$1
 OUT=$2
 TN="$BUILD/tools/terranav"
 DATA=${TERRANAV_DATA_DIR:-$(cd "$(dirname "$0")/../.." && pwd)/shared/data}
 mkdir -p "$OUT"
+step() { echo; echo "== $*"; }
 
-echo "== terranav devices"
-"$TN" devices || echo "(no Vulkan device: the CPU backends still run)"
-echo
-echo "== terranav selftest (Vulkan kernels vs their CPU references)"
-if "$TN" devices >/dev/null 2>&1; then
-  "$TN" selftest --backend vulkan | tee "$OUT/selftest-vulkan.txt"
-fi
+step "Vulkan devices"
+if "$TN" devices; then HAVE_VK=1; else HAVE_VK=0; echo "(no Vulkan device: the CPU backends still run)"; fi
+
+step "selftest: every Vulkan kernel and fast CPU path against its CPU reference"
+if [[ $HAVE_VK == 1 ]]; then "$TN" selftest --backend vulkan | tee "$OUT/selftest-vulkan.txt"; fi
 "$TN" selftest --backend cpu | tee "$OUT/selftest-cpu.txt"
+
+step "simulator: operator view and a short rover traverse over generated terrain"
+"$TN" simulate view -o "$OUT/sim-view" --seed 1
+"$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration 1
+
+step "dense stereo"
+if [[ -f "$DATA/middlebury2003-cones/im2.png" ]]; then
+  "$TN" stereo "$DATA/middlebury2003-cones/im2.png" "$DATA/middlebury2003-cones/im6.png" \
+    -o "$OUT/cones_disp.pfm" --num-disparities 64 --png "$OUT/cones_disp.png" --timing
+  cat > "$OUT/motorcycle_rig.json" <<'JSON'
+{"left":  {"width": 741, "height": 500, "fx": 994.978, "fy": 994.978, "cx": 311.193, "cy": 254.877},
+ "right": {"width": 741, "height": 500, "fx": 994.978, "fy": 994.978, "cx": 342.279, "cy": 254.877},
+ "right_from_left": {"rotation_wxyz": [1, 0, 0, 0], "translation_m": [-0.193001, 0, 0]}}
+JSON
+  M="$DATA/middlebury2014-motorcycle-skimage"
+  "$TN" stereo "$M/motorcycle_left.png" "$M/motorcycle_right.png" -o "$OUT/motorcycle_disp.pfm" \
+    --num-disparities 80 --rig "$OUT/motorcycle_rig.json" --png "$OUT/motorcycle_disp.png" \
+    --points "$OUT/motorcycle_cloud.ply" --max-range-m 5 --timing
+else
+  echo "(no ../shared/data: matching the simulated rover pair instead)"
+  F="$OUT/sim-traverse/frames"
+  "$TN" stereo "$F/f0000_left.png" "$F/f0000_right.png" -o "$OUT/sim_disp.pfm" \
+    --num-disparities 128 --png "$OUT/sim_disp.png" --timing
+fi
+
+step "horizon detection"
+if [[ -f "$DATA/stellarium-mars-spirit-husband-hill/mars.png" ]]; then
+  "$TN" horizon detect "$DATA/stellarium-mars-spirit-husband-hill/mars.png" \
+    -o "$OUT/mars_horizon.csv" --png "$OUT/mars_horizon.png"
+else
+  "$TN" horizon detect "$OUT/sim-traverse/frames/f0000_left.png" \
+    -o "$OUT/sim_horizon.csv" --png "$OUT/sim_horizon.png"
+fi
+
+step "horizon rendering from an elevation model"
+if [[ -f "$DATA/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem" ]]; then
+  DEM="$DATA/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem"
+  AT=562710,5114985
+  BODY=earth
+else
+  DEM="$OUT/sim-traverse/true_terrain.tif"
+  AT=0,0
+  BODY=mars
+fi
+"$TN" horizon render --dem "$DEM" --at "$AT" --body "$BODY" -o "$OUT/horizon_profile.csv" \
+  --png "$OUT/horizon_profile.png"
+cat > "$OUT/camera_640x480.json" <<'JSON'
+{"width": 640, "height": 480, "fx": 554.26, "fy": 554.26, "cx": 319.5, "cy": 239.5}
+JSON
+"$TN" horizon render --dem "$DEM" --at "$AT" --body "$BODY" --camera "$OUT/camera_640x480.json" \
+  --yaw-deg 45 -o "$OUT/horizon_camera.csv" --png "$OUT/horizon_camera.png"
+
 echo
-echo "demo outputs are in $OUT"
+echo "demo outputs are in $OUT:"
 ls -1 "$OUT"
