@@ -10,6 +10,7 @@ add_executable(terranav
   cmd_horizon.cc
   cmd_horizon_render.cc
   selftest_stereo.cc
+  selftest_horizon.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
 target_link_libraries(terranav PRIVATE terranav::terranav CLI11::CLI11 nlohmann_json::nlohmann_json terranav_warnings)

@@ -26,6 +26,10 @@ void AddSelftestCommand(CLI::App& app, Runner* run) {
       std::shared_ptr<gpu::Context> ctx;
       if (backend == Backend::kVulkan) ctx = gpu::Context::Create();  // throws DeviceUnavailableError
       std::vector<SelftestCase> cases = StereoSelftests();
+      for (SelftestCase& c : HorizonSelftests()) cases.push_back(std::move(c));
+      if (backend == Backend::kCpu) {
+        std::erase_if(cases, [](const SelftestCase& c) { return c.vulkan_only; });
+      }
       nlohmann::json results = nlohmann::json::array();
       int failures = 0;
       const std::string device = ctx ? ctx->info().name : std::string("cpu");

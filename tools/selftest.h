@@ -23,9 +23,11 @@ struct SelftestCase {
   std::string name;
   // backend is kVulkan (ctx non-null) or kCpu.
   std::function<SelftestOutcome(Backend backend, const std::shared_ptr<gpu::Context>& ctx)> run;
+  bool vulkan_only = false;  // no separate fast CPU path: nothing to check with --backend cpu
 };
 
 // One function per module; cmd_selftest.cc concatenates them.
 std::vector<SelftestCase> StereoSelftests();
+std::vector<SelftestCase> HorizonSelftests();
 
 }  // namespace terranav::cli
