@@ -22,8 +22,12 @@
 #include <unistd.h>
 
 #include "bench_common.h"
+#include "terranav/core/error.h"
 #include "terranav/core/log.h"
 #include "terranav/horizon/render.h"
+#ifdef TERRANAV_HORIZON_RASTER
+#include "terranav/horizon/render_raster.h"
+#endif
 #include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav {
@@ -244,6 +248,54 @@ void BM_CameraCurves(benchmark::State& state, Backend backend) {
   state.SetLabel(bench::DeviceLabel(backend == Backend::kVulkan) + ", wall");
 }
 
+#ifdef TERRANAV_HORIZON_RASTER
+// The raster method (render_raster.h) on the same poses, drawing pyramid level 3 (8 m posts, near
+// the paper's 9 m wide model) through EGL (llvmpipe here): one terrain upload per pose position.
+void BM_CameraCurvesRaster(benchmark::State& state) {
+  auto pyr = Terrain("twolevel");
+  std::unique_ptr<horizon::RasterHorizonRenderer> r;
+  horizon::RasterHorizonOptions ro;
+  ro.level = std::min(3, pyr->num_levels() - 1);
+  try {
+    r = horizon::RasterHorizonRenderer::Create(pyr, ProfileOptions(), ro);
+  } catch (const DeviceUnavailableError& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  PinholeCamera cam;
+  cam.width = 1388;
+  cam.height = 1038;
+  cam.fx = cam.fy = 543.0;
+  cam.cx = 693.5;
+  cam.cy = 518.5;
+  const int batch = static_cast<int>(state.range(0));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> pos(-300, 300), yaw(0, 2 * M_PI), tilt(-0.05, 0.05);
+  std::vector<horizon::CameraPose> poses(batch);
+  for (auto& p : poses) {
+    p.position = {pos(rng), pos(rng), 1.5};
+    p.yaw_rad = yaw(rng);
+    p.pitch_rad = tilt(rng);
+    p.roll_rad = tilt(rng);
+  }
+  r->CameraCurves(cam, poses);  // warm-up
+  double total = 0;
+  int n = 0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(r->CameraCurves(cam, poses));
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    state.SetIterationTime(s);
+    total += s;
+    ++n;
+  }
+  state.counters["curves_per_s"] = benchmark::Counter(static_cast<double>(batch) * n / std::max(total, 1e-9));
+  Results()["curves/raster"] = static_cast<double>(batch) * n / std::max(total, 1e-9);
+  state.SetLabel("EGL raster, level " + std::to_string(ro.level) + ", wall");
+}
+BENCHMARK(BM_CameraCurvesRaster)->Name("BM_CameraCurves/raster")->Arg(8)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+#endif
+
 BENCHMARK(BM_RHorizon)->Name("BM_RHorizon/nrw")->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Profile, nrw_cpu_reference, "nrw", Backend::kCpuReference)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Profile, nrw_cpu, "nrw", Backend::kCpu)->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
@@ -278,7 +330,8 @@ int main(int argc, char** argv) {
               "cpu / vulkan (twolevel) %.2fx\n",
               get("nrw/r.horizon") / get("nrw/cpu"), get("nrw/r.horizon") / get("nrw/vulkan"),
               get("twolevel/cpu-reference") / get("twolevel/cpu"), get("twolevel/cpu") / get("twolevel/vulkan"));
-  std::printf("camera curves (1388 columns) per second: cpu %.1f, vulkan %.1f\n", get("curves/cpu"), get("curves/vulkan"));
+  std::printf("camera curves (1388 columns) per second: cpu %.1f, vulkan %.1f, raster %.1f\n", get("curves/cpu"),
+              get("curves/vulkan"), get("curves/raster"));
   std::error_code ec;
   std::filesystem::remove_all(std::filesystem::temp_directory_path() / ("terranav-bench-horizon-" + std::to_string(::getpid())), ec);
   return 0;

@@ -16,6 +16,9 @@
 #include "terranav/core/opencv.h"
 #include "terranav/gpu/context.h"
 #include "terranav/horizon/render.h"
+#ifdef TERRANAV_HORIZON_RASTER
+#include "terranav/horizon/render_raster.h"
+#endif
 
 namespace terranav::cli {
 namespace {
@@ -28,6 +31,7 @@ struct RenderArgs {
   double observer_height_m = 1.5, azimuth_step_deg = 0.1, max_range_m = 10000, lod_error_deg = 0.01;
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
   double host_budget_mib = 1024;
+  int raster_level = 0;
   bool local = false;
 };
 
@@ -176,8 +180,14 @@ int RunRender(const RenderArgs& a) {
   TN_CHECK(a.at.empty() != a.poses.empty(), InvalidArgument, "give exactly one of --at E,N or --poses poses.csv");
   TN_CHECK(a.method == "raycast" || a.method == "raster", InvalidArgument,
            "--method=" << a.method << ": must be raycast or raster");
+#ifndef TERRANAV_HORIZON_RASTER
   TN_CHECK(a.method == "raycast", InvalidArgument,
-           "--method=raster: the EGL rasterisation path is not part of this build; use --method raycast");
+           "--method=raster: the EGL rasterisation path is not part of this build (TERRANAV_WITH_EGL=OFF); "
+           "use --method raycast");
+#endif
+  TN_CHECK(a.method == "raycast" || !a.camera.empty(), InvalidArgument,
+           "--method=raster renders camera horizon curves only: give --camera cam.json, or use --method raycast "
+           "for profiles");
   TN_CHECK(std::isfinite(a.host_budget_mib) && a.host_budget_mib > 0, InvalidArgument,
            "--host-budget-mib=" << a.host_budget_mib << ": must be > 0");
   terrain::TileCacheOptions cache;
@@ -190,7 +200,8 @@ int RunRender(const RenderArgs& a) {
   o.max_range_m = a.max_range_m;
   o.body_radius_m = horizon::ParseBodyRadius(a.body, "--body");
   o.lod_error_deg = a.lod_error_deg;
-  auto renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
+  std::unique_ptr<horizon::HorizonRenderer> renderer;
+  if (a.method == "raycast") renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
 
   std::vector<horizon::CameraPose> poses;
   if (!a.at.empty()) {
@@ -233,7 +244,20 @@ int RunRender(const RenderArgs& a) {
               renderer->last_timing().ToString() + ")");
   } else {
     const PinholeCamera cam = ReadCameraJson(a.camera);
-    const std::vector<horizon::CameraHorizon> curves = renderer->CameraCurves(cam, poses);
+    std::vector<horizon::CameraHorizon> curves;
+    std::string method_info;
+    if (renderer) {
+      curves = renderer->CameraCurves(cam, poses);
+      method_info = std::string(BackendName(renderer->backend())) + ", " + renderer->last_timing().ToString();
+    } else {
+#ifdef TERRANAV_HORIZON_RASTER
+      horizon::RasterHorizonOptions ro;
+      ro.level = a.raster_level;
+      auto raster = horizon::RasterHorizonRenderer::Create(pyr, o, ro);
+      curves = raster->CameraCurves(cam, poses);
+      method_info = "raster, level " + std::to_string(a.raster_level) + ", " + raster->last_timing().ToString();
+#endif
+    }
     csv << (batch ? "pose," : "") << "column,row\n";
     for (size_t k = 0; k < curves.size(); ++k) {
       for (size_t u = 0; u < curves[k].row_px.size(); ++u) {
@@ -244,8 +268,7 @@ int RunRender(const RenderArgs& a) {
     WriteFileAtomic(a.out, csv.str());
     if (!a.png.empty()) PlotCurve(a.png, curves[0], cam);
     PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " + std::to_string(cam.width) +
-              " columns to " + a.out + " (" + std::string(BackendName(renderer->backend())) + ", " +
-              renderer->last_timing().ToString() + ")");
+              " columns to " + a.out + " (" + method_info + ")");
   }
   return kExitOk;
 }
@@ -271,7 +294,10 @@ void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")->capture_default_str();
   cmd->add_option("--yaw-deg", a->yaw_deg, "Camera yaw (azimuth of the optical axis) with --at [deg]")
       ->capture_default_str();
-  cmd->add_option("--method", a->method, "raycast (raster is not available in this build)")->capture_default_str();
+  cmd->add_option("--method", a->method,
+                  "raycast, or raster (EGL rasterisation of one pyramid level; camera curves only)")
+      ->capture_default_str();
+  cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")->capture_default_str();
   cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")->capture_default_str();
   cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")->capture_default_str();
   cmd->add_option("-o,--output", a->out, "Output CSV")->required();

@@ -14,8 +14,16 @@ set(TERRANAV_HORIZON_SOURCES
   render_camera.cc
   render_vk.cc
 )
+# The raster horizon method (render_raster.h) draws through the EGL renderer (module render).
+if(TERRANAV_WITH_EGL)
+  list(APPEND TERRANAV_HORIZON_SOURCES render_raster.cc)
+endif()
 terranav_add_module(horizon
   SOURCES ${TERRANAV_HORIZON_SOURCES}
   DEPS terranav_core terranav_gpu terranav_terrain
   PRIVATE_DEPS terranav_shaders)
 target_include_directories(terranav_horizon PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
+if(TERRANAV_WITH_EGL)
+  target_link_libraries(terranav_horizon PUBLIC terranav_render)
+  target_compile_definitions(terranav_horizon PUBLIC TERRANAV_HORIZON_RASTER=1)
+endif()

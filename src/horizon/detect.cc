@@ -65,8 +65,10 @@ constexpr double kMinUnmixContrast = 6.0;  // [grey levels] sky/ground contrast 
 // density is <= 0.011, the ground's 0.02 to 0.42).
 constexpr double kMaxSkyEdgeDensity = 0.08;
 constexpr double kSmoothSkyEdgeDensity = 0.03;  // the measured skies: <= 0.011
-// The two sides' single Gaussians must overlap less than exp(-1) (Bhattacharyya coefficient).
-constexpr double kMinSideSeparation = 1.0;
+// The two sides' single Gaussians must overlap less than exp(-0.5) (Bhattacharyya coefficient):
+// a black sky over ground with shadows as black (the ground's Gaussian then spans the sky's)
+// reaches ~0.85, images without a horizon stay far below.
+constexpr double kMinSideSeparation = 0.5;
 // ... and differ by at least this much in mean intensity [grey levels] or edge density (so that
 // noise-free images with one-level differences are not split).
 constexpr double kMinSideContrastGrey = 3.0;
@@ -289,6 +291,44 @@ std::vector<int> SelectSplit(const Coarse& c, const HorizonDetectorOptions& o, i
 
 float Sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 
+// The geometric prior of the sky: it is connected to the top edge of the image. A pixel counts as
+// sky evidence (llr > 0) only where a path of sky-like pixels (llr > 0) leads to it from the top
+// row, moving down, left or right; elsewhere (a shadow below lit ground, as dark as a black sky)
+// its evidence is removed (set to 0). Works on the prefix sums in place (llr = prefix(x, y + 1) -
+// prefix(x, y)), so that columns without such pixels keep the dense stage's sums bit for bit.
+void ApplySkyConnectivity(ImageView<float> prefix) {
+  const int w = prefix.width(), h = prefix.height() - 1;
+  std::vector<uint8_t> reach(w, 1), like(w);
+  std::vector<float> removed(w, 0.0f), prev_raw(w);
+  for (int x = 0; x < w; ++x) prev_raw[x] = prefix(x, 0);
+  for (int y = 0; y < h; ++y) {
+    float* row = prefix.row(y + 1);
+    // Runs of sky-like pixels in this row: a run is reached when any of its pixels is reached
+    // from the row above.
+    int run = -1;
+    uint8_t any = 0;
+    for (int x = 0; x < w; ++x) {
+      like[x] = row[x] > prev_raw[x] ? 1 : 0;
+      if (like[x]) {
+        if (run < 0) run = x;
+        any |= reach[x];
+      } else {
+        if (run >= 0) std::fill(reach.begin() + run, reach.begin() + x, any);
+        reach[x] = 0;
+        run = -1;
+        any = 0;
+      }
+    }
+    if (run >= 0) std::fill(reach.begin() + run, reach.end(), any);
+    for (int x = 0; x < w; ++x) {
+      const float raw = row[x];
+      if (like[x] && !reach[x]) removed[x] += raw - prev_raw[x];
+      prev_raw[x] = raw;
+      if (removed[x] != 0.0f) row[x] = raw - removed[x];
+    }
+  }
+}
+
 class Detector final : public HorizonDetector {
  public:
   Detector(const HorizonDetectorOptions& options, Backend backend,
@@ -390,6 +430,7 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   ViterbiResult path;
   {
     ScopedStageTimer t(timing_, "viterbi");
+    ApplySkyConnectivity(prefix_.view());
     path = ViterbiHorizon(prefix_.view(), options_.max_jump_px, options_.switch_penalty);
   }
 

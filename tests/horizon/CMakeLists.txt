@@ -8,8 +8,7 @@ terranav_add_test(horizon_detect_accuracy_test SOURCES detect_accuracy_test.cc
   DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy)
 terranav_add_test(horizon_detect_realdata_test SOURCES detect_realdata_test.cc
   DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy realdata)
-# Black skies: Viterbi does not beat the Otsu baseline yet (issue 6 note). Not weakened.
-terranav_mark_known_failure(horizon_detect_accuracy_test HorizonDetectAccuracy.BlackSky LABELS accuracy)
+# Grossmugl black sky: Viterbi does not beat the Otsu baseline yet (issue 6 note). Not weakened.
 terranav_mark_known_failure(horizon_detect_realdata_test HorizonDetectRealdata.GrossmuglFileSkyBlack
                             LABELS accuracy realdata)
 
@@ -32,3 +31,9 @@ target_include_directories(horizon_detect_parity_test PRIVATE ${PROJECT_SOURCE_D
 terranav_add_test(horizon_render_parity_test SOURCES render_parity_test.cc
   DEPS terranav_horizon GDAL::GDAL LABELS gpu parity)
 target_include_directories(horizon_render_parity_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+# Raster horizon method (EGL) vs the CPU reference ray cast: one pixel per column.
+if(TERRANAV_WITH_EGL)
+  terranav_add_test(horizon_render_raster_test SOURCES render_raster_test.cc
+    DEPS terranav_horizon GDAL::GDAL LABELS accuracy parity)
+  target_include_directories(horizon_render_raster_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+endif()

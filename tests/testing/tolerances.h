@@ -35,6 +35,9 @@ inline constexpr double kRigidRoundTripM = 1e-12;       // (a*b) * inverse(b) vs
 inline constexpr double kHorizonAnalyticDeg = 0.01;
 // Camera horizon curve from an analytic profile: within half a pixel of the exact row.
 inline constexpr double kHorizonCurvePx = 0.5;
+// Raster horizon camera curves (render_raster.h, EGL sky mask boundary) vs the CPU reference ray
+// cast on the same level, per column (issue 5): one pixel.
+inline constexpr double kHorizonRasterPx = 1.0;
 
 // --- simulator / renderer (tests/render, tests/sim) ---
 inline constexpr double kRenderDepthAnalyticRel = 2e-5;  // rendered depth vs analytic plane (float32 positions)
