@@ -61,6 +61,23 @@ void WriteManifest(const std::string& out_dir, const nlohmann::json& manifest) {
   WriteFileAtomic(out_dir + "/manifest.json", manifest.dump(2) + "\n");
 }
 
+void WriteStereoFrame(const std::string& out_dir, const std::string& stem, const StereoFrame& f,
+                      bool rectified_images) {
+  const std::string s = out_dir + "/" + stem;
+  WriteGray(s + "left.png", f.left_image);
+  WriteGray(s + "right.png", f.right_image);
+  WriteFloat(s + "left_depth.pfm", f.left.depth_m);
+  WriteFloat(s + "right_depth.pfm", f.right.depth_m);
+  WriteGray(s + "left_sky.png", f.left.sky_mask);
+  WriteGray(s + "right_sky.png", f.right.sky_mask);
+  if (rectified_images) {
+    WriteGray(s + "rect_left.png", f.rect_left_image);
+    WriteGray(s + "rect_right.png", f.rect_right_image);
+  }
+  WriteFloat(s + "disp_left.pfm", f.disparity_left);
+  WriteFloat(s + "disp_right.pfm", f.disparity_right);
+}
+
 }  // namespace internal
 
 void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uint64_t seed, const std::string& source) {
@@ -78,5 +95,6 @@ void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uin
   if (terrain.albedo.empty()) m["terrain"].erase("albedo");
   internal::WriteManifest(out_dir, m);
 }
+
 
 }  // namespace terranav::sim

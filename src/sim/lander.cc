@@ -143,16 +143,7 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
       char stem[64];
       std::snprintf(stem, sizeof(stem), "pairs/r%d_s%02d_", p.ring, p.segment);
       const std::string s = stem;
-      internal::WriteGray(out_dir + "/" + s + "left.png", f.left_image);
-      internal::WriteGray(out_dir + "/" + s + "right.png", f.right_image);
-      internal::WriteFloat(out_dir + "/" + s + "left_depth.pfm", f.left.depth_m);
-      internal::WriteFloat(out_dir + "/" + s + "right_depth.pfm", f.right.depth_m);
-      internal::WriteGray(out_dir + "/" + s + "left_sky.png", f.left.sky_mask);
-      internal::WriteGray(out_dir + "/" + s + "right_sky.png", f.right.sky_mask);
-      internal::WriteGray(out_dir + "/" + s + "rect_left.png", f.rect_left_image);
-      internal::WriteGray(out_dir + "/" + s + "rect_right.png", f.rect_right_image);
-      internal::WriteFloat(out_dir + "/" + s + "disp_left.pfm", f.disparity_left);
-      internal::WriteFloat(out_dir + "/" + s + "disp_right.pfm", f.disparity_right);
+      internal::WriteStereoFrame(out_dir, s, f, /*rectified_images=*/true);
 
       // Visibility: a cell is seen by a camera when its surface point projects inside the image
       // and agrees with the rendered depth there (not occluded).

@@ -157,14 +157,7 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
     char stem[64];
     std::snprintf(stem, sizeof(stem), "frames/f%04d_", fr.index);
     const std::string s = stem;
-    internal::WriteGray(out_dir + "/" + s + "left.png", f.left_image);
-    internal::WriteGray(out_dir + "/" + s + "right.png", f.right_image);
-    internal::WriteFloat(out_dir + "/" + s + "left_depth.pfm", f.left.depth_m);
-    internal::WriteFloat(out_dir + "/" + s + "right_depth.pfm", f.right.depth_m);
-    internal::WriteGray(out_dir + "/" + s + "left_sky.png", f.left.sky_mask);
-    internal::WriteGray(out_dir + "/" + s + "right_sky.png", f.right.sky_mask);
-    internal::WriteFloat(out_dir + "/" + s + "disp_left.pfm", f.disparity_left);
-    internal::WriteFloat(out_dir + "/" + s + "disp_right.pfm", f.disparity_right);
+    internal::WriteStereoFrame(out_dir, s, f, /*rectified_images=*/false);
     const Rigid3d site_from_right = fr.site_from_left * res.rig.right_from_left.Inverse();
     frames.push_back({{"index", fr.index},
                       {"time_s", fr.time_s},

@@ -8,6 +8,7 @@
 #include "terranav/core/image.h"
 #include "terranav/core/transform.h"
 #include "terranav/render/heightfield_renderer.h"
+#include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
 
 namespace terranav::sim::internal {
@@ -24,6 +25,11 @@ nlohmann::json Vec3Json(const Eigen::Vector3d& v);
 void WriteGray(const std::string& path, ImageView<const uint8_t> image);
 void WriteFloat(const std::string& path, ImageView<const float> image);
 void WriteManifest(const std::string& out_dir, const nlohmann::json& manifest);
+// The per-view files of one stereo frame under out_dir/stem: {left,right}.png,
+// {left,right}_depth.pfm, {left,right}_sky.png, disp_{left,right}.pfm and, with
+// rectified_images, rect_{left,right}.png (the lander's rig is verged; the rover's is rectified).
+void WriteStereoFrame(const std::string& out_dir, const std::string& stem, const StereoFrame& frame,
+                      bool rectified_images);
 // Creates out_dir (and sub) if needed; throws IoError naming it.
 void MakeDirs(const std::string& dir);
 
