@@ -58,11 +58,19 @@ uniform int u_radiance;
 uniform vec3 u_sun;
 uniform float u_irradiance;
 uniform float u_ambient;
+uniform float u_haze_inv_visibility;  // 1 / visibility [1/m]; 0: no haze
+uniform float u_haze_radiance;        // the sky's radiance at the horizon
 uniform int u_shadows;
 uniform mat4 u_light_from_rel;
 uniform float u_shadow_offset_m;
 layout(location = 0) out float o_radiance;
 layout(location = 1) out float o_zcam;
+// Aerial perspective: range along the ray (v_rel is relative to the camera centre).
+float Haze(float radiance, float range_m) {
+  if (u_haze_inv_visibility <= 0.0) return radiance;
+  float f = exp(-range_m * u_haze_inv_visibility);
+  return radiance * f + u_haze_radiance * (1.0 - f);
+}
 void main() {
   if (u_has_hole != 0 && v_rel.x > u_hole_rel.x && v_rel.y > u_hole_rel.y &&
       v_rel.x < u_hole_rel.z && v_rel.y < u_hole_rel.w) {
@@ -87,7 +95,7 @@ void main() {
       lit *= texture(u_shadow, s);
     }
   }
-  o_radiance = albedo * (u_ambient + u_irradiance * lit);
+  o_radiance = Haze(albedo * (u_ambient + u_irradiance * lit), length(v_rel));
 }
 )";
 
@@ -115,12 +123,20 @@ uniform int u_radiance;
 uniform vec3 u_sun;
 uniform float u_irradiance;
 uniform float u_ambient;
+uniform float u_haze_inv_visibility;  // 1 / visibility [1/m]; 0: no haze
+uniform float u_haze_radiance;        // the sky's radiance at the horizon
 uniform int u_shadows;
 uniform mat4 u_light_from_rel;
 uniform float u_shadow_offset_m;
 uniform sampler2DShadow u_shadow;
 layout(location = 0) out float o_radiance;
 layout(location = 1) out float o_zcam;
+// Aerial perspective: range along the ray (v_rel is relative to the camera centre).
+float Haze(float radiance, float range_m) {
+  if (u_haze_inv_visibility <= 0.0) return radiance;
+  float f = exp(-range_m * u_haze_inv_visibility);
+  return radiance * f + u_haze_radiance * (1.0 - f);
+}
 void main() {
   o_zcam = v_zcam;
   if (u_radiance == 0) { o_radiance = 0.0; return; }
@@ -134,7 +150,7 @@ void main() {
       lit *= texture(u_shadow, s);
     }
   }
-  o_radiance = u_albedo_const * (u_ambient + u_irradiance * lit);
+  o_radiance = Haze(u_albedo_const * (u_ambient + u_irradiance * lit), length(v_rel));
 }
 )";
 

@@ -30,6 +30,8 @@ void RenderOptions::Validate() const {
            "RenderOptions.sky_radiance=" << sky_radiance << ": must be >= 0");
   TN_CHECK(std::isfinite(sky_horizon_gain) && sky_horizon_gain >= 0, InvalidArgument,
            "RenderOptions.sky_horizon_gain=" << sky_horizon_gain << ": must be >= 0");
+  TN_CHECK(std::isfinite(haze_visibility_m) && haze_visibility_m >= 0, InvalidArgument,
+           "RenderOptions.haze_visibility_m=" << haze_visibility_m << ": must be >= 0 (0: no haze)");
   TN_CHECK(shadow_map_size >= 256 && shadow_map_size <= 8192, InvalidArgument,
            "RenderOptions.shadow_map_size=" << shadow_map_size << ": must be in [256, 8192]");
   TN_CHECK(std::isfinite(shadow_radius_m) && shadow_radius_m > 0, InvalidArgument,
@@ -748,6 +750,9 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
         glUniform3f(p.Loc("u_sun"), static_cast<float>(sun.x()), static_cast<float>(sun.y()), static_cast<float>(sun.z()));
         glUniform1f(p.Loc("u_irradiance"), static_cast<float>(o.sun_irradiance));
         glUniform1f(p.Loc("u_ambient"), static_cast<float>(o.ambient));
+        glUniform1f(p.Loc("u_haze_inv_visibility"),
+                    o.haze_visibility_m > 0 ? static_cast<float>(1.0 / o.haze_visibility_m) : 0.0f);
+        glUniform1f(p.Loc("u_haze_radiance"), static_cast<float>(o.sky_radiance * (1 + o.sky_horizon_gain)));
         glUniform1i(p.Loc("u_shadows"), shadows ? 1 : 0);
         SetMat4(p.Loc("u_light_from_rel"), light_from_rel);
         glUniform1f(p.Loc("u_shadow_offset_m"), static_cast<float>(1.5 * shadow_texel_m));

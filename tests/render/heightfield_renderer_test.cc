@@ -154,6 +154,79 @@ TEST(HeightfieldRenderer, LambertRadianceAndCastShadow) {
   EXPECT_NEAR(u.radiance(west.x(), west.y()), lit, testing::kRenderRadianceAbs);
 }
 
+// Aerial perspective on a plane of known albedo: every ground pixel equals
+// L * exp(-d / V) + L_h * (1 - exp(-d / V)) with d the analytic range along its ray; a mesh's face
+// is hazed the same way; the sky is unchanged; visibility 0 leaves the Lambert radiance.
+TEST(HeightfieldRenderer, HazeFollowsRangeAlongTheRay) {
+  TN_REQUIRE_EGL();
+  auto r = HeightfieldRenderer::Create(Context());
+  Plane plane;
+  r->SetLayers({plane.Layer(2000)});
+  RenderOptions o;
+  o.shadows = false;
+  o.sun_direction_world = Eigen::Vector3d(0.3, -0.4, 0.6);
+  o.sun_irradiance = 0.9;
+  o.ambient = 0.2;
+  o.sky_radiance = 0.6;
+  o.sky_horizon_gain = 0.25;
+  const double lambert = 0.4 * (0.2 + 0.9 * o.sun_direction_world.normalized().z());
+  const double horizon_sky = 0.6 * 1.25;
+  // Wide, off-centre camera: pixels at the image edges have ranges well above their depth.
+  PinholeCamera cam = PinholeCamera::FromFov(160, 100, 1.4);
+  cam.cx = 70.2;
+  const Rigid3d pose = LookNorth(-0.25, 1.6);
+  const RenderedView clear = r->Render(cam, pose, o);
+  o.haze_visibility_m = 40;
+  const RenderedView hazy = r->Render(cam, pose, o);
+  int checked = 0;
+  double worst_clear = 0, worst_hazy = 0, min_f = 1;
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const double z = PlaneDepth(cam, pose, x, y);
+      if (!(z < 1000)) {
+        if (hazy.sky_mask(x, y)) {
+          EXPECT_EQ(hazy.radiance(x, y), clear.radiance(x, y)) << "sky at " << x << "," << y;
+        }
+        continue;
+      }
+      ASSERT_EQ(hazy.sky_mask(x, y), 0) << "at " << x << "," << y;
+      const double range = z * cam.Unproject({double(x), double(y)}).norm() / cam.Unproject({double(x), double(y)}).z();
+      const double f = std::exp(-range / 40.0);
+      min_f = std::min(min_f, f);
+      worst_clear = std::max(worst_clear, std::abs(clear.radiance(x, y) - lambert));
+      worst_hazy = std::max(worst_hazy, std::abs(hazy.radiance(x, y) - (lambert * f + horizon_sky * (1 - f))));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, cam.width * cam.height / 3);
+  EXPECT_LT(min_f, 0.2) << "the view must reach well into the haze";
+  EXPECT_LE(worst_clear, testing::kRenderRadianceAbs) << "visibility 0: Lambert radiance";
+  EXPECT_LE(worst_hazy, testing::kRenderRadianceAbs) << "hazed radiance vs the formula";
+
+  // A mesh face: the top of a 1 m cube seen from 11 m straight above.
+  MeshObject box = MakeBox({-0.5f, -0.5f, 0.f}, {0.5f, 0.5f, 1.f}, 0.9);
+  box.world_from_object = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 6, 0));
+  r->SetObjects({box});
+  Eigen::Matrix3d down;
+  down.col(0) = Eigen::Vector3d(1, 0, 0);
+  down.col(1) = Eigen::Vector3d(0, -1, 0);
+  down.col(2) = Eigen::Vector3d(0, 0, -1);
+  const PinholeCamera top_cam = PinholeCamera::FromFov(101, 101, 0.8);
+  const Rigid3d top_pose(down, Eigen::Vector3d(0, 6, 12));
+  const RenderedView top = r->Render(top_cam, top_pose, o);
+  const Eigen::Vector2d centre = top_cam.Project(top_pose.Inverse() * Eigen::Vector3d(0, 6, 1));
+  const int cx = static_cast<int>(std::lround(centre.x())), cy = static_cast<int>(std::lround(centre.y()));
+  EXPECT_NEAR(top.depth_m(cx, cy), 11.0, 1e-4);
+  const double f_top = std::exp(-11.0 / 40.0);
+  const double box_lambert = 0.9 * (0.2 + 0.9 * o.sun_direction_world.normalized().z());
+  EXPECT_NEAR(top.radiance(cx, cy), box_lambert * f_top + horizon_sky * (1 - f_top), testing::kRenderRadianceAbs);
+
+  o.haze_visibility_m = -1;
+  EXPECT_THROW(r->Render(cam, pose, o), InvalidArgument);
+  o.haze_visibility_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(r->Render(cam, pose, o), InvalidArgument);
+}
+
 TEST(SensorModel, VignettingGradientAndNoiseStatistics) {
   Image<float> flat(101, 81, 1, 0.5f);
   SensorOptions s;

@@ -1,5 +1,6 @@
 // Offscreen rasteriser of regular height grids (and small triangle meshes) for a pinhole camera at
 // a pose: radiance (Lambert with a sun direction, cast shadows from a shadow map, Williams 1978),
+// aerial perspective (haze) towards the horizon sky with range along the ray,
 // depth along the optical axis, and a sky mask. Chunked level of detail with a screen-space
 // geometric error bound and skirts against cracks (in the spirit of Ulrich 2002, "chunked LOD");
 // planet curvature lowers terrain by d^2 / (2 R). EGL/OpenGL stay behind this header.
@@ -58,6 +59,10 @@ struct RenderOptions {
   double sky_radiance = 0.55;      // radiance of sky pixels, >= 0
   // Brightening of the sky towards the horizon: sky_radiance * (1 + g * (1 - sin(elevation))).
   double sky_horizon_gain = 0.3;
+  // Aerial perspective (haze): a surface at range d along the ray is seen as
+  // L * exp(-d / V) + L_h * (1 - exp(-d / V)), L_h = sky_radiance * (1 + sky_horizon_gain) the
+  // sky's radiance at the horizon. [m] V > 0; 0: no haze.
+  double haze_visibility_m = 0;
   bool shadows = true;             // cast shadows from a shadow map around the camera
   int shadow_map_size = 2048;      // [texels] in [256, 8192]
   double shadow_radius_m = 100;    // [m] half-size of the shadowed square around the camera, > 0
