@@ -9,6 +9,7 @@ add_executable(terranav
   cmd_tiles.cc
   cmd_horizon.cc
   cmd_horizon_render.cc
+  cmd_horizon_view.cc
   selftest_stereo.cc
   selftest_horizon.cc
 )

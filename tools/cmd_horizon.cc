@@ -1,6 +1,6 @@
 // terranav horizon: the `horizon` subcommand group. `horizon detect` finds the skyline in a rover
 // image (Bayesian sky/ground model + Viterbi, src/horizon/detect.cc); `horizon render` lives in
-// cmd_horizon_render.cc and is added to the group below.
+// cmd_horizon_render.cc and `horizon view` in cmd_horizon_view.cc; both are added to the group below.
 //
 //   terranav horizon detect IMAGE -o curve.csv [--camera cam.json] [--azimuth-deg A]
 //       [--pitch-deg P] [--roll-deg R] [--max-jump-px N] [--png overlay.png]
@@ -84,6 +84,8 @@ void AddHorizonCommand(CLI::App& app, Runner* run) {
 
   // horizon render: added by cmd_horizon_render.cc
   AddHorizonRenderSubcommand(horizon, run);
+  // horizon view: added by cmd_horizon_view.cc
+  AddHorizonViewSubcommand(horizon, run);
 }
 
 }  // namespace terranav::cli

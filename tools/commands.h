@@ -19,5 +19,7 @@ void AddTilesCommand(CLI::App& app, Runner* run);
 void AddHorizonCommand(CLI::App& app, Runner* run);
 // `horizon render` (cmd_horizon_render.cc), added to the `horizon` group by cmd_horizon.cc.
 void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run);
+// `horizon view` (cmd_horizon_view.cc), added to the `horizon` group by cmd_horizon.cc.
+void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run);
 
 }  // namespace terranav::cli

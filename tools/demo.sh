@@ -43,8 +43,22 @@ fi
 
 step "horizon detection"
 if [[ -f "$DATA/stellarium-mars-spirit-husband-hill/mars.png" ]]; then
-  "$TN" horizon detect "$DATA/stellarium-mars-spirit-husband-hill/mars.png" \
+  # A 1388x1038, 60 degree pinhole view of Spirit's Husband Hill panorama at azimuth 180 as
+  # Stellarium shows it (no angle_rotatez: the texture's left edge is east); its alpha matte gives
+  # the true horizon. Then the detector on it, with the camera, so that the curve also comes out
+  # in azimuth and elevation.
+  "$TN" horizon view "$DATA/stellarium-mars-spirit-husband-hill" -o "$OUT/mars_view.png" \
+    --azimuth-deg 180 --pitch-deg 0 --hfov-deg 60 --width 1388 --height 1038 \
+    --mask "$OUT/mars_view_sky.png" --truth-csv "$OUT/mars_view_truth.csv" --camera-out "$OUT/mars_view_camera.json"
+  "$TN" horizon detect "$OUT/mars_view.png" --camera "$OUT/mars_view_camera.json" --azimuth-deg 180 \
     -o "$OUT/mars_horizon.csv" --png "$OUT/mars_horizon.png"
+  # Mean |detected first ground row - true first ground row| over the columns (the detector's
+  # first ground row is its sub-pixel boundary rounded).
+  awk -F, 'FNR == 1 { next }
+           NR == FNR { truth[$1] = $2; next }
+           ($1 in truth) { d = int($2 + 0.5) - truth[$1]; s += (d < 0 ? -d : d); n++ }
+           END { if (n) printf "mars view: mean abs row error %.2f px over %d columns\n", s / n, n }' \
+    "$OUT/mars_view_truth.csv" "$OUT/mars_horizon.csv"
 else
   "$TN" horizon detect "$OUT/sim-traverse/frames/f0000_left.png" \
     -o "$OUT/sim_horizon.csv" --png "$OUT/sim_horizon.png"

@@ -9,6 +9,7 @@ set(TERRANAV_HORIZON_SOURCES
   detect.cc
   detect_io.cc
   baselines_cpu.cc
+  panorama.cc
   render.cc
   render_cpu.cc
   render_camera.cc

@@ -11,6 +11,7 @@
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/horizon/detect.h"
+#include "terranav/horizon/panorama.h"
 #include "testing/data.h"
 
 namespace terranav::horizon::testing {
@@ -18,119 +19,54 @@ namespace terranav::horizon::testing {
 namespace {
 constexpr double kDeg = M_PI / 180.0;
 
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
+// The library's panorama for a test one (a copy of the texture: a few MB, cheap next to a view).
+EquirectPanorama AsLibraryPanorama(const Panorama& pano) {
+  EquirectPanorama lib;
+  lib.image = pano.bgra;
+  lib.top_alt_deg = pano.top_alt_deg;
+  lib.bottom_alt_deg = pano.bottom_alt_deg;
+  lib.left_azimuth_deg = 0;  // texture azimuths (see LoadStellariumPanorama)
+  lib.sky_grey = pano.sky_grey;
+  lib.source = pano.name;
+  return lib;
 }
 }  // namespace
 
 std::vector<int> FirstGroundRows(ImageView<const uint8_t> sky) {
-  std::vector<int> rows(sky.width(), sky.height());
-  for (int x = 0; x < sky.width(); ++x) {
-    for (int y = 0; y < sky.height(); ++y) {
-      if (!sky(x, y)) {
-        rows[x] = y;
-        break;
-      }
-    }
-  }
-  return rows;
+  return horizon::FirstGroundRows(sky);
 }
 
 Panorama LoadStellariumPanorama(const std::string& folder) {
-  const std::string dir = terranav::testing::DataDir() + "/" + folder;
-  const std::string ini = dir + "/landscape.ini";
-  std::ifstream in(ini);
-  TN_CHECK(in.good(), IoError, ini << ": cannot open");
-  std::map<std::string, std::string> kv;
-  std::string line, section;
-  while (std::getline(in, line)) {
-    line = Trim(line);
-    if (line.empty() || line[0] == ';' || line[0] == '#') continue;
-    if (line[0] == '[') {
-      section = line;
-      continue;
-    }
-    const size_t eq = line.find('=');
-    if (section != "[landscape]" || eq == std::string::npos) continue;
-    kv[Trim(line.substr(0, eq))] = Trim(line.substr(eq + 1));
-  }
-  TN_CHECK(kv["type"] == "spherical", IoError,
-           ini << ": type=" << kv["type"] << ", only spherical panoramas are supported");
-  TN_CHECK(!kv["maptex"].empty(), IoError, ini << ": no maptex");
+  EquirectPanorama lib = LoadStellariumLandscape(terranav::testing::DataDir() + "/" + folder);
+  // The views of these tests (detect_realdata_test.cc) give their azimuths from the texture's
+  // left edge, as they did before the library knew Stellarium's orientation (left edge at east,
+  // turned by angle_rotatez): keep that frame so that the recorded accuracy numbers stay
+  // comparable. CutPanoramaView with left_azimuth_deg = 0 does the same arithmetic as before.
+  lib.left_azimuth_deg = 0;
   Panorama p;
+  p.top_alt_deg = lib.top_alt_deg;
+  p.bottom_alt_deg = lib.bottom_alt_deg;
+  p.sky_grey = lib.sky_grey;
+  p.bgra = std::move(lib.image);
   p.name = folder;
-  p.bgra = ReadImage8(dir + "/" + kv["maptex"]);
-  TN_CHECK(p.bgra.channels() == 4, IoError,
-           dir << "/" << kv["maptex"] << ": expected RGBA (alpha = sky mask), got "
-               << p.bgra.channels() << " channels");
-  double sum = 0, n = 0;
-  for (int y = 0; y < p.bgra.height(); ++y) {
-    for (int x = 0; x < p.bgra.width(); ++x) {
-      if (p.bgra(x, y, 3) != 0) continue;
-      sum += (p.bgra(x, y, 0) * 1868 + p.bgra(x, y, 1) * 9617 + p.bgra(x, y, 2) * 4899) / 16384.0;
-      n += 1;
-    }
-  }
-  TN_CHECK(n > 0, IoError, dir << "/" << kv["maptex"] << ": no transparent (sky) pixel");
-  p.sky_grey = sum / n;
-  if (!kv["maptex_top"].empty()) p.top_alt_deg = std::stod(kv["maptex_top"]);
-  if (!kv["maptex_bottom"].empty()) p.bottom_alt_deg = std::stod(kv["maptex_bottom"]);
   return p;
 }
 
 TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec) {
   TruthView v;
   v.camera = PinholeCamera::FromFov(spec.width, spec.height, spec.hfov_deg * kDeg);
-  v.grey = Image<uint8_t>(spec.width, spec.height);
-  v.sky = Image<uint8_t>(spec.width, spec.height);
-  const Rigid3d world_from_camera =
-      CameraOrientation(spec.azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg);
-  const Eigen::Matrix3d rot = world_from_camera.RotationMatrix();
-  const int pw = pano.bgra.width(), ph = pano.bgra.height();
-  const double rows_per_deg = ph / (pano.top_alt_deg - pano.bottom_alt_deg);
-  std::mt19937 rng(spec.noise_seed);
-  std::normal_distribution<double> noise(0.0, spec.noise_sigma);
-  for (int y = 0; y < spec.height; ++y) {
-    for (int x = 0; x < spec.width; ++x) {
-      const Eigen::Vector3d ray = rot * v.camera.Unproject(Eigen::Vector2d(x, y));
-      double az = std::atan2(ray.x(), ray.y()) / kDeg;
-      if (az < 0) az += 360.0;
-      const double alt = std::atan2(ray.z(), std::hypot(ray.x(), ray.y())) / kDeg;
-      const double u = az / 360.0 * pw - 0.5;
-      const double vv = (pano.top_alt_deg - alt) * rows_per_deg - 0.5;
-      const int u0 = static_cast<int>(std::floor(u));
-      const int v0 = static_cast<int>(std::floor(vv));
-      const double fu = u - u0, fv = vv - v0;
-      double c[4] = {0, 0, 0, 0};
-      for (int dy = 0; dy < 2; ++dy) {
-        for (int dx = 0; dx < 2; ++dx) {
-          const double wgt = (dx ? fu : 1 - fu) * (dy ? fv : 1 - fv);
-          const int uu = ((u0 + dx) % pw + pw) % pw;
-          const int row = v0 + dy;
-          const int rr = std::clamp(row, 0, ph - 1);
-          for (int k = 0; k < 3; ++k) c[k] += wgt * pano.bgra(uu, rr, k);
-          // Outside the texture: above it sky, below it ground.
-          const double a = row < 0 ? 0.0 : row >= ph ? 255.0 : pano.bgra(uu, rr, 3);
-          c[3] += wgt * a;
-        }
-      }
-      const double grey_tex = (c[0] * 1868 + c[1] * 9617 + c[2] * 4899) / 16384.0;
-      const double alpha = c[3] / 255.0;
-      // The alpha matte composites the ground over a sky: the file's own sky colour (that of
-      // its fully transparent pixels) or a bright, dusty sky, brightest at the horizon.
-      const double sky_grey = spec.sky == SkyStyle::kBrightGradient
-                                  ? std::clamp(215.0 - 2.0 * std::max(alt, 0.0), 120.0, 215.0)
-                                  : pano.sky_grey;
-      double g = alpha * grey_tex + (1.0 - alpha) * sky_grey;
-      g += noise(rng);
-      v.grey(x, y) = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
-      v.sky(x, y) = c[3] < 127.5 ? 1 : 0;
-    }
-  }
-  v.truth_row = FirstGroundRows(v.sky.view());
+  PanoramaViewOptions options;
+  options.sky =
+      spec.sky == SkyStyle::kBrightGradient ? PanoramaSky::kBrightGradient : PanoramaSky::kFile;
+  options.noise_sigma = spec.noise_sigma;
+  options.noise_seed = spec.noise_seed;
+  PanoramaView cut = CutPanoramaView(
+      AsLibraryPanorama(pano), v.camera,
+      CameraOrientation(spec.azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg),
+      options);
+  v.grey = std::move(cut.grey);
+  v.sky = std::move(cut.sky_mask);
+  v.truth_row = std::move(cut.first_ground_row);
   std::ostringstream name;
   name << pano.name << " az" << spec.azimuth_deg << " pitch" << spec.pitch_deg << " roll"
        << spec.roll_deg << " fov" << spec.hfov_deg;

@@ -33,8 +33,9 @@ struct Panorama {
   double sky_grey = 0;          // mean grey of the fully transparent (sky) pixels
   std::string name;
 };
-// Reads <data>/<folder>/landscape.ini (type must be spherical; maptex, maptex_top,
-// maptex_bottom) and the texture it names. Throws IoError naming the file.
+// <data>/<folder> through horizon::LoadStellariumLandscape (panorama.h). The views' azimuths are
+// measured from the texture's left edge (not Stellarium's east + angle_rotatez), as the recorded
+// accuracy numbers were. Throws IoError naming the file.
 Panorama LoadStellariumPanorama(const std::string& folder);
 
 // kFile: the alpha matte over the file's sky colour; kBrightGradient: over a bright dusty sky.
@@ -46,6 +47,7 @@ struct ViewSpec {
   uint32_t noise_seed = 1;
   double noise_sigma = 2.0;  // grey levels
 };
+// horizon::CutPanoramaView with PinholeCamera::FromFov and CameraOrientation (panorama.h).
 TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec);
 
 enum class SynthSky { kBlack, kClear, kDusty, kHazy };

@@ -1,0 +1,157 @@
+// terranav horizon view PANORAMA -o view.png: a pinhole view cut from an equirectangular panorama
+// (a Stellarium spherical landscape folder or a plain image; horizon/panorama.h), with the sky
+// mask, the per-column truth rows and the camera JSON, so that `horizon detect` can follow:
+//
+//   terranav horizon view PANORAMA_DIR_OR_IMAGE -o view.png [--azimuth-deg A] [--pitch-deg P]
+//       [--roll-deg R] [--hfov-deg F] [--width W] [--height H] [--mask mask.png]
+//       [--truth-csv truth.csv] [--camera-out cam.json] [--sky file|gradient|constant]
+//       [--sky-grey G] [--noise-sigma S] [--seed N] [--top-alt-deg T] [--bottom-alt-deg B]
+//       [--left-azimuth-deg L]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "terranav/core/error.h"
+#include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
+#include "terranav/horizon/detect.h"
+#include "terranav/horizon/panorama.h"
+
+namespace terranav::cli {
+
+namespace {
+
+struct ViewArgs {
+  std::string panorama, output, mask, truth_csv, camera_out, sky = "file";
+  double azimuth_deg = 0, pitch_deg = 0, roll_deg = 0, hfov_deg = 60;
+  int width = 640, height = 480;
+  double sky_grey = 128, noise_sigma = 0;
+  uint32_t seed = 1;
+  double top_alt_deg = 90, bottom_alt_deg = -90, left_azimuth_deg = 90;
+  // Set when the option was given (geometry overrides).
+  CLI::Option *top_opt = nullptr, *bottom_opt = nullptr, *left_opt = nullptr;
+};
+
+horizon::PanoramaSky ParseSky(const std::string& s) {
+  if (s == "file") return horizon::PanoramaSky::kFile;
+  if (s == "gradient") return horizon::PanoramaSky::kBrightGradient;
+  if (s == "constant") return horizon::PanoramaSky::kConstant;
+  TN_THROW(InvalidArgument, "--sky=" << s << ": must be file, gradient or constant");
+}
+
+int RunView(const ViewArgs& a) {
+  // Arguments first, so that a usage error touches no file.
+  TN_CHECK(a.width >= 1 && a.width <= 16384, InvalidArgument,
+           "--width=" << a.width << ": must be in [1, 16384]");
+  TN_CHECK(a.height >= 1 && a.height <= 16384, InvalidArgument,
+           "--height=" << a.height << ": must be in [1, 16384]");
+  TN_CHECK(std::isfinite(a.hfov_deg) && a.hfov_deg > 0 && a.hfov_deg < 175, InvalidArgument,
+           "--hfov-deg=" << a.hfov_deg << ": must be in (0, 175)");
+  for (const auto& [name, v] :
+       {std::pair{"--azimuth-deg", a.azimuth_deg}, std::pair{"--pitch-deg", a.pitch_deg},
+        std::pair{"--roll-deg", a.roll_deg}}) {
+    TN_CHECK(std::isfinite(v), InvalidArgument, name << "=" << v << ": must be finite");
+  }
+  horizon::PanoramaViewOptions options;
+  options.sky = ParseSky(a.sky);
+  options.sky_grey = a.sky_grey;
+  options.noise_sigma = a.noise_sigma;
+  options.noise_seed = a.seed;
+  options.Validate();
+
+  horizon::EquirectPanorama pano = horizon::LoadPanorama(a.panorama);
+  if (a.top_opt->count() > 0) pano.top_alt_deg = a.top_alt_deg;
+  if (a.bottom_opt->count() > 0) pano.bottom_alt_deg = a.bottom_alt_deg;
+  if (a.left_opt->count() > 0) pano.left_azimuth_deg = a.left_azimuth_deg;
+  pano.Validate();
+  TN_CHECK(pano.has_alpha() || (a.mask.empty() && a.truth_csv.empty()), InvalidArgument,
+           a.panorama << " has no alpha channel (" << pano.image.channels()
+                      << " channels), so there is no sky mask for --mask / --truth-csv");
+
+  const double k = M_PI / 180.0;
+  const PinholeCamera camera = PinholeCamera::FromFov(a.width, a.height, a.hfov_deg * k);
+  const horizon::PanoramaView v = horizon::CutPanoramaView(
+      pano, camera, horizon::CameraOrientation(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k),
+      options);
+
+  WriteImage(a.output, v.grey.view());
+  if (!a.mask.empty()) {
+    Image<uint8_t> mask(v.sky_mask.width(), v.sky_mask.height());
+    for (int y = 0; y < mask.height(); ++y)
+      for (int x = 0; x < mask.width(); ++x) mask(x, y) = v.sky_mask(x, y) ? 255 : 0;
+    WriteImage(a.mask, mask.view());
+  }
+  if (!a.truth_csv.empty()) horizon::WriteFirstGroundRowsCsv(a.truth_csv, v.first_ground_row);
+  if (!a.camera_out.empty()) WriteCameraJson(a.camera_out, camera);
+
+  char buf[512];
+  std::snprintf(
+      buf, sizeof(buf),
+      "%s: %dx%d view of %s (%dx%d, altitude %.2f..%.2f, left edge at azimuth %.2f), azimuth %.2f "
+      "pitch %.2f roll %.2f hfov %.2f deg, fx %.2f px, sky %s",
+      a.output.c_str(), a.width, a.height, a.panorama.c_str(), pano.image.width(),
+      pano.image.height(), pano.bottom_alt_deg, pano.top_alt_deg, pano.left_azimuth_deg,
+      a.azimuth_deg, a.pitch_deg, a.roll_deg, a.hfov_deg, camera.fx,
+      horizon::PanoramaSkyName(options.sky));
+  PrintLine(buf);
+  if (!v.first_ground_row.empty()) {
+    const auto [lo, hi] = std::minmax_element(v.first_ground_row.begin(), v.first_ground_row.end());
+    std::snprintf(buf, sizeof(buf), "truth horizon rows %d..%d of %d", *lo, *hi, a.height);
+    PrintLine(buf);
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
+  auto* cmd = horizon->add_subcommand(
+      "view", "Cut a pinhole view (and its true sky mask) from an equirectangular panorama");
+  auto a = std::make_shared<ViewArgs>();
+  cmd->add_option(
+         "panorama", a->panorama,
+         "Stellarium spherical landscape folder (landscape.ini) or an equirectangular image")
+      ->required();
+  cmd->add_option("-o,--output", a->output,
+                  "Output grey view (PNG, or any format of the extension)")
+      ->required();
+  cmd->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north")
+      ->capture_default_str();
+  cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive")
+      ->capture_default_str();
+  cmd->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees")
+      ->capture_default_str();
+  cmd->add_option("--hfov-deg", a->hfov_deg, "Horizontal field of view, degrees, (0, 175)")
+      ->capture_default_str();
+  cmd->add_option("--width", a->width, "View width [px]")->capture_default_str();
+  cmd->add_option("--height", a->height, "View height [px]")->capture_default_str();
+  cmd->add_option("--mask", a->mask,
+                  "Sky mask PNG: 255 sky, 0 ground (needs a panorama with alpha)");
+  cmd->add_option("--truth-csv", a->truth_csv, "CSV column,row: per column the first ground row");
+  cmd->add_option("--camera-out", a->camera_out,
+                  "Camera JSON of the view (for horizon detect --camera)");
+  cmd->add_option("--sky", a->sky,
+                  "Sky behind the alpha matte: file (the texture's own), gradient, constant")
+      ->capture_default_str();
+  cmd->add_option("--sky-grey", a->sky_grey, "Grey level of --sky constant, [0, 255]")
+      ->capture_default_str();
+  cmd->add_option("--noise-sigma", a->noise_sigma, "Gaussian noise [grey levels], [0, 100]")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
+  a->top_opt =
+      cmd->add_option("--top-alt-deg", a->top_alt_deg,
+                      "Altitude of the texture's top edge (default: landscape.ini, else 90)");
+  a->bottom_opt =
+      cmd->add_option("--bottom-alt-deg", a->bottom_alt_deg,
+                      "Altitude of the texture's bottom edge (default: landscape.ini, else -90)");
+  a->left_opt =
+      cmd->add_option("--left-azimuth-deg", a->left_azimuth_deg,
+                      "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)");
+  cmd->callback([run, a] { *run = [a]() { return RunView(*a); }; });
+}
+
+}  // namespace terranav::cli
