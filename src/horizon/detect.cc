@@ -59,6 +59,13 @@ constexpr int kEdgeReachPx = kEdgeWindow / 2 + 1;
 constexpr int kConfidenceWindowPx = 8;
 constexpr double kRefineMinGain = 1.0;  // [nats] a refinement must gain at least this
 constexpr double kMinUnmixContrast = 6.0;  // [grey levels] sky/ground contrast for sub-pixel rows
+// [grey levels] the raw sky brightness at the horizon at or below which the sky is black: no
+// atmosphere (the Moon), or a sky composited as black (README "Horizon detection").
+constexpr double kBlackSkyGrey = 16.0;
+// A black image with lit terrain: the lit class at least this much brighter [grey levels] and at
+// least this share of the pixels.
+constexpr double kMinBlackImageContrastGrey = 16.0;
+constexpr double kMinLitShare = 0.005;
 
 // Image-level sanity of a sky/ground split, from the feature statistics of the two sides
 // (README "Horizon detection": on every real and synthetic view measured, the sky's mean edge
@@ -243,6 +250,19 @@ std::vector<int> SelectSplit(const Coarse& c, const HorizonDetectorOptions& o, i
   std::vector<std::vector<int>> starts;
   for (int f = 1; f <= 4; ++f) starts.emplace_back(c.w, (c.h * f + 2) / 5);
   starts.push_back(c.Curve(SkyGroundModel::Prior(), o));
+  // The sky is smooth: per column, the first sample from the top whose edge density reaches
+  // kMaxSkyEdgeDensity. It finds a thin band of sky above the terrain (a camera pitched down),
+  // which none of the lines above starts near.
+  std::vector<int> first_edge(c.w, c.h);
+  for (int xc = 0; xc < c.w; ++xc) {
+    for (int yc = 0; yc < c.h; ++yc) {
+      if (c.e(xc, yc) >= kMaxSkyEdgeDensity * kEdgeWindowArea) {
+        first_edge[xc] = yc;
+        break;
+      }
+    }
+  }
+  starts.push_back(std::move(first_edge));
   double best_ll = -std::numeric_limits<double>::infinity();
   int best_tier = -1;
   std::vector<int> best_rows = starts.back();
@@ -329,6 +349,65 @@ void ApplySkyConnectivity(ImageView<float> prefix) {
   }
 }
 
+// Under a black sky, intensity separates the sky from lit ground, and shadowed ground is as dark
+// as the sky: only the geometry tells them apart. The sky is above the terrain in each column,
+// so a pixel counts as sky evidence only above the column's first ground-like pixel (llr <= 0);
+// below it, sky-like pixels are shadow and their evidence is removed (in place, as above).
+void ApplyColumnSkyConnectivity(ImageView<float> prefix) {
+  const int w = prefix.width(), h = prefix.height() - 1;
+  std::vector<uint8_t> blocked(w, 0);
+  std::vector<float> removed(w, 0.0f), prev_raw(w);
+  for (int x = 0; x < w; ++x) prev_raw[x] = prefix(x, 0);
+  for (int y = 0; y < h; ++y) {
+    float* row = prefix.row(y + 1);
+    for (int x = 0; x < w; ++x) {
+      const float raw = row[x];
+      const bool like = raw > prev_raw[x];
+      if (!like) blocked[x] = 1;
+      if (like && blocked[x]) removed[x] += raw - prev_raw[x];
+      prev_raw[x] = raw;
+      if (removed[x] != 0.0f) row[x] = raw - removed[x];
+    }
+  }
+}
+
+// Otsu's (1979) threshold of a 256-bin histogram: the last bin of the darker class that
+// maximises the between-class variance; 0 for an empty or one-valued histogram.
+int OtsuThreshold(const std::array<double, 256>& hist) {
+  double n = 0, sum = 0;
+  for (int i = 0; i < 256; ++i) {
+    n += hist[i];
+    sum += i * hist[i];
+  }
+  double w0 = 0, s0 = 0, best = -1;
+  int t = 0;
+  for (int i = 0; i < 255; ++i) {
+    w0 += hist[i];
+    s0 += i * hist[i];
+    if (w0 <= 0 || w0 >= n) continue;
+    const double m0 = s0 / w0, m1 = (sum - s0) / (n - w0);
+    const double score = w0 * (n - w0) * (m0 - m1) * (m0 - m1);
+    if (score > best) {
+      best = score;
+      t = i;
+    }
+  }
+  return t;
+}
+
+// The column nearest to x (excluded) whose Viterbi row has sky (0 < row), as a distance in
+// columns; a large number when none.
+int NearestSkyColumn(const std::vector<int>& rows, int x, int h) {
+  const int w = static_cast<int>(rows.size());
+  for (int d = 1; d < w; ++d) {
+    if ((x - d >= 0 && rows[x - d] > 0 && rows[x - d] < h) ||
+        (x + d < w && rows[x + d] > 0 && rows[x + d] < h)) {
+      return d;
+    }
+  }
+  return std::numeric_limits<int>::max();
+}
+
 class Detector final : public HorizonDetector {
  public:
   Detector(const HorizonDetectorOptions& options, Backend backend,
@@ -346,6 +425,7 @@ class Detector final : public HorizonDetector {
   TimingReport timing_;
   Image<uint8_t> edges_;
   Image<float> prefix_;
+  double otsu_t_ = 0;
 };
 
 HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
@@ -374,6 +454,7 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   SkyGroundModel model;
   bool split_valid = false;
   double image_edge_density = 0;
+  int median_curve_row = 0;  // [px] of the model's coarse curve
   {
     ScopedStageTimer t(timing_, "em");
     const Coarse coarse(grey, edges_.view(), step);
@@ -397,18 +478,61 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
       TN_LOG(kDebug, "horizon: round " << round << " mean row "
                                        << std::accumulate(curve.begin(), curve.end(), 0.0) / curve.size());
     }
+    {
+      std::vector<int> sorted = curve;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      median_curve_row = sorted[sorted.size() / 2] * step;
+    }
     const double sky_d = MeanEdgeDensity(hist.sky);
     FeatureGaussian gs, gg;
-    split_valid = sky_d <= kMaxSkyEdgeDensity && FitSingleGaussian(hist.sky, &gs) &&
-                  FitSingleGaussian(hist.ground, &gg) &&
-                  BhattacharyyaDistance(gs, gg) >= kMinSideSeparation &&
-                  (std::abs(gs.mean[0] - gg.mean[0]) * 255.0 >= kMinSideContrastGrey ||
-                   std::abs(gs.mean[1] - gg.mean[1]) >= kMinSideContrastEdge);
+    // The sides must differ, in the detrended intensity or in the raw one (the trend, fitted
+    // to a thin band of sky at the top, can extrapolate onto the ground's level below it).
+    auto sides_differ = [&](const SideHistograms& sides, FeatureGaussian* a, FeatureGaussian* b) {
+      return FitSingleGaussian(sides.sky, a) && FitSingleGaussian(sides.ground, b) &&
+             BhattacharyyaDistance(*a, *b) >= kMinSideSeparation &&
+             (std::abs(a->mean[0] - b->mean[0]) * 255.0 >= kMinSideContrastGrey ||
+              std::abs(a->mean[1] - b->mean[1]) >= kMinSideContrastEdge);
+    };
+    FeatureGaussian rs, rg;
+    split_valid = sky_d <= kMaxSkyEdgeDensity &&
+                  (sides_differ(hist, &gs, &gg) ||
+                   sides_differ(coarse.Partition(curve, margin, SkyTrend{}), &rs, &rg));
     TN_LOG(kDebug, "horizon: sky edge density " << sky_d << ", side separation "
                                                 << BhattacharyyaDistance(gs, gg) << ", sky I "
                                                 << gs.mean[0] << ", ground I " << gg.mean[0]);
     SideHistograms all = coarse.Partition(std::vector<int>(coarse.w, 0), 0, SkyTrend{});
+    {
+      // Otsu threshold of the detrended intensity of the whole image (coarse samples).
+      const SideHistograms det = coarse.Partition(std::vector<int>(coarse.w, 0), 0, model.sky_trend);
+      std::array<double, 256> hi{};
+      for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += det.ground[b];
+      otsu_t_ = OtsuThreshold(hi) + 0.5;
+    }
     image_edge_density = MeanEdgeDensity(all.ground);
+    if (!split_valid) {
+      // A black image with some lit terrain (the sun low, most of the ground in shadow as dark as
+      // the sky): the curve-based split finds no sides, but intensity alone separates the sky
+      // from whatever is lit. The two classes of the raw intensity's Otsu threshold (coarse
+      // samples) make the model when the dark one is black and the lit one is clearly brighter
+      // and not a speck; the geometry (ApplyColumnSkyConnectivity) then keeps shadows out of
+      // the sky.
+      std::array<double, 256> hi{};
+      for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += all.ground[b];
+      const int thr = OtsuThreshold(hi);
+      SideHistograms sides;
+      for (int b = 0; b < kLlrTableSize; ++b) (b / kEdgeLevels <= thr ? sides.sky : sides.ground)[b] = all.ground[b];
+      FeatureGaussian dark, lit;
+      if (FitSingleGaussian(sides.sky, &dark) && FitSingleGaussian(sides.ground, &lit) &&
+          dark.mean[0] * 255.0 <= kBlackSkyGrey &&
+          (lit.mean[0] - dark.mean[0]) * 255.0 >= kMinBlackImageContrastGrey &&
+          Count(sides.ground) >= kMinLitShare * (Count(sides.sky) + Count(sides.ground))) {
+        model = SingleModel(dark, lit, Count(sides.sky), Count(sides.ground), SkyTrend{});
+        median_curve_row = h - 1;
+        split_valid = true;
+        TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark " << dark.mean[0] * 255.0
+                                                                << ", lit " << lit.mean[0] * 255.0);
+      }
+    }
   }
   result.model = model;
   if (!split_valid) {
@@ -423,6 +547,22 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
     return result;
   }
 
+  // Which side of the intensity axis the sky is on: the sides' mean detrended intensities.
+  const double sky_i = model.clear_sky.weight * model.clear_sky.mean[0] +
+                       model.cloudy_sky.weight * model.cloudy_sky.mean[0];
+  const double ground_i = model.lit_ground.weight * model.lit_ground.mean[0] +
+                          model.shadowed_ground.weight * model.shadowed_ground.mean[0];
+  const bool sky_brighter = sky_i > ground_i;
+  // A black sky: its raw brightness (the trend at the model curve's median row, or the sky's
+  // mean intensity without a trend) at most kBlackSkyGrey.
+  const int median_row = std::clamp(median_curve_row, 0, h - 1);
+  const double raw_sky_level =
+      model.sky_trend.row_base.empty()
+          ? sky_i * 255.0
+          : model.sky_trend.row_base[median_row] +
+                static_cast<double>((int64_t{model.sky_trend.bx_q16} * (w / 2)) >> 16);
+  const bool black_sky = !sky_brighter && raw_sky_level <= kBlackSkyGrey;
+
   // 2. Full resolution: prefix sums and the banded Viterbi.
   const std::vector<float> table = BuildLlrTable(model, options_.max_abs_llr);
   const SkyTrend& trend = model.sky_trend;
@@ -430,7 +570,11 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   ViterbiResult path;
   {
     ScopedStageTimer t(timing_, "viterbi");
-    ApplySkyConnectivity(prefix_.view());
+    if (black_sky) {
+      ApplyColumnSkyConnectivity(prefix_.view());
+    } else {
+      ApplySkyConnectivity(prefix_.view());
+    }
     path = ViterbiHorizon(prefix_.view(), options_.max_jump_px, options_.switch_penalty);
   }
 
@@ -443,6 +587,9 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   result.has_sky.assign(w, 0);
   result.has_ground.assign(w, 0);
   const int r = options_.refine_radius_px;
+  // Under a black sky, a pixel is ground from the image's Otsu threshold of the detrended
+  // intensity on (the two intensity populations' between-class optimum; computed in step 1).
+  const double black_t = otsu_t_;
   double conf_sum = 0;
   int n_sky = 0, n_ground = 0;
   for (int x = 0; x < w; ++x) {
@@ -468,26 +615,80 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
       if (best >= at_k + kRefineMinGain) k = best_k;
     }
     float row = static_cast<float>(k);
-    if (k > 0 && k < h) {
-      // Sub-pixel by linear unmixing: with s the mean detrended intensity of the sky rows
-      // [k-6, k-2) and g that of the two rows [k+1, k+3) (the terrain right below the edge, not
-      // the foreground), the pixels k-1 and k are ground fractions f = (v - s) / (g - s) in
-      // [0, 1], and the boundary lies at k - 1 + sum (1 - f). Only where s and g differ by more
-      // than kMinUnmixContrast grey levels.
+    bool fitted = false;
+    const bool near_sky = k == 0 && NearestSkyColumn(path.rows, x, h) <= r;
+    if (black_sky && ((k > 0 && k < h) || near_sky)) {
+      // A black sky has no atmosphere, hence no aerial perspective: intensity alone separates
+      // the sky from lit terrain, and a rise from the sky's level to the terrain's is blur or
+      // mixed pixels. The 7x7 edge window spreads a thin object's (a pole's) edges over the
+      // sky columns beside it and fills narrow notches, which drags the Viterbi row by more than
+      // the window's reach or leaves a column without sky. So: the first row of the window
+      // [k - r, k + r] (from the top for a no-sky column within r columns of a sky column) at
+      // or above the image's Otsu threshold black_t is the first ground row, where it lies
+      // farther than the edge window's reach from the Viterbi row; nearer, the local
+      // half-ground rule below is finer. (Dark shadows below lit ground are not reached: the
+      // scan stops at the first ground pixel from the top.)
+      const int a = k > 0 ? std::max(0, k - r) : 0;
+      const int b = std::min(h, (k > 0 ? k + r : r + kEdgeReachPx) + 1);
+      int i = a;
+      while (i < b && DetrendedIntensity(grey(x, i), x, i, trend) < black_t) ++i;
+      // Within the edge window's reach of the Viterbi row, the local rule below is finer.
+      if (i < b && (near_sky || std::abs(i - k) > kEdgeReachPx)) {
+        k = i;
+        row = static_cast<float>(i);
+        if (i > 0) {
+          const double lo = DetrendedIntensity(grey(x, i - 1), x, i - 1, trend);
+          const double hi = DetrendedIntensity(grey(x, i), x, i, trend);
+          row = static_cast<float>(i - 0.5 + (hi > lo ? std::clamp((black_t - lo) / (hi - lo), 0.0, 0.999) : 0.5));
+        }
+        fitted = true;
+      }
+    }
+    if (k > 0 && k < h && !fitted) {
       auto v_at = [&](int i) { return DetrendedIntensity(grey(x, i), x, i, trend); };
-      const int s0 = std::max(0, k - 6), s1 = k - 2, g0 = k + 1, g1 = std::min(h, k + 3);
-      if (s1 > s0 && g1 > g0) {
+      const int s0 = std::max(0, k - 6), s1 = k - 2;
+      if (black_sky && s1 > s0 && k + 3 < h) {
+        // Black sky, locally: the half-ground rule with the levels next to the boundary, s of
+        // the sky rows [k-6, k-2) and g of the terrain below the rise, rows [k+2, k+6): the
+        // first row from k-3 whose value reaches t = (s + g) / 2, the boundary between its centre
+        // and the one above by interpolation.
         double sky_mean = 0, ground_mean = 0;
+        int ng = 0;
         for (int i = s0; i < s1; ++i) sky_mean += v_at(i);
-        for (int i = g0; i < g1; ++i) ground_mean += v_at(i);
+        for (int i = k + 2; i < std::min(h, k + 6); ++i, ++ng) ground_mean += v_at(i);
         sky_mean /= s1 - s0;
-        ground_mean /= g1 - g0;
-        if (std::abs(ground_mean - sky_mean) >= kMinUnmixContrast) {
-          double b = k - 1;
-          for (int i = k - 1; i <= k; ++i) {
-            b += 1.0 - std::clamp((v_at(i) - sky_mean) / (ground_mean - sky_mean), 0.0, 1.0);
+        ground_mean /= ng;
+        if (ground_mean - sky_mean >= kMinUnmixContrast) {
+          const double mid = 0.5 * (sky_mean + ground_mean);
+          int i = std::max(1, k - 3);
+          while (i < std::min(h - 1, k + 4) && v_at(i) < mid) ++i;
+          const double lo = v_at(i - 1), hi = v_at(i);
+          const double phi = hi > lo ? std::clamp((mid - lo) / (hi - lo), 0.0, 0.999) : 0.5;
+          k = i;
+          row = static_cast<float>(i - 0.5 + phi);
+        }
+      } else {
+        // Sub-pixel by linear unmixing: with s the mean detrended intensity of the sky rows
+        // [k-6, k-2) and g that of the two rows [k+1, k+3) (the terrain right below the edge,
+        // not the foreground), the pixels k-1 and k are ground fractions f = (v - s) / (g - s)
+        // in [0, 1], and the boundary lies at k - 1 + sum (1 - f). Only where s and g differ by
+        // more than kMinUnmixContrast grey levels. With an atmosphere the terrain near the
+        // horizon brightens towards the sky (aerial perspective), so the boundary is where the
+        // sky ends, not the middle of the rise.
+        const int g0 = k + 1, g1 = std::min(h, k + 3);
+        if (s1 > s0 && g1 > g0) {
+          double sky_mean = 0, ground_mean = 0;
+          for (int i = s0; i < s1; ++i) sky_mean += v_at(i);
+          for (int i = g0; i < g1; ++i) ground_mean += v_at(i);
+          sky_mean /= s1 - s0;
+          ground_mean /= g1 - g0;
+          if (std::abs(ground_mean - sky_mean) >= kMinUnmixContrast) {
+            double b = k - 1;
+            for (int i = k - 1; i <= k; ++i) {
+              b += 1.0 - std::clamp((v_at(i) - sky_mean) / (ground_mean - sky_mean), 0.0, 1.0);
+            }
+            row = static_cast<float>(std::clamp(b, k - 1.0, k + 1.0));
           }
-          row = static_cast<float>(std::clamp(b, k - 1.0, k + 1.0));
         }
       }
       row = std::clamp(row, 0.0f, static_cast<float>(h));

@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "horizon/internal/detect_stages.h"
 #include "terranav/horizon/features.h"
 
 namespace terranav::horizon {
@@ -61,5 +62,70 @@ void ComputeEdgeCountReference(ImageView<const uint8_t> grey, int edge_threshold
     for (int x = 0; x < w; ++x) o[x] = static_cast<uint8_t>(col[x]);
   }
 }
+
+namespace cpu {
+
+void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count) {
+  CheckSameSize(grey, edge_count, "cpu::EdgeCount(grey, edge_count)");
+  TN_CHECK(!grey.empty(), InvalidArgument, "cpu::EdgeCount: empty image");
+  TN_CHECK(grey.channels() == 1 && edge_count.channels() == 1, InvalidArgument,
+           "cpu::EdgeCount: images must have one channel");
+  TN_CHECK(edge_threshold >= 1, InvalidArgument,
+           "cpu::EdgeCount.edge_threshold=" << edge_threshold << ": must be >= 1");
+  const int w = grey.width(), h = grey.height();
+  constexpr int r = kEdgeWindow / 2;
+  if (w < 2 * r + 2) {  // too narrow for the interior loops: the reference is as fast here
+    ComputeEdgeCountReference(grey, edge_threshold, edge_count);
+    return;
+  }
+  // 1. Edge pixels and their horizontal 7-sums, row by row; 2. vertical 7-sums as running sums.
+  std::vector<uint8_t> hsum(static_cast<size_t>(w) * h);
+  std::vector<uint8_t> e(w);
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* up = grey.row(std::max(y - 1, 0));
+    const uint8_t* mid = grey.row(y);
+    const uint8_t* dn = grey.row(std::min(y + 1, h - 1));
+    auto edge_at = [&](int x) {
+      const int xl = std::max(x - 1, 0), xr = std::min(x + 1, w - 1);
+      const int gx = (up[xr] + 2 * mid[xr] + dn[xr]) - (up[xl] + 2 * mid[xl] + dn[xl]);
+      const int gy = (dn[xl] + 2 * dn[x] + dn[xr]) - (up[xl] + 2 * up[x] + up[xr]);
+      return static_cast<uint8_t>(std::abs(gx) + std::abs(gy) >= edge_threshold ? 1 : 0);
+    };
+    e[0] = edge_at(0);
+    for (int x = 1; x < w - 1; ++x) {
+      const int gx = (up[x + 1] + 2 * mid[x + 1] + dn[x + 1]) - (up[x - 1] + 2 * mid[x - 1] + dn[x - 1]);
+      const int gy = (dn[x - 1] + 2 * dn[x] + dn[x + 1]) - (up[x - 1] + 2 * up[x] + up[x + 1]);
+      e[x] = static_cast<uint8_t>(std::abs(gx) + std::abs(gy) >= edge_threshold ? 1 : 0);
+    }
+    e[w - 1] = edge_at(w - 1);
+    uint8_t* o = hsum.data() + static_cast<size_t>(y) * w;
+    auto clamped_sum = [&](int x) {
+      int s = 0;
+      for (int d = -r; d <= r; ++d) s += e[std::clamp(x + d, 0, w - 1)];
+      return static_cast<uint8_t>(s);
+    };
+    for (int x = 0; x < r; ++x) o[x] = clamped_sum(x);
+    for (int x = r; x < w - r; ++x) {
+      o[x] = static_cast<uint8_t>(e[x - 3] + e[x - 2] + e[x - 1] + e[x] + e[x + 1] + e[x + 2] + e[x + 3]);
+    }
+    for (int x = w - r; x < w; ++x) o[x] = clamped_sum(x);
+  }
+  std::vector<uint16_t> col(w, 0);
+  for (int d = -r; d <= r; ++d) {
+    const uint8_t* hr = hsum.data() + static_cast<size_t>(std::clamp(d, 0, h - 1)) * w;
+    for (int x = 0; x < w; ++x) col[x] = static_cast<uint16_t>(col[x] + hr[x]);
+  }
+  for (int y = 0; y < h; ++y) {
+    if (y > 0) {
+      const uint8_t* add = hsum.data() + static_cast<size_t>(std::min(y + r, h - 1)) * w;
+      const uint8_t* sub = hsum.data() + static_cast<size_t>(std::max(y - r - 1, 0)) * w;
+      for (int x = 0; x < w; ++x) col[x] = static_cast<uint16_t>(col[x] + add[x] - sub[x]);
+    }
+    uint8_t* o = edge_count.row(y);
+    for (int x = 0; x < w; ++x) o[x] = static_cast<uint8_t>(col[x]);
+  }
+}
+
+}  // namespace cpu
 
 }  // namespace terranav::horizon

@@ -8,9 +8,16 @@ terranav_add_test(horizon_detect_accuracy_test SOURCES detect_accuracy_test.cc
   DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy)
 terranav_add_test(horizon_detect_realdata_test SOURCES detect_realdata_test.cc
   DEPS terranav_horizon terranav_horizon_scenes LABELS accuracy realdata)
-# Grossmugl black sky: Viterbi does not beat the Otsu baseline yet (issue 6 note). Not weakened.
-terranav_mark_known_failure(horizon_detect_realdata_test HorizonDetectRealdata.GrossmuglFileSkyBlack
-                            LABELS accuracy realdata)
+
+# Equirectangular panoramas and the pinhole view cutter (panorama.h), and `terranav horizon view`
+# end to end (view_cli_test.sh; exit 77 = skipped without ../shared/data).
+terranav_add_test(horizon_panorama_test SOURCES panorama_test.cc DEPS terranav_horizon LABELS unit)
+foreach(_case bad-path bad-args mars)
+  add_test(NAME horizon_cli_view_${_case}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/view_cli_test.sh ${_case} $<TARGET_FILE:terranav>
+                   ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/cli_view_${_case})
+  set_tests_properties(horizon_cli_view_${_case} PROPERTIES LABELS "unit" TIMEOUT 120 SKIP_RETURN_CODE 77)
+endforeach()
 
 # Horizon rendering (issue 5): analytic accuracy, CPU paths, seams, bad input, Vulkan parity,
 # and the comparison with GRASS r.horizon on real DEMs.
@@ -36,4 +43,13 @@ if(TERRANAV_WITH_EGL)
   terranav_add_test(horizon_render_raster_test SOURCES render_raster_test.cc
     DEPS terranav_horizon GDAL::GDAL LABELS accuracy parity)
   target_include_directories(horizon_render_raster_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # Detection on simulator views (generated terrain and the Mt St Helens DEM) vs the baselines.
+  terranav_add_test(horizon_detect_sim_accuracy_test SOURCES detect_sim_accuracy_test.cc
+    DEPS terranav_horizon terranav_sim LABELS accuracy)
+  target_include_directories(horizon_detect_sim_accuracy_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  # Generated terrain under a black sky: two views with the sun at 5 degrees behind the terrain
+  # (nearly black images with faint lit crests) where the detector reports no horizon or all sky
+  # and the Otsu baseline finds pieces; it loses on that set (issue 6 note). Not weakened.
+  terranav_mark_known_failure(horizon_detect_sim_accuracy_test HorizonDetectSimAccuracy.GeneratedBlackSky
+                              LABELS accuracy)
 endif()

@@ -93,6 +93,33 @@ TEST(HorizonFeatures, EdgeCountMatchesBruteForceOnTinyImages) {
   }
 }
 
+// The fast CPU path (branch-free interior loops) against the reference, to the bit: sizes around
+// the 7-wide interior limit, padded strides, thresholds at both ends, random and textured input.
+TEST(HorizonFeatures, FastEdgeCountMatchesReference) {
+  struct Case { int w, h; std::ptrdiff_t stride; };
+  for (const Case& c : {Case{1, 1, -1}, Case{7, 3, -1}, Case{8, 1, 16}, Case{9, 9, -1},
+                        Case{15, 4, 20}, Case{37, 23, 40}, Case{1388, 61, 1400}}) {
+    for (int thr : {1, 30, 48, 200, 2040}) {
+      for (int kind = 0; kind < 2; ++kind) {
+        const Image<uint8_t> img = kind == 0 ? testing::RandomImage<uint8_t>(c.w, c.h, 11 + c.w)
+                                             : testing::TexturedImage(c.w, c.h, 5 + c.h);
+        Image<uint8_t> padded(c.w, c.h, 1, 0, c.stride);
+        for (int y = 0; y < c.h; ++y) {
+          for (int x = 0; x < c.w; ++x) padded(x, y) = img(x, y);
+        }
+        Image<uint8_t> expected(c.w, c.h), actual(c.w, c.h, 1, 0, c.stride);
+        ComputeEdgeCountReference(padded.view(), thr, expected.view());
+        cpu::EdgeCount(padded.view(), thr, actual.view());
+        EXPECT_TRUE(testing::ImagesEqual<uint8_t>(expected.view(), actual.view()))
+            << c.w << "x" << c.h << " threshold " << thr << " kind " << kind;
+      }
+    }
+  }
+  Image<uint8_t> a(9, 9), b(9, 8);
+  EXPECT_THROW(cpu::EdgeCount(a.view(), 48, b.view()), InvalidArgument);
+  EXPECT_THROW(cpu::EdgeCount(a.view(), 0, a.view()), InvalidArgument);
+}
+
 TEST(HorizonFeatures, RejectsBadArguments) {
   Image<uint8_t> a(5, 5), b(5, 4);
   EXPECT_THROW(ComputeEdgeCountReference(a.view(), 48, b.view()), InvalidArgument);

@@ -72,10 +72,10 @@ double MeanEdgeDensity(const std::vector<double>& hist);
 void SplitGaussian(const FeatureGaussian& g, FeatureGaussian* darker, FeatureGaussian* brighter);
 
 namespace cpu {
-inline void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold,
-                      ImageView<uint8_t> edge_count) {
-  ComputeEdgeCountReference(grey, edge_threshold, edge_count);
-}
+// The fast path of ComputeEdgeCountReference, bit-exact with it (features_cpu.cc): branch-free
+// interior loops the compiler vectorises (Sobel, direct 7-sums), the clamped borders as in the
+// reference.
+void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count);
 void PixelLlr(ImageView<const uint8_t> grey, ImageView<const uint8_t> edge_count,
               const std::vector<float>& table, const SkyTrend& trend, ImageView<float> llr);
 // prefix: width W, height H + 1.

@@ -1,0 +1,387 @@
+// Accuracy of horizon detection on simulator views (sim::Scene, the EGL heightfield renderer),
+// against the two baselines: rover mast cameras (320x240, 60 deg, 1.2-1.5 m, pitch -10..+5 deg,
+// some roll) over (a) generated terrain (fBm relief, craters, rocks; a 10 km coarse terrain
+// around a 150 m fine one, so that the far horizon is kilometres away) and (b) a real DEM (Mt St
+// Helens, USGS 30 m, with a 2 m resampled fine layer around the rover). Sun at 5, 20, 45 and 70
+// degrees with cast shadows; black, clear, dusty and hazy skies (the last two brighter than much
+// of the ground, with aerial perspective: 5-50 % of the ground pixels are at least as bright as
+// the median sky, checked). Truth: the renderer's sky mask. Columns whose horizon the image does
+// not show (no pixel of the first 10 ground rows 8 DN or more from the sky: terrain in full shadow
+// under a black sky, or hazed into the sky) are not scored, for any method; their number is
+// printed and bounded. One test per (terrain, sky) so that a failure names its data set. TERRANAV_SIMHZ_VIEWS=<dir> writes the
+// views as PNGs (grey, and the sky mask) for a visual check.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "horizon/eval.h"
+#include "terranav/core/image_io.h"
+#include "terranav/horizon/detect.h"
+#include "terranav/horizon/detect_baselines.h"
+#include "terranav/render/heightfield_renderer.h"
+#include "terranav/sim/scenario.h"
+#include "terranav/sim/terrain.h"
+#include "testing/data.h"
+
+namespace terranav::horizon::testing {
+namespace {
+
+constexpr double kDeg = M_PI / 180;
+
+std::shared_ptr<render::EglContext> Context() {
+  static std::shared_ptr<render::EglContext> ctx = render::EglContext::TryCreate();
+  return ctx;
+}
+
+// Per column, the first row whose mask is ground (sky_mask 255 = sky); H when all sky.
+std::vector<int> FirstGroundRowsOfMask(ImageView<const uint8_t> sky_mask) {
+  std::vector<int> rows(sky_mask.width(), sky_mask.height());
+  for (int x = 0; x < sky_mask.width(); ++x) {
+    for (int y = 0; y < sky_mask.height(); ++y) {
+      if (sky_mask(x, y) == 0) {
+        rows[x] = y;
+        break;
+      }
+    }
+  }
+  return rows;
+}
+
+struct SkySpec {
+  const char* name;
+  double sky_radiance;      // at the zenith
+  double sky_horizon_gain;  // horizon = sky_radiance * (1 + gain)
+  double ambient;
+  double haze_visibility_m;  // 0: none
+  double sun_irradiance;     // radiance of a white surface facing the sun
+  // The issue's condition "sky brighter than much of the ground, where intensity alone cannot
+  // separate them": the share of ground pixels at least as bright as the median sky must lie in
+  // [min, max] (checked over the set; 0..1 places no condition).
+  double min_overlap, max_overlap;
+};
+// Black: airless (Moon); clear: blue-grey, brightening towards the horizon; dusty: a Martian
+// sky brighter than much of the ground with haze over kilometres; hazy: strong, short haze.
+constexpr SkySpec kBlack{"black", 0.01, 0.0, 0.02, 0, 0.9, 0, 1};
+constexpr SkySpec kClear{"clear", 0.40, 0.45, 0.25, 30000, 0.9, 0, 1};
+constexpr SkySpec kDusty{"dusty", 0.78, 0.15, 0.35, 6000, 1.3, 0.05, 0.5};
+constexpr SkySpec kHazy{"hazy", 0.70, 0.20, 0.40, 1500, 1.3, 0.05, 0.5};
+
+struct ViewPose {
+  double x_m, y_m;                          // camera ground point in the site frame
+  double mast_m;                            // camera height above the ground
+  double azimuth_deg, pitch_deg, roll_deg;  // CameraOrientation
+};
+
+// A terrain uploaded once per process (ctest runs each TEST in its own) and the rover views
+// over it.
+struct SimTerrain {
+  std::string name;
+  std::string id;  // file name prefix of the dumped views
+  std::unique_ptr<sim::Terrain> fine, coarse;
+  std::unique_ptr<sim::Scene> scene;
+  std::vector<ViewPose> views;
+  double shadow_radius_m = 0;  // cast shadows out to this distance from the camera
+};
+
+// (a) Generated: the wide-horizon setup of the rover paper (10 km at 9 m around a local model),
+// here with a 150 m, 0.15 m fine model carrying small craters and rocks.
+SimTerrain* GeneratedTerrain() {
+  static std::unique_ptr<SimTerrain> t = [] {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto s = std::make_unique<SimTerrain>();
+    s->name = "generated";
+    s->id = "generated";
+    sim::TerrainGenOptions wide;
+    wide.seed = 11;
+    wide.extent_m = 9999;
+    wide.posting_m = 9;
+    wide.relief_amplitude_m = 120;
+    wide.relief_wavelength_m = 3000;
+    wide.crater_sfd_a = 0.002;
+    wide.crater_max_diameter_m = 1200;
+    wide.rock_k = 0;
+    wide.albedo_oversample = 1;
+    s->coarse = std::make_unique<sim::Terrain>(sim::GenerateTerrain(wide));
+    sim::TerrainGenOptions local = wide;
+    local.extent_m = 150;
+    local.posting_m = 0.15;
+    local.crater_sfd_a = 0.004;
+    local.crater_min_diameter_m = 0;
+    local.crater_max_diameter_m = 25;
+    local.rock_k = 0.06;
+    local.albedo_oversample = 2;
+    sim::TerrainGenStats stats;
+    s->fine = std::make_unique<sim::Terrain>(sim::GenerateTerrain(local, &stats));
+    s->scene = std::make_unique<sim::Scene>(Context(), *s->fine, s->coarse.get());
+    s->views = {{0, 0, 1.5, 20, -2, 3},      {25, -30, 1.3, 135, 4, -4}, {-40, 20, 1.4, 250, -6, 2},
+                {10, 45, 1.2, 320, -10, -2}, {-20, -50, 1.5, 75, 0, 5}};
+    s->shadow_radius_m = 400;
+    std::printf("[ setup    ] generated terrain: %d craters, %d rocks in the fine model, %.1f s\n",
+                stats.craters, stats.rocks,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return s;
+  }();
+  return t.get();
+}
+
+// (b) Mt St Helens (USGS DEM, 30 m): the coarse layer is the DEM resampled into the site frame;
+// the fine layer is that surface resampled at 2 m around the rover with a procedural albedo.
+SimTerrain* StHelensTerrain() {
+  static std::unique_ptr<SimTerrain> t = [] {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto s = std::make_unique<SimTerrain>();
+    s->name = "Mt St Helens DEM";
+    s->id = "sthelens";
+    sim::DemLoadOptions o;
+    o.extent_m = 9000;
+    o.posting_m = 30;
+    s->coarse = std::make_unique<sim::Terrain>(
+        sim::LoadDem(::terranav::testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o));
+    sim::MakeRegolithAlbedo(*s->coarse, 3, 1);
+    const sim::Terrain& c = *s->coarse;
+    // The rover's site: 3.8 km south of the DEM centre, on the southern foot of the volcano, with
+    // the cone and the crater rim to the north and nearer ridges elsewhere.
+    const double cx = 0, cy = -3800, half = 600, posting = 2;
+    const int n = static_cast<int>(2 * half / posting) + 1;
+    s->fine = std::make_unique<sim::Terrain>();
+    sim::Terrain& f = *s->fine;
+    f.height_m = Image<float>(n, n);
+    f.origin_x_m = cx - half;
+    f.origin_y_m = cy + half;
+    f.posting_m = posting;
+    f.body_radius_m = c.body_radius_m;
+    for (int r = 0; r < n; ++r) {
+      for (int col = 0; col < n; ++col) {
+        f.height_m(col, r) = static_cast<float>(c.HeightAt(f.origin_x_m + col * posting, f.origin_y_m - r * posting));
+      }
+    }
+    sim::MakeRegolithAlbedo(f, 4, 4);
+    s->scene = std::make_unique<sim::Scene>(Context(), f, &c);
+    s->views = {{0, -3800, 1.5, 20, 5, 3},      {150, -3750, 1.3, 60, 0, -4}, {-100, -3850, 1.4, 120, -10, 2},
+                {50, -3700, 1.2, 260, 2, -2}, {-150, -3800, 1.5, 340, 4, 4}};
+    s->shadow_radius_m = 4500;
+    std::printf("[ setup    ] Mt St Helens terrain: coarse %dx%d at %.0f m, fine %dx%d at %.0f m, %.1f s\n",
+                c.width(), c.height(), c.posting_m, f.width(), f.height(), f.posting_m,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return s;
+  }();
+  return t.get();
+}
+
+HorizonDetector& Detector() {
+  static std::unique_ptr<HorizonDetector> d = HorizonDetector::Create({}, Backend::kCpu);
+  return *d;
+}
+
+// Renders every view of `terrain` under every sun with `sky`, detects, and holds the Viterbi
+// detector against both baselines, as detect_accuracy_test.cc does.
+void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
+  const PinholeCamera camera = PinholeCamera::FromFov(320, 240, 60 * kDeg);
+  const char* dump = std::getenv("TERRANAV_SIMHZ_VIEWS");
+  if (dump != nullptr) std::filesystem::create_directories(dump);
+  MethodStats m;
+  double render_s = 0, detect_s = 0, shadow_ms = 0, draw_ms = 0, read_ms = 0;
+  int views = 0, horizon_columns = 0, columns = 0, set_lo = camera.height, set_hi = 0;
+  int invisible_columns = 0;
+  // Intensity overlap: ground pixels at least as bright as the view's median sky grey.
+  long long ground_pixels = 0, ground_above_sky_median = 0;
+  for (double sun_el : {5.0, 20.0, 45.0, 70.0}) {
+    for (size_t i = 0; i < terrain.views.size(); ++i) {
+      const ViewPose& p = terrain.views[i];
+      const double ground = terrain.fine->HeightAt(p.x_m, p.y_m);
+      ASSERT_TRUE(std::isfinite(ground)) << terrain.name << " view " << i << " is off the fine terrain";
+      const Eigen::Vector3d eye(p.x_m, p.y_m, ground + p.mast_m);
+      const Rigid3d rot = CameraOrientation(p.azimuth_deg * kDeg, p.pitch_deg * kDeg, p.roll_deg * kDeg);
+      const Rigid3d site_from_camera(rot.rotation(), eye);
+      render::RenderOptions o;
+      // The sun from several sides of the view: behind, to the side, in front.
+      o.sun_direction_world = sim::SunDirection((p.azimuth_deg + 150 + 47 * views) * kDeg, sun_el * kDeg);
+      o.sun_irradiance = sky.sun_irradiance;
+      o.ambient = sky.ambient;
+      o.sky_radiance = sky.sky_radiance;
+      o.sky_horizon_gain = sky.sky_horizon_gain;
+      o.haze_visibility_m = sky.haze_visibility_m;
+      o.shadows = true;
+      o.shadow_map_size = 2048;
+      o.shadow_radius_m = terrain.shadow_radius_m;
+      o.lod_error_px = 1.0;
+      o.body_radius_m = terrain.fine->body_radius_m;
+      o.curvature_centre_xy_m = eye.head<2>();
+      const auto t0 = std::chrono::steady_clock::now();
+      const render::RenderedView v = terrain.scene->Render(camera, site_from_camera, o);
+      render::SensorOptions sensor;
+      sensor.noise_sigma_dn = 2.0;
+      const Image<uint8_t> grey = render::ApplySensorModel(v.radiance.view(), sensor, 1000 + views);
+      const auto t1 = std::chrono::steady_clock::now();
+      const TimingReport& timing = terrain.scene->renderer().last_timing();
+      shadow_ms += timing.Get("shadow map");
+      draw_ms += timing.Get("draw");
+      read_ms += timing.Get("read back");
+      const std::vector<int> truth = FirstGroundRowsOfMask(v.sky_mask.view());
+      const HorizonDetectionResult r = Detector().Detect(grey.view());
+      const std::vector<int> gradient = GradientBaselineHorizon(grey.view());
+      const std::vector<int> otsu = OtsuBaselineHorizon(grey.view());
+      const auto t2 = std::chrono::steady_clock::now();
+      render_s += std::chrono::duration<double>(t1 - t0).count();
+      detect_s += std::chrono::duration<double>(t2 - t1).count();
+      // Observability, from the noise-free render alone (no method's output): a column's horizon
+      // is visible when some pixel among the first 10 ground rows differs from the mean of the 3
+      // sky rows above by at least 4 noise sigmas (8 DN). Terrain fully in shadow under a black
+      // sky, or hazed to the sky's brightness, shows no horizon there, and no method can find it
+      // from the image: such columns are left out of all three methods' statistics. A view with
+      // fewer than half of its columns visible is not expected to yield a horizon.
+      const double gain = sensor.gain_dn, min_step = 4.0 * sensor.noise_sigma_dn;
+      std::vector<int> vis_truth, vis_viterbi, vis_gradient, vis_otsu;
+      for (int x = 0; x < camera.width; ++x) {
+        const int t = truth[x];
+        bool visible = false;
+        if (t >= 3 && t < camera.height) {
+          double sky_dn = 0;
+          for (int d = 1; d <= 3; ++d) sky_dn += v.radiance(x, t - d) * gain / 3.0;
+          for (int y = t; y < std::min(camera.height, t + 10) && !visible; ++y) {
+            visible = std::abs(v.radiance(x, y) * gain - sky_dn) >= min_step;
+          }
+        } else {
+          visible = true;  // no boundary near the top edge to judge: scored as it is
+        }
+        if (!visible) continue;
+        vis_truth.push_back(t);
+        vis_viterbi.push_back(r.rows_int[x]);
+        vis_gradient.push_back(gradient[x]);
+        vis_otsu.push_back(otsu[x]);
+      }
+      const bool observable = 2 * vis_truth.size() >= static_cast<size_t>(camera.width);
+      invisible_columns += camera.width - static_cast<int>(vis_truth.size());
+      ErrorStats ev, eg, eo;
+      ev.Add(r.rows_int, truth);
+      eg.Add(gradient, truth);
+      eo.Add(otsu, truth);
+      m.viterbi.Add(vis_viterbi, vis_truth);
+      m.gradient.Add(vis_gradient, vis_truth);
+      m.otsu.Add(vis_otsu, vis_truth);
+      int lo = camera.height, hi = 0;
+      for (int t : truth) {
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+        horizon_columns += t > 0 && t < camera.height;
+      }
+      columns += camera.width;
+      set_lo = std::min(set_lo, lo);
+      set_hi = std::max(set_hi, hi);
+      std::vector<uint8_t> sky_grey;
+      for (int y = 0; y < camera.height; ++y) {
+        for (int x = 0; x < camera.width; ++x) {
+          if (v.sky_mask(x, y)) sky_grey.push_back(grey(x, y));
+        }
+      }
+      if (!sky_grey.empty()) {
+        std::nth_element(sky_grey.begin(), sky_grey.begin() + sky_grey.size() / 2, sky_grey.end());
+        const uint8_t median = sky_grey[sky_grey.size() / 2];
+        for (int y = 0; y < camera.height; ++y) {
+          for (int x = 0; x < camera.width; ++x) {
+            if (v.sky_mask(x, y)) continue;
+            ++ground_pixels;
+            ground_above_sky_median += grey(x, y) >= median;
+          }
+        }
+      }
+      std::printf("[ view     ] %s %s sun %2.0f view %zu: truth rows %3d..%3d, mean error viterbi %6.2f "
+                  "gradient %6.2f otsu %6.2f (%s)%s\n",
+                  terrain.name.c_str(), sky.name, sun_el, i, lo, hi, ev.Mean(), eg.Mean(), eo.Mean(),
+                  HorizonTerminationName(r.termination),
+                  observable ? "" : " [horizon invisible in most columns]");
+      if (observable) {
+        EXPECT_TRUE(r.success) << terrain.name << " " << sky.name << " sun " << sun_el << " view " << i
+                               << ": " << HorizonTerminationName(r.termination);
+      }
+      if (dump != nullptr) {
+        char name[256];
+        std::snprintf(name, sizeof(name), "%s/%s_%s_sun%02.0f_v%zu", dump,
+                      terrain.id.c_str(), sky.name, sun_el, i);
+        WriteImage(std::string(name) + ".png", grey.view());
+        WriteImage(std::string(name) + "_sky.png", v.sky_mask.view());
+      }
+      ++views;
+    }
+  }
+  // The scene must hold a horizon: sky above ground in nearly every column of every view.
+  EXPECT_GE(horizon_columns, columns * 9 / 10) << "columns with both sky and ground";
+  EXPECT_GT(set_hi - set_lo, camera.height / 4) << "the true horizon rows must vary over the set";
+  const double overlap = ground_pixels ? static_cast<double>(ground_above_sky_median) / ground_pixels : 0.0;
+  EXPECT_GE(overlap, sky.min_overlap) << "ground pixels as bright as the median sky";
+  EXPECT_LE(overlap, sky.max_overlap) << "ground pixels as bright as the median sky";
+  std::printf("[ measured ] %s, %s sky: true horizon rows %d..%d; %.1f %% of ground pixels at least as "
+              "bright as the median sky\n",
+              terrain.name.c_str(), sky.name, set_lo, set_hi,
+              100.0 * overlap);
+  std::printf("[ measured ] %s, %s sky: %d views, render %.2f s (shadow maps %.2f s, draw %.2f s, read "
+              "back %.2f s), detection + baselines %.2f s\n",
+              terrain.name.c_str(), sky.name, views, render_s, 1e-3 * shadow_ms, 1e-3 * draw_ms, 1e-3 * read_ms,
+              detect_s);
+  std::printf("[ measured ] %s, %s sky: %d of %d columns with the horizon invisible in the image, "
+              "not scored\n",
+              terrain.name.c_str(), sky.name, invisible_columns, columns);
+  // Most columns must be scored: the exclusion is for the dark corner of the sun sweep (the sun
+  // at 5 degrees behind the terrain under a black sky; distant ridges hazed into the sky).
+  EXPECT_LE(invisible_columns, columns / 5) << "columns whose horizon the image does not show";
+  const std::string label = terrain.name + ", " + sky.name + " sky";
+  PrintHeader();
+  PrintSet(label, m);
+  EXPECT_LT(m.viterbi.Mean(), m.gradient.Mean()) << label;
+  EXPECT_LT(m.viterbi.Mean(), m.otsu.Mean()) << label;
+  EXPECT_GE(m.viterbi.ShareWithin(2), m.gradient.ShareWithin(2)) << label;  // ties at 100 % happen
+  EXPECT_GE(m.viterbi.ShareWithin(2), m.otsu.ShareWithin(2)) << label;
+}
+
+#define TN_REQUIRE_EGL()                                                               \
+  do {                                                                                 \
+    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
+  } while (0)
+
+TEST(HorizonDetectSimAccuracy, GeneratedBlackSky) {
+  TN_REQUIRE_EGL();
+  CheckSet(*GeneratedTerrain(), kBlack);
+}
+TEST(HorizonDetectSimAccuracy, GeneratedClearSky) {
+  TN_REQUIRE_EGL();
+  CheckSet(*GeneratedTerrain(), kClear);
+}
+TEST(HorizonDetectSimAccuracy, GeneratedDustySky) {
+  TN_REQUIRE_EGL();
+  CheckSet(*GeneratedTerrain(), kDusty);
+}
+TEST(HorizonDetectSimAccuracy, GeneratedHazySky) {
+  TN_REQUIRE_EGL();
+  CheckSet(*GeneratedTerrain(), kHazy);
+}
+TEST(HorizonDetectSimAccuracy, StHelensBlackSky) {
+  TN_REQUIRE_EGL();
+  TN_REQUIRE_DATA_DIR();
+  CheckSet(*StHelensTerrain(), kBlack);
+}
+TEST(HorizonDetectSimAccuracy, StHelensClearSky) {
+  TN_REQUIRE_EGL();
+  TN_REQUIRE_DATA_DIR();
+  CheckSet(*StHelensTerrain(), kClear);
+}
+TEST(HorizonDetectSimAccuracy, StHelensDustySky) {
+  TN_REQUIRE_EGL();
+  TN_REQUIRE_DATA_DIR();
+  CheckSet(*StHelensTerrain(), kDusty);
+}
+TEST(HorizonDetectSimAccuracy, StHelensHazySky) {
+  TN_REQUIRE_EGL();
+  TN_REQUIRE_DATA_DIR();
+  CheckSet(*StHelensTerrain(), kHazy);
+}
+
+}  // namespace
+}  // namespace terranav::horizon::testing
