@@ -4,8 +4,9 @@
 // log-likelihood ratio), computed once per column with prefix sums (O(H) per column).
 // Transitions: free when |k - l| <= N (the paper's P = 1/N inside the band is the same constant
 // for every path and drops out); into or out of the states 0 and H from any row at a cost of
-// switch_penalty; otherwise impossible. The band maximum uses a monotone deque, so the whole
-// search is O(W * H), independent of N.
+// switch_penalty; otherwise impossible. The band maximum comes from running maxima over windows
+// doubling in length, so the whole search is O(W * H log N) in vectorised passes (the log N of
+// the doubling costs less than the branches of a monotone deque, which is O(W * H)).
 #pragma once
 
 #include <vector>
