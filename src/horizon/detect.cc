@@ -527,6 +527,7 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
           (lit.mean[0] - dark.mean[0]) * 255.0 >= kMinBlackImageContrastGrey &&
           Count(sides.ground) >= kMinLitShare * (Count(sides.sky) + Count(sides.ground))) {
         model = SingleModel(dark, lit, Count(sides.sky), Count(sides.ground), SkyTrend{});
+        otsu_t_ = thr + 0.5;  // without a trend the detrended intensity is the raw one
         median_curve_row = h - 1;
         split_valid = true;
         TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark " << dark.mean[0] * 255.0
@@ -589,7 +590,12 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   const int r = options_.refine_radius_px;
   // Under a black sky, a pixel is ground from the image's Otsu threshold of the detrended
   // intensity on (the two intensity populations' between-class optimum; computed in step 1).
-  const double black_t = otsu_t_;
+  // ... and beyond the sky's own noise (4 standard deviations of the sky classes' mixture), so
+  // that noise in the sky of a dim image does not count as ground.
+  const double sky_var = model.clear_sky.weight * (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
+                         model.cloudy_sky.weight * (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
+                         sky_i * sky_i;
+  const double black_t = std::max(otsu_t_, 255.0 * (sky_i + 4.0 * std::sqrt(std::max(sky_var, 0.0))));
   double conf_sum = 0;
   int n_sky = 0, n_ground = 0;
   for (int x = 0; x < w; ++x) {

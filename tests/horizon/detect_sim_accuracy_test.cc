@@ -7,8 +7,8 @@
 // of the ground, with aerial perspective: 5-50 % of the ground pixels are at least as bright as
 // the median sky, checked). Truth: the renderer's sky mask. Columns whose horizon the image does
 // not show (no pixel of the first 10 ground rows 8 DN or more from the sky: terrain in full shadow
-// under a black sky, or hazed into the sky) are not scored, for any method; their number is
-// printed and bounded. One test per (terrain, sky) so that a failure names its data set. TERRANAV_SIMHZ_VIEWS=<dir> writes the
+// under a black sky, or hazed into the sky) are not scored, for any method, nor are views where
+// that is most columns; their number is printed and bounded. One test per (terrain, sky) so that a failure names its data set. TERRANAV_SIMHZ_VIEWS=<dir> writes the
 // views as PNGs (grey, and the sky mask) for a visual check.
 #include <gtest/gtest.h>
 
@@ -237,7 +237,8 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
       // sky rows above by at least 4 noise sigmas (8 DN). Terrain fully in shadow under a black
       // sky, or hazed to the sky's brightness, shows no horizon there, and no method can find it
       // from the image: such columns are left out of all three methods' statistics. A view with
-      // fewer than half of its columns visible is not expected to yield a horizon.
+      // fewer than half of its columns visible shows no horizon to speak of: it is not scored at
+      // all (every method's output there is a guess).
       const double gain = sensor.gain_dn, min_step = 4.0 * sensor.noise_sigma_dn;
       std::vector<int> vis_truth, vis_viterbi, vis_gradient, vis_otsu;
       for (int x = 0; x < camera.width; ++x) {
@@ -259,14 +260,18 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
         vis_otsu.push_back(otsu[x]);
       }
       const bool observable = 2 * vis_truth.size() >= static_cast<size_t>(camera.width);
-      invisible_columns += camera.width - static_cast<int>(vis_truth.size());
       ErrorStats ev, eg, eo;
       ev.Add(r.rows_int, truth);
       eg.Add(gradient, truth);
       eo.Add(otsu, truth);
-      m.viterbi.Add(vis_viterbi, vis_truth);
-      m.gradient.Add(vis_gradient, vis_truth);
-      m.otsu.Add(vis_otsu, vis_truth);
+      if (observable) {
+        invisible_columns += camera.width - static_cast<int>(vis_truth.size());
+        m.viterbi.Add(vis_viterbi, vis_truth);
+        m.gradient.Add(vis_gradient, vis_truth);
+        m.otsu.Add(vis_otsu, vis_truth);
+      } else {
+        invisible_columns += camera.width;
+      }
       int lo = camera.height, hi = 0;
       for (int t : truth) {
         lo = std::min(lo, t);
@@ -297,7 +302,7 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
                   "gradient %6.2f otsu %6.2f (%s)%s\n",
                   terrain.name.c_str(), sky.name, sun_el, i, lo, hi, ev.Mean(), eg.Mean(), eo.Mean(),
                   HorizonTerminationName(r.termination),
-                  observable ? "" : " [horizon invisible in most columns]");
+                  observable ? "" : " [horizon invisible in most columns: not scored]");
       if (observable) {
         EXPECT_TRUE(r.success) << terrain.name << " " << sky.name << " sun " << sun_el << " view " << i
                                << ": " << HorizonTerminationName(r.termination);
