@@ -351,9 +351,12 @@ void ApplySkyConnectivity(ImageView<float> prefix) {
 
 // Under a black sky, intensity separates the sky from lit ground, and shadowed ground is as dark
 // as the sky: only the geometry tells them apart. The sky is above the terrain in each column,
-// so a pixel counts as sky evidence only above the column's first ground-like pixel (llr <= 0);
-// below it, sky-like pixels are shadow and their evidence is removed (in place, as above).
-void ApplyColumnSkyConnectivity(ImageView<float> prefix) {
+// so a pixel counts as sky evidence only above the column's first ground-like pixel (llr <= 0)
+// whose detrended intensity reaches ground_from (beyond the sky's noise, so that noise in the sky
+// of a dim image does not start the terrain); below it, sky-like pixels are shadow and their
+// evidence is removed (in place, as above).
+void ApplyColumnSkyConnectivity(ImageView<float> prefix, ImageView<const uint8_t> grey,
+                                const SkyTrend& trend, double ground_from) {
   const int w = prefix.width(), h = prefix.height() - 1;
   std::vector<uint8_t> blocked(w, 0);
   std::vector<float> removed(w, 0.0f), prev_raw(w);
@@ -363,7 +366,7 @@ void ApplyColumnSkyConnectivity(ImageView<float> prefix) {
     for (int x = 0; x < w; ++x) {
       const float raw = row[x];
       const bool like = raw > prev_raw[x];
-      if (!like) blocked[x] = 1;
+      if (!like && DetrendedIntensity(grey(x, y), x, y, trend) >= ground_from) blocked[x] = 1;
       if (like && blocked[x]) removed[x] += raw - prev_raw[x];
       prev_raw[x] = raw;
       if (removed[x] != 0.0f) row[x] = raw - removed[x];
@@ -563,6 +566,11 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
           : model.sky_trend.row_base[median_row] +
                 static_cast<double>((int64_t{model.sky_trend.bx_q16} * (w / 2)) >> 16);
   const bool black_sky = !sky_brighter && raw_sky_level <= kBlackSkyGrey;
+  // The sky classes' mixture variance of the (detrended) intensity: the sky's noise.
+  const double sky_var = model.clear_sky.weight * (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
+                         model.cloudy_sky.weight * (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
+                         sky_i * sky_i;
+  const double sky_sd = std::sqrt(std::max(sky_var, 0.0));
 
   // 2. Full resolution: prefix sums and the banded Viterbi.
   const std::vector<float> table = BuildLlrTable(model, options_.max_abs_llr);
@@ -572,7 +580,8 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   {
     ScopedStageTimer t(timing_, "viterbi");
     if (black_sky) {
-      ApplyColumnSkyConnectivity(prefix_.view());
+      // Only a pixel beyond the sky's noise (3 standard deviations) starts the terrain.
+      ApplyColumnSkyConnectivity(prefix_.view(), grey, trend, 255.0 * (sky_i + 3.0 * sky_sd));
     } else {
       ApplySkyConnectivity(prefix_.view());
     }
@@ -592,10 +601,7 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   // intensity on (the two intensity populations' between-class optimum; computed in step 1).
   // ... and beyond the sky's own noise (4 standard deviations of the sky classes' mixture), so
   // that noise in the sky of a dim image does not count as ground.
-  const double sky_var = model.clear_sky.weight * (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
-                         model.cloudy_sky.weight * (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
-                         sky_i * sky_i;
-  const double black_t = std::max(otsu_t_, 255.0 * (sky_i + 4.0 * std::sqrt(std::max(sky_var, 0.0))));
+  const double black_t = std::max(otsu_t_, 255.0 * (sky_i + 4.0 * sky_sd));
   double conf_sum = 0;
   int n_sky = 0, n_ground = 0;
   for (int x = 0; x < w; ++x) {

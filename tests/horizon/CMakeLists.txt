@@ -47,9 +47,4 @@ if(TERRANAV_WITH_EGL)
   terranav_add_test(horizon_detect_sim_accuracy_test SOURCES detect_sim_accuracy_test.cc
     DEPS terranav_horizon terranav_sim LABELS accuracy)
   target_include_directories(horizon_detect_sim_accuracy_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  # Generated terrain under a black sky: the detector beats Otsu on the mean but not on the share
-  # within 2 px (94.29 vs 94.34 %; a dim view with the sun at 5 degrees and a thin band of sky,
-  # issue 6 note). Not weakened.
-  terranav_mark_known_failure(horizon_detect_sim_accuracy_test HorizonDetectSimAccuracy.GeneratedBlackSky
-                              LABELS accuracy)
 endif()

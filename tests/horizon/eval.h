@@ -42,7 +42,7 @@ struct MethodStats {
 };
 
 inline void PrintRow(const std::string& set, const char* method, const ErrorStats& s) {
-  std::printf("| %-34s | %-16s | %8.2f | %8.2f | %7.1f%% |\n", set.c_str(), method, s.Mean(),
+  std::printf("| %-34s | %-16s | %8.2f | %8.2f | %7.2f%% |\n", set.c_str(), method, s.Mean(),
               s.Percentile(0.95), 100.0 * s.ShareWithin(2.0));
 }
 inline void PrintHeader() {
