@@ -39,13 +39,40 @@ void main() {
 }
 )";
 
-inline constexpr const char* kTerrainFragment = R"(#version 450 core
+// The start of both fragment shaders (CompileShader takes it as the first source string): the
+// version, cast shadows and aerial perspective, shared by the terrain and the meshes.
+inline constexpr const char* kFragmentCommon = R"(#version 450 core
+uniform float u_haze_inv_visibility;  // 1 / visibility [1/m]; 0: no haze
+uniform float u_haze_radiance;        // the sky's radiance at the horizon
+uniform int u_shadows;
+uniform mat4 u_light_from_rel;
+uniform float u_shadow_offset_m;
+uniform sampler2DShadow u_shadow;
+// Aerial perspective: range along the ray (v_rel is relative to the camera centre).
+float Haze(float radiance, float range_m) {
+  if (u_haze_inv_visibility <= 0.0) return radiance;
+  float f = exp(-range_m * u_haze_inv_visibility);
+  return radiance * f + u_haze_radiance * (1.0 - f);
+}
+// Sunlit share lit of a surface point rel (relative to the camera) with normal n, times the
+// shadow map's visibility of the point moved off the surface by u_shadow_offset_m.
+float Shadowed(float lit, vec3 rel, vec3 n) {
+  if (u_shadows == 0 || lit <= 0.0) return lit;
+  vec4 l = u_light_from_rel * vec4(rel + n * u_shadow_offset_m, 1.0);
+  vec3 s = vec3(l.xy * 0.5 + 0.5, l.z);
+  if (all(greaterThan(s.xy, vec2(0.0))) && all(lessThan(s.xy, vec2(1.0)))) {
+    lit *= texture(u_shadow, s);
+  }
+  return lit;
+}
+)";
+
+inline constexpr const char* kTerrainFragment = R"(
 in vec3 v_rel;
 in vec2 v_colrow;
 in float v_zcam;
 uniform sampler2D u_height;
 uniform sampler2D u_albedo;
-uniform sampler2DShadow u_shadow;
 uniform ivec2 u_size;
 uniform float u_posting;
 uniform int u_has_albedo;
@@ -58,19 +85,8 @@ uniform int u_radiance;
 uniform vec3 u_sun;
 uniform float u_irradiance;
 uniform float u_ambient;
-uniform float u_haze_inv_visibility;  // 1 / visibility [1/m]; 0: no haze
-uniform float u_haze_radiance;        // the sky's radiance at the horizon
-uniform int u_shadows;
-uniform mat4 u_light_from_rel;
-uniform float u_shadow_offset_m;
 layout(location = 0) out float o_radiance;
 layout(location = 1) out float o_zcam;
-// Aerial perspective: range along the ray (v_rel is relative to the camera centre).
-float Haze(float radiance, float range_m) {
-  if (u_haze_inv_visibility <= 0.0) return radiance;
-  float f = exp(-range_m * u_haze_inv_visibility);
-  return radiance * f + u_haze_radiance * (1.0 - f);
-}
 void main() {
   if (u_has_hole != 0 && v_rel.x > u_hole_rel.x && v_rel.y > u_hole_rel.y &&
       v_rel.x < u_hole_rel.z && v_rel.y < u_hole_rel.w) {
@@ -88,13 +104,7 @@ void main() {
   float albedo = u_has_albedo != 0 ? texture(u_albedo, v_colrow * u_albedo_scale + u_albedo_offset).r
                                    : u_albedo_const;
   float lit = max(dot(n, u_sun), 0.0);
-  if (u_shadows != 0 && lit > 0.0) {
-    vec4 l = u_light_from_rel * vec4(v_rel + n * u_shadow_offset_m, 1.0);
-    vec3 s = vec3(l.xy * 0.5 + 0.5, l.z);
-    if (all(greaterThan(s.xy, vec2(0.0))) && all(lessThan(s.xy, vec2(1.0)))) {
-      lit *= texture(u_shadow, s);
-    }
-  }
+  lit = Shadowed(lit, v_rel, n);
   o_radiance = Haze(albedo * (u_ambient + u_irradiance * lit), length(v_rel));
 }
 )";
@@ -115,7 +125,7 @@ void main() {
 }
 )";
 
-inline constexpr const char* kMeshFragment = R"(#version 450 core
+inline constexpr const char* kMeshFragment = R"(
 in vec3 v_rel;
 in float v_zcam;
 uniform float u_albedo_const;
@@ -123,42 +133,17 @@ uniform int u_radiance;
 uniform vec3 u_sun;
 uniform float u_irradiance;
 uniform float u_ambient;
-uniform float u_haze_inv_visibility;  // 1 / visibility [1/m]; 0: no haze
-uniform float u_haze_radiance;        // the sky's radiance at the horizon
-uniform int u_shadows;
-uniform mat4 u_light_from_rel;
-uniform float u_shadow_offset_m;
-uniform sampler2DShadow u_shadow;
 layout(location = 0) out float o_radiance;
 layout(location = 1) out float o_zcam;
-// Aerial perspective: range along the ray (v_rel is relative to the camera centre).
-float Haze(float radiance, float range_m) {
-  if (u_haze_inv_visibility <= 0.0) return radiance;
-  float f = exp(-range_m * u_haze_inv_visibility);
-  return radiance * f + u_haze_radiance * (1.0 - f);
-}
 void main() {
   o_zcam = v_zcam;
   if (u_radiance == 0) { o_radiance = 0.0; return; }
   vec3 n = normalize(cross(dFdx(v_rel), dFdy(v_rel)));
   if (dot(n, v_rel) > 0.0) n = -n;
   float lit = max(dot(n, u_sun), 0.0);
-  if (u_shadows != 0 && lit > 0.0) {
-    vec4 l = u_light_from_rel * vec4(v_rel + n * u_shadow_offset_m, 1.0);
-    vec3 s = vec3(l.xy * 0.5 + 0.5, l.z);
-    if (all(greaterThan(s.xy, vec2(0.0))) && all(lessThan(s.xy, vec2(1.0)))) {
-      lit *= texture(u_shadow, s);
-    }
-  }
+  lit = Shadowed(lit, v_rel, n);
   o_radiance = Haze(u_albedo_const * (u_ambient + u_irradiance * lit), length(v_rel));
 }
-)";
-
-// Shadow pass: depth only, positions as above but in the light's orthographic clip space.
-inline constexpr const char* kDepthOnlyFragment = R"(#version 450 core
-layout(location = 0) out float o_radiance;
-layout(location = 1) out float o_zcam;
-void main() { o_radiance = 0.0; o_zcam = 0.0; }
 )";
 
 }  // namespace terranav::render::internal

@@ -113,9 +113,15 @@ void CheckGl(const char* where) {
   TN_CHECK(err == GL_NO_ERROR, Error, "OpenGL error 0x" << std::hex << err << " in " << where);
 }
 
-GLuint CompileShader(GLenum type, const char* source, const char* name) {
+// prefix (may be null) and source are concatenated, as two source strings.
+GLuint CompileShader(GLenum type, const char* prefix, const char* source, const char* name) {
   GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &source, nullptr);
+  const char* sources[2] = {prefix, source};
+  if (prefix != nullptr) {
+    glShaderSource(s, 2, sources, nullptr);
+  } else {
+    glShaderSource(s, 1, &source, nullptr);
+  }
   glCompileShader(s);
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
@@ -129,8 +135,8 @@ GLuint CompileShader(GLenum type, const char* source, const char* name) {
 }
 
 GLuint LinkProgram(const char* vs, const char* fs, const char* name) {
-  GLuint v = CompileShader(GL_VERTEX_SHADER, vs, name);
-  GLuint f = CompileShader(GL_FRAGMENT_SHADER, fs, name);
+  GLuint v = CompileShader(GL_VERTEX_SHADER, nullptr, vs, name);
+  GLuint f = CompileShader(GL_FRAGMENT_SHADER, internal::kFragmentCommon, fs, name);
   GLuint p = glCreateProgram();
   glAttachShader(p, v);
   glAttachShader(p, f);
