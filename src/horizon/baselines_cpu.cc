@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "horizon/internal/detect_stages.h"
 #include "terranav/horizon/detect_baselines.h"
 
 namespace terranav::horizon {
@@ -29,15 +30,12 @@ std::vector<int> GradientBaselineHorizon(ImageView<const uint8_t> grey) {
   return rows;
 }
 
-namespace {
-int OtsuThreshold(ImageView<const uint8_t> grey) {
-  std::array<double, 256> hist{};
-  for (int y = 0; y < grey.height(); ++y) {
-    for (int x = 0; x < grey.width(); ++x) hist[grey(x, y)] += 1;
+int OtsuThreshold(const std::array<double, 256>& hist) {
+  double n = 0, sum = 0;
+  for (int i = 0; i < 256; ++i) {
+    n += hist[i];
+    sum += i * hist[i];
   }
-  const double n = static_cast<double>(grey.width()) * grey.height();
-  double sum = 0;
-  for (int i = 0; i < 256; ++i) sum += i * hist[i];
   double w0 = 0, sum0 = 0, best = -1;
   int threshold = 0;
   for (int t = 0; t < 256; ++t) {  // class 0: values <= t
@@ -53,13 +51,22 @@ int OtsuThreshold(ImageView<const uint8_t> grey) {
   }
   return threshold;
 }
+
+namespace {
+int OtsuThresholdOfImage(ImageView<const uint8_t> grey) {
+  std::array<double, 256> hist{};
+  for (int y = 0; y < grey.height(); ++y) {
+    for (int x = 0; x < grey.width(); ++x) hist[grey(x, y)] += 1;
+  }
+  return OtsuThreshold(hist);
+}
 }  // namespace
 
 std::vector<int> OtsuBaselineHorizon(ImageView<const uint8_t> grey) {
   TN_CHECK(!grey.empty() && grey.channels() == 1, InvalidArgument,
            "OtsuBaselineHorizon: need a non-empty grey image");
   const int w = grey.width(), h = grey.height();
-  const int t = OtsuThreshold(grey);
+  const int t = OtsuThresholdOfImage(grey);
   // Sky polarity: the class that holds most of the top row.
   int bright_top = 0;
   for (int x = 0; x < w; ++x) bright_top += grey(x, 0) > t ? 1 : 0;

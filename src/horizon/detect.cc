@@ -374,30 +374,6 @@ void ApplyColumnSkyConnectivity(ImageView<float> prefix, ImageView<const uint8_t
   }
 }
 
-// Otsu's (1979) threshold of a 256-bin histogram: the last bin of the darker class that
-// maximises the between-class variance; 0 for an empty or one-valued histogram.
-int OtsuThreshold(const std::array<double, 256>& hist) {
-  double n = 0, sum = 0;
-  for (int i = 0; i < 256; ++i) {
-    n += hist[i];
-    sum += i * hist[i];
-  }
-  double w0 = 0, s0 = 0, best = -1;
-  int t = 0;
-  for (int i = 0; i < 255; ++i) {
-    w0 += hist[i];
-    s0 += i * hist[i];
-    if (w0 <= 0 || w0 >= n) continue;
-    const double m0 = s0 / w0, m1 = (sum - s0) / (n - w0);
-    const double score = w0 * (n - w0) * (m0 - m1) * (m0 - m1);
-    if (score > best) {
-      best = score;
-      t = i;
-    }
-  }
-  return t;
-}
-
 // The column nearest to x (excluded) whose Viterbi row has sky (0 < row), as a distance in
 // columns; a large number when none.
 int NearestSkyColumn(const std::vector<int>& rows, int x, int h) {

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <array>
 #include <vector>
 
 #include "terranav/core/backend.h"
@@ -70,6 +71,11 @@ double MeanEdgeDensity(const std::vector<double>& hist);
 // Two components from one: the same covariance with the intensity variance halved, means
 // moved by half a standard deviation of intensity down (first) and up (second).
 void SplitGaussian(const FeatureGaussian& g, FeatureGaussian* darker, FeatureGaussian* brighter);
+
+// Otsu's (1979) threshold of a 256-bin histogram: the last bin of the darker class that
+// maximises the between-class variance (ties to the lower bin); 0 for an empty or one-valued
+// histogram. Shared by the detector and the Otsu baseline (baselines_cpu.cc).
+int OtsuThreshold(const std::array<double, 256>& hist);
 
 namespace cpu {
 // The fast path of ComputeEdgeCountReference, bit-exact with it (features_cpu.cc): branch-free
