@@ -46,6 +46,7 @@ ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px, dou
   // Every column's costs, for the backtrack; each entry is written before it is read (no fill).
   std::unique_ptr<double[]> cost(new double[static_cast<size_t>(w) * s]);
   std::vector<double> padded(len, kNone), run(len), tmp(len), best_band(s);
+  std::vector<int> best_row(w, 0);  // per column j >= 1: the best state of column j - 1
   double* c0 = cost.get();
   for (int k = 0; k < s; ++k) c0[k] = prefix(0, k);
   for (int j = 1; j < w; ++j) {
@@ -64,6 +65,7 @@ ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px, dou
     for (int l = 1; l < s; ++l) {
       if (p[l] > p[best_l]) best_l = l;
     }
+    best_row[j] = best_l;
     const double from_any = p[best_l] - switch_penalty;
     const double from_none = p[0] - switch_penalty;   // leaving a no-sky column
     const double from_all = p[top] - switch_penalty;  // leaving a no-ground column
@@ -99,10 +101,7 @@ ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px, dou
     }
     double best = p[arg];
     if (k == 0 || k == top) {
-      int best_l = 0;
-      for (int l = 1; l < s; ++l) {
-        if (p[l] > p[best_l]) best_l = l;
-      }
+      const int best_l = best_row[j];
       if (p[best_l] - switch_penalty > best) {
         best = p[best_l] - switch_penalty;
         arg = best_l;

@@ -26,6 +26,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/horizon/detect.h"
 #include "terranav/horizon/detect_baselines.h"
+#include "terranav/horizon/panorama.h"
 #include "terranav/render/heightfield_renderer.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
@@ -39,20 +40,6 @@ constexpr double kDeg = M_PI / 180;
 std::shared_ptr<render::EglContext> Context() {
   static std::shared_ptr<render::EglContext> ctx = render::EglContext::TryCreate();
   return ctx;
-}
-
-// Per column, the first row whose mask is ground (sky_mask 255 = sky); H when all sky.
-std::vector<int> FirstGroundRowsOfMask(ImageView<const uint8_t> sky_mask) {
-  std::vector<int> rows(sky_mask.width(), sky_mask.height());
-  for (int x = 0; x < sky_mask.width(); ++x) {
-    for (int y = 0; y < sky_mask.height(); ++y) {
-      if (sky_mask(x, y) == 0) {
-        rows[x] = y;
-        break;
-      }
-    }
-  }
-  return rows;
 }
 
 struct SkySpec {
@@ -225,7 +212,7 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
       shadow_ms += timing.Get("shadow map");
       draw_ms += timing.Get("draw");
       read_ms += timing.Get("read back");
-      const std::vector<int> truth = FirstGroundRowsOfMask(v.sky_mask.view());
+      const std::vector<int> truth = FirstGroundRows(v.sky_mask.view());
       const HorizonDetectionResult r = Detector().Detect(grey.view());
       const std::vector<int> gradient = GradientBaselineHorizon(grey.view());
       const std::vector<int> otsu = OtsuBaselineHorizon(grey.view());
