@@ -2,12 +2,20 @@
 add_subdirectory(core)
 add_subdirectory(gpu)
 add_subdirectory(stereo)
-add_subdirectory(horizon)
 add_subdirectory(terrain)
 if(TERRANAV_WITH_EGL)
   add_subdirectory(render)
+endif()
+add_subdirectory(horizon)
+if(TERRANAV_WITH_EGL)
   add_subdirectory(sim)
 endif()
+
+# The internal headers of every module, for white-box tests and benchmarks only (never the CLI
+# or an installed consumer).
+add_library(terranav_all_internal INTERFACE)
+get_property(internal_targets GLOBAL PROPERTY TERRANAV_INTERNAL_TARGETS)
+target_link_libraries(terranav_all_internal INTERFACE ${internal_targets})
 
 # Umbrella target: terranav::terranav links every module that was built.
 add_library(terranav_all INTERFACE)

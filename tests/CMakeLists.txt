@@ -14,6 +14,7 @@ if(TERRANAV_WITH_EGL)
   add_subdirectory(sim)
 endif()
 add_subdirectory(tools)
+add_subdirectory(layering)
 
 # An outside project finds and links the installed package (cmake --install + find_package).
 add_test(NAME install_consumer_test

@@ -10,11 +10,9 @@ add_executable(terranav
   cmd_horizon.cc
   cmd_horizon_render.cc
   cmd_horizon_view.cc
-  selftest_stereo.cc
-  selftest_horizon.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
 target_link_libraries(terranav PRIVATE terranav::terranav CLI11::CLI11 nlohmann_json::nlohmann_json terranav_warnings)
-target_include_directories(terranav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/shaders/include)
-target_link_libraries(terranav PRIVATE terranav_shaders)
+# Public headers only: the CLI sees what a user of the installed library sees.
+target_include_directories(terranav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS terranav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -5,8 +5,10 @@
 
 #include "cli_common.h"
 #include "commands.h"
-#include "selftest.h"
 #include "terranav/core/error.h"
+#include "terranav/gpu/selftest.h"
+#include "terranav/horizon/selftest.h"
+#include "terranav/stereo/selftest.h"
 
 namespace terranav::cli {
 
@@ -25,17 +27,17 @@ void AddSelftestCommand(CLI::App& app, Runner* run) {
       const Backend backend = ParseBackend(args->backend, "--backend");
       std::shared_ptr<gpu::Context> ctx;
       if (backend == Backend::kVulkan) ctx = gpu::Context::Create();  // throws DeviceUnavailableError
-      std::vector<SelftestCase> cases = StereoSelftests();
-      for (SelftestCase& c : HorizonSelftests()) cases.push_back(std::move(c));
+      std::vector<gpu::SelftestCase> cases = stereo::Selftests();
+      for (gpu::SelftestCase& c : horizon::Selftests()) cases.push_back(std::move(c));
       if (backend == Backend::kCpu) {
-        std::erase_if(cases, [](const SelftestCase& c) { return c.vulkan_only; });
+        std::erase_if(cases, [](const gpu::SelftestCase& c) { return c.vulkan_only; });
       }
       nlohmann::json results = nlohmann::json::array();
       int failures = 0;
       const std::string device = ctx ? ctx->info().name : std::string("cpu");
       if (!args->json) PrintLine("terranav selftest on " + device + " (backend " + args->backend + ")");
-      for (const SelftestCase& c : cases) {
-        SelftestOutcome o;
+      for (const gpu::SelftestCase& c : cases) {
+        gpu::SelftestOutcome o;
         try {
           o = c.run(backend, ctx);
         } catch (const Error& e) {

@@ -134,7 +134,7 @@ void MemoryArena::Free(const Allocation& a) {
 Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usage) : ctx_(std::move(ctx)) {
   TN_CHECK(ctx_ != nullptr, InvalidArgument, "Buffer: null Vulkan context");
   TN_CHECK(size_bytes > 0, InvalidArgument, "Buffer.size_bytes=0: must be > 0");
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   impl.CheckUsable();
   if (usage == BufferUsage::kDevice) {
     TN_CHECK(size_bytes <= impl.info.max_storage_buffer_range, InvalidArgument,
@@ -178,7 +178,7 @@ Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usag
 
 void Buffer::Release() noexcept {
   if (buffer_ == VK_NULL_HANDLE) return;
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   vkDestroyBuffer(impl.device, buffer_, nullptr);
   impl.arena->Free(alloc_);
   buffer_ = VK_NULL_HANDLE;

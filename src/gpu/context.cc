@@ -185,6 +185,10 @@ DeviceInfo Describe(VkPhysicalDevice pd) {
   info.max_shared_memory_bytes = p.limits.maxComputeSharedMemorySize;
   info.max_push_constants_bytes = p.limits.maxPushConstantsSize;
   info.subgroup_size = subgroup.subgroupSize;
+  const bool compute_subgroups = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) != 0;
+  const VkSubgroupFeatureFlags ops = compute_subgroups ? subgroup.supportedOperations : 0;
+  info.subgroup_arithmetic = (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
+  info.subgroup_shuffle = (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
   const int family = ComputeQueueFamily(pd);
   if (family >= 0) {
     uint32_t n = 0;

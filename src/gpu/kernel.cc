@@ -14,7 +14,7 @@ std::shared_ptr<Kernel> Kernel::Get(const std::shared_ptr<Context>& ctx, const s
   key << shader << '|' << spec.local_x << ',' << spec.local_y << ',' << spec.local_z << '|'
       << spec.num_bindings << '|' << spec.push_bytes;
   for (uint32_t c : spec.constants) key << ',' << c;
-  Context::Impl& impl = ctx->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx);
   std::lock_guard<std::mutex> lock(impl.kernel_mutex);
   auto it = impl.kernels.find(key.str());
   if (it != impl.kernels.end()) {
@@ -27,7 +27,7 @@ std::shared_ptr<Kernel> Kernel::Get(const std::shared_ptr<Context>& ctx, const s
 
 Kernel::Kernel(std::shared_ptr<Context> ctx, std::string name, const KernelSpec& spec)
     : ctx_(std::move(ctx)), name_(std::move(name)), spec_(spec) {
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   impl.CheckUsable();
   const DeviceInfo& info = impl.info;
   TN_CHECK(spec.local_x >= 1 && spec.local_y >= 1 && spec.local_z >= 1, InvalidArgument,
@@ -106,7 +106,7 @@ Kernel::Kernel(std::shared_ptr<Context> ctx, std::string name, const KernelSpec&
 }
 
 Kernel::~Kernel() {
-  VkDevice dev = ctx_->impl().device;
+  VkDevice dev = ContextAccess::Of(*ctx_).device;
   if (pipeline_ != VK_NULL_HANDLE) vkDestroyPipeline(dev, pipeline_, nullptr);
   if (layout_ != VK_NULL_HANDLE) vkDestroyPipelineLayout(dev, layout_, nullptr);
   if (set_layout_ != VK_NULL_HANDLE) vkDestroyDescriptorSetLayout(dev, set_layout_, nullptr);
@@ -117,7 +117,7 @@ void Kernel::GroupsFor(uint32_t nx, uint32_t ny, uint32_t nz, uint32_t groups[3]
   groups[0] = (nx + spec_.local_x - 1) / spec_.local_x;
   groups[1] = (ny + spec_.local_y - 1) / spec_.local_y;
   groups[2] = (nz + spec_.local_z - 1) / spec_.local_z;
-  const DeviceInfo& info = ctx_->impl().info;
+  const DeviceInfo& info = ContextAccess::Of(*ctx_).info;
   for (int i = 0; i < 3; ++i) {
     TN_CHECK(groups[i] <= info.max_workgroup_count[i], InvalidArgument,
              "Kernel " << name_ << ": " << groups[i] << " workgroups in dimension " << i

@@ -13,7 +13,7 @@ constexpr uint64_t kWaitTimeoutNs = 600ull * 1000 * 1000 * 1000;  // lavapipe ru
 
 Recorder::Recorder(std::shared_ptr<Context> ctx) : ctx_(std::move(ctx)) {
   TN_CHECK(ctx_ != nullptr, InvalidArgument, "Recorder: null Vulkan context");
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   impl.CheckUsable();
   VkCommandPoolCreateInfo pci{};
   pci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
@@ -33,7 +33,7 @@ Recorder::Recorder(std::shared_ptr<Context> ctx) : ctx_(std::move(ctx)) {
 }
 
 Recorder::~Recorder() {
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   if (submitted_) vkWaitForFences(impl.device, 1, &fence_, VK_TRUE, kWaitTimeoutNs);
   timer_.reset();
   staging_.clear();
@@ -45,11 +45,11 @@ Recorder::~Recorder() {
 void Recorder::Begin() {
   if (recording_) return;
   TN_CHECK(!submitted_, InvalidArgument, "Recorder: Wait() for the submitted work before recording more");
-  ctx_->impl().CheckUsable();
+  ContextAccess::Of(*ctx_).CheckUsable();
   VkCommandBufferBeginInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  TN_VK_CHECK_CTX(&ctx_->impl(), vkBeginCommandBuffer(cmd_, &bi));
+  TN_VK_CHECK_CTX(&ContextAccess::Of(*ctx_), vkBeginCommandBuffer(cmd_, &bi));
   timer_->Reset(cmd_);
   recording_ = true;
 }
@@ -82,7 +82,7 @@ void Recorder::Hazard(const std::vector<std::pair<const Buffer*, Access>>& uses)
 }
 
 VkDescriptorSet Recorder::AllocateSet(VkDescriptorSetLayout layout) {
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   for (;;) {
     if (pool_cursor_ == descriptor_pools_.size()) {
       VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kBuffersPerPool};
@@ -113,7 +113,7 @@ VkDescriptorSet Recorder::AllocateSet(VkDescriptorSetLayout layout) {
 void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads, std::vector<BufferRange> writes,
                         Groups groups, const void* push, size_t push_size) {
   Begin();
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   const KernelSpec& spec = kernel.spec();
   TN_CHECK(reads.size() + writes.size() == spec.num_bindings, InvalidArgument,
            "Recorder::Dispatch(" << kernel.name() << "): " << reads.size() << " reads + " << writes.size()
@@ -228,7 +228,7 @@ QueryTimer::Scope Recorder::Time(const std::string& stage) {
 }
 
 void Recorder::Submit() {
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   impl.CheckUsable();
   TN_CHECK(!submitted_, InvalidArgument, "Recorder::Submit: already submitted; call Wait() first");
   Begin();  // an empty recording still submits (and signals) cleanly
@@ -252,7 +252,7 @@ void Recorder::Submit() {
 }
 
 void Recorder::Wait() {
-  Context::Impl& impl = ctx_->impl();
+  Context::Impl& impl = ContextAccess::Of(*ctx_);
   TN_CHECK(submitted_, InvalidArgument, "Recorder::Wait: nothing submitted");
   const VkResult r = vkWaitForFences(impl.device, 1, &fence_, VK_TRUE, kWaitTimeoutNs);
   submitted_ = false;

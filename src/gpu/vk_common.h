@@ -52,6 +52,14 @@ struct Context::Impl {
   ~Impl();
 };
 
+// How the Vulkan layer's classes reach a Context's handles (Context::impl_ is private). Only
+// src/gpu/ and the gpu tests use it; the stages of other modules go through Buffer, Kernel and
+// Recorder, and read device facts from DeviceInfo.
+struct ContextAccess {
+  static Context::Impl& Of(Context& ctx) { return *ctx.impl_; }
+  static const Context::Impl& Of(const Context& ctx) { return *ctx.impl_; }
+};
+
 }  // namespace terranav::gpu
 
 #define TN_VK_CHECK_CTX(ctx, expr)                                               \

@@ -10,6 +10,7 @@ set(TERRANAV_HORIZON_SOURCES
   detect_io.cc
   baselines_cpu.cc
   panorama.cc
+  selftest.cc
   render.cc
   render_cpu.cc
   render_camera.cc
@@ -24,6 +25,7 @@ terranav_add_module(horizon
   DEPS terranav_core terranav_gpu terranav_terrain
   PRIVATE_DEPS terranav_shaders)
 target_include_directories(terranav_horizon PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
+terranav_use_internal(terranav_horizon gpu)
 if(TERRANAV_WITH_EGL)
   target_link_libraries(terranav_horizon PUBLIC terranav_render)
   target_compile_definitions(terranav_horizon PUBLIC TERRANAV_HORIZON_RASTER=1)

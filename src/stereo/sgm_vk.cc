@@ -7,24 +7,6 @@
 #include "stereo/internal/stages.h"
 
 namespace terranav::stereo::vk {
-namespace {
-
-// Subgroup arithmetic and shuffles in compute shaders (sgm_subgroup.comp needs both).
-bool HasSubgroupArithmeticAndShuffle(gpu::Context& ctx) {
-  VkPhysicalDeviceSubgroupProperties subgroup{};
-  subgroup.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES;
-  VkPhysicalDeviceProperties2 props{};
-  props.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
-  props.pNext = &subgroup;
-  vkGetPhysicalDeviceProperties2(ctx.impl().physical, &props);
-  const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT |
-                                      VK_SUBGROUP_FEATURE_ARITHMETIC_BIT |
-                                      VK_SUBGROUP_FEATURE_SHUFFLE_BIT;
-  return (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) != 0 &&
-         (subgroup.supportedOperations & need) == need;
-}
-
-}  // namespace
 
 SgmAggregate::SgmAggregate(std::shared_ptr<gpu::Context> ctx, const DisparityLayout& layout,
                            const SgmParams& params, int max_cost, const VulkanTuning& tuning,
@@ -62,7 +44,7 @@ SgmAggregate::SgmAggregate(std::shared_ptr<gpu::Context> ctx, const DisparityLay
   spec.num_bindings = 5;
   spec.push_bytes = sizeof(abi::SgmPush);
   spec.shared_bytes = 3 * 2 * t * lines_per_group_ * sizeof(uint32_t);
-  subgroup_ops_ = subgroup_ops && HasSubgroupArithmeticAndShuffle(*ctx_);
+  subgroup_ops_ = subgroup_ops && info.subgroup_arithmetic && info.subgroup_shuffle;  // sgm_subgroup.comp uses both
   kernel_ =
       gpu::Kernel::Get(ctx_, subgroup_ops_ ? "stereo/sgm_subgroup.comp" : "stereo/sgm.comp", spec);
   for (int i = 0; i < params.paths; ++i) {

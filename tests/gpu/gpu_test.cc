@@ -82,10 +82,10 @@ TEST_F(GpuRuntime, ResolveBackend) {
 TEST_F(GpuRuntime, BuffersSubAllocateFromArenas) {
   std::vector<Buffer> buffers;
   for (int i = 0; i < 300; ++i) buffers.emplace_back(ctx_, 1000 + i * 17);
-  EXPECT_LE(ctx_->impl().arena->block_count(), 2u) << "300 small buffers should share one or two blocks";
+  EXPECT_LE(gpu::ContextAccess::Of(*ctx_).arena->block_count(), 2u) << "300 small buffers should share one or two blocks";
   buffers.erase(buffers.begin() + 10, buffers.begin() + 200);  // free a run, then reuse it
   for (int i = 0; i < 100; ++i) buffers.emplace_back(ctx_, 4096);
-  EXPECT_LE(ctx_->impl().arena->block_count(), 2u);
+  EXPECT_LE(gpu::ContextAccess::Of(*ctx_).arena->block_count(), 2u);
   EXPECT_THROW(Buffer(ctx_, 0), InvalidArgument);
   EXPECT_THROW(Buffer(ctx_, static_cast<size_t>(ctx_->info().max_storage_buffer_range) + 1), InvalidArgument);
   Buffer a(ctx_, 64);

@@ -30,6 +30,8 @@ struct DeviceInfo {
   uint32_t max_shared_memory_bytes = 0;
   uint32_t max_push_constants_bytes = 0;
   uint32_t subgroup_size = 0;
+  bool subgroup_arithmetic = false;  // basic + arithmetic subgroup operations in compute shaders
+  bool subgroup_shuffle = false;     // basic + shuffle subgroup operations in compute shaders
   double timestamp_period_ns = 0;  // 0: no compute timestamps
   uint32_t timestamp_valid_bits = 0;
   uint64_t device_local_bytes = 0;
@@ -69,10 +71,10 @@ class Context {
   // After VK_ERROR_DEVICE_LOST every further use throws DeviceLostError.
   bool lost() const;
 
-  Impl& impl() { return *impl_; }
-  const Impl& impl() const { return *impl_; }
-
  private:
+  // The Vulkan layer's own classes (src/gpu/) reach the handles through ContextAccess
+  // (vk_common.h); nothing outside the layer can.
+  friend struct ContextAccess;
   explicit Context(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };

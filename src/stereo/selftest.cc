@@ -1,13 +1,16 @@
 // Self-tests of the stereo kernels.
+#include "terranav/stereo/selftest.h"
+
 #include <chrono>
 
 #include "gpu/recorder.h"
-#include "selftest.h"
 #include "stereo/internal/stages.h"
 #include "terranav/stereo/census.h"
 #include "terranav/stereo/stereo_matcher.h"
 
-namespace terranav::cli {
+namespace terranav::stereo {
+using gpu::SelftestCase;
+using gpu::SelftestOutcome;
 namespace {
 
 Image<uint8_t> NoiseImage(int w, int h, uint32_t seed) {
@@ -114,7 +117,7 @@ SelftestOutcome StereoCase(stereo::MatchingCost cost, int paths, Backend backend
 
 }  // namespace
 
-std::vector<SelftestCase> StereoSelftests() {
+std::vector<SelftestCase> Selftests() {
   std::vector<SelftestCase> cases;
   for (stereo::CensusWindow window : {stereo::CensusWindow::k5x5, stereo::CensusWindow::k7x7, stereo::CensusWindow::k9x7}) {
     cases.push_back({"census" + std::string(stereo::CensusWindowName(window)),
@@ -130,4 +133,4 @@ std::vector<SelftestCase> StereoSelftests() {
   return cases;
 }
 
-}  // namespace terranav::cli
+}  // namespace terranav::stereo

@@ -1,13 +1,16 @@
 // Self-tests of the horizon kernels: detection (Vulkan dense stages) and rendering (ray casting).
+#include "terranav/horizon/selftest.h"
+
 #include <chrono>
 #include <cmath>
 
-#include "selftest.h"
 #include "terranav/horizon/detect.h"
 #include "terranav/horizon/render.h"
 #include "terranav/terrain/tile_pyramid.h"
 
-namespace terranav::cli {
+namespace terranav::horizon {
+using gpu::SelftestCase;
+using gpu::SelftestOutcome;
 namespace {
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
@@ -101,7 +104,7 @@ SelftestOutcome RenderCase(Backend backend, const std::shared_ptr<gpu::Context>&
 
 }  // namespace
 
-std::vector<SelftestCase> HorizonSelftests() {
+std::vector<SelftestCase> Selftests() {
   std::vector<SelftestCase> cases;
   SelftestCase detect{"horizon-detect", DetectCase, true};
   cases.push_back(detect);
@@ -110,4 +113,4 @@ std::vector<SelftestCase> HorizonSelftests() {
   return cases;
 }
 
-}  // namespace terranav::cli
+}  // namespace terranav::horizon

@@ -1,5 +1,7 @@
-// Kernel self-tests run by `terranav selftest`: each case runs one implementation (Vulkan on the
-// current device, or the fast CPU path) against its CPU reference on generated data.
+// Kernel self-tests, as `terranav selftest` runs them: each case runs one implementation (Vulkan
+// on the current device, or the fast CPU path) against its CPU reference on generated data. Each
+// module with kernels exposes its cases (stereo/selftest.h, horizon/selftest.h), so that the CLI
+// needs none of their internal stages.
 #pragma once
 
 #include <functional>
@@ -10,7 +12,7 @@
 #include "terranav/core/backend.h"
 #include "terranav/gpu/context.h"
 
-namespace terranav::cli {
+namespace terranav::gpu {
 
 struct SelftestOutcome {
   bool pass = false;
@@ -22,12 +24,8 @@ struct SelftestOutcome {
 struct SelftestCase {
   std::string name;
   // backend is kVulkan (ctx non-null) or kCpu.
-  std::function<SelftestOutcome(Backend backend, const std::shared_ptr<gpu::Context>& ctx)> run;
+  std::function<SelftestOutcome(Backend backend, const std::shared_ptr<Context>& ctx)> run;
   bool vulkan_only = false;  // no separate fast CPU path: nothing to check with --backend cpu
 };
 
-// One function per module; cmd_selftest.cc concatenates them.
-std::vector<SelftestCase> StereoSelftests();
-std::vector<SelftestCase> HorizonSelftests();
-
-}  // namespace terranav::cli
+}  // namespace terranav::gpu
