@@ -19,42 +19,30 @@
 namespace terranav::render {
 
 void RenderOptions::Validate() const {
+  TN_OPTIONS_SCOPE("RenderOptions");
   TN_CHECK(sun_direction_world.allFinite() && sun_direction_world.norm() > 0, InvalidArgument,
            "RenderOptions.sun_direction_world=(" << sun_direction_world.transpose()
                                                  << "): must be finite and non-zero");
-  TN_CHECK(std::isfinite(sun_irradiance) && sun_irradiance >= 0, InvalidArgument,
-           "RenderOptions.sun_irradiance=" << sun_irradiance << ": must be >= 0");
-  TN_CHECK(std::isfinite(ambient) && ambient >= 0, InvalidArgument,
-           "RenderOptions.ambient=" << ambient << ": must be >= 0");
-  TN_CHECK(std::isfinite(sky_radiance) && sky_radiance >= 0, InvalidArgument,
-           "RenderOptions.sky_radiance=" << sky_radiance << ": must be >= 0");
-  TN_CHECK(std::isfinite(sky_horizon_gain) && sky_horizon_gain >= 0, InvalidArgument,
-           "RenderOptions.sky_horizon_gain=" << sky_horizon_gain << ": must be >= 0");
-  TN_CHECK(std::isfinite(haze_visibility_m) && haze_visibility_m >= 0, InvalidArgument,
-           "RenderOptions.haze_visibility_m=" << haze_visibility_m << ": must be >= 0 (0: no haze)");
-  TN_CHECK(shadow_map_size >= 256 && shadow_map_size <= 8192, InvalidArgument,
-           "RenderOptions.shadow_map_size=" << shadow_map_size << ": must be in [256, 8192]");
-  TN_CHECK(std::isfinite(shadow_radius_m) && shadow_radius_m > 0, InvalidArgument,
-           "RenderOptions.shadow_radius_m=" << shadow_radius_m << ": must be > 0");
-  TN_CHECK(std::isfinite(body_radius_m) && body_radius_m >= 0, InvalidArgument,
-           "RenderOptions.body_radius_m=" << body_radius_m << ": must be >= 0 (0: flat)");
+  TN_CHECK_OPTION_GE(sun_irradiance, 0);
+  TN_CHECK_OPTION_GE(ambient, 0);
+  TN_CHECK_OPTION_GE(sky_radiance, 0);
+  TN_CHECK_OPTION_GE(sky_horizon_gain, 0);
+  TN_CHECK_OPTION(haze_visibility_m >= 0, haze_visibility_m, "must be >= 0 (0: no haze)");
+  TN_CHECK_OPTION_IN(shadow_map_size, 256, 8192);
+  TN_CHECK_OPTION_GT(shadow_radius_m, 0);
+  TN_CHECK_OPTION(body_radius_m >= 0, body_radius_m, "must be >= 0 (0: flat)");
   TN_CHECK(curvature_centre_xy_m.allFinite(), InvalidArgument,
            "RenderOptions.curvature_centre_xy_m: must be finite");
-  TN_CHECK(std::isfinite(lod_error_px) && lod_error_px > 0, InvalidArgument,
-           "RenderOptions.lod_error_px=" << lod_error_px << ": must be > 0");
-  TN_CHECK(std::isfinite(near_m) && near_m > 0, InvalidArgument,
-           "RenderOptions.near_m=" << near_m << ": must be > 0");
+  TN_CHECK_OPTION_GT(lod_error_px, 0);
+  TN_CHECK_OPTION_GT(near_m, 0);
 }
 
 void SensorOptions::Validate() const {
-  TN_CHECK(std::isfinite(gain_dn) && gain_dn > 0, InvalidArgument,
-           "SensorOptions.gain_dn=" << gain_dn << ": must be > 0");
-  TN_CHECK(vignetting >= 0 && vignetting < 1, InvalidArgument,
-           "SensorOptions.vignetting=" << vignetting << ": must be in [0, 1)");
-  TN_CHECK(gradient_x > -1 && gradient_x < 1, InvalidArgument,
-           "SensorOptions.gradient_x=" << gradient_x << ": must be in (-1, 1)");
-  TN_CHECK(std::isfinite(noise_sigma_dn) && noise_sigma_dn >= 0, InvalidArgument,
-           "SensorOptions.noise_sigma_dn=" << noise_sigma_dn << ": must be >= 0");
+  TN_OPTIONS_SCOPE("SensorOptions");
+  TN_CHECK_OPTION_GT(gain_dn, 0);
+  TN_CHECK_OPTION(vignetting >= 0 && vignetting < 1, vignetting, "must be in [0, 1)");
+  TN_CHECK_OPTION(gradient_x > -1 && gradient_x < 1, gradient_x, "must be in (-1, 1)");
+  TN_CHECK_OPTION_GE(noise_sigma_dn, 0);
 }
 
 namespace {

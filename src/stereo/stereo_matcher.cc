@@ -35,30 +35,21 @@ MatchingCost ParseMatchingCost(std::string_view text) {
 }
 
 void StereoMatcherOptions::Validate() const {
-  const char* n = "StereoMatcherOptions.";
-  TN_CHECK(num_disparities >= 16 && num_disparities <= 256 && num_disparities % 16 == 0,
-           InvalidArgument,
-           n << "num_disparities=" << num_disparities << ": must be a multiple of 16 in [16, 256]");
-  TN_CHECK(min_disparity >= -4096 && min_disparity <= 4096, InvalidArgument,
-           n << "min_disparity=" << min_disparity << ": must be in [-4096, 4096]");
-  TN_CHECK(std::abs(min_disparity) * 16 + num_disparities * 16 < 32768, InvalidArgument,
-           n << "min_disparity=" << min_disparity << ": with num_disparities=" << num_disparities
-             << " the x16 disparities must fit int16");
-  TN_CHECK(cost != MatchingCost::kNcc || (ncc_window >= 3 && ncc_window <= 11 && ncc_window % 2 == 1),
-           InvalidArgument, n << "ncc_window=" << ncc_window << ": must be odd in [3, 11]");
-  TN_CHECK(paths == 1 || paths == 4 || paths == 8, InvalidArgument,
-           n << "paths=" << paths << ": must be 1, 4 or 8");
-  TN_CHECK(p1 >= 0 && p1 <= 1000, InvalidArgument, n << "p1=" << p1 << ": must be in [0, 1000]");
-  TN_CHECK(p2 > p1 && p2 <= 1000, InvalidArgument,
-           n << "p2=" << p2 << ": must be in (p1=" << p1 << ", 1000]");
-  TN_CHECK(uniqueness_ratio >= 0 && uniqueness_ratio <= 99, InvalidArgument,
-           n << "uniqueness_ratio=" << uniqueness_ratio << ": must be in [0, 99]");
-  TN_CHECK(lr_max_diff_px >= 0 && lr_max_diff_px <= 16, InvalidArgument,
-           n << "lr_max_diff_px=" << lr_max_diff_px << ": must be in [0, 16]");
-  TN_CHECK(speckle_window_size >= 0, InvalidArgument,
-           n << "speckle_window_size=" << speckle_window_size << ": must be >= 0");
-  TN_CHECK(speckle_range >= 0 && speckle_range <= 64, InvalidArgument,
-           n << "speckle_range=" << speckle_range << ": must be in [0, 64]");
+  TN_OPTIONS_SCOPE("StereoMatcherOptions");
+  TN_CHECK_OPTION(num_disparities >= 16 && num_disparities <= 256 && num_disparities % 16 == 0,
+                  num_disparities, "must be a multiple of 16 in [16, 256]");
+  TN_CHECK_OPTION_IN(min_disparity, -4096, 4096);
+  TN_CHECK_OPTION(std::abs(min_disparity) * 16 + num_disparities * 16 < 32768, min_disparity,
+                  "with num_disparities=" << num_disparities << " the x16 disparities must fit int16");
+  TN_CHECK_OPTION(cost != MatchingCost::kNcc || (ncc_window >= 3 && ncc_window <= 11 && ncc_window % 2 == 1),
+                  ncc_window, "must be odd in [3, 11]");
+  TN_CHECK_OPTION(paths == 1 || paths == 4 || paths == 8, paths, "must be 1, 4 or 8");
+  TN_CHECK_OPTION_IN(p1, 0, 1000);
+  TN_CHECK_OPTION(p2 > p1 && p2 <= 1000, p2, "must be in (p1=" << p1 << ", 1000]");
+  TN_CHECK_OPTION_IN(uniqueness_ratio, 0, 99);
+  TN_CHECK_OPTION_IN(lr_max_diff_px, 0, 16);
+  TN_CHECK_OPTION_GE(speckle_window_size, 0);
+  TN_CHECK_OPTION_IN(speckle_range, 0, 64);
 }
 
 int StereoMatcherOptions::census_bits() const {

@@ -21,13 +21,12 @@
 namespace terranav::terrain {
 
 void TilePyramidBuildOptions::Validate() const {
+  TN_OPTIONS_SCOPE("TilePyramidBuildOptions");
   TN_CHECK(!dem_paths.empty(), InvalidArgument, "TilePyramidBuildOptions.dem_paths: at least one DEM is needed");
-  TN_CHECK(tile_size >= 16 && tile_size <= 4096 && (tile_size & (tile_size - 1)) == 0, InvalidArgument,
-           "TilePyramidBuildOptions.tile_size=" << tile_size << ": must be a power of two in [16, 4096]");
-  TN_CHECK(resolution_m >= 0 && std::isfinite(resolution_m), InvalidArgument,
-           "TilePyramidBuildOptions.resolution_m=" << resolution_m << ": must be >= 0 (0: finest source)");
-  TN_CHECK(max_levels >= 1 && max_levels <= 24, InvalidArgument,
-           "TilePyramidBuildOptions.max_levels=" << max_levels << ": must be in [1, 24]");
+  TN_CHECK_OPTION(tile_size >= 16 && tile_size <= 4096 && (tile_size & (tile_size - 1)) == 0, tile_size,
+                  "must be a power of two in [16, 4096]");
+  TN_CHECK_OPTION(resolution_m >= 0, resolution_m, "must be >= 0 (0: finest source)");
+  TN_CHECK_OPTION_IN(max_levels, 1, 24);
   TN_CHECK(!has_origin || (std::isfinite(origin_e) && std::isfinite(origin_n)), InvalidArgument,
            "TilePyramidBuildOptions.origin=" << origin_e << "," << origin_n << ": must be finite");
 }

@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <string>
+
 #include "terranav/core/backend.h"
+#include "terranav/core/error.h"
 #include "terranav/core/log.h"
 #include "terranav/core/timing.h"
 
@@ -59,6 +64,39 @@ TEST(Errors, CheckMacroThrowsTypedMessage) {
   const DeviceLostError lost("gone", -4);
   EXPECT_EQ(lost.result(), -4);
   EXPECT_NE(dynamic_cast<const VulkanError*>(&lost), nullptr);
+}
+
+struct ToyOptions {
+  int paths = 4;
+  double step_m = 0.5;
+  float gain = 1;
+  void Validate() const {
+    TN_OPTIONS_SCOPE("ToyOptions");
+    TN_CHECK_OPTION_IN(paths, 1, 8);
+    TN_CHECK_OPTION_GT(step_m, 0);
+    TN_CHECK_OPTION(gain >= 0, gain, "must be >= 0 (0: off)");
+  }
+};
+
+std::string ValidateMessage(const ToyOptions& o) {
+  try {
+    o.Validate();
+  } catch (const InvalidArgument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Errors, OptionChecksNameStructFieldValueAndRule) {
+  EXPECT_EQ(ValidateMessage({}), "");
+  EXPECT_EQ(ValidateMessage({.paths = 9}), "ToyOptions.paths=9: must be in [1, 8]");
+  EXPECT_EQ(ValidateMessage({.paths = 0}), "ToyOptions.paths=0: must be in [1, 8]");
+  EXPECT_EQ(ValidateMessage({.paths = 8}), "");
+  EXPECT_EQ(ValidateMessage({.step_m = 0}), "ToyOptions.step_m=0: must be > 0");
+  EXPECT_EQ(ValidateMessage({.gain = -1}), "ToyOptions.gain=-1: must be >= 0 (0: off)");
+  // Not finite: refused even where the comparison alone would pass.
+  EXPECT_EQ(ValidateMessage({.step_m = std::numeric_limits<double>::infinity()}), "ToyOptions.step_m=inf: must be > 0");
+  EXPECT_EQ(ValidateMessage({.step_m = std::nan("")}), "ToyOptions.step_m=nan: must be > 0");
 }
 
 }  // namespace

@@ -2,9 +2,11 @@
 // (COLMAP-style throwing checks); it never calls exit/abort and never writes to stdout.
 #pragma once
 
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace terranav {
 
@@ -62,6 +64,16 @@ class MessageBuilder {
  private:
   std::ostringstream stream_;
 };
+
+// Option values that can be compared at all: every integer, finite floating-point values.
+template <typename T>
+bool OptionFinite(const T& v) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return std::isfinite(v);
+  } else {
+    return true;
+  }
+}
 }  // namespace internal
 
 }  // namespace terranav
@@ -74,6 +86,23 @@ class MessageBuilder {
       throw ::terranav::Exc((::terranav::internal::MessageBuilder() << msg).str()); \
     }                                                                             \
   } while (0)
+
+// Option checks, after COLMAP's CHECK_OPTION_*: one expression that is also its message, which
+// names the options struct, the field, its value and the rule. A Validate() names its struct
+// once with TN_OPTIONS_SCOPE; floating-point fields must also be finite.
+//   void StereoMatcherOptions::Validate() const {
+//     TN_OPTIONS_SCOPE("StereoMatcherOptions");
+//     TN_CHECK_OPTION_IN(p1, 0, 1000);  // InvalidArgument "StereoMatcherOptions.p1=1200: must be in [0, 1000]"
+//     TN_CHECK_OPTION(p2 > p1, p2, "must be > p1=" << p1);
+#define TN_OPTIONS_SCOPE(name) [[maybe_unused]] static constexpr const char* tn_options_scope = name
+#define TN_CHECK_OPTION(cond, field, rule)                                                      \
+  TN_CHECK(::terranav::internal::OptionFinite(field) && (cond), InvalidArgument,               \
+           tn_options_scope << "." #field "=" << (field) << ": " << rule)
+#define TN_CHECK_OPTION_IN(field, lo, hi) \
+  TN_CHECK_OPTION((field) >= (lo) && (field) <= (hi), field, "must be in [" << (lo) << ", " << (hi) << "]")
+#define TN_CHECK_OPTION_GT(field, lo) TN_CHECK_OPTION((field) > (lo), field, "must be > " << (lo))
+#define TN_CHECK_OPTION_GE(field, lo) TN_CHECK_OPTION((field) >= (lo), field, "must be >= " << (lo))
+#define TN_CHECK_OPTION_LE(field, hi) TN_CHECK_OPTION((field) <= (hi), field, "must be <= " << (hi))
 
 // TN_THROW(ExceptionType, message-stream): throws unconditionally.
 #define TN_THROW(Exc, msg) throw ::terranav::Exc((::terranav::internal::MessageBuilder() << msg).str())
