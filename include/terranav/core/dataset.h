@@ -1,0 +1,84 @@
+// Reader of a simulated dataset's manifest.json: what the lander or rover observes (raw images,
+// encoder readings, the nominal head or rig, wheel odometry, gravity, timestamps, the start pose,
+// the site frame). SPEC.md section 5; the layout is in README.md, "Simulated datasets". It never
+// opens truth.json or truth/: pipeline code reads observations only.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "terranav/core/camera.h"
+#include "terranav/core/transform.h"
+
+namespace terranav {
+
+// The manifest and truth schema this library writes and reads.
+inline constexpr int kDatasetSchemaVersion = 2;
+
+struct DatasetAxis {
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit, site frame
+  Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
+};
+
+// Nominal pan-tilt head (lander): site_from_head = site_from_mast * R(pan_axis, pan) *
+// R(tilt_axis, tilt); the mast frame is the site frame raised by mast_height_m.
+struct DatasetPanTiltHead {
+  double mast_height_m = 0;
+  DatasetAxis pan_axis, tilt_axis;
+  Rigid3d head_from_left_camera, head_from_right_camera;
+  StereoRig rig;
+};
+
+struct DatasetLanderPair {
+  int ring = 0, segment = 0;
+  double pan_encoder_rad = 0;   // clockwise from north about the nominal pan axis
+  double tilt_encoder_rad = 0;  // elevation of the optical axes
+  std::string left_image, right_image;  // paths (the dataset folder joined with the manifest's)
+};
+
+// Dead-reckoned wheel odometry in the site frame.
+struct DatasetOdometry {
+  double x_m = 0, y_m = 0;
+  double heading_rad = 0;  // of the rover's forward axis, clockwise from north
+};
+
+struct DatasetTraverseFrame {
+  int index = 0;
+  double time_s = 0;
+  std::string left_image, right_image;
+  DatasetOdometry odometry;
+  Eigen::Vector3d gravity_direction_rover{0, 0, -1};  // unit vector, rover frame
+};
+
+struct DatasetManifest {
+  std::string folder;          // the dataset folder the paths below are joined with
+  std::string scenario;        // "terrain", "lander", "traverse" or "view"
+  int schema_version = 0;
+  std::string site_frame_definition;
+  std::string site_crs_wkt;    // the site frame as a projected CRS (may be empty)
+  double body_radius_m = 0;
+  // lander
+  DatasetPanTiltHead head;
+  double encoder_sigma_rad = 0;
+  int rings = 0, segments_per_ring = 0;
+  std::vector<DatasetLanderPair> pairs;
+  // traverse (rig also for view)
+  StereoRig rig;
+  Rigid3d rover_from_left_camera;
+  double wheelbase_m = 0, track_m = 0;
+  double frame_rate_hz = 0;
+  Rigid3d site_from_rover_start;
+  std::vector<DatasetTraverseFrame> frames;
+  // view
+  DatasetOdometry rover_command;  // the commanded rover position and heading
+  std::string operator_view_image;
+};
+
+// Reads folder/manifest.json (or the manifest file itself when given a path ending in .json).
+// Throws IoError naming the file, the field and its value for anything missing, mistyped,
+// non-finite or out of range, an unknown format or schema_version, and referenced images that
+// do not exist.
+DatasetManifest ReadDatasetManifest(const std::string& folder_or_manifest);
+
+}  // namespace terranav

@@ -1,0 +1,93 @@
+// The dataset manifest reader (README "Simulated datasets"): a hand-written traverse manifest
+// reads back; each kind of fault names the file, the field and the value.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "terranav/core/dataset.h"
+#include "terranav/core/error.h"
+#include "testing/data.h"
+
+namespace terranav {
+namespace {
+
+const char* kRig =
+    R"({"left": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+        "right": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
+        "right_from_left": {"rotation_wxyz": [1, 0, 0, 0], "translation_m": [-0.3, 0, 0]}})";
+const char* kPose = R"({"rotation_wxyz": [1, 0, 0, 0], "translation_m": [1, 2, 0]})";
+
+std::string Traverse(const std::string& heading = "90", const std::string& image = "frames/f0000_left.png") {
+  return std::string(R"({"format": "terranav-sim-dataset", "schema_version": 2, "scenario": "traverse",
+    "site_frame": {"definition": "x east, y north, z up, metres", "crs_wkt": "", "body_radius_m": 3389500},
+    "rig": )") + kRig + R"(, "rover_from_left_camera": )" + kPose + R"(,
+    "chassis": {"wheelbase_m": 0.8, "track_m": 0.7}, "frame_rate_hz": 2,
+    "start_pose": {"site_from_rover": )" + kPose + R"(},
+    "frames": [{"index": 0, "time_s": 0, "left": {"image": ")" + image + R"("},
+                "right": {"image": "frames/f0000_right.png"},
+                "odometry": {"x_m": 1, "y_m": 2, "heading_deg": )" + heading + R"(},
+                "gravity_direction_rover": [0, 0, -1]}]})";
+}
+
+std::string MakeDataset(const std::string& manifest) {
+  const std::string dir = testing::TempDir();
+  std::filesystem::create_directories(dir + "/frames");
+  for (const char* f : {"frames/f0000_left.png", "frames/f0000_right.png"}) std::ofstream(dir + "/" + f) << "x";
+  std::ofstream(dir + "/manifest.json") << manifest;
+  return dir;
+}
+
+std::string ErrorOf(const std::string& manifest) {
+  try {
+    ReadDatasetManifest(MakeDataset(manifest));
+  } catch (const IoError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(DatasetManifest, ReadsATraverse) {
+  const std::string dir = MakeDataset(Traverse());
+  const DatasetManifest m = ReadDatasetManifest(dir);
+  EXPECT_EQ(m.scenario, "traverse");
+  EXPECT_EQ(m.schema_version, kDatasetSchemaVersion);
+  ASSERT_EQ(m.frames.size(), 1u);
+  EXPECT_EQ(m.frames[0].left_image, dir + "/frames/f0000_left.png");
+  EXPECT_NEAR(m.frames[0].odometry.heading_rad, M_PI / 2, 1e-15);  // east
+  EXPECT_EQ(m.rig.left.width, 64);
+  EXPECT_DOUBLE_EQ(m.site_from_rover_start.translation().y(), 2);
+  EXPECT_EQ(ReadDatasetManifest(dir + "/manifest.json").frames.size(), 1u);
+}
+
+TEST(DatasetManifest, ErrorsNameFileFieldAndValue) {
+  std::string e = ErrorOf(Traverse("\"east\""));
+  EXPECT_NE(e.find("manifest.json: field 'frames[0].odometry.heading_deg' = \"east\": expected a number"),
+            std::string::npos) << e;
+  e = ErrorOf(Traverse("400"));
+  EXPECT_NE(e.find("'frames[0].odometry.heading_deg' = 400: must be in [0, 360)"), std::string::npos) << e;
+  e = ErrorOf(Traverse("90", "frames/missing.png"));
+  EXPECT_NE(e.find("'frames[0].left.image' = \"frames/missing.png\": no such file"), std::string::npos) << e;
+  std::string m = Traverse();
+  m.replace(m.find("\"schema_version\": 2"), 19, "\"schema_version\": 1");
+  e = ErrorOf(m);
+  EXPECT_NE(e.find("field 'schema_version' = 1: this reader reads schema_version 2"), std::string::npos) << e;
+  m = Traverse();
+  m.replace(m.find("\"frame_rate_hz\": 2"), 18, "\"frame_rate_hz\": 0");
+  e = ErrorOf(m);
+  EXPECT_NE(e.find("field 'frame_rate_hz' = 0: must be > 0"), std::string::npos) << e;
+  m = Traverse();
+  m.replace(m.find("\"chassis\""), 9, "\"chassis_\"");
+  e = ErrorOf(m);
+  EXPECT_NE(e.find("missing field 'chassis'"), std::string::npos) << e;
+  e = ErrorOf("{\"format\": ");
+  EXPECT_NE(e.find("malformed JSON"), std::string::npos) << e;
+  e = ErrorOf(Traverse().replace(Traverse().find("[1, 0, 0, 0]"), 12, "[2, 0, 0, 0]"));
+  EXPECT_NE(e.find("manifest.json (field 'rig'): field 'right_from_left.rotation_wxyz' has norm 2"), std::string::npos) << e;
+  EXPECT_THROW(ReadDatasetManifest(testing::TempDir()), IoError);  // no manifest.json
+}
+
+}  // namespace
+}  // namespace terranav
