@@ -119,12 +119,13 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   }
   const int segments = static_cast<int>(std::ceil(2 * M_PI / (o.fov_rad - o.segment_overlap_rad)));
   const int total = static_cast<int>(tilts.size()) * segments;
-  internal::MakeDirs(out_dir + "/pairs");
-  WriteTerrainGeoTiff(out_dir + "/true_terrain.tif", terrain);
-  if (!terrain.albedo.empty()) internal::WriteGray(out_dir + "/albedo.png", terrain.albedo);
+  internal::DatasetWriter writer(out_dir, "lander", terrain,
+                                 "x east, y north, z up, metres; origin on the ground below the pan-tilt unit", o.seed);
+  writer.WriteTerrain(terrain);
 
   Image<uint8_t> visibility(terrain.width(), terrain.height(), 1, 0);
-  nlohmann::json pairs = nlohmann::json::array();
+  nlohmann::json pairs = nlohmann::json::array(), true_pairs = nlohmann::json::array();
+  nlohmann::json rect;
   int done = 0;
   for (size_t ring = 0; ring < tilts.size(); ++ring) {
     for (int seg = 0; seg < segments; ++seg) {
@@ -142,8 +143,13 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
 
       char stem[64];
       std::snprintf(stem, sizeof(stem), "pairs/r%d_s%02d_", p.ring, p.segment);
-      const std::string s = stem;
-      internal::WriteStereoFrame(out_dir, s, f, /*rectified_images=*/true);
+      nlohmann::json observed = {{"ring", p.ring},
+                                 {"segment", p.segment},
+                                 {"encoder", {{"pan_deg", p.pan_encoder_rad * 180 / M_PI}, {"tilt_deg", p.tilt_encoder_rad * 180 / M_PI}}}};
+      nlohmann::json true_pair = {{"ring", p.ring},
+                                  {"segment", p.segment},
+                                  {"encoder", {{"pan_deg", p.pan_rad * 180 / M_PI}, {"tilt_deg", p.tilt_rad * 180 / M_PI}}}};
+      writer.WriteStereoFrame(stem, f, /*rectified_images=*/true, observed, true_pair);
 
       // Visibility: a cell is seen by a camera when its surface point projects inside the image
       // and agrees with the rendered depth there (not occluded).
@@ -172,40 +178,33 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
 
       const Rigid3d site_from_rect_left = p.site_from_left * f.rectification.left_from_rect_left;
       const Rigid3d site_from_rect_right = p.site_from_right * f.rectification.right_from_rect_right;
-      pairs.push_back({{"ring", p.ring},
-                       {"segment", p.segment},
-                       {"encoder", {{"pan_deg", p.pan_encoder_rad * 180 / M_PI}, {"tilt_deg", p.tilt_encoder_rad * 180 / M_PI}}},
-                       {"true", {{"pan_deg", p.pan_rad * 180 / M_PI}, {"tilt_deg", p.tilt_rad * 180 / M_PI}}},
-                       {"left", {{"image", s + "left.png"}, {"depth", s + "left_depth.pfm"}, {"sky_mask", s + "left_sky.png"}}},
-                       {"right", {{"image", s + "right.png"}, {"depth", s + "right_depth.pfm"}, {"sky_mask", s + "right_sky.png"}}},
-                       {"rectified", {{"left", s + "rect_left.png"}, {"right", s + "rect_right.png"},
-                                      {"disparity_left", s + "disp_left.pfm"}, {"disparity_right", s + "disp_right.pfm"}}},
-                       {"poses", {{"site_from_left_camera", internal::PoseJson(p.site_from_left)},
-                                  {"site_from_right_camera", internal::PoseJson(p.site_from_right)},
-                                  {"site_from_rect_left", internal::PoseJson(site_from_rect_left)},
-                                  {"site_from_rect_right", internal::PoseJson(site_from_rect_right)},
-                                  {"site_from_head", internal::PoseJson(site_from_head)}}}});
+      true_pair["poses"] = {{"site_from_left_camera", internal::PoseJson(p.site_from_left)},
+                            {"site_from_right_camera", internal::PoseJson(p.site_from_right)},
+                            {"site_from_rect_left", internal::PoseJson(site_from_rect_left)},
+                            {"site_from_rect_right", internal::PoseJson(site_from_rect_right)},
+                            {"site_from_head", internal::PoseJson(site_from_head)}};
+      pairs.push_back(observed);
+      true_pairs.push_back(true_pair);
       res.pairs.push_back(p);
       ++done;
       if (progress) progress(done, total);
       if (done == 1) {  // the rectification is the same for every pair
-        nlohmann::json rect = {{"camera", internal::CameraJson(f.rectification.camera)},
-                               {"baseline_m", f.rectification.baseline_m},
-                               {"left_from_rect_left", internal::PoseJson(f.rectification.left_from_rect_left)},
-                               {"right_from_rect_right", internal::PoseJson(f.rectification.right_from_rect_right)}};
-        pairs.back()["_rectification"] = rect;
+        rect = {{"camera", internal::CameraJson(f.rectification.camera)},
+                {"baseline_m", f.rectification.baseline_m},
+                {"left_from_rect_left", internal::PoseJson(f.rectification.left_from_rect_left)},
+                {"right_from_rect_right", internal::PoseJson(f.rectification.right_from_rect_right)}};
       }
     }
   }
   for (int r = 0; r < terrain.height(); ++r) {
     for (int c = 0; c < terrain.width(); ++c) res.visible_cells += visibility(c, r);
   }
-  WriteMaskGeoTiff(out_dir + "/true_visibility.tif", terrain, visibility);
+  const std::string visibility_file = writer.WriteTruthMask("visibility.tif", terrain, visibility);
 
   auto axis_json = [](const Axis& a) {
     return nlohmann::json{{"direction", internal::Vec3Json(a.direction.normalized())}, {"point_m", internal::Vec3Json(a.point_m)}};
   };
-  auto ptu_json = [&](const PanTiltModel& m, const StereoRig& rig) {
+  auto head_json = [&](const PanTiltModel& m, const StereoRig& rig) {
     return nlohmann::json{{"mast_height_m", m.mast_height_m},
                           {"pan_axis", axis_json(m.pan_axis)},
                           {"tilt_axis", axis_json(m.tilt_axis)},
@@ -213,33 +212,29 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
                           {"head_from_right_camera", internal::PoseJson(m.head_from_right)},
                           {"rig", internal::RigJson(rig)}};
   };
-  nlohmann::json rect = pairs.empty() ? nlohmann::json() : pairs[0]["_rectification"];
-  if (!pairs.empty()) pairs[0].erase("_rectification");
-  nlohmann::json m = {
-      {"format", "terranav-sim-dataset"},
-      {"version", 1},
-      {"scenario", "lander"},
-      {"seed", o.seed},
-      {"frame_definitions", {{"site", "x east, y north, z up, metres; origin on the ground below the pan-tilt unit"},
-                  {"mast", "the site frame raised by mast_height_m"},
-                  {"head", "pan-tilt head: x east, y north, z up at pan = tilt = 0"},
-                  {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
-                  {"pan_tilt_model", "site_from_head = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt), rotations about axes through point_m"}}},
-      {"terrain", internal::TerrainJson(terrain)},
-      {"visibility", {{"file", "true_visibility.tif"}, {"meaning", "1: cell seen by both cameras of at least one pair"},
-                      {"cells", res.visible_cells}}},
-      {"render", internal::RenderJson(o.stereo.render, o.stereo.sensor)},
-      {"pan_tilt", {{"nominal", ptu_json(nominal, res.nominal_rig)},
-                    {"true", ptu_json(truth, res.true_rig)},
-                    {"encoder_noise_deg", o.encoder_noise_rad * 180 / M_PI}}},
-      {"rectified", rect},
-      {"depth", "PFM, metres along the optical axis, +inf on sky"},
-      {"disparity", "PFM, rectified views, x_right = x_left - d, d = f * B / Z, 0 on sky"},
-      {"sky_mask", "PNG, 255 sky, 0 ground"},
-      {"rings", tilts.size()},
-      {"segments_per_ring", segments},
-      {"pairs", pairs}};
-  internal::WriteManifest(out_dir, m);
+  const nlohmann::json frame_definitions = {
+      {"mast", "the site frame raised by mast_height_m"},
+      {"head", "pan-tilt head: x east, y north, z up at pan = tilt = 0"},
+      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
+      {"pan_tilt_model", "site_from_head = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt), rotations about axes through point_m; pan clockwise from north, tilt the elevation of the optical axes"}};
+  nlohmann::json& m = writer.manifest();
+  m["frame_definitions"] = frame_definitions;
+  m["head"] = head_json(nominal, res.nominal_rig);
+  m["encoder_sigma_deg"] = o.encoder_noise_rad * 180 / M_PI;
+  m["rings"] = tilts.size();
+  m["segments_per_ring"] = segments;
+  m["pairs"] = pairs;
+  nlohmann::json& t = writer.truth();
+  t["visibility"] = {{"file", visibility_file}, {"meaning", "1: cell seen by both cameras of at least one pair"},
+                     {"cells", res.visible_cells}};
+  t["render"] = internal::RenderJson(o.stereo.render, o.stereo.sensor);
+  t["head"] = head_json(truth, res.true_rig);
+  t["rectified"] = rect;
+  t["formats"] = {{"depth", "PFM, metres along the optical axis, +inf on sky"},
+                  {"disparity", "PFM, rectified views, x_right = x_left - d, d = f * B / Z, 0 on sky"},
+                  {"sky_mask", "PNG, 255 sky, 0 ground"}};
+  t["pairs"] = true_pairs;
+  writer.Finish();
   return res;
 }
 

@@ -2,6 +2,7 @@
 // 3D view of the textured terrain with rover and lander, and the rover-cab view, in one mosaic.
 #include <opencv2/imgproc.hpp>
 
+#include "sim/internal/dataset.h"
 #include "terranav/core/error.h"
 #include "terranav/sim/scenario.h"
 
@@ -104,6 +105,43 @@ Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& o) {
   Blit(mosaic, right, pw, 0, "rover right camera");
   Blit(mosaic, free_view, 0, ph, "free 3D view");
   Blit(mosaic, cab, pw, ph, "rover cab view");
+  return mosaic;
+}
+
+Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& o, const std::string& out_dir,
+                                      uint64_t seed) {
+  const Image<uint8_t> mosaic = RenderOperatorView(scene, o);
+  const Terrain& t = scene.terrain();
+  internal::DatasetWriter writer(out_dir, "view", t, "x east, y north, z up, metres; origin on the ground below the lander",
+                                 seed);
+  writer.WriteTerrain(t);
+  writer.WriteObservedImage("operator_view.png", mosaic);
+  RoverOptions ro = o.rover;  // the panels' rig, as RenderOperatorView scales it
+  ro.width_px = o.panel_width_px;
+  ro.height_px = o.panel_height_px;
+  ro.focal_px = o.rover.focal_px * o.panel_width_px / o.rover.width_px;
+  const double yaw = o.rover_pose.z();
+  const double heading_deg = internal::HeadingDeg(std::cos(yaw), std::sin(yaw));
+  const Rigid3d site_from_rover = SettleRover(t, o.rover_pose.x(), o.rover_pose.y(), yaw, o.rover);
+  nlohmann::json& m = writer.manifest();
+  m["frame_definitions"] = {
+      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
+      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"}};
+  m["rig"] = internal::RigJson(RoverRig(ro));
+  m["rover_from_left_camera"] = internal::PoseJson(RoverFromLeftCamera(ro));
+  m["rover"] = {{"x_m", o.rover_pose.x()}, {"y_m", o.rover_pose.y()}, {"heading_deg", heading_deg}};
+  m["operator_view"] = {{"image", "operator_view.png"},
+                        {"panels", {"rover left camera", "rover right camera", "free 3D view", "rover cab view"}},
+                        {"panel_width_px", o.panel_width_px},
+                        {"panel_height_px", o.panel_height_px}};
+  nlohmann::json& tr = writer.truth();
+  tr["render"] = internal::RenderJson(o.render, render::SensorOptions{});
+  const Eigen::Vector3d p = site_from_rover.translation();
+  tr["rover"] = {{"x_m", p.x()},
+                 {"y_m", p.y()},
+                 {"heading_deg", internal::HeadingPitchRollDeg(site_from_rover).x()},
+                 {"poses", {{"site_from_rover", internal::PoseJson(site_from_rover)}}}};
+  writer.Finish();
   return mosaic;
 }
 

@@ -1,5 +1,6 @@
 // Rover traverse: poses along a polyline at constant speed, attitude from the least-squares plane
-// through the four wheel contact heights (gravity model), wheel odometry with slip and drift.
+// through the four wheel contact heights (the gravity model of terranav/terrain/contact_plane.h),
+// wheel odometry with slip and drift.
 #include <cmath>
 #include <cstdio>
 
@@ -7,6 +8,7 @@
 #include "sim/internal/random.h"
 #include "terranav/core/error.h"
 #include "terranav/sim/scenario.h"
+#include "terranav/terrain/contact_plane.h"
 
 namespace terranav::sim {
 
@@ -64,34 +66,20 @@ Rigid3d RoverFromLeftCamera(const RoverOptions& o) {
 }
 
 Rigid3d SettleRover(const Terrain& terrain, double x, double y, double yaw, const RoverOptions& o) {
-  Eigen::Matrix3d rot = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  double a = 0;
-  for (int iter = 0; iter < 4; ++iter) {
-    Eigen::Matrix<double, 4, 3> design;
-    Eigen::Vector4d z;
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d wheel((k & 1 ? 0.5 : -0.5) * o.wheelbase_m, (k & 2 ? 0.5 : -0.5) * o.track_m, 0);
-      const Eigen::Vector3d d = rot * wheel;
-      const double h = terrain.HeightAt(x + d.x(), y + d.y());
-      TN_CHECK(std::isfinite(h), InvalidArgument,
-               "impossible path: wheel contact at (" << x + d.x() << ", " << y + d.y() << ") m is off the terrain");
-      design.row(k) << 1, d.x(), d.y();
-      z(k) = h;
-    }
-    const Eigen::Vector3d plane = design.colPivHouseholderQr().solve(z);  // z = a + b dx + c dy
-    a = plane(0);
-    const Eigen::Vector3d n = Eigen::Vector3d(-plane(1), -plane(2), 1).normalized();
-    const double tilt = std::acos(std::clamp(n.z(), -1.0, 1.0));
-    TN_CHECK(tilt <= o.max_tilt_rad, InvalidArgument,
-             "impossible path: the rover at (" << x << ", " << y << ") m would tilt " << tilt * 180 / M_PI
-                                               << " deg, more than max_tilt " << o.max_tilt_rad * 180 / M_PI << " deg");
-    const Eigen::Vector3d heading(std::cos(yaw), std::sin(yaw), 0);
-    const Eigen::Vector3d fx = (heading - heading.dot(n) * n).normalized();
-    rot.col(0) = fx;
-    rot.col(1) = n.cross(fx);
-    rot.col(2) = n;
-  }
-  return Rigid3d(rot, Eigen::Vector3d(x, y, a));
+  terrain::ChassisGeometry chassis;
+  chassis.wheelbase_m = o.wheelbase_m;
+  chassis.track_m = o.track_m;
+  chassis.max_tilt_rad = o.max_tilt_rad;
+  const terrain::ContactPlaneResult r = terrain::SettleOnContactPlane(
+      [&terrain](double px, double py) { return terrain.HeightAt(px, py); }, x, y,
+      Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), chassis);
+  TN_CHECK(r.termination != terrain::ContactPlaneTermination::kOffTerrain, InvalidArgument,
+           "impossible path: wheel contact at (" << r.off_terrain_contact_xy_m.x() << ", " << r.off_terrain_contact_xy_m.y()
+                                                 << ") m is off the terrain");
+  TN_CHECK(r.success, InvalidArgument,
+           "impossible path: the rover at (" << x << ", " << y << ") m would tilt " << r.tilt_rad * 180 / M_PI
+                                             << " deg, more than max_tilt " << o.max_tilt_rad * 180 / M_PI << " deg");
+  return r.site_from_rover;
 }
 
 std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& o) {
@@ -148,56 +136,76 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
   TraverseResult res;
   res.frames = PlanTraverse(scene.terrain(), o);
   res.rig = RoverRig(o);
-  internal::MakeDirs(out_dir + "/frames");
-  WriteTerrainGeoTiff(out_dir + "/true_terrain.tif", scene.terrain());
-  if (!scene.terrain().albedo.empty()) internal::WriteGray(out_dir + "/albedo.png", scene.terrain().albedo);
-  nlohmann::json frames = nlohmann::json::array();
+  internal::DatasetWriter writer(out_dir, "traverse", scene.terrain(), "x east, y north, z up, metres", o.seed);
+  writer.WriteTerrain(scene.terrain());
+  // The track CSV of SPEC.md section 5, for the odometry (observed; unknown values left empty)
+  // and the true poses.
+  const char* header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
+  std::string odometry_csv = header, true_csv = header;
+  nlohmann::json frames = nlohmann::json::array(), true_frames = nlohmann::json::array();
   for (const RoverFrame& fr : res.frames) {
     const StereoFrame f = RenderStereo(scene, res.rig, fr.site_from_left, o.stereo, o.seed * 100003 + fr.index);
     char stem[64];
     std::snprintf(stem, sizeof(stem), "frames/f%04d_", fr.index);
-    const std::string s = stem;
-    internal::WriteStereoFrame(out_dir, s, f, /*rectified_images=*/false);
+    // Odometry heading: yaw (counter-clockwise from east) turned into clockwise from north.
+    const double odo_heading_deg = internal::HeadingDeg(std::cos(fr.odometry.z()), std::sin(fr.odometry.z()));
+    const Eigen::Vector3d hpr = internal::HeadingPitchRollDeg(fr.site_from_rover);
+    const Eigen::Vector3d gravity_rover = fr.site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1);
+    nlohmann::json observed = {{"index", fr.index},
+                               {"time_s", fr.time_s},
+                               {"odometry", {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"heading_deg", odo_heading_deg}}},
+                               {"gravity_direction_rover", internal::Vec3Json(gravity_rover)}};
+    const Eigen::Vector3d p = fr.site_from_rover.translation();
+    nlohmann::json truth = {{"index", fr.index},
+                            {"time_s", fr.time_s},
+                            {"odometry", {{"x_m", p.x()}, {"y_m", p.y()}, {"heading_deg", hpr.x()}}}};
+    writer.WriteStereoFrame(stem, f, /*rectified_images=*/false, observed, truth);
     const Rigid3d site_from_right = fr.site_from_left * res.rig.right_from_left.Inverse();
-    frames.push_back({{"index", fr.index},
-                      {"time_s", fr.time_s},
-                      {"left", {{"image", s + "left.png"}, {"depth", s + "left_depth.pfm"}, {"sky_mask", s + "left_sky.png"},
-                                {"disparity", s + "disp_left.pfm"}}},
-                      {"right", {{"image", s + "right.png"}, {"depth", s + "right_depth.pfm"}, {"sky_mask", s + "right_sky.png"},
-                                 {"disparity", s + "disp_right.pfm"}}},
-                      {"poses", {{"site_from_rover", internal::PoseJson(fr.site_from_rover)},
-                                 {"site_from_left_camera", internal::PoseJson(fr.site_from_left)},
-                                 {"site_from_right_camera", internal::PoseJson(site_from_right)}}},
-                      {"odometry", {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"yaw_rad", fr.odometry.z()}}}});
+    truth["poses"] = {{"site_from_rover", internal::PoseJson(fr.site_from_rover)},
+                      {"site_from_left_camera", internal::PoseJson(fr.site_from_left)},
+                      {"site_from_right_camera", internal::PoseJson(site_from_right)}};
+    frames.push_back(observed);
+    true_frames.push_back(truth);
+    char line[320];
+    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,,%.6f,,,,,,dead_reckoning\n", fr.index, fr.time_s, fr.odometry.x(),
+                  fr.odometry.y(), odo_heading_deg);
+    odometry_csv += line;
+    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,0,0,0,truth\n", fr.index, fr.time_s, p.x(), p.y(),
+                  p.z(), hpr.x(), hpr.y(), hpr.z());
+    true_csv += line;
     if (progress) progress(fr.index + 1, static_cast<int>(res.frames.size()));
   }
   nlohmann::json path = nlohmann::json::array();
-  for (const auto& p : o.path_xy_m) path.push_back({p.x(), p.y()});
-  nlohmann::json m = {
-      {"format", "terranav-sim-dataset"},
-      {"version", 1},
-      {"scenario", "traverse"},
-      {"seed", o.seed},
-      {"frame_definitions", {{"site", "x east, y north, z up, metres"},
-                      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
-                      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
-                      {"odometry", "dead reckoning in the site frame from the true start pose; yaw CCW from east"}}},
-      {"terrain", internal::TerrainJson(scene.terrain())},
-      {"render", internal::RenderJson(o.stereo.render, o.stereo.sensor)},
-      {"rig", internal::RigJson(res.rig)},
-      {"rover_from_left_camera", internal::PoseJson(RoverFromLeftCamera(o))},
-      {"path_xy_m", path},
-      {"speed_mps", o.speed_mps},
-      {"frame_rate_hz", o.frame_rate_hz},
-      {"chassis", {{"wheelbase_m", o.wheelbase_m}, {"track_m", o.track_m}}},
-      {"odometry_model", {{"slip_mean", o.slip_mean}, {"slip_sigma", o.slip_sigma},
-                          {"heading_drift_deg_per_m", o.heading_drift_rad_per_m * 180 / M_PI},
-                          {"heading_noise_deg", o.heading_noise_rad * 180 / M_PI}}},
-      {"depth", "PFM, metres along the optical axis, +inf on sky"},
-      {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},
-      {"sky_mask", "PNG, 255 sky, 0 ground"},
-      {"frames", frames}};
-  internal::WriteManifest(out_dir, m);
+  for (const auto& w : o.path_xy_m) path.push_back({w.x(), w.y()});
+  const nlohmann::json frame_definitions = {
+      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
+      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
+      {"odometry", "dead reckoning in the site frame from start_pose; heading of the rover's x axis, clockwise from north"},
+      {"gravity", "gravity_direction_rover: unit vector towards the ground in the rover frame (a noiseless accelerometer)"}};
+  nlohmann::json& m = writer.manifest();
+  m["frame_definitions"] = frame_definitions;
+  m["rig"] = internal::RigJson(res.rig);
+  m["rover_from_left_camera"] = internal::PoseJson(RoverFromLeftCamera(o));
+  m["chassis"] = {{"wheelbase_m", o.wheelbase_m}, {"track_m", o.track_m}};
+  m["frame_rate_hz"] = o.frame_rate_hz;
+  m["start_pose"] = {{"site_from_rover", internal::PoseJson(res.frames.front().site_from_rover)}};
+  m["track_csv"] = writer.WriteText("odometry.csv", odometry_csv, /*is_truth=*/false);
+  m["frames"] = frames;
+  nlohmann::json& t = writer.truth();
+  t["render"] = internal::RenderJson(o.stereo.render, o.stereo.sensor);
+  t["rig"] = internal::RigJson(res.rig);  // the rover's rig is not perturbed: true = nominal
+  t["rover_from_left_camera"] = internal::PoseJson(RoverFromLeftCamera(o));
+  t["path"] = {{"waypoints_xy_m", path}, {"speed_mps", o.speed_mps}};
+  t["odometry_model"] = {{"slip_mean", o.slip_mean},
+                         {"slip_sigma", o.slip_sigma},
+                         {"heading_drift_deg_per_m", o.heading_drift_rad_per_m * 180 / M_PI},
+                         {"heading_noise_deg", o.heading_noise_rad * 180 / M_PI}};
+  t["formats"] = {{"depth", "PFM, metres along the optical axis, +inf on sky"},
+                  {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},
+                  {"sky_mask", "PNG, 255 sky, 0 ground"}};
+  t["track_csv"] = writer.WriteText("track.csv", true_csv, /*is_truth=*/true);
+  t["frames"] = true_frames;
+  writer.Finish();
   return res;
 }
 

@@ -1,13 +1,19 @@
 // Scenarios end to end on small sizes: the lander dataset (manifest, truth files, perturbed
 // calibration, encoder noise), same seed same bytes, different seeds differ; a short traverse;
-// the operator view; bad input (camera outside the terrain, impossible paths).
+// the operator view; bad input (camera outside the terrain, impossible paths). Every scenario's
+// manifest.json holds observation keys only (an explicit allow-list, README "Simulated
+// datasets"), every truth file lives under truth/, and the dataset reader reads the manifest.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
+#include "terranav/core/dataset.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/sim/scenario.h"
@@ -60,6 +66,117 @@ std::map<std::string, std::string> Tree(const std::string& dir) {
   return out;
 }
 
+// Every leaf of a JSON document as a dotted path; array elements that are objects become "[]",
+// arrays of numbers or strings are leaves.
+void LeafPaths(const nlohmann::json& j, const std::string& path, std::set<std::string>& out) {
+  if (j.is_object()) {
+    for (const auto& [key, value] : j.items()) LeafPaths(value, path.empty() ? key : path + "." + key, out);
+  } else if (j.is_array() && !j.empty() && (j[0].is_object() || j[0].is_array())) {
+    for (const auto& e : j) LeafPaths(e, path + "[]", out);
+  } else {
+    out.insert(path);
+  }
+}
+
+void AddPose(std::set<std::string>& keys, const std::string& p) {
+  keys.insert(p + ".rotation_wxyz");
+  keys.insert(p + ".translation_m");
+}
+
+void AddRig(std::set<std::string>& keys, const std::string& p) {
+  for (const char* side : {"left", "right"}) {
+    for (const char* f : {"width", "height", "fx", "fy", "cx", "cy", "distortion.k1", "distortion.k2", "distortion.p1",
+                          "distortion.p2", "distortion.k3"}) {
+      keys.insert(p + "." + side + "." + f);
+    }
+  }
+  AddPose(keys, p + ".right_from_left");
+}
+
+// What the vehicle observes (SPEC.md section 5): raw images, encoder readings, the nominal head or
+// rig, wheel odometry, gravity, timestamps, the start pose, the site frame; and definitions.
+std::set<std::string> ObservationKeys(const std::string& scenario) {
+  std::set<std::string> k = {"format", "schema_version", "scenario", "site_frame.definition", "site_frame.crs_wkt",
+                             "site_frame.body_radius_m"};
+  if (scenario == "lander") {
+    for (const char* d : {"mast", "head", "camera", "pan_tilt_model"}) k.insert(std::string("frame_definitions.") + d);
+    for (const char* f : {"head.mast_height_m", "head.pan_axis.direction", "head.pan_axis.point_m",
+                          "head.tilt_axis.direction", "head.tilt_axis.point_m", "encoder_sigma_deg", "rings",
+                          "segments_per_ring", "pairs[].ring", "pairs[].segment", "pairs[].encoder.pan_deg",
+                          "pairs[].encoder.tilt_deg", "pairs[].left.image", "pairs[].right.image"}) {
+      k.insert(f);
+    }
+    AddPose(k, "head.head_from_left_camera");
+    AddPose(k, "head.head_from_right_camera");
+    AddRig(k, "head.rig");
+  } else if (scenario == "traverse") {
+    for (const char* d : {"rover", "camera", "odometry", "gravity"}) k.insert(std::string("frame_definitions.") + d);
+    for (const char* f : {"chassis.wheelbase_m", "chassis.track_m", "frame_rate_hz", "track_csv", "frames[].index",
+                          "frames[].time_s", "frames[].left.image", "frames[].right.image", "frames[].odometry.x_m",
+                          "frames[].odometry.y_m", "frames[].odometry.heading_deg", "frames[].gravity_direction_rover"}) {
+      k.insert(f);
+    }
+    AddRig(k, "rig");
+    AddPose(k, "rover_from_left_camera");
+    AddPose(k, "start_pose.site_from_rover");
+  } else if (scenario == "view") {
+    for (const char* d : {"rover", "camera"}) k.insert(std::string("frame_definitions.") + d);
+    for (const char* f : {"rover.x_m", "rover.y_m", "rover.heading_deg", "operator_view.image", "operator_view.panels",
+                          "operator_view.panel_width_px", "operator_view.panel_height_px"}) {
+      k.insert(f);
+    }
+    AddRig(k, "rig");
+    AddPose(k, "rover_from_left_camera");
+  }
+  return k;
+}
+
+// The manifest holds observation keys only; every file outside truth/ (but manifest.json and
+// truth.json) is named by the manifest, and every file named by truth.json is under truth/.
+void ExpectObservationsOnly(const std::string& dir, const std::string& scenario) {
+  const nlohmann::json m = nlohmann::json::parse(Bytes(dir + "/manifest.json"));
+  const nlohmann::json t = nlohmann::json::parse(Bytes(dir + "/truth.json"));
+  EXPECT_EQ(m["scenario"], scenario);
+  EXPECT_EQ(t["scenario"], scenario);
+  EXPECT_EQ(m["schema_version"], kDatasetSchemaVersion);
+  std::set<std::string> keys;
+  LeafPaths(m, "", keys);
+  const std::set<std::string> allowed = ObservationKeys(scenario);
+  for (const std::string& k : keys) EXPECT_TRUE(allowed.count(k)) << scenario << " manifest.json holds '" << k << "'";
+  std::set<std::string> named;
+  std::function<void(const nlohmann::json&)> strings = [&](const nlohmann::json& j) {
+    if (j.is_string()) named.insert(j.get<std::string>());
+    if (j.is_structured()) {
+      for (const auto& e : j) strings(e);
+    }
+  };
+  strings(m);
+  for (const auto& [name, bytes] : Tree(dir)) {
+    if (name == "manifest.json" || name == "truth.json" || name.rfind("truth/", 0) == 0) continue;
+    EXPECT_TRUE(named.count(name)) << scenario << ": " << name << " is outside truth/ but not an observation";
+  }
+  std::set<std::string> true_files;
+  std::function<void(const nlohmann::json&, const std::string&)> files = [&](const nlohmann::json& j, const std::string& key) {
+    if (j.is_string() && (key == "file" || key == "albedo" || key == "depth" || key == "sky_mask" || key == "disparity" ||
+                          key == "left" || key == "right" || key == "disparity_left" || key == "disparity_right" ||
+                          key == "track_csv")) {
+      true_files.insert(j.get<std::string>());
+    } else if (j.is_object()) {
+      for (const auto& [k, v] : j.items()) {
+        if (k != "formats") files(v, k);  // descriptions of the file formats, not files
+      }
+    } else if (j.is_array()) {
+      for (const auto& e : j) files(e, key);
+    }
+  };
+  files(t, "");
+  EXPECT_FALSE(true_files.empty());
+  for (const std::string& f : true_files) {
+    EXPECT_EQ(f.rfind("truth/", 0), 0u) << scenario << " truth.json names " << f << " outside truth/";
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  }
+}
+
 TEST(LanderScenario, WritesDatasetWithPerturbedTruth) {
   TN_REQUIRE_EGL();
   const Terrain t = SiteTerrain(1);
@@ -71,20 +188,40 @@ TEST(LanderScenario, WritesDatasetWithPerturbedTruth) {
   const int segments = static_cast<int>(std::ceil(2 * M_PI / o.fov_rad));
   ASSERT_EQ(static_cast<int>(r.pairs.size()), segments);
   EXPECT_EQ(calls, segments);
+  ExpectObservationsOnly(out, "lander");
   const nlohmann::json m = nlohmann::json::parse(Bytes(out + "/manifest.json"));
-  EXPECT_EQ(m["scenario"], "lander");
+  const nlohmann::json truth = nlohmann::json::parse(Bytes(out + "/truth.json"));
   ASSERT_EQ(m["pairs"].size(), r.pairs.size());
-  for (const auto& p : m["pairs"]) {
-    for (const char* key : {"image", "depth", "sky_mask"}) {
-      EXPECT_TRUE(std::filesystem::exists(out + "/" + p["left"][key].get<std::string>()));
-      EXPECT_TRUE(std::filesystem::exists(out + "/" + p["right"][key].get<std::string>()));
+  ASSERT_EQ(truth["pairs"].size(), r.pairs.size());
+  for (size_t i = 0; i < r.pairs.size(); ++i) {
+    const nlohmann::json& p = m["pairs"][i];
+    const nlohmann::json& tp = truth["pairs"][i];
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + p["left"]["image"].get<std::string>()));
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + p["right"]["image"].get<std::string>()));
+    for (const char* key : {"depth", "sky_mask"}) {
+      EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["left"][key].get<std::string>()));
+      EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["right"][key].get<std::string>()));
     }
-    EXPECT_TRUE(std::filesystem::exists(out + "/" + p["rectified"]["disparity_left"].get<std::string>()));
-    const double noise = std::abs(p["encoder"]["pan_deg"].get<double>() - p["true"]["pan_deg"].get<double>());
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["rectified"]["disparity_left"].get<std::string>()));
+    // The same keys where the two mirror each other: the encoder readings and the true angles.
+    EXPECT_EQ(p["ring"], tp["ring"]);
+    EXPECT_EQ(p["segment"], tp["segment"]);
+    const double noise = std::abs(p["encoder"]["pan_deg"].get<double>() - tp["encoder"]["pan_deg"].get<double>());
     EXPECT_LT(noise, 5 * o.encoder_noise_rad * 180 / M_PI);
   }
-  const Image<float> depth = ReadPfm(out + "/" + m["pairs"][0]["left"]["depth"].get<std::string>());
+  const Image<float> depth = ReadPfm(out + "/" + truth["pairs"][0]["left"]["depth"].get<std::string>());
   EXPECT_EQ(depth.width(), 48);
+  // The reader gives the observations: encoder readings, the nominal head and rig.
+  const DatasetManifest read = ReadDatasetManifest(out);
+  ASSERT_EQ(read.pairs.size(), r.pairs.size());
+  for (size_t i = 0; i < r.pairs.size(); ++i) {
+    EXPECT_NEAR(read.pairs[i].pan_encoder_rad, r.pairs[i].pan_encoder_rad, 1e-12);
+    EXPECT_NEAR(read.pairs[i].tilt_encoder_rad, r.pairs[i].tilt_encoder_rad, 1e-12);
+    EXPECT_EQ(read.pairs[i].left_image, out + "/" + m["pairs"][i]["left"]["image"].get<std::string>());
+  }
+  EXPECT_LT((read.head.pan_axis.direction - r.nominal.pan_axis.direction).norm(), 1e-12);
+  EXPECT_LT(read.rig.right_from_left.rotation().angularDistance(r.nominal_rig.right_from_left.rotation()), 1e-9);
+  EXPECT_NEAR(read.encoder_sigma_rad, o.encoder_noise_rad, 1e-15);
   // True calibration differs from nominal within the configured perturbation.
   const double axis_err = std::acos(std::clamp(r.truth.pan_axis.direction.dot(r.nominal.pan_axis.direction), -1.0, 1.0));
   EXPECT_GT(axis_err, 0);
@@ -92,10 +229,11 @@ TEST(LanderScenario, WritesDatasetWithPerturbedTruth) {
   const double rig_err = r.true_rig.right_from_left.rotation().angularDistance(r.nominal_rig.right_from_left.rotation());
   EXPECT_NEAR(rig_err, o.rig_rotation_perturbation_rad, 1e-9);
   // Truth files: the terrain and a visibility mask with seen cells inside the rings only.
-  const Terrain back = ReadTerrainGeoTiff(out + "/true_terrain.tif");
+  const Terrain back = ReadTerrainGeoTiff(out + "/truth/terrain.tif");
   EXPECT_EQ(back.width(), t.width());
   EXPECT_GT(r.visible_cells, 100);
-  EXPECT_TRUE(std::filesystem::exists(out + "/true_visibility.tif"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/truth/visibility.tif"));
+  EXPECT_EQ(truth["visibility"]["cells"], r.visible_cells);
 }
 
 TEST(LanderScenario, SameSeedSameBytesDifferentSeedsDiffer) {
@@ -110,6 +248,7 @@ TEST(LanderScenario, SameSeedSameBytesDifferentSeedsDiffer) {
   ASSERT_EQ(ta.size(), tb.size());
   for (const auto& [name, bytes] : ta) EXPECT_TRUE(tb.at(name) == bytes) << name << " differs for the same seed";
   EXPECT_NE(ta.at("manifest.json"), tc.at("manifest.json"));
+  EXPECT_NE(ta.at("truth.json"), tc.at("truth.json"));
   EXPECT_NE(ta.at("pairs/r0_s00_left.png"), tc.at("pairs/r0_s00_left.png"));
 }
 
@@ -127,8 +266,11 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
   const std::string out = testing::TempDir();
   const TraverseResult r = RunTraverseScenario(scene, o, out);
   ASSERT_EQ(r.frames.size(), 5u);  // 0, 0.5, ... 2 s at 2 Hz
+  ExpectObservationsOnly(out, "traverse");
   const nlohmann::json m = nlohmann::json::parse(Bytes(out + "/manifest.json"));
+  const nlohmann::json truth = nlohmann::json::parse(Bytes(out + "/truth.json"));
   ASSERT_EQ(m["frames"].size(), 5u);
+  ASSERT_EQ(truth["frames"].size(), 5u);
   const double step = (r.frames[1].site_from_rover.translation() - r.frames[0].site_from_rover.translation()).norm();
   EXPECT_NEAR(step, 0.4, 0.05);  // 0.8 m/s at 2 Hz, plus the terrain's vertical change
   // The wheels rest on the DEM: the rover origin is on the ground within the contact-plane fit.
@@ -136,8 +278,29 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
     const Eigen::Vector3d p = f.site_from_rover.translation();
     EXPECT_NEAR(p.z(), t.HeightAt(p.x(), p.y()), 0.1);
   }
-  const Image<float> disp = ReadPfm(out + "/" + m["frames"][0]["left"]["disparity"].get<std::string>());
+  const Image<float> disp = ReadPfm(out + "/" + truth["frames"][0]["left"]["disparity"].get<std::string>());
   EXPECT_EQ(disp.width(), 64);
+  // Odometry: heading clockwise from north, from the simulator's yaw counter-clockwise from east;
+  // the truth mirrors it with the same keys. The path runs north-east: heading 45 degrees.
+  const DatasetManifest read = ReadDatasetManifest(out);
+  ASSERT_EQ(read.frames.size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    const double yaw = r.frames[i].odometry.z();
+    EXPECT_NEAR(std::cos(read.frames[i].odometry.heading_rad), std::sin(yaw), 1e-9);
+    EXPECT_NEAR(std::sin(read.frames[i].odometry.heading_rad), std::cos(yaw), 1e-9);
+    EXPECT_NEAR(read.frames[i].odometry.x_m, r.frames[i].odometry.x(), 1e-12);
+    EXPECT_NEAR(read.frames[i].time_s, r.frames[i].time_s, 1e-12);
+    // The forward axis lies in the contact plane: its horizontal direction leaves the path's by
+    // about sin(pitch) sin(roll), well under a degree on this terrain's slopes.
+    EXPECT_NEAR(truth["frames"][i]["odometry"]["heading_deg"].get<double>(), 45, 1.0);
+    const Eigen::Vector3d down = r.frames[i].site_from_rover.rotation() * read.frames[i].gravity_direction_rover;
+    EXPECT_LT((down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
+  }
+  EXPECT_LT((read.site_from_rover_start.translation() - r.frames[0].site_from_rover.translation()).norm(), 1e-12);
+  // The track CSVs of SPEC.md section 5.
+  const std::string header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
+  EXPECT_EQ(Bytes(out + "/odometry.csv").substr(0, header.size()), header);
+  EXPECT_EQ(Bytes(out + "/truth/track.csv").substr(0, header.size()), header);
 }
 
 TEST(OperatorView, MosaicHasFourPanels) {
@@ -164,6 +327,33 @@ TEST(OperatorView, MosaicHasFourPanels) {
     }
     EXPECT_GT(hi - lo, 10) << "panel " << p;
   }
+}
+
+TEST(OperatorView, DatasetHoldsTheCommandAndTheTruth) {
+  TN_REQUIRE_EGL();
+  const Terrain t = SiteTerrain(4);
+  Scene scene(Context(), t);
+  OperatorViewOptions o;
+  o.panel_width_px = 96;
+  o.panel_height_px = 72;
+  o.rover_pose = Eigen::Vector3d(3, 2, 0.5);
+  o.render.shadow_map_size = 512;
+  const std::string out = testing::TempDir();
+  const Image<uint8_t> mosaic = RunOperatorViewScenario(scene, o, out, 4);
+  EXPECT_EQ(ReadGray8(out + "/operator_view.png").width(), mosaic.width());
+  ExpectObservationsOnly(out, "view");
+  const DatasetManifest read = ReadDatasetManifest(out);
+  EXPECT_NEAR(read.rover_command.heading_rad, M_PI / 2 - 0.5, 1e-12);
+  EXPECT_EQ(read.rig.left.width, 96);
+}
+
+TEST(TerrainDataset, TerrainIsTruth) {
+  const Terrain t = SiteTerrain(6);
+  const std::string out = testing::TempDir();
+  WriteTerrainDataset(t, out, 6, "generated");
+  ExpectObservationsOnly(out, "terrain");
+  EXPECT_EQ(ReadTerrainGeoTiff(out + "/truth/terrain.tif").width(), t.width());
+  EXPECT_EQ(ReadDatasetManifest(out).scenario, "terrain");
 }
 
 TEST(SimBadInput, CameraOutsideTerrainAndImpossiblePaths) {

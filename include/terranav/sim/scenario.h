@@ -127,8 +127,9 @@ struct LanderResult {
   std::vector<LanderPair> pairs;
   int visible_cells = 0;
 };
-// Renders every pair into out_dir (layout in the README) with manifest.json, true_terrain.tif and
-// true_visibility.tif. The terrain's site origin must be under the pan-tilt unit.
+// Renders every pair into out_dir (layout in the README): manifest.json and the raw images
+// (observations), truth.json and truth/ (terrain, visibility, depths, sky masks, rectified views,
+// disparities, true head and poses). The terrain's site origin must be under the pan-tilt unit.
 LanderResult RunLanderScenario(Scene& scene, const LanderOptions& options, const std::string& out_dir,
                                const ProgressFn& progress = nullptr);
 
@@ -191,9 +192,14 @@ struct OperatorViewOptions {
 // 2x2 mosaic: rover left and right camera, a free 3D view of the textured terrain with the rover
 // and the lander, the rover-cab view. 8-bit grey with labels.
 Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& options);
+// The mosaic as a dataset: out_dir/operator_view.png and manifest.json (the commanded rover
+// position and heading, the panels' rig), truth.json and truth/ (terrain, the settled pose).
+Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& options, const std::string& out_dir,
+                                       uint64_t seed);
 
 // ---------- dataset ----------
-// Writes true_terrain.tif (+ albedo.png) and a manifest for a terrain-only dataset.
+// A terrain-only dataset: manifest.json (the site frame) and truth.json with truth/terrain.tif
+// (+ truth/albedo.png).
 void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uint64_t seed,
                          const std::string& source);
 
