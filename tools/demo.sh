@@ -19,7 +19,7 @@ if [[ $HAVE_VK == 1 ]]; then "$TN" selftest --backend vulkan | tee "$OUT/selftes
 
 step "simulator: operator view and a short rover traverse over generated terrain"
 "$TN" simulate view -o "$OUT/sim-view" --seed 1
-"$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration 1
+"$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration-s 1
 
 step "dense stereo"
 if [[ -f "$DATA/middlebury2003-cones/im2.png" ]]; then
@@ -70,7 +70,8 @@ if [[ -f "$DATA/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem" ]]; then
   AT=562710,5114985
   BODY=earth
 else
-  DEM="$OUT/sim-traverse/true_terrain.tif"
+  # The simulated site's true terrain stands in for an orbital map (truth, read here as a map).
+  DEM="$OUT/sim-traverse/truth/terrain.tif"
   AT=0,0
   BODY=mars
 fi

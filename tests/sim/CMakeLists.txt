@@ -7,15 +7,18 @@ terranav_add_test(sim_dem_realdata_test SOURCES sim_dem_realdata_test.cc DEPS te
 
 # The CLI end to end on tiny sizes: every simulate subcommand, and bad input exit codes.
 set(_sim_cli_out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)
-add_test(NAME sim_cli_lander COMMAND terranav simulate lander -o ${_sim_cli_out}/lander --seed 2 --extent 16
-         --posting 0.05 --image-size 64 --rings 1)
-add_test(NAME sim_cli_traverse COMMAND terranav simulate traverse -o ${_sim_cli_out}/traverse --seed 2 --extent 16
-         --posting 0.05 --width 96 --height 72 --duration 1 --path "0,-3;1,0")
-add_test(NAME sim_cli_view COMMAND terranav simulate view -o ${_sim_cli_out}/view --seed 2 --extent 16 --posting 0.05
-         --rover "2,2,45")
-add_test(NAME sim_cli_terrain COMMAND terranav simulate terrain -o ${_sim_cli_out}/terrain --seed 2 --extent 8)
-# Bad input exits with the documented codes: 2 for an impossible path, 3 for an unreadable DEM.
-add_test(NAME sim_cli_impossible_path COMMAND sh -c "$<TARGET_FILE:terranav> simulate traverse -o ${_sim_cli_out}/bad --extent 16 --path '0,0;40,0'; test $? -eq 2")
+add_test(NAME sim_cli_lander COMMAND terranav simulate lander -o ${_sim_cli_out}/lander --seed 2 --extent-m 16
+         --posting-m 0.05 --image-size-px 64 --rings 1)
+add_test(NAME sim_cli_traverse COMMAND terranav simulate traverse -o ${_sim_cli_out}/traverse --seed 2 --extent-m 16
+         --posting-m 0.05 --width-px 96 --height-px 72 --duration-s 1 --path-xy-m "0,-3;1,0")
+add_test(NAME sim_cli_view COMMAND terranav simulate view -o ${_sim_cli_out}/view --seed 2 --extent-m 16 --posting-m 0.05
+         --rover-x-m 2 --rover-y-m 2 --rover-heading-deg 45)
+add_test(NAME sim_cli_terrain COMMAND terranav simulate terrain --output ${_sim_cli_out}/terrain --seed 2 --extent-m 8)
+# The previous release's names still work for one release, each with one deprecation line.
+add_test(NAME sim_cli_deprecated_flags COMMAND sh -c "mkdir -p ${_sim_cli_out} && $<TARGET_FILE:terranav> simulate terrain --out ${_sim_cli_out}/old --seed 2 --extent 8 --posting 0.1 2>${_sim_cli_out}/old.err && test -f ${_sim_cli_out}/old/manifest.json && test $(grep -c deprecated ${_sim_cli_out}/old.err) -eq 3")
+# Bad input exits with the documented codes: 2 for an impossible path or no output, 3 for an unreadable DEM.
+add_test(NAME sim_cli_impossible_path COMMAND sh -c "$<TARGET_FILE:terranav> simulate traverse -o ${_sim_cli_out}/bad --extent-m 16 --path-xy-m '0,0;40,0'; test $? -eq 2")
+add_test(NAME sim_cli_no_output COMMAND sh -c "$<TARGET_FILE:terranav> simulate terrain --extent-m 8; test $? -eq 2")
 add_test(NAME sim_cli_unknown_dem COMMAND sh -c "$<TARGET_FILE:terranav> simulate terrain -o ${_sim_cli_out}/bad2 --dem ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt; test $? -eq 3")
-set_tests_properties(sim_cli_lander sim_cli_traverse sim_cli_view sim_cli_terrain sim_cli_impossible_path
-                     sim_cli_unknown_dem PROPERTIES LABELS "unit" TIMEOUT 120)
+set_tests_properties(sim_cli_lander sim_cli_traverse sim_cli_view sim_cli_terrain sim_cli_deprecated_flags
+                     sim_cli_impossible_path sim_cli_no_output sim_cli_unknown_dem PROPERTIES LABELS "unit" TIMEOUT 120)
