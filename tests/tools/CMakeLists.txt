@@ -5,3 +5,11 @@ terranav_add_test(cli_test
   LABELS unit)
 add_dependencies(cli_test terranav)
 target_compile_definitions(cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+
+# Pipeline commands on a simulated dataset with and without its truth (README "Simulated datasets").
+terranav_add_test(dataset_cli_test
+  SOURCES dataset_cli_test.cc
+  DEPS terranav_core
+  LABELS unit)
+add_dependencies(dataset_cli_test terranav)
+target_compile_definitions(dataset_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
