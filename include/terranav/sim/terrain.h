@@ -104,7 +104,7 @@ void MakeRegolithAlbedo(Terrain& terrain, uint64_t seed, int oversample = 4);
 
 // GeoTIFF truth files in the site frame (float32 heights; nodata NaN). Written atomically.
 void WriteTerrainGeoTiff(const std::string& path, const Terrain& terrain);
-// An 8-bit mask on the grid of `terrain` (e.g. true_visibility.tif).
+// An 8-bit mask on the grid of `terrain` (e.g. a dataset's truth/visibility.tif).
 void WriteMaskGeoTiff(const std::string& path, const Terrain& terrain, ImageView<const uint8_t> mask);
 // Reads a north-up GeoTIFF in a metric CRS (as written above) into a Terrain (no albedo).
 Terrain ReadTerrainGeoTiff(const std::string& path);
