@@ -5,6 +5,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "terranav/core/error.h"
+#include "terranav/core/thread_pool.h"
 
 int main(int argc, char** argv) {
   using namespace terranav;
@@ -12,7 +13,13 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("terranav ") + TERRANAV_VERSION);
   app.require_subcommand(1);
   cli::Runner run;
+  int threads = 0;
   try {
+    // Global: `terranav --threads 2 stereo ...` or after the subcommand (fallthrough).
+    app.add_option("--threads", threads, "CPU threads for every CPU path (0: all cores); results do not change")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    app.fallthrough();
     cli::AddDevicesCommand(app, &run);
     cli::AddSelftestCommand(app, &run);
     cli::AddStereoCommand(app, &run);
@@ -36,6 +43,7 @@ int main(int argc, char** argv) {
     return cli::kExitUsage;
   }
   try {
+    SetNumThreads(threads);
     return run ? run() : cli::kExitUsage;
   } catch (const InvalidArgument& e) {
     std::cerr << "terranav: error: " << e.what() << '\n';

@@ -3,11 +3,11 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include "horizon/internal/render_stages.h"
 #include "terranav/core/error.h"
 #include "terranav/core/log.h"
+#include "terranav/core/thread_pool.h"
 #include "terranav/gpu/context.h"
 
 namespace terranav::horizon {
@@ -142,21 +142,18 @@ class CpuHorizonRenderer final : public HorizonRenderer {
     std::vector<float> elev(rays.size()), dist(rays.size());
     {
       ScopedStageTimer t(timing_, "march");
-      const size_t nthreads = reference_ ? 1 : std::max<size_t>(1, std::min<size_t>(std::thread::hardware_concurrency(), 16));
+      // Rays are independent: the split never changes a result.
+      const int nthreads = reference_ ? 1 : NumThreads();
       if (nthreads <= 1 || rays.size() < 64) {
         internal::cpu::MarchRays(rt, table_, rays, elev.data(), dist.data(), !reference_);
       } else {
-        std::vector<std::thread> pool;
         const size_t chunk = (rays.size() + nthreads - 1) / nthreads;
-        for (size_t w = 0; w < nthreads; ++w) {
-          const size_t b = w * chunk, e = std::min(rays.size(), b + chunk);
-          if (b >= e) break;
-          pool.emplace_back([&, b, e] {
-            internal::cpu::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
-                                     elev.data() + b, dist.data() + b, true);
-          });
-        }
-        for (auto& th : pool) th.join();
+        const int64_t chunks = static_cast<int64_t>((rays.size() + chunk - 1) / chunk);
+        ParallelFor(0, chunks, [&](int64_t w, int) {
+          const size_t b = static_cast<size_t>(w) * chunk, e = std::min(rays.size(), b + chunk);
+          internal::cpu::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
+                                   elev.data() + b, dist.data() + b, true);
+        }, nthreads);
       }
     }
     for (size_t k = 0; k < observers.size(); ++k) {

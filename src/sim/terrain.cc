@@ -3,11 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 #include <vector>
 
 #include "sim/internal/random.h"
 #include "terranav/core/error.h"
+#include "terranav/core/thread_pool.h"
 
 namespace terranav::sim {
 
@@ -119,20 +119,13 @@ void TerrainGenOptions::Validate() const {
 
 namespace {
 
-// Runs fn(row_begin, row_end) over `rows` split among threads.
+// Runs fn(row_begin, row_end) over `rows` split among threads (0: NumThreads()).
 template <typename Fn>
 void ParallelRows(int rows, int threads, Fn fn) {
-  int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n = std::max(1, std::min(n, rows));
-  if (n == 1) {
-    fn(0, rows);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int k = 0; k < n; ++k) {
-    pool.emplace_back([&, k] { fn(rows * k / n, rows * (k + 1) / n); });
-  }
-  for (auto& t : pool) t.join();
+  const int n = std::max(1, std::min(ResolveNumThreads(threads), rows));
+  ParallelFor(0, n, [&](int64_t k, int) {
+    fn(static_cast<int>(rows * k / n), static_cast<int>(rows * (k + 1) / n));
+  }, n);
 }
 
 struct Crater {

@@ -1,8 +1,8 @@
 // Fast CPU census transform: parity-tested bit for bit against census_cpu.cc.
 #include <algorithm>
-#include <thread>
 #include <vector>
 
+#include "terranav/core/thread_pool.h"
 #include "terranav/stereo/census.h"
 
 namespace terranav::stereo {
@@ -55,8 +55,7 @@ void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, Im
   TN_CHECK(image.channels() == 1 && codes.channels() == 1, InvalidArgument,
            "CensusTransformFast: image and codes must have one channel");
   if (image.empty()) return;
-  int threads = num_threads > 0 ? num_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::min(threads, image.height());
+  const int threads = std::min(ResolveNumThreads(std::max(0, num_threads)), image.height());
   auto run = [&](int y0, int y1) {
     switch (window) {
       case CensusWindow::k5x5: CensusRows<5, 5>(image, codes, y0, y1); break;
@@ -65,12 +64,10 @@ void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, Im
     }
   };
   GetCensusShape(window);  // validates the enum
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) {
-    pool.emplace_back(run, image.height() * t / threads, image.height() * (t + 1) / threads);
-  }
-  run(0, image.height() / threads);
-  for (std::thread& th : pool) th.join();
+  const int h = image.height();
+  ParallelFor(0, threads, [&](int64_t k, int) {
+    run(static_cast<int>(h * k / threads), static_cast<int>(h * (k + 1) / threads));
+  }, threads);
 }
 
 }  // namespace terranav::stereo

@@ -1,22 +1,19 @@
 // The fast CPU stereo path: the stages of stages_cpu.h fused row by row and run on a small pool
-// of std::threads, with the row kernels of stereo_fast_kernels.inc vectorised for AVX-512, AVX2
+// of threads (core's ThreadPool), with the row kernels of stereo_fast_kernels.inc vectorised for AVX-512, AVX2
 // or the baseline instruction set (chosen at run time). Memory is bounded by processing the image
 // in blocks of kBlockRows rows: only the costs and path costs of one block are held, and the
 // upward SGM paths restart each block from checkpoints saved by a first, bottom-to-top pass.
 // Bit-exact with the reference for census and NCC (the NCC cost is the reference's, per strip).
 #include <algorithm>
-#include <atomic>
-#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
-#include <functional>
-#include <mutex>
-#include <thread>
+#include <memory>
 #include <vector>
 
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages_cpu.h"
+#include "terranav/core/thread_pool.h"
 
 // The kernels use GCC vector types in always-inline helpers only: no vector crosses an ABI
 // boundary, so the note about AVX vector arguments is moot.
@@ -79,75 +76,6 @@ const Kernels& SelectKernels() {
   return k;
 }
 
-// A fixed pool of threads; Run() hands out task indices and returns when all are done. The
-// calling thread works too.
-class WorkerPool {
- public:
-  explicit WorkerPool(int threads) {
-    for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { Loop(i); });
-  }
-  ~WorkerPool() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
-    }
-    wake_.notify_all();
-    for (auto& t : workers_) t.join();
-  }
-  int size() const { return static_cast<int>(workers_.size()) + 1; }
-
-  // fn(task, worker) for task in [0, n).
-  void Run(int n, const std::function<void(int, int)>& fn) {
-    if (n <= 0) return;
-    if (workers_.empty() || n == 1) {
-      for (int i = 0; i < n; ++i) fn(i, 0);
-      return;
-    }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      fn_ = &fn;
-      num_tasks_ = n;
-      next_.store(0);
-      active_ = static_cast<int>(workers_.size());
-      ++generation_;
-    }
-    wake_.notify_all();
-    Work(0);
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [this] { return active_ == 0; });
-    fn_ = nullptr;
-  }
-
- private:
-  void Work(int worker) {
-    for (int i = next_.fetch_add(1); i < num_tasks_; i = next_.fetch_add(1)) (*fn_)(i, worker);
-  }
-  void Loop(int worker) {
-    uint64_t seen = 0;
-    for (;;) {
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-        if (stop_) return;
-        seen = generation_;
-      }
-      Work(worker);
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--active_ == 0) done_.notify_one();
-    }
-  }
-
-  std::vector<std::thread> workers_;
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  const std::function<void(int, int)>* fn_ = nullptr;
-  int num_tasks_ = 0;
-  std::atomic<int> next_{0};
-  int active_ = 0;
-  uint64_t generation_ = 0;
-  bool stop_ = false;
-};
-
 constexpr int kBlockRows = 16;
 
 // Keeps the allocation when the size is unchanged (the contents are overwritten by the caller).
@@ -189,7 +117,6 @@ class StereoMatcherCpuFast final : public StereoMatcher {
  public:
   explicit StereoMatcherCpuFast(const StereoMatcherOptions& options)
       : StereoMatcher(options, Backend::kCpu),
-        pool_(std::max(1, static_cast<int>(std::thread::hardware_concurrency()))),
         k_(SelectKernels()) {}
 
   std::string device_name() const override { return std::string("cpu (") + k_.name + ")"; }
@@ -204,7 +131,14 @@ class StereoMatcherCpuFast final : public StereoMatcher {
   // from cost_, which then need not be filled (the checkpoint pass).
   void RunPaths(int y0, int rows, bool down, bool up, bool local_cost = false);
 
-  WorkerPool pool_;
+  // fn(task, worker) for task in [0, n) on pool_ (worker indexes the per-worker scratch).
+  template <typename Fn>
+  void Run(int n, Fn&& fn) {
+    pool_->ParallelFor(0, n, [&](int64_t task, int worker) { fn(static_cast<int>(task), worker); });
+  }
+
+  std::unique_ptr<ThreadPool> pool_;  // NumThreads() threads, remade when that changes
+  int pool_threads_ = 0;
   const Kernels& k_;
   // Per call.
   int w_ = 0, h_ = 0, nd_ = 0, ndp_ = 0;  // ndp_: pixel stride of the volumes, multiple of 32
@@ -236,7 +170,7 @@ void StereoMatcherCpuFast::Census(ImageView<const uint8_t> image, Image<uint64_t
   }
   Reuse(codes, w_, h_);
   const int chunks = (h_ + 31) / 32;
-  pool_.Run(chunks, [&](int c, int) {
+  Run(chunks, [&](int c, int) {
     for (int y = c * 32; y < std::min(h_, c * 32 + 32); ++y) {
       k_.census_row(padded.row(y), padded.stride(), w_, shape.width, shape.height, codes.row(y));
     }
@@ -260,7 +194,7 @@ void StereoMatcherCpuFast::RunPaths(int y0, int rows, bool down, bool up, bool l
     if (!wanted(p) || p.dx != 0) continue;
     for (int x0 = 0; x0 < w_; x0 += kColumnChunk) tasks.push_back(Task{&p, x0, std::min(w_, x0 + kColumnChunk)});
   }
-  pool_.Run(static_cast<int>(tasks.size()), [&](int t, int worker) {
+  Run(static_cast<int>(tasks.size()), [&](int t, int worker) {
     const Task& task = tasks[t];
     PathBuffer& p = *task.path;
     const bool upward = p.dy < 0;
@@ -294,6 +228,11 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
                                      ImageView<int16_t> disparity_q4,
                                      ImageView<int16_t> right_disparity_q4) {
   const StereoMatcherOptions& o = options_;
+  if (pool_ == nullptr || pool_threads_ != NumThreads()) {
+    pool_.reset();  // its threads end before the new ones start
+    pool_threads_ = NumThreads();
+    pool_ = std::make_unique<ThreadPool>(pool_threads_);
+  }
   w_ = left.width();
   h_ = left.height();
   nd_ = o.num_disparities;
@@ -339,7 +278,7 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
 
   // Cost rows of a block, in parallel over rows.
   auto cost_block = [&](int y0, int rows, bool with_horizontal) {
-    pool_.Run(rows, [&](int r, int worker) {
+    Run(rows, [&](int r, int worker) {
       const int y = y0 + r;
       uint8_t* c = cost_.data() + r * row_l;
       if (ncc) {
@@ -361,11 +300,12 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
       }
     });
   };
-  if (scratch_s_.empty() || scratch_s_[0].size() != row_l || scratch_keys_[0].size() != static_cast<size_t>(w_ + 2 * nd_)) {
-    scratch_h_.assign(pool_.size(), std::vector<uint16_t>(2 * ndp_ + 2 * kPad));
-    scratch_s_.assign(pool_.size(), std::vector<uint16_t>(row_l));
-    scratch_keys_.assign(pool_.size(), std::vector<uint32_t>(w_ + 2 * nd_));
-    scratch_cost_.assign(pool_.size(), std::vector<uint8_t>(row_l));
+  if (scratch_s_.size() != static_cast<size_t>(pool_->size()) || scratch_s_[0].size() != row_l ||
+      scratch_keys_[0].size() != static_cast<size_t>(w_ + 2 * nd_)) {
+    scratch_h_.assign(pool_->size(), std::vector<uint16_t>(2 * ndp_ + 2 * kPad));
+    scratch_s_.assign(pool_->size(), std::vector<uint16_t>(row_l));
+    scratch_keys_.assign(pool_->size(), std::vector<uint32_t>(w_ + 2 * nd_));
+    scratch_cost_.assign(pool_->size(), std::vector<uint8_t>(row_l));
   }
 
   // Pass 1 (bottom to top): checkpoints of the upward paths at the top row of every block.
@@ -420,7 +360,7 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
         RunPaths(y0, rows, true, true);
       }
       ScopedStageTimer tw(timing_, "sum_wta");
-      pool_.Run(rows, [&](int r, int worker) {
+      Run(rows, [&](int r, int worker) {
         std::vector<const uint16_t*> parts;
         parts.push_back(horizontal_.data() + r * row_l);
         for (PathBuffer& p : paths_) {
@@ -446,7 +386,7 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
     ScopedStageTimer t(timing_, "median");
     auto median = [&](const Image<int16_t>& in, Image<int16_t>& out) {
       const int chunks = (h_ + 31) / 32;
-      pool_.Run(chunks, [&](int c, int) {
+      Run(chunks, [&](int c, int) {
         std::vector<int16_t> pad(3 * static_cast<size_t>(w_ + 2));
         for (int y = c * 32; y < std::min(h_, c * 32 + 32); ++y) {
           for (int j = 0; j < 3; ++j) {
@@ -470,7 +410,7 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
   if (o.lr_check) {
     ScopedStageTimer t(timing_, "lr_check");
     const int chunks = (h_ + 63) / 64;
-    pool_.Run(chunks, [&](int c, int) {
+    Run(chunks, [&](int c, int) {
       const int y0 = c * 64, rows = std::min(64, h_ - y0);
       cpu::LeftRightCheck(out_left.view().sub(0, y0, w_, rows),
                           ImageView<const int16_t>(out_right.view().sub(0, y0, w_, rows)),

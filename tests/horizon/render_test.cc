@@ -12,6 +12,7 @@
 #include "testing/data.h"
 #include "testing/tolerances.h"
 #include "terranav/core/error.h"
+#include "terranav/core/thread_pool.h"
 #include "terranav/horizon/render.h"
 
 namespace terranav::horizon {
@@ -88,6 +89,24 @@ TEST(HorizonRenderTest, SkippingEqualsReferenceBitForBit) {
       ExpectProfilesEqual(fast->Profile(obs[1]), b[1], "single vs batch");
     }
   }
+}
+
+// The fast CPU path splits the rays among NumThreads() threads: 1 and 2 threads give identical
+// profiles.
+TEST(HorizonRenderTest, SameProfilesWithOneAndTwoThreads) {
+  auto pyr = terrain::TilePyramid::Open(RoughPyramidDir() + "/pyr");
+  const std::vector<Observer> obs = {{0, 0, 1.5}, {-381.3, 212.7, 2.0}, {-375, -122, 1.5}};
+  HorizonRenderOptions o;
+  o.body_radius_m = kMarsRadiusM;
+  o.azimuth_step_deg = 0.37;
+  o.max_range_m = 3500;
+  auto fast = HorizonRenderer::Create(pyr, o, Backend::kCpu);
+  SetNumThreads(1);
+  const std::vector<HorizonProfile> one = fast->Profiles(obs);
+  SetNumThreads(2);
+  const std::vector<HorizonProfile> two = fast->Profiles(obs);
+  SetNumThreads(0);
+  for (size_t i = 0; i < obs.size(); ++i) ExpectProfilesEqual(one[i], two[i], "observer " + std::to_string(i));
 }
 
 TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {

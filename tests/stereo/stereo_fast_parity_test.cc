@@ -3,6 +3,7 @@
 // row blocks with a partial last one, padded strides, negative minimum disparity).
 #include <gtest/gtest.h>
 
+#include "terranav/core/thread_pool.h"
 #include "terranav/stereo/stereo_matcher.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
@@ -88,6 +89,32 @@ TEST(StereoFastParity, NccIsBitExact) {
     o.paths = paths;
     ExpectParity(o, scene.left, scene.right, "ncc paths " + std::to_string(paths));
   }
+}
+
+// The fast path's threads (core's ThreadPool, SetNumThreads) never change a result: one matcher
+// object, switched between 1, 2 and 3 threads, gives bit-identical maps (and the reference's).
+TEST(StereoFastParity, SameMapsAtAnyThreadCount) {
+  const auto scene = scenes::SlantedPlane(131, 67, 9.0, 0.05, 0.02);
+  StereoMatcherOptions o;
+  o.num_disparities = 32;
+  o.paths = 8;
+  o.subpixel = true;
+  o.lr_check = true;
+  auto fast = StereoMatcher::Create(o, Backend::kCpu);
+  auto run = [&](int threads) {
+    SetNumThreads(threads);
+    std::pair<Image<int16_t>, Image<int16_t>> maps{Image<int16_t>(131, 67), Image<int16_t>(131, 67)};
+    fast->Compute(scene.left, scene.right, maps.first, maps.second);
+    return maps;
+  };
+  const auto one = run(1);
+  for (int threads : {2, 3, 1}) {
+    const auto many = run(threads);
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.first, many.first)) << threads << " threads (left)";
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.second, many.second)) << threads << " threads (right)";
+  }
+  SetNumThreads(0);
+  ExpectParity(o, scene.left, scene.right, "default thread count");
 }
 
 }  // namespace

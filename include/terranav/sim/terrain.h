@@ -71,7 +71,7 @@ struct TerrainGenOptions {
   double rock_max_diameter_m = 2.0;  // [m]
   double body_radius_m = 3389500;    // [m] Mars
   int albedo_oversample = 4;         // albedo texels per posting, in [1, 16] (image detail below a post)
-  int threads = 0;                   // 0: hardware concurrency; results do not depend on it
+  int threads = 0;                   // 0: NumThreads(); results do not depend on it
   void Validate() const;
 };
 

@@ -37,7 +37,7 @@ void CensusTransformReference(ImageView<const uint8_t> image, CensusWindow windo
 namespace terranav::stereo {
 
 // The fast CPU census: same codes as the reference (parity-tested bit for bit), with the interior
-// free of clamping and rows split across threads (num_threads <= 0: hardware concurrency).
+// free of clamping and rows split across threads (num_threads <= 0: NumThreads(), core/thread_pool.h).
 void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
                          int num_threads = 0);
 
