@@ -1,6 +1,7 @@
-// Elevation models through GDAL: any raster with a CRS, resampled into the site frame (the
-// azimuthal-equidistant projection of the DEM's own datum centred on the site origin, so that no
-// datum shift is involved); GeoTIFF truth files written to a temporary name and renamed.
+// Elevation models through GDAL: any raster with a CRS, read by terrain's one DEM reader
+// (terrain/dem_reader.h: scale, offset, body-radius rule, nodata) and resampled into the site
+// frame (the azimuthal-equidistant projection of the DEM's own datum centred on the site origin,
+// so that no datum shift is involved); GeoTIFF truth files written to a temporary name and renamed.
 #include <cpl_conv.h>
 #include <cpl_error.h>
 #include <gdal_priv.h>
@@ -18,27 +19,18 @@
 #include "terranav/core/error.h"
 #include "terranav/core/log.h"
 #include "terranav/sim/terrain.h"
+#include "terranav/terrain/dem_reader.h"
 
 namespace terranav::sim {
 namespace {
 
-void InitGdal() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    GDALAllRegister();
-    CPLSetErrorHandler(CPLQuietErrorHandler);  // errors are reported through exceptions
-  });
-}
+using terrain::InitGdal;
+using terrain::LastGdalError;
 
 struct DatasetCloser {
   void operator()(GDALDataset* d) const { GDALClose(d); }
 };
 using DatasetPtr = std::unique_ptr<GDALDataset, DatasetCloser>;
-
-std::string LastGdalError() {
-  const char* m = CPLGetLastErrorMsg();
-  return (m && *m) ? std::string(m) : std::string("no message");
-}
 
 }  // namespace
 
@@ -57,14 +49,11 @@ std::string SiteCrsWkt(double body_radius_m) {
 }  // namespace internal
 
 Terrain LoadDem(const std::string& path, const DemLoadOptions& o) {
-  InitGdal();
   TN_CHECK(o.max_posts >= 2, InvalidArgument, "DemLoadOptions.max_posts=" << o.max_posts << ": must be >= 2");
   TN_CHECK(o.extent_m >= 0 && o.posting_m >= 0, InvalidArgument,
            "DemLoadOptions.extent_m/posting_m: must be >= 0 (0: automatic)");
-  CPLErrorReset();
-  DatasetPtr ds(static_cast<GDALDataset*>(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
-  TN_CHECK(ds != nullptr, IoError, path << ": not an elevation model GDAL can read (" << LastGdalError() << ")");
-  TN_CHECK(ds->GetRasterCount() >= 1, IoError, path << ": has no raster band");
+  const terrain::DemReader dem(path);
+  GDALDataset* ds = &dem.dataset();
   const OGRSpatialReference* dem_srs = ds->GetSpatialRef();
   TN_CHECK(dem_srs != nullptr && !dem_srs->IsEmpty(), IoError,
            path << ": has no coordinate reference system; cannot place it in a metric site frame");
@@ -179,29 +168,11 @@ Terrain LoadDem(const std::string& path, const DemLoadOptions& o) {
                 << ") reaches outside the DEM (pixels " << c0 << ".." << c1 << " x " << r0 << ".." << r1
                 << " of " << w << "x" << h << ")");
   const int ww = c1 - c0 + 1, wh = r1 - r0 + 1;
-  std::vector<double> window(static_cast<size_t>(ww) * wh);
-  GDALRasterBand* band = ds->GetRasterBand(1);
-  TN_CHECK(band->RasterIO(GF_Read, c0, r0, ww, wh, window.data(), ww, wh, GDT_Float64, 0, 0) == CE_None, IoError,
-           path << ": reading band 1 failed (" << LastGdalError() << ")");
-  int has_nodata = 0;
-  const double nodata = band->GetNoDataValue(&has_nodata);
-  int has_scale = 0, has_offset = 0;
-  double scale = band->GetScale(&has_scale), offset = band->GetOffset(&has_offset);
-  if (!has_scale) scale = 1;
-  if (!has_offset) offset = 0;
-  // Some planetary products store radii (PDS LOLA LDEM: OFFSET = 1737400 m): heights are taken
-  // above the datum sphere, so an offset equal to the datum's radius is removed.
-  const double semi_major = dem_srs->GetSemiMajor();
-  if (has_offset && std::abs(offset - semi_major) < 1e-3 * semi_major) {
-    TN_LOG(kInfo, path << ": values are radii (offset " << offset << " m = datum radius); using heights above the datum");
-    offset -= semi_major;
-  }
+  const Image<double> window = dem.ReadHeights(c0, r0, ww, wh);  // metres above the datum, NaN: nodata
   auto value = [&](int c, int r) {
-    const double v = window[static_cast<size_t>(r - r0) * ww + (c - c0)];
-    if (!std::isfinite(v) || (has_nodata && (v == nodata || std::abs(v) >= 1e30))) {
-      TN_THROW(IoError, path << ": the site grid covers nodata at pixel (" << c << ", " << r << ")");
-    }
-    return v * scale + offset;
+    const double z = window(c - c0, r - r0);
+    if (std::isnan(z)) TN_THROW(IoError, path << ": the site grid covers nodata at pixel (" << c << ", " << r << ")");
+    return z;
   };
   for (int r = 0; r < n; ++r) {
     for (int c = 0; c < n; ++c) {

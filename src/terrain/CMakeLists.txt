@@ -1,4 +1,4 @@
 terranav_add_module(terrain
-  SOURCES gdal_util.cc tile_pyramid.cc tile_pyramid_build.cc
+  SOURCES dem_reader.cc gdal_util.cc tile_pyramid.cc tile_pyramid_build.cc
   DEPS terranav_core GDAL::GDAL
   PRIVATE_DEPS nlohmann_json::nlohmann_json)

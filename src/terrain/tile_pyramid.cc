@@ -13,6 +13,7 @@
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/log.h"
+#include "terranav/terrain/dem_reader.h"
 #include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav::terrain {
@@ -262,7 +263,7 @@ std::shared_ptr<TilePyramid> TilePyramid::Open(const std::string& dir, const Til
   auto impl = std::make_unique<Impl>();
   impl->dir = dir;
   impl->cache_options = cache;
-  internal::EnsureGdal();
+  InitGdal();
   for (const LevelInfo& li : index.levels) {
     for (const std::string& f : {li.file, li.fill_file}) {
       const auto p = std::filesystem::path(dir) / f;
@@ -335,8 +336,8 @@ std::shared_ptr<TilePyramid> TilePyramid::FromImage(ImageView<const float> heigh
 
 std::shared_ptr<TilePyramid> TilePyramid::FromDem(const std::string& path, int tile_size,
                                                   const TileCacheOptions& cache) {
-  internal::EnsureGdal();
-  std::unique_ptr<GDALDataset> ds = internal::OpenRaster(path);
+  const DemReader reader(path);
+  GDALDataset* ds = &reader.dataset();
   double gt[6];
   TN_CHECK(ds->GetGeoTransform(gt) == CE_None, IoError, path << ": no geotransform");
   TN_CHECK(gt[2] == 0 && gt[4] == 0 && gt[1] > 0 && gt[5] < 0, IoError,
@@ -348,7 +349,14 @@ std::shared_ptr<TilePyramid> TilePyramid::FromDem(const std::string& path, int t
   const OGRSpatialReference* srs = ds->GetSpatialRef();
   TN_CHECK(srs == nullptr || !srs->IsGeographic(), IoError,
            path << ": geographic CRS (degrees); build a metric pyramid with `terranav tiles build`");
-  Image<float> h = internal::ReadBand(*ds, path);
+  TN_CHECK(reader.info().width >= 2 && reader.info().height >= 2, IoError,
+           path << ": raster " << reader.info().width << "x" << reader.info().height
+                << " is too small (need 2x2)");
+  const Image<double> heights = reader.ReadHeights();
+  Image<float> h(heights.width(), heights.height());
+  for (int y = 0; y < h.height(); ++y) {
+    for (int x = 0; x < h.width(); ++x) h(x, y) = static_cast<float>(heights(x, y));  // NaN stays NaN
+  }
   std::string wkt;
   if (srs) {
     char* w = nullptr;

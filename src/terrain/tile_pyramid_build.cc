@@ -16,6 +16,7 @@
 #include "terrain/internal/gdal_util.h"
 #include "terranav/core/error.h"
 #include "terranav/core/log.h"
+#include "terranav/terrain/dem_reader.h"
 #include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav::terrain {
@@ -38,7 +39,8 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 struct Source {
   std::string path;
-  std::unique_ptr<GDALDataset> ds;
+  std::unique_ptr<DemReader> dem;
+  GDALDataset* ds = nullptr;  // dem->dataset()
   double bbox[4];       // min x, min y, max x, max y in the target CRS (map coordinates)
   double resolution_m;  // approximate post spacing in the target CRS
   double scale = 1, offset = 0;
@@ -138,18 +140,15 @@ GDALDataset* CreateTiff(const std::string& path, int w, int h, GDALDataType type
 
 PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std::string& out_dir) {
   options.Validate();
-  internal::EnsureGdal();
+  InitGdal();
   std::vector<Source> sources;
   for (const std::string& p : options.dem_paths) {
     Source s;
     s.path = p;
-    s.ds = internal::OpenRaster(p);
-    int hs = 0, ho = 0;
-    s.scale = s.ds->GetRasterBand(1)->GetScale(&hs);
-    s.offset = s.ds->GetRasterBand(1)->GetOffset(&ho);
-    if (!hs) s.scale = 1;
-    if (!ho) s.offset = 0;
-    s.offset = internal::HeightOffset(*s.ds, s.offset, p);
+    s.dem = std::make_unique<DemReader>(p);
+    s.ds = &s.dem->dataset();
+    s.scale = s.dem->info().scale;
+    s.offset = s.dem->info().offset_m;  // the body-radius rule applied
     sources.push_back(std::move(s));
   }
 
@@ -310,7 +309,7 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
           const char* resampling = s > 1.5 * src.resolution_m ? "average" : "bilinear";
           const char* argv[] = {"-r", resampling, "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
           GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
-          GDALDatasetH src_h = GDALDataset::ToHandle(src.ds.get());
+          GDALDatasetH src_h = GDALDataset::ToHandle(src.ds);
           int usage_error = 0;
           CPLErrorReset();
           GDALDatasetH res = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error);

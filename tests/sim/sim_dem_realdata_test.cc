@@ -9,6 +9,8 @@
 
 #include "terranav/core/error.h"
 #include "terranav/sim/terrain.h"
+#include "terranav/terrain/dem_reader.h"
+#include "terranav/terrain/tile_pyramid.h"
 #include "testing/data.h"
 
 namespace terranav::sim {
@@ -101,6 +103,70 @@ TEST(DemRealData, StHelensSummitHeight) {
     for (int x = 0; x < t.width(); ++x) hi = std::max(hi, t.height_m(x, y));
   }
   EXPECT_NEAR(hi, 2549, 60);
+}
+
+// The simulator (LoadDem) and the tile pyramid (TilePyramid::FromDem) read DEMs through the one
+// reader (terrain/dem_reader.h): at a pixel centre both give the same height, bit for bit, and
+// for the Moon's LDEM (values are radii) both apply the body-radius rule: DN * 0.5 m.
+TEST(DemRealData, SimulatorAndPyramidReadIdenticalHeights) {
+  TN_REQUIRE_DATA_DIR();
+  const std::string dir = testing::DataDir();
+  struct Pix {
+    const char* file;
+    int col, row;
+    double radius_offset_m;
+  };
+  const Pix pixels[] = {
+      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 1737400}, {"lro-lola-ldem4-moon/LDEM_4.LBL", 97, 211, 1737400},
+      {"lro-lola-ldem4-moon/LDEM_4.LBL", 1301, 577, 1737400}, {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 0},
+      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 101, 317, 0}};
+  std::string opened;
+  std::shared_ptr<terrain::TilePyramid> pyramid;
+  Image<float> level;
+  for (const Pix& px : pixels) {
+    SCOPED_TRACE(std::string(px.file) + " pixel " + std::to_string(px.col) + "," + std::to_string(px.row));
+    const std::string path = dir + "/" + px.file;
+    if (opened != path) {
+      pyramid = terrain::TilePyramid::FromDem(path);
+      level = pyramid->ReadLevel(0);
+      opened = path;
+    }
+    const terrain::DemReader reader(path);
+    ASSERT_EQ(level.width(), reader.info().width);
+    const float from_pyramid = level(px.col, px.row);
+    // The site origin on the pixel centre; a 3x3 grid whose centre post is the origin.
+    const PixelTruth p = Pixel(path, px.col, px.row);
+    DemLoadOptions o;
+    o.origin_lon_deg = p.lon;
+    o.origin_lat_deg = p.lat;
+    o.posting_m = std::abs(reader.info().geotransform[1]);
+    o.extent_m = 2 * o.posting_m;
+    const Terrain t = LoadDem(path, o);
+    ASSERT_EQ(t.width(), 3);
+    EXPECT_EQ(t.height_m(1, 1), from_pyramid);
+    EXPECT_EQ(static_cast<float>(reader.ReadHeights(px.col, px.row, 1, 1)(0, 0)), from_pyramid);
+    EXPECT_EQ(from_pyramid, static_cast<float>(p.value - px.radius_offset_m));
+    EXPECT_EQ(reader.info().offset_m, reader.info().band_offset_m - px.radius_offset_m);
+  }
+}
+
+TEST(DemRealData, ReaderErrorsNameTheFile) {
+  TN_REQUIRE_DATA_DIR();
+  const std::string missing = testing::TempDir() + "/no_such_dem.tif";
+  try {
+    terrain::DemReader r(missing);
+    ADD_FAILURE() << "no exception";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+  const terrain::DemReader r(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem");
+  try {
+    r.ReadHeights(300, 0, 100, 1);
+    ADD_FAILURE() << "no exception";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("SainteHelens.dem: window 100x1 at pixel (300, 0)"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(DemRealData, BadFilesFailClearly) {
