@@ -3,6 +3,7 @@
 
 #include "terranav/core/error.h"
 #include "terranav/sim/scenario.h"
+#include "terranav/stereo/rectify.h"
 
 namespace terranav::sim {
 
@@ -54,43 +55,30 @@ render::RenderedView Scene::Render(const PinholeCamera& camera, const Rigid3d& s
   return renderer_->Render(camera, site_from_camera, options);
 }
 
+// The matcher's rectification (stereo::ComputeRectifiedRig, Bouguet's method), so that the
+// simulator's rectified views and ground-truth disparity are exactly what StereoRectifier makes of
+// the raw pair; the views are rendered with it directly rather than resampled.
 Rectification ComputeRectification(const StereoRig& rig) {
-  rig.Validate("ComputeRectification rig");
-  const Eigen::Matrix3d r = rig.right_from_left.RotationMatrix();
-  const Eigen::Vector3d right_centre = -(r.transpose() * rig.right_from_left.translation());
-  TN_CHECK(right_centre.norm() > 0, InvalidArgument, "ComputeRectification: the rig has a zero baseline");
-  const Eigen::Vector3d x = right_centre.normalized();
-  const Eigen::Vector3d z0 = (Eigen::Vector3d::UnitZ() + r.transpose() * Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d y = z0.cross(x).normalized();
-  const Eigen::Vector3d z = x.cross(y);
-  Eigen::Matrix3d rect_from_left;
-  rect_from_left.row(0) = x;
-  rect_from_left.row(1) = y;
-  rect_from_left.row(2) = z;
+  const stereo::RectifiedRig r = stereo::ComputeRectifiedRig(rig);
   Rectification out;
-  out.left_from_rect_left = Rigid3d(Eigen::Matrix3d(rect_from_left.transpose()), Eigen::Vector3d::Zero());
-  out.right_from_rect_right = Rigid3d(Eigen::Matrix3d(r * rect_from_left.transpose()), Eigen::Vector3d::Zero());
-  out.baseline_m = right_centre.norm();
   PinholeCamera c;
-  c.width = rig.left.width;
-  c.height = rig.left.height;
-  c.fx = c.fy = std::min({rig.left.fx, rig.left.fy, rig.right.fx, rig.right.fy});
-  c.cx = 0.5 * (c.width - 1);
-  c.cy = 0.5 * (c.height - 1);
+  c.width = r.width;
+  c.height = r.height;
+  c.fx = c.fy = r.f_px;
+  // One camera for both views: Bouguet's principal points are equal (CALIB_ZERO_DISPARITY); a
+  // passthrough rig with different cx gets the left one for both (its views are re-rendered).
+  c.cx = r.cx_left_px;
+  c.cy = r.cy_px;
   out.camera = c;
+  out.baseline_m = r.baseline_m;
+  const Eigen::Matrix3d left_from_rect = r.rectified_from_left.transpose();
+  out.left_from_rect_left = Rigid3d(left_from_rect, Eigen::Vector3d::Zero());
+  out.right_from_rect_right =
+      Rigid3d(Eigen::Matrix3d(rig.right_from_left.RotationMatrix() * left_from_rect), Eigen::Vector3d::Zero());
   return out;
 }
 
 namespace {
-bool IsRectified(const StereoRig& rig) {
-  const Eigen::Vector3d t = rig.right_from_left.translation();
-  return rig.left.distortion.IsZero() && rig.right.distortion.IsZero() && rig.left.width == rig.right.width &&
-         rig.left.height == rig.right.height && rig.left.fx == rig.right.fx && rig.left.fy == rig.right.fy &&
-         rig.left.fx == rig.left.fy && rig.left.cx == rig.right.cx && rig.left.cy == rig.right.cy &&
-         rig.right_from_left.rotation().angularDistance(Eigen::Quaterniond::Identity()) == 0 && t.x() < 0 &&
-         t.y() == 0 && t.z() == 0;
-}
-
 Image<float> DisparityFromDepth(const render::RenderedView& v, double f, double baseline) {
   Image<float> d(v.depth_m.width(), v.depth_m.height());
   for (int y = 0; y < d.height(); ++y) {
@@ -118,7 +106,8 @@ StereoFrame RenderStereo(Scene& scene, const StereoRig& rig, const Rigid3d& site
   render::SensorOptions noise_only = o.sensor;
   noise_only.vignetting = 0;
   noise_only.gradient_x = 0;
-  if (IsRectified(rig)) {
+  // Passthrough needs one camera for both views (Rectification::camera): equal cx as well.
+  if (stereo::IsRectified(rig) && rig.left.cx == rig.right.cx) {
     f.rectification.camera = rig.left;
     f.rectification.baseline_m = rig.BaselineM();
     f.rect_left = f.left;

@@ -2,6 +2,7 @@
 #include "terranav/stereo/rectify.h"
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -98,59 +99,90 @@ bool IsRectified(const StereoRig& rig, const RectifyOptions& o) {
          rig.left.height == rig.right.height;
 }
 
-StereoRectifier::StereoRectifier(const StereoRig& rig, const RectifyOptions& options) : rig_(rig) {
+namespace {
+
+// Bouguet's rectification of a rig through cv::stereoRectify, shared by ComputeRectifiedRig and
+// StereoRectifier (which also needs the matrices for its maps).
+struct Bouguet {
+  RectifiedRig rectified;
+  bool passthrough = false;
+  cv::Mat k1, d1, k2, d2, r1, r2, p1, p2;  // owning (cloned): a Bouguet is returned by value
+};
+
+Bouguet ComputeBouguet(const StereoRig& rig, const RectifyOptions& options) {
   rig.Validate("rig");
   TN_CHECK(rig.left.width == rig.right.width && rig.left.height == rig.right.height, InvalidArgument,
            "rig: left camera " << rig.left.width << "x" << rig.left.height << " and right camera "
                                << rig.right.width << "x" << rig.right.height << " differ in size");
   TN_CHECK(options.alpha >= 0 && options.alpha <= 1, InvalidArgument,
            "RectifyOptions.alpha=" << options.alpha << ": must be in [0, 1]");
-  rectified_.width = rig.left.width;
-  rectified_.height = rig.left.height;
-  rectified_.baseline_m = rig.BaselineM();
+  Bouguet b;
+  RectifiedRig& rectified = b.rectified;
+  rectified.width = rig.left.width;
+  rectified.height = rig.left.height;
+  rectified.baseline_m = rig.BaselineM();
   if (IsRectified(rig, options)) {
-    passthrough_ = true;
-    rectified_.f_px = rig.left.fx;
-    rectified_.cx_left_px = rig.left.cx;
-    rectified_.cx_right_px = rig.right.cx;
-    rectified_.cy_px = rig.left.cy;
-    rectified_.UpdateQ();
-    return;
+    b.passthrough = true;
+    rectified.f_px = rig.left.fx;
+    rectified.cx_left_px = rig.left.cx;
+    rectified.cx_right_px = rig.right.cx;
+    rectified.cy_px = rig.left.cy;
+    rectified.UpdateQ();
+    return b;
   }
-  cv::Mat k1(3, 3, CV_64F), k2(3, 3, CV_64F), r(3, 3, CV_64F), t(3, 1, CV_64F);
+  b.k1 = cv::Mat(3, 3, CV_64F);
+  b.k2 = cv::Mat(3, 3, CV_64F);
+  cv::Mat r(3, 3, CV_64F), t(3, 1, CV_64F);
   const Eigen::Matrix3d kl = rig.left.K(), kr = rig.right.K(), rot = rig.right_from_left.RotationMatrix();
   for (int i = 0; i < 3; ++i) {
     t.at<double>(i) = rig.right_from_left.translation()(i);
     for (int j = 0; j < 3; ++j) {
-      k1.at<double>(i, j) = kl(i, j);
-      k2.at<double>(i, j) = kr(i, j);
+      b.k1.at<double>(i, j) = kl(i, j);
+      b.k2.at<double>(i, j) = kr(i, j);
       r.at<double>(i, j) = rot(i, j);
     }
   }
-  const auto dl = rig.left.distortion.AsOpenCv(), dr = rig.right.distortion.AsOpenCv();
-  cv::Mat d1(1, 5, CV_64F, const_cast<double*>(dl.data())), d2(1, 5, CV_64F, const_cast<double*>(dr.data()));
+  std::array<double, 5> dl = rig.left.distortion.AsOpenCv(), dr = rig.right.distortion.AsOpenCv();
+  b.d1 = cv::Mat(1, 5, CV_64F, dl.data()).clone();
+  b.d2 = cv::Mat(1, 5, CV_64F, dr.data()).clone();
   const cv::Size size(rig.left.width, rig.left.height);
-  cv::Mat r1, r2, p1, p2, q;
-  cv::stereoRectify(k1, d1, k2, d2, size, r, t, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY, options.alpha, size);
-  TN_CHECK(std::abs(p2.at<double>(1, 3)) < 1e-9 * std::abs(p2.at<double>(0, 3)) + 1e-12, InvalidArgument,
+  cv::Mat q;
+  cv::stereoRectify(b.k1, b.d1, b.k2, b.d2, size, r, t, b.r1, b.r2, b.p1, b.p2, q, cv::CALIB_ZERO_DISPARITY,
+                    options.alpha, size);
+  TN_CHECK(std::abs(b.p2.at<double>(1, 3)) < 1e-9 * std::abs(b.p2.at<double>(0, 3)) + 1e-12, InvalidArgument,
            "rig: the baseline is mainly vertical; only horizontal rigs are supported");
-  rectified_.f_px = p1.at<double>(0, 0);
-  rectified_.cx_left_px = p1.at<double>(0, 2);
-  rectified_.cx_right_px = p2.at<double>(0, 2);
-  rectified_.cy_px = p1.at<double>(1, 2);
-  TN_CHECK(p2.at<double>(0, 3) < 0, InvalidArgument,
+  rectified.f_px = b.p1.at<double>(0, 0);
+  rectified.cx_left_px = b.p1.at<double>(0, 2);
+  rectified.cx_right_px = b.p2.at<double>(0, 2);
+  rectified.cy_px = b.p1.at<double>(1, 2);
+  TN_CHECK(b.p2.at<double>(0, 3) < 0, InvalidArgument,
            "rig: the right camera is not to the right of the left one (right_from_left.t.x must be < 0)");
-  rectified_.UpdateQ();
+  rectified.UpdateQ();
   for (int i = 0; i < 3; ++i)
-    for (int k = 0; k < 3; ++k) rectified_.rectified_from_left(i, k) = r1.at<double>(i, k);
+    for (int k = 0; k < 3; ++k) rectified.rectified_from_left(i, k) = b.r1.at<double>(i, k);
+  return b;
+}
+
+}  // namespace
+
+RectifiedRig ComputeRectifiedRig(const StereoRig& rig, const RectifyOptions& options) {
+  return ComputeBouguet(rig, options).rectified;
+}
+
+StereoRectifier::StereoRectifier(const StereoRig& rig, const RectifyOptions& options) : rig_(rig) {
+  Bouguet b = ComputeBouguet(rig, options);
+  rectified_ = b.rectified;
+  passthrough_ = b.passthrough;
+  if (passthrough_) return;
+  const cv::Size size(rig.left.width, rig.left.height);
   map_left_x_ = Image<float>(size.width, size.height);
   map_left_y_ = Image<float>(size.width, size.height);
   map_right_x_ = Image<float>(size.width, size.height);
   map_right_y_ = Image<float>(size.width, size.height);
   cv::Mat mlx = ToCvMat(map_left_x_.view()), mly = ToCvMat(map_left_y_.view());
   cv::Mat mrx = ToCvMat(map_right_x_.view()), mry = ToCvMat(map_right_y_.view());
-  cv::initUndistortRectifyMap(k1, d1, r1, p1, size, CV_32FC1, mlx, mly);
-  cv::initUndistortRectifyMap(k2, d2, r2, p2, size, CV_32FC1, mrx, mry);
+  cv::initUndistortRectifyMap(b.k1, b.d1, b.r1, b.p1, size, CV_32FC1, mlx, mly);
+  cv::initUndistortRectifyMap(b.k2, b.d2, b.r2, b.p2, size, CV_32FC1, mrx, mry);
   TN_CHECK(static_cast<void*>(mlx.data) == map_left_x_.data() &&
                static_cast<void*>(mry.data) == map_right_y_.data(),
            Error,

@@ -12,6 +12,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
+#include "terranav/stereo/rectify.h"
 #include "testing/data.h"
 
 namespace terranav::sim {
@@ -199,6 +200,46 @@ TEST(SimBadInput, CameraOutsideTerrainAndImpossiblePaths) {
                InvalidArgument);
   EXPECT_THROW(scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -3)), {}),
                InvalidArgument);
+}
+
+// The simulator rectifies with the matcher's geometry (stereo::StereoRectifier, Bouguet): same
+// focal length, principal point and rotations, so its ground-truth disparity belongs to the pair
+// StereoRectifier makes of the raw images; and it passes rigs through by stereo::IsRectified.
+TEST(SimRectification, IsTheMatchersRectification) {
+  StereoRig rig;
+  rig.left = rig.right = PinholeCamera::FromFov(200, 150, 0.8);
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY())).toRotationMatrix();
+  rig.right_from_left = Rigid3d(r, -(r * Eigen::Vector3d(0.5, 0.01, 0)));
+  const Rectification sim = ComputeRectification(rig);
+  const stereo::StereoRectifier matcher(rig);
+  ASSERT_FALSE(matcher.passthrough());
+  const stereo::RectifiedRig& m = matcher.rectified();
+  EXPECT_EQ(sim.camera.fx, m.f_px);
+  EXPECT_EQ(sim.camera.fy, m.f_px);
+  EXPECT_EQ(sim.camera.cx, m.cx_left_px);
+  EXPECT_EQ(sim.camera.cx, m.cx_right_px);
+  EXPECT_EQ(sim.camera.cy, m.cy_px);
+  EXPECT_EQ(sim.baseline_m, m.baseline_m);
+  const Eigen::Matrix3d rect_from_left = sim.left_from_rect_left.RotationMatrix().transpose();
+  EXPECT_LT((rect_from_left - m.rectified_from_left).norm(), 1e-12);
+  // Both rectified views share one orientation, x along the baseline.
+  const Rigid3d rr_from_rl = sim.right_from_rect_right.Inverse() * rig.right_from_left * sim.left_from_rect_left;
+  EXPECT_LT(rr_from_rl.rotation().angularDistance(Eigen::Quaterniond::Identity()), 1e-12);
+  EXPECT_NEAR(rr_from_rl.translation().x(), -sim.baseline_m, 1e-12);
+  EXPECT_NEAR(rr_from_rl.translation().y(), 0, 1e-12);
+  EXPECT_NEAR(rr_from_rl.translation().z(), 0, 1e-12);
+  // A parallel rig whose pose went through float arithmetic is still rectified (passthrough).
+  StereoRig parallel;
+  parallel.left = parallel.right = rig.left;
+  parallel.right_from_left = Rigid3d(Eigen::Matrix3d(Eigen::AngleAxisd(1e-12, Eigen::Vector3d::UnitY())),
+                                     Eigen::Vector3d(-0.3, 1e-15, 0));
+  EXPECT_TRUE(stereo::IsRectified(parallel));
+  EXPECT_TRUE(stereo::StereoRectifier(parallel).passthrough());
+  const Rectification same = ComputeRectification(parallel);
+  EXPECT_EQ(same.camera.fx, parallel.left.fx);
+  EXPECT_EQ(same.camera.cx, parallel.left.cx);
+  EXPECT_LT(same.left_from_rect_left.rotation().angularDistance(Eigen::Quaterniond::Identity()), 1e-15);
 }
 
 }  // namespace

@@ -43,8 +43,9 @@ class Scene {
   double xmin_, xmax_, ymin_, ymax_;
 };
 
-// Rectification of a rig (rotations only, a common pinhole camera; Fusiello et al. 2000): both
-// rectified cameras share the orientation rect_from_left, their x axis along the baseline.
+// Rectification of a rig (rotations only, a common pinhole camera): the matcher's own, Bouguet's
+// method through stereo::ComputeRectifiedRig (stereo/rectify.h). Both rectified cameras share one
+// orientation, their x axis along the baseline.
 struct Rectification {
   PinholeCamera camera;         // shared by both rectified views, no distortion
   double baseline_m = 0;
@@ -68,8 +69,8 @@ struct StereoFrame {
   // d = f * B / Z in the rectified left (right) view, x_right = x_left - d; 0 on sky.
   Image<float> disparity_left, disparity_right;
 };
-// When the rig is already rectified (no distortion, equal intrinsics, right_from_left a pure x
-// translation), the raw views are the rectified ones and are rendered once.
+// When the rig is already rectified (stereo::IsRectified, and equal cx), the raw views are the
+// rectified ones and are rendered once.
 StereoFrame RenderStereo(Scene& scene, const StereoRig& rig, const Rigid3d& site_from_left,
                          const StereoRenderOptions& options, uint64_t noise_seed);
 

@@ -33,14 +33,28 @@ struct RectifiedRig {
 struct RectifyOptions {
   // cv::stereoRectify's alpha in [0, 1]: 0 keeps only valid pixels (zoomed in), 1 keeps all.
   double alpha = 0.0;
-  // Tolerances under which a rig counts as already rectified.
+  // Tolerances under which a rig counts as already rectified (IsRectified).
   double rectified_rotation_tol_rad = 1e-6;
   double rectified_offset_tol = 1e-6;  // |t_y|, |t_z| relative to |t_x|; |fx - fy|, |cy| diffs [px]
 };
 
-// True when the rig has no distortion, no relative rotation, a baseline along x only, equal focal
-// lengths and equal cy: its images need no resampling.
+// The library's one test for "already rectified" (the matcher's StereoRectifier and the
+// simulator's RenderStereo both use it): no distortion, a relative rotation of at most
+// rectified_rotation_tol_rad, a baseline along x (|t_y|, |t_z| <= rectified_offset_tol * |t_x|,
+// right camera at +x), focal lengths and cy equal within rectified_offset_tol px, equal sizes; cx
+// may differ (a constant disparity offset, RectifiedRig::cx_right_px). Tolerance rule: treating
+// such a rig as rectified moves an epipolar line by at most about f * 1e-6 + d * 1e-6 px (1e-3 px
+// at f = 1000 px), far below the matcher's 1/16 px disparity step, while a rig whose pose went
+// through float arithmetic (a product of rotations that should cancel) still counts; exact
+// equality would send such rigs through a needless resampling (or re-rendering).
 bool IsRectified(const StereoRig& rig, const RectifyOptions& options = {});
+
+// The rectified geometry of a rig (Bouguet's method, cv::stereoRectify with
+// CALIB_ZERO_DISPARITY, so cx_left_px == cx_right_px unless the rig passes through), without the
+// resampling maps: what StereoRectifier uses, and what the simulator renders its rectified views
+// with. Both rectified views share the orientation rectified_from_left (the right one's is
+// rectified_from_left * left_from_right). Throws as StereoRectifier does.
+RectifiedRig ComputeRectifiedRig(const StereoRig& rig, const RectifyOptions& options = {});
 
 class StereoRectifier {
  public:
