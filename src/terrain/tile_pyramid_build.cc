@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -136,13 +137,13 @@ GDALDataset* CreateTiff(const std::string& path, int w, int h, GDALDataType type
   return ds;
 }
 
-}  // namespace
+// --- The steps of BuildTilePyramid, in order ---
 
-PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std::string& out_dir) {
-  options.Validate();
-  InitGdal();
+using TileMap = std::map<std::pair<int, int>, BuiltTile>;
+
+std::vector<Source> OpenSources(const std::vector<std::string>& paths) {
   std::vector<Source> sources;
-  for (const std::string& p : options.dem_paths) {
+  for (const std::string& p : paths) {
     Source s;
     s.path = p;
     s.dem = std::make_unique<DemReader>(p);
@@ -151,25 +152,36 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
     s.offset = s.dem->info().offset_m;  // the body-radius rule applied
     sources.push_back(std::move(s));
   }
+  return sources;
+}
 
-  // Target CRS: the first DEM's when projected; a local azimuthal equidistant projection on its
-  // datum (or body) centred at the origin when geographic; none when it has no CRS.
-  const OGRSpatialReference* first_srs = sources[0].ds->GetSpatialRef();
-  std::optional<OGRSpatialReference> target;
+// The pyramid's map frame: its CRS (none when the first DEM has none) and the map point of local
+// (0, 0).
+struct TargetFrame {
+  std::optional<OGRSpatialReference> srs;
+  std::string wkt;
+  double origin_e = 0, origin_n = 0;
+};
+
+// Target CRS: the first DEM's when projected; a local azimuthal equidistant projection on its
+// datum (or body) centred at the origin when geographic; none when it has no CRS.
+TargetFrame ChooseTargetFrame(const Source& first, const TilePyramidBuildOptions& options) {
+  TargetFrame f;
+  const OGRSpatialReference* first_srs = first.ds->GetSpatialRef();
   double origin_e = options.origin_e, origin_n = options.origin_n;
   double gt0[6];
-  TN_CHECK(sources[0].ds->GetGeoTransform(gt0) == CE_None, IoError, sources[0].path << ": no geotransform");
-  const double centre_e = gt0[0] + 0.5 * sources[0].ds->GetRasterXSize() * gt0[1] +
-                          0.5 * sources[0].ds->GetRasterYSize() * gt0[2];
-  const double centre_n = gt0[3] + 0.5 * sources[0].ds->GetRasterXSize() * gt0[4] +
-                          0.5 * sources[0].ds->GetRasterYSize() * gt0[5];
+  TN_CHECK(first.ds->GetGeoTransform(gt0) == CE_None, IoError, first.path << ": no geotransform");
+  const double centre_e = gt0[0] + 0.5 * first.ds->GetRasterXSize() * gt0[1] +
+                          0.5 * first.ds->GetRasterYSize() * gt0[2];
+  const double centre_n = gt0[3] + 0.5 * first.ds->GetRasterXSize() * gt0[4] +
+                          0.5 * first.ds->GetRasterYSize() * gt0[5];
   if (!options.has_origin) {
     origin_e = centre_e;
     origin_n = centre_n;
   }
   if (first_srs != nullptr) {
-    target.emplace(*first_srs);
-    target->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    f.srs.emplace(*first_srs);
+    f.srs->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
     // Plate carree maps are not metric away from the equator: use a local AEQD for them too.
     const char* method = first_srs->GetAttrValue("PROJECTION");
     const std::string m = method ? method : "";
@@ -182,7 +194,7 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
       proj.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
       std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&proj, &geog));
       TN_CHECK(ct && ct->Transform(1, &origin_e, &origin_n), InvalidArgument,
-               sources[0].path << ": origin " << origin_e << "," << origin_n << " has no longitude/latitude");
+               first.path << ": origin " << origin_e << "," << origin_n << " has no longitude/latitude");
     }
     if (first_srs->IsGeographic() || equirect) {
       OGRSpatialReference geog;
@@ -194,15 +206,21 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
       aeqd.SetAE(origin_n, origin_e, 0, 0);
       aeqd.SetLinearUnits(SRS_UL_METER, 1.0);
       aeqd.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-      target = aeqd;
+      f.srs = aeqd;
       origin_e = 0;
       origin_n = 0;
     }
   }
-  const OGRSpatialReference* dst_srs = target ? &*target : nullptr;
-  const std::string wkt = target ? Wkt(*target) : std::string();
+  f.wkt = f.srs ? Wkt(*f.srs) : std::string();
+  f.origin_e = origin_e;
+  f.origin_n = origin_n;
+  return f;
+}
 
-  double ubox[4] = {0, 0, 0, 0};
+// Sets every source's bounding box in the target CRS; returns their union (min x, min y, max x,
+// max y). Each DEM must overlap the ones before it.
+std::array<double, 4> UnionBox(std::vector<Source>& sources, const OGRSpatialReference* dst_srs) {
+  std::array<double, 4> ubox = {0, 0, 0, 0};
   for (size_t k = 0; k < sources.size(); ++k) {
     Source& s = sources[k];
     OGRSpatialReference src_copy;
@@ -213,7 +231,7 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
     }
     TransformedBox(s, src_srs ? &src_copy : nullptr, dst_srs);
     if (k == 0) {
-      std::copy(s.bbox, s.bbox + 4, ubox);
+      std::copy(s.bbox, s.bbox + 4, ubox.begin());
     } else {
       const bool overlap = s.bbox[0] < ubox[2] && s.bbox[2] > ubox[0] && s.bbox[1] < ubox[3] && s.bbox[3] > ubox[1];
       TN_CHECK(overlap, InvalidArgument,
@@ -227,17 +245,28 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
       ubox[3] = std::max(ubox[3], s.bbox[3]);
     }
   }
+  return ubox;
+}
+
+// Level-0 post spacing: the option, or the finest source's.
+double LevelZeroSpacing(const TilePyramidBuildOptions& options, const std::vector<Source>& sources) {
   double r0 = options.resolution_m;
   if (r0 == 0) {
     r0 = sources[0].resolution_m;
     for (const Source& s : sources) r0 = std::min(r0, s.resolution_m);
   }
   TN_CHECK(r0 > 0 && std::isfinite(r0), InvalidArgument, "tiles build: level-0 post spacing " << r0 << " m is not positive");
-  const int t = options.tile_size;
+  return r0;
+}
 
-  // Level geometry: post (0, 0) on the r0 grid of the local frame, north-west corner.
+// The index without heights: frame, sources and the geometry of every level (post (0, 0) on the
+// r0 grid of the local frame, north-west corner; levels stop once one tile covers the extent).
+PyramidIndex PlanLevels(const TilePyramidBuildOptions& options, const std::vector<Source>& sources,
+                        const TargetFrame& frame, const std::array<double, 4>& ubox, double r0) {
+  const int t = options.tile_size;
+  const double origin_e = frame.origin_e, origin_n = frame.origin_n;
   PyramidIndex ix;
-  ix.crs_wkt = wkt;
+  ix.crs_wkt = frame.wkt;
   ix.origin_e = origin_e;
   ix.origin_n = origin_n;
   ix.tile_size = t;
@@ -265,170 +294,228 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
     w = (w - 1 + 1) / 2 + 1;
     h = (h - 1 + 1) / 2 + 1;
   }
+  return ix;
+}
+
+// Sources used at level l of nl, finest first: not upsampled by more than 1.5x; all at the top.
+std::vector<int> SourcesForLevel(const std::vector<Source>& sources, int l, int nl, double spacing_m) {
+  std::vector<int> used;
+  for (size_t k = 0; k < sources.size(); ++k) {
+    if (l == nl - 1 || spacing_m >= sources[k].resolution_m / 1.5) used.push_back(static_cast<int>(k));
+  }
+  std::sort(used.begin(), used.end(), [&](int a, int b) { return sources[a].resolution_m < sources[b].resolution_m; });
+  return used;
+}
+
+// Core posts of tile (tx, ty) of level l from the sources, finest first (a post keeps the first
+// valid value), warped by GDAL into a t x t float MEM raster whose pixel centres are the posts.
+// Returns whether any post got source data.
+bool WarpSourcesIntoTile(std::vector<Source>& sources, const std::vector<int>& used, const PyramidIndex& ix,
+                         const TargetFrame& frame, int l, int tx, int ty, BuiltTile& bt) {
+  const int t = ix.tile_size, n = t + 1;
+  const double s = ix.levels[static_cast<size_t>(l)].spacing_m;
+  const std::string& wkt = frame.wkt;
+  // Tile core: posts [tx*t, tx*t + t) x [ty*t, ty*t + t) in map coordinates.
+  const double e0 = frame.origin_e + ix.x0_m + tx * t * s, n0 = frame.origin_n + ix.y0_m - ty * t * s;
+  const double e1 = e0 + (t - 1) * s, n1 = n0 - (t - 1) * s;
+  bool any = false;
+  for (int k : used) {
+    Source& src = sources[static_cast<size_t>(k)];
+    if (!(src.bbox[0] <= e1 + s && src.bbox[2] >= e0 - s && src.bbox[1] <= n0 + s && src.bbox[3] >= n1 - s)) continue;
+    GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+    internal::GdalDatasetPtr dst(mem->Create("", t, t, 1, GDT_Float32, nullptr));
+    double gt[6] = {e0 - s / 2, s, 0, n0 + s / 2, 0, -s};
+    dst->SetGeoTransform(gt);
+    if (!wkt.empty()) dst->SetProjection(wkt.c_str());
+    dst->GetRasterBand(1)->SetNoDataValue(std::nan(""));
+    dst->GetRasterBand(1)->Fill(std::nan(""));
+    const char* resampling = s > 1.5 * src.resolution_m ? "average" : "bilinear";
+    const char* argv[] = {"-r", resampling, "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
+    GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
+    GDALDatasetH src_h = GDALDataset::ToHandle(src.ds);
+    int usage_error = 0;
+    CPLErrorReset();
+    GDALDatasetH res = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error);
+    GDALWarpAppOptionsFree(wo);
+    TN_CHECK(res != nullptr && !usage_error, IoError,
+             src.path << ": GDAL warp into tile (" << tx << ", " << ty << ") of level " << l
+                      << " failed (" << CPLGetLastErrorMsg() << ")");
+    std::vector<float> buf(static_cast<size_t>(t) * t);
+    TN_CHECK(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, t, t, buf.data(), t, t, GDT_Float32, 0, 0,
+                                             nullptr) == CE_None,
+             IoError, "tiles build: cannot read back a warped tile");
+    // Warped raw values: GDAL has mapped the source's nodata to NaN; scale and offset follow.
+    for (int j = 0; j < t; ++j) {
+      for (int i = 0; i < t; ++i) {
+        const size_t q = static_cast<size_t>(j) * n + i;
+        const float v = buf[static_cast<size_t>(j) * t + i];
+        if (!std::isnan(bt.h[q]) || !std::isfinite(v) || std::abs(v) > 1e30f) continue;
+        bt.h[q] = static_cast<float>(v * src.scale + src.offset);
+        bt.f[q] = kFillSource;
+        any = true;
+      }
+    }
+  }
+  return any;
+}
+
+// Posts of tile (tx, ty) beyond the level stay no data.
+void ClearBeyondLevel(const LevelInfo& li, int t, int tx, int ty, BuiltTile& bt) {
+  const int n = t + 1;
+  for (int j = 0; j < t; ++j) {
+    for (int i = 0; i < t; ++i) {
+      if (tx * t + i >= li.width || ty * t + j >= li.height) {
+        bt.h[static_cast<size_t>(j) * n + i] = kNaN;
+        bt.f[static_cast<size_t>(j) * n + i] = kFillNoData;
+      }
+    }
+  }
+}
+
+// Fills the gaps of a tile of level li from the next coarser level `up` (bilinear); returns this
+// tile's largest deviation from it over posts that have source data.
+double FillFromCoarser(const TileMap& coarser, const LevelInfo& li, const LevelInfo& up, int t, int tx, int ty,
+                       BuiltTile& bt) {
+  const int n = t + 1;
+  double dev = 0;
+  for (int j = 0; j < t; ++j) {
+    for (int i = 0; i < t; ++i) {
+      if (tx * t + i >= li.width || ty * t + j >= li.height) continue;
+      const size_t q = static_cast<size_t>(j) * n + i;
+      const float c = SampleLevel(coarser, t, up.width, up.height, (tx * t + i) / 2.0, (ty * t + j) / 2.0);
+      if (std::isnan(bt.h[q])) {
+        if (!std::isnan(c)) {
+          bt.h[q] = c;
+          bt.f[q] = kFillCoarser;
+        }
+      } else if (!std::isnan(c)) {
+        dev = std::max(dev, std::abs(double(bt.h[q]) - c));
+      }
+    }
+  }
+  return dev;
+}
+
+// Aprons from the neighbours (NaN where a neighbour is absent), as a reader will see them.
+void FillAprons(TileMap& current, int t) {
+  const int n = t + 1;
+  for (auto& [key, bt] : current) {
+    const auto [tx, ty] = key;
+    auto right = current.find({tx + 1, ty}), below = current.find({tx, ty + 1}), diag = current.find({tx + 1, ty + 1});
+    for (int j = 0; j <= t; ++j) {
+      for (int i = 0; i <= t; ++i) {
+        if (i < t && j < t) continue;
+        const TileMap::iterator src = (i == t && j == t) ? diag : (i == t ? right : below);
+        const size_t q = static_cast<size_t>(j) * n + i;
+        if (src == current.end()) {
+          bt.h[q] = kNaN;
+          bt.f[q] = kFillNoData;
+        } else {
+          const int si = i == t ? 0 : i, sj = j == t ? 0 : j;
+          bt.h[q] = src->second.h[static_cast<size_t>(sj) * n + si];
+          bt.f[q] = src->second.f[static_cast<size_t>(sj) * n + si];
+        }
+      }
+    }
+  }
+}
+
+// Writes level l's tiles into its two GeoTIFFs (to temporary names, then renamed), records which
+// tiles are present and their maxima in li, and widens [gmin, gmax] by their core posts.
+void WriteLevel(TileMap& current, const PyramidIndex& ix, const TargetFrame& frame, int l, LevelInfo& li,
+                const std::string& out_dir, const std::string& tmp_suffix, float& gmin, float& gmax) {
+  const int t = ix.tile_size, n = t + 1;
+  const double s = li.spacing_m;
+  const double gt[6] = {frame.origin_e + ix.x0_m - s / 2, s, 0, frame.origin_n + ix.y0_m + s / 2, 0, -s};
+  const std::string hpath = (std::filesystem::path(out_dir) / li.file).string();
+  const std::string fpath = (std::filesystem::path(out_dir) / li.fill_file).string();
+  {
+    internal::GdalDatasetPtr hds(CreateTiff(hpath + tmp_suffix, li.width, li.height, GDT_Float32, t, gt, frame.wkt));
+    internal::GdalDatasetPtr fds(CreateTiff(fpath + tmp_suffix, li.width, li.height, GDT_Byte, t, gt, frame.wkt));
+    for (auto& [key, bt] : current) {
+      const auto [tx, ty] = key;
+      const int cw = std::min(t, li.width - tx * t), ch = std::min(t, li.height - ty * t);
+      float tmax = -std::numeric_limits<float>::infinity();
+      for (int j = 0; j <= t; ++j) {
+        for (int i = 0; i <= t; ++i) {
+          const float v = bt.h[static_cast<size_t>(j) * n + i];
+          if (!std::isnan(v)) tmax = std::max(tmax, v);
+          if (!std::isnan(v) && i < t && j < t) {
+            gmin = std::min(gmin, v);
+            gmax = std::max(gmax, v);
+          }
+        }
+      }
+      const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
+      li.present[k] = 1;
+      li.tile_max_m[k] = std::isfinite(tmax) ? tmax : kNaN;
+      CPLErr e1 = hds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.h.data(),
+                                                  cw, ch, GDT_Float32, sizeof(float),
+                                                  static_cast<GSpacing>(n) * sizeof(float), nullptr);
+      CPLErr e2 = fds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.f.data(),
+                                                  cw, ch, GDT_Byte, 1, n, nullptr);
+      TN_CHECK(e1 == CE_None && e2 == CE_None, IoError, hpath << ": cannot write tile (" << CPLGetLastErrorMsg() << ")");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(hpath + tmp_suffix, hpath, ec);
+  TN_CHECK(!ec, IoError, hpath << ": cannot rename into place (" << ec.message() << ")");
+  std::filesystem::rename(fpath + tmp_suffix, fpath, ec);
+  TN_CHECK(!ec, IoError, fpath << ": cannot rename into place (" << ec.message() << ")");
+  TN_LOG(kInfo, "tiles build: level " << l << " (" << s << " m, " << li.width << "x" << li.height << " posts): "
+                                      << current.size() << " of " << li.tiles_x * li.tiles_y << " tiles");
+}
+
+}  // namespace
+
+PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std::string& out_dir) {
+  options.Validate();
+  InitGdal();
+  std::vector<Source> sources = OpenSources(options.dem_paths);
+  const TargetFrame frame = ChooseTargetFrame(sources[0], options);
+  const std::array<double, 4> ubox = UnionBox(sources, frame.srs ? &*frame.srs : nullptr);
+  const double r0 = LevelZeroSpacing(options, sources);
+  PyramidIndex ix = PlanLevels(options, sources, frame, ubox, r0);
   const int nl = ix.num_levels();
+  const int t = options.tile_size, n = t + 1;
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   TN_CHECK(std::filesystem::is_directory(out_dir), IoError, out_dir << ": cannot create directory (" << ec.message() << ")");
   const std::string tmp_suffix = ".tmp" + std::to_string(::getpid());
 
-  std::map<std::pair<int, int>, BuiltTile> coarser, current;
+  // Coarsest level first: each finer level fills its gaps from the one above.
+  TileMap coarser, current;
   float gmin = std::numeric_limits<float>::infinity(), gmax = -gmin;
   std::vector<double> level_error(static_cast<size_t>(nl), 0.0);
-  const int n = t + 1;
   for (int l = nl - 1; l >= 0; --l) {
     LevelInfo& li = ix.levels[static_cast<size_t>(l)];
-    const double s = li.spacing_m;
-    // Sources used at this level: not upsampled by more than 1.5x; all of them at the top.
-    std::vector<int> used;
-    for (size_t k = 0; k < sources.size(); ++k) {
-      if (l == nl - 1 || s >= sources[k].resolution_m / 1.5) used.push_back(static_cast<int>(k));
-    }
-    std::sort(used.begin(), used.end(), [&](int a, int b) { return sources[a].resolution_m < sources[b].resolution_m; });
+    const std::vector<int> used = SourcesForLevel(sources, l, nl, li.spacing_m);
     current.clear();
     for (int ty = 0; ty < li.tiles_y; ++ty) {
       for (int tx = 0; tx < li.tiles_x; ++tx) {
-        // Tile core: posts [tx*t, tx*t + t) x [ty*t, ty*t + t) in map coordinates.
-        const double e0 = origin_e + ix.x0_m + tx * t * s, n0 = origin_n + ix.y0_m - ty * t * s;
-        const double e1 = e0 + (t - 1) * s, n1 = n0 - (t - 1) * s;
         BuiltTile bt;
         bt.h.assign(static_cast<size_t>(n) * n, kNaN);
         bt.f.assign(static_cast<size_t>(n) * n, kFillNoData);
-        bool any = false;
-        for (int k : used) {
-          Source& src = sources[static_cast<size_t>(k)];
-          if (!(src.bbox[0] <= e1 + s && src.bbox[2] >= e0 - s && src.bbox[1] <= n0 + s && src.bbox[3] >= n1 - s)) continue;
-          // Warp into a t x t float MEM raster whose pixel centres are the posts.
-          GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
-          internal::GdalDatasetPtr dst(mem->Create("", t, t, 1, GDT_Float32, nullptr));
-          double gt[6] = {e0 - s / 2, s, 0, n0 + s / 2, 0, -s};
-          dst->SetGeoTransform(gt);
-          if (!wkt.empty()) dst->SetProjection(wkt.c_str());
-          dst->GetRasterBand(1)->SetNoDataValue(std::nan(""));
-          dst->GetRasterBand(1)->Fill(std::nan(""));
-          const char* resampling = s > 1.5 * src.resolution_m ? "average" : "bilinear";
-          const char* argv[] = {"-r", resampling, "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
-          GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
-          GDALDatasetH src_h = GDALDataset::ToHandle(src.ds);
-          int usage_error = 0;
-          CPLErrorReset();
-          GDALDatasetH res = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error);
-          GDALWarpAppOptionsFree(wo);
-          TN_CHECK(res != nullptr && !usage_error, IoError,
-                   src.path << ": GDAL warp into tile (" << tx << ", " << ty << ") of level " << l
-                            << " failed (" << CPLGetLastErrorMsg() << ")");
-          std::vector<float> buf(static_cast<size_t>(t) * t);
-          TN_CHECK(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, t, t, buf.data(), t, t, GDT_Float32, 0, 0,
-                                                   nullptr) == CE_None,
-                   IoError, "tiles build: cannot read back a warped tile");
-          for (int j = 0; j < t; ++j) {
-            for (int i = 0; i < t; ++i) {
-              const size_t q = static_cast<size_t>(j) * n + i;
-              const float v = buf[static_cast<size_t>(j) * t + i];
-              if (!std::isnan(bt.h[q]) || !std::isfinite(v) || std::abs(v) > 1e30f) continue;
-              bt.h[q] = static_cast<float>(v * src.scale + src.offset);
-              bt.f[q] = kFillSource;
-              any = true;
-            }
-          }
-        }
-        // Posts beyond the level stay no data.
-        for (int j = 0; j < t; ++j) {
-          for (int i = 0; i < t; ++i) {
-            if (tx * t + i >= li.width || ty * t + j >= li.height) {
-              bt.h[static_cast<size_t>(j) * n + i] = kNaN;
-              bt.f[static_cast<size_t>(j) * n + i] = kFillNoData;
-            }
-          }
-        }
+        const bool any = WarpSourcesIntoTile(sources, used, ix, frame, l, tx, ty, bt);
+        ClearBeyondLevel(li, t, tx, ty, bt);
         if (!any) continue;
-        // Fill the gaps from the next coarser level, and measure this level's deviation from it.
         if (l + 1 < nl) {
-          const LevelInfo& up = ix.levels[static_cast<size_t>(l + 1)];
-          double dev = 0;
-          for (int j = 0; j < t; ++j) {
-            for (int i = 0; i < t; ++i) {
-              if (tx * t + i >= li.width || ty * t + j >= li.height) continue;
-              const size_t q = static_cast<size_t>(j) * n + i;
-              const float c = SampleLevel(coarser, t, up.width, up.height, (tx * t + i) / 2.0, (ty * t + j) / 2.0);
-              if (std::isnan(bt.h[q])) {
-                if (!std::isnan(c)) {
-                  bt.h[q] = c;
-                  bt.f[q] = kFillCoarser;
-                }
-              } else if (!std::isnan(c)) {
-                dev = std::max(dev, std::abs(double(bt.h[q]) - c));
-              }
-            }
-          }
+          const double dev = FillFromCoarser(coarser, li, ix.levels[static_cast<size_t>(l + 1)], t, tx, ty, bt);
           level_error[static_cast<size_t>(l + 1)] = std::max(level_error[static_cast<size_t>(l + 1)], dev);
         }
         current[{tx, ty}] = std::move(bt);
       }
     }
-    // Aprons from the neighbours (NaN where a neighbour is absent), as a reader will see them.
-    for (auto& [key, bt] : current) {
-      const auto [tx, ty] = key;
-      auto right = current.find({tx + 1, ty}), below = current.find({tx, ty + 1}), diag = current.find({tx + 1, ty + 1});
-      for (int j = 0; j <= t; ++j) {
-        for (int i = 0; i <= t; ++i) {
-          if (i < t && j < t) continue;
-          const std::map<std::pair<int, int>, BuiltTile>::iterator src =
-              (i == t && j == t) ? diag : (i == t ? right : below);
-          const size_t q = static_cast<size_t>(j) * n + i;
-          if (src == current.end()) {
-            bt.h[q] = kNaN;
-            bt.f[q] = kFillNoData;
-          } else {
-            const int si = i == t ? 0 : i, sj = j == t ? 0 : j;
-            bt.h[q] = src->second.h[static_cast<size_t>(sj) * n + si];
-            bt.f[q] = src->second.f[static_cast<size_t>(sj) * n + si];
-          }
-        }
-      }
-    }
-    // Write the level.
-    const double gt[6] = {origin_e + ix.x0_m - s / 2, s, 0, origin_n + ix.y0_m + s / 2, 0, -s};
-    const std::string hpath = (std::filesystem::path(out_dir) / li.file).string();
-    const std::string fpath = (std::filesystem::path(out_dir) / li.fill_file).string();
-    {
-      internal::GdalDatasetPtr hds(CreateTiff(hpath + tmp_suffix, li.width, li.height, GDT_Float32, t, gt, wkt));
-      internal::GdalDatasetPtr fds(CreateTiff(fpath + tmp_suffix, li.width, li.height, GDT_Byte, t, gt, wkt));
-      for (auto& [key, bt] : current) {
-        const auto [tx, ty] = key;
-        const int cw = std::min(t, li.width - tx * t), ch = std::min(t, li.height - ty * t);
-        float tmax = -std::numeric_limits<float>::infinity();
-        for (int j = 0; j <= t; ++j) {
-          for (int i = 0; i <= t; ++i) {
-            const float v = bt.h[static_cast<size_t>(j) * n + i];
-            if (!std::isnan(v)) tmax = std::max(tmax, v);
-            if (!std::isnan(v) && i < t && j < t) {
-              gmin = std::min(gmin, v);
-              gmax = std::max(gmax, v);
-            }
-          }
-        }
-        const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
-        li.present[k] = 1;
-        li.tile_max_m[k] = std::isfinite(tmax) ? tmax : kNaN;
-        CPLErr e1 = hds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.h.data(), cw, ch,
-                                                    GDT_Float32, sizeof(float), static_cast<GSpacing>(n) * sizeof(float), nullptr);
-        CPLErr e2 = fds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.f.data(), cw, ch, GDT_Byte, 1, n, nullptr);
-        TN_CHECK(e1 == CE_None && e2 == CE_None, IoError, hpath << ": cannot write tile (" << CPLGetLastErrorMsg() << ")");
-      }
-    }
-    std::filesystem::rename(hpath + tmp_suffix, hpath, ec);
-    TN_CHECK(!ec, IoError, hpath << ": cannot rename into place (" << ec.message() << ")");
-    std::filesystem::rename(fpath + tmp_suffix, fpath, ec);
-    TN_CHECK(!ec, IoError, fpath << ": cannot rename into place (" << ec.message() << ")");
-    TN_LOG(kInfo, "tiles build: level " << l << " (" << s << " m, " << li.width << "x" << li.height << " posts): "
-                                        << current.size() << " of " << li.tiles_x * li.tiles_y << " tiles");
+    FillAprons(current, t);
+    WriteLevel(current, ix, frame, l, li, out_dir, tmp_suffix, gmin, gmax);
     coarser = std::move(current);
     current.clear();
   }
   TN_CHECK(gmin <= gmax, InvalidArgument,
            "tiles build: no valid height in any of the DEMs (nodata everywhere?): " << options.dem_paths[0]
                                                                                   << (sources.size() > 1 ? " ..." : ""));
+  // The per-level bound accumulates: level l may deviate from level 0 by the sum of the steps.
   double acc = 0;
   for (int l = 0; l < nl; ++l) {
     acc += level_error[static_cast<size_t>(l)];
