@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 #include "sim/internal/random.h"
@@ -242,10 +241,8 @@ void WriteMaskGeoTiff(const std::string& path, const Terrain& t, ImageView<const
 }
 
 Terrain ReadTerrainGeoTiff(const std::string& path) {
-  InitGdal();
-  CPLErrorReset();
-  DatasetPtr ds(static_cast<GDALDataset*>(GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
-  TN_CHECK(ds != nullptr, IoError, path << ": cannot open (" << LastGdalError() << ")");
+  const terrain::DemReader dem(path);
+  GDALDataset* ds = &dem.dataset();
   double gt[6];
   TN_CHECK(ds->GetGeoTransform(gt) == CE_None, IoError, path << ": has no geotransform");
   TN_CHECK(gt[2] == 0 && gt[4] == 0 && gt[1] > 0 && gt[5] < 0 && std::abs(gt[1] + gt[5]) <= 1e-9 * gt[1], IoError,
@@ -258,13 +255,12 @@ Terrain ReadTerrainGeoTiff(const std::string& path) {
   t.posting_m = gt[1];
   t.origin_x_m = gt[0] + 0.5 * gt[1];
   t.origin_y_m = gt[3] + 0.5 * gt[5];
-  t.height_m = Image<float>(ds->GetRasterXSize(), ds->GetRasterYSize());
-  TN_CHECK(ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, t.width(), t.height(), t.height_m.data(), t.width(),
-                                          t.height(), GDT_Float32, 0, 0) == CE_None,
-           IoError, path << ": reading band 1 failed (" << LastGdalError() << ")");
+  const Image<double> heights = dem.ReadHeights();  // NaN: nodata
+  t.height_m = Image<float>(heights.width(), heights.height());
   for (int y = 0; y < t.height(); ++y) {
     for (int x = 0; x < t.width(); ++x) {
-      TN_CHECK(std::isfinite(t.height_m(x, y)), IoError, path << ": nodata or non-finite height at (" << x << ", " << y << ")");
+      TN_CHECK(std::isfinite(heights(x, y)), IoError, path << ": nodata or non-finite height at (" << x << ", " << y << ")");
+      t.height_m(x, y) = static_cast<float>(heights(x, y));
     }
   }
   t.body_radius_m = srs->GetSemiMajor();
