@@ -20,5 +20,8 @@ add_test(NAME sim_cli_deprecated_flags COMMAND sh -c "mkdir -p ${_sim_cli_out} &
 add_test(NAME sim_cli_impossible_path COMMAND sh -c "$<TARGET_FILE:terranav> simulate traverse -o ${_sim_cli_out}/bad --extent-m 16 --path-xy-m '0,0;40,0'; test $? -eq 2")
 add_test(NAME sim_cli_no_output COMMAND sh -c "$<TARGET_FILE:terranav> simulate terrain --extent-m 8; test $? -eq 2")
 add_test(NAME sim_cli_unknown_dem COMMAND sh -c "$<TARGET_FILE:terranav> simulate terrain -o ${_sim_cli_out}/bad2 --dem ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt; test $? -eq 3")
+# The global --threads option, before or after the subcommand; a negative count exits 2.
+add_test(NAME cli_threads_option COMMAND sh -c "$<TARGET_FILE:terranav> --threads 1 simulate terrain -o ${_sim_cli_out}/threads1 --seed 2 --extent-m 8 && $<TARGET_FILE:terranav> simulate terrain -o ${_sim_cli_out}/threads2 --seed 2 --extent-m 8 --threads 2 && cmp ${_sim_cli_out}/threads1/truth/terrain.tif ${_sim_cli_out}/threads2/truth/terrain.tif && { $<TARGET_FILE:terranav> --threads -1 devices; test $? -eq 2; }")
 set_tests_properties(sim_cli_lander sim_cli_traverse sim_cli_view sim_cli_terrain sim_cli_deprecated_flags
-                     sim_cli_impossible_path sim_cli_no_output sim_cli_unknown_dem PROPERTIES LABELS "unit" TIMEOUT 120)
+                     sim_cli_impossible_path sim_cli_no_output sim_cli_unknown_dem cli_threads_option
+                     PROPERTIES LABELS "unit" TIMEOUT 120)
