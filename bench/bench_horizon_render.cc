@@ -124,8 +124,8 @@ double g_lod_deg = 0.01;
 
 horizon::HorizonRenderOptions ProfileOptions() {
   horizon::HorizonRenderOptions o;
-  o.lod_error_deg = g_lod_deg;
-  o.azimuth_step_deg = 0.1;
+  o.lod_error_rad = g_lod_deg * M_PI / 180.0;
+  o.azimuth_step_rad = 0.1 * M_PI / 180.0;
   o.max_range_m = 10000;
   o.body_radius_m = horizon::kMarsRadiusM;
   return o;
@@ -228,7 +228,7 @@ void BM_CameraCurves(benchmark::State& state, Backend backend) {
   std::vector<horizon::CameraPose> poses(batch);
   for (auto& p : poses) {
     p.position = {pos(rng), pos(rng), 1.5};
-    p.yaw_rad = yaw(rng);
+    p.heading_rad = yaw(rng);
     p.pitch_rad = tilt(rng);
     p.roll_rad = tilt(rng);
   }
@@ -274,7 +274,7 @@ void BM_CameraCurvesRaster(benchmark::State& state) {
   std::vector<horizon::CameraPose> poses(batch);
   for (auto& p : poses) {
     p.position = {pos(rng), pos(rng), 1.5};
-    p.yaw_rad = yaw(rng);
+    p.heading_rad = yaw(rng);
     p.pitch_rad = tilt(rng);
     p.roll_rad = tilt(rng);
   }

@@ -37,17 +37,16 @@ int RunDetect(const DetectArgs& a) {
   options.max_jump_px = a.max_jump_px;
   auto detector = horizon::HorizonDetector::Create(options, ParseBackend(a.backend, "--backend"));
   const horizon::HorizonDetectionResult r = detector->Detect(grey.view());
-  std::unique_ptr<horizon::HorizonAngles> angles;
+  horizon::HorizonCurve curve = r.curve;
   if (!a.camera.empty()) {
     const PinholeCamera camera = ReadCameraJson(a.camera);
     TN_CHECK(camera.width == grey.width() && camera.height == grey.height(), InvalidArgument,
              "--camera " << a.camera << ": camera is " << camera.width << "x" << camera.height
                          << " but " << a.image << " is " << grey.width() << "x" << grey.height());
     const double k = M_PI / 180.0;
-    angles = std::make_unique<horizon::HorizonAngles>(horizon::HorizonToAngles(
-        r, camera, horizon::CameraOrientation(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k)));
+    horizon::SetCurveAngles(curve, camera, WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k));
   }
-  horizon::WriteHorizonCsv(a.output, r, angles.get());
+  horizon::WriteHorizonCurveCsv(a.output, curve);
   if (!a.png.empty()) horizon::WriteHorizonOverlayPng(a.png, grey.view(), r);
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%s: %s, %dx%d, mean confidence %.2f, %s (%s)", a.image.c_str(),
@@ -55,7 +54,7 @@ int RunDetect(const DetectArgs& a) {
                 r.mean_confidence, detector->last_timing().ToString().c_str(),
                 std::string(BackendName(detector->backend())).c_str());
   PrintLine(buf);
-  // An image without a horizon is a result, not an error: the CSV says so (rows 0 or height).
+  // An image without a horizon is a result, not an error: the CSV says so (row_px -inf or inf).
   return kExitOk;
 }
 
@@ -70,7 +69,8 @@ void AddHorizonCommand(CLI::App& app, Runner* run) {
   auto a = std::make_shared<DetectArgs>();
   detect->add_option("image", a->image, "Input image (8/16-bit grey or colour; converted to grey)")
       ->required();
-  detect->add_option("-o,--output", a->output, "Output CSV: column,row,confidence[,azimuth_deg,elevation_deg]")
+  detect->add_option("-o,--output", a->output,
+                     "Output horizon CSV: column,row_px,confidence,azimuth_deg,elevation_deg (README.md)")
       ->required();
   detect->add_option("--camera", a->camera, "Camera JSON (intrinsics); adds azimuth/elevation columns");
   detect->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north");

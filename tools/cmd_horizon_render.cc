@@ -1,6 +1,6 @@
 // terranav horizon render (--tiles DIR | --dem FILE) (--at E,N | --poses poses.csv) ... -o OUT.csv
 // Horizon profiles (azimuth_deg, elevation_deg, distance_m) or, with --camera, camera horizon
-// curves (column, row) rendered from an elevation model (horizon/render.h).
+// curves (the horizon CSV of horizon_curve.h) rendered from an elevation model (horizon/render.h).
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
@@ -26,10 +26,10 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 struct RenderArgs {
-  std::string tiles, dem, at, poses, camera, out, png;
+  std::string tiles, dem, at, poses, camera, output, png;
   std::string body = "mars", method = "raycast", backend = "auto";
   double observer_height_m = 1.5, azimuth_step_deg = 0.1, max_range_m = 10000, lod_error_deg = 0.01;
-  double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
+  double roll_deg = 0, pitch_deg = 0, azimuth_deg = 0;
   double host_budget_mib = 1024;
   int raster_level = 0;
   bool local = false;
@@ -52,9 +52,10 @@ std::vector<double> SplitNumbers(const std::string& line, const std::string& whe
   return v;
 }
 
-// poses.csv: a header naming the columns, then one pose per line. Required: east, north;
+// poses.csv: a header naming the columns, then one pose per line. Required: east_m, north_m;
 // optional: height_m (above ground, default --observer-height-m) or z_m (absolute),
-// roll_deg, pitch_deg, yaw_deg (default 0).
+// azimuth_deg (of the optical axis, clockwise from north), pitch_deg, roll_deg (default 0).
+// The names before the naming rule (east, north, yaw_deg) are read with a deprecation line.
 std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double default_height) {
   std::ifstream in(path);
   TN_CHECK(in.good(), IoError, path << ": cannot open");
@@ -75,10 +76,23 @@ std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double defau
       if (cols[i] == name) return static_cast<int>(i);
     return -1;
   };
-  const int ie = find("east"), in_ = find("north"), ih = find("height_m"), iz = find("z_m");
-  const int ir = find("roll_deg"), ip = find("pitch_deg"), iy = find("yaw_deg");
+  // The new name, else its old one (README.md "Naming rule") with one deprecation line.
+  auto find_renamed = [&](const char* name, const char* old_name) -> int {
+    const int i = find(name);
+    if (i >= 0) return i;
+    const int j = find(old_name);
+    if (j >= 0) {
+      TN_LOG(kWarning, path << ": column '" << old_name << "' is deprecated and will be removed; name it '" << name
+                            << "'");
+    }
+    return j;
+  };
+  const int ie = find_renamed("east_m", "east"), in_ = find_renamed("north_m", "north");
+  const int ih = find("height_m"), iz = find("z_m");
+  const int ir = find("roll_deg"), ip = find("pitch_deg"), iy = find_renamed("azimuth_deg", "yaw_deg");
   TN_CHECK(ie >= 0 && in_ >= 0, IoError,
-           path << ": header '" << header << "' must name columns east,north (optional height_m or z_m, roll_deg, pitch_deg, yaw_deg)");
+           path << ": header '" << header
+                << "' must name columns east_m,north_m (optional height_m or z_m, azimuth_deg, pitch_deg, roll_deg)");
   TN_CHECK(ih < 0 || iz < 0, IoError, path << ": give height_m or z_m, not both");
   std::vector<horizon::CameraPose> poses;
   std::string line;
@@ -97,7 +111,7 @@ std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double defau
     p.position.height_above_ground = iz < 0;
     p.roll_rad = ir >= 0 ? v[ir] * kDeg : 0;
     p.pitch_rad = ip >= 0 ? v[ip] * kDeg : 0;
-    p.yaw_rad = iy >= 0 ? v[iy] * kDeg : 0;
+    p.heading_rad = iy >= 0 ? v[iy] * kDeg : 0;
     poses.push_back(p);
   }
   TN_CHECK(!poses.empty(), IoError, path << ": no poses");
@@ -160,16 +174,15 @@ void PlotProfiles(const std::string& path, const std::vector<horizon::HorizonPro
 }
 
 // The implied sky mask (sky blue, ground brown) with the curve drawn over it.
-void PlotCurve(const std::string& path, const horizon::CameraHorizon& curve, const PinholeCamera& cam) {
-  const Image<uint8_t> mask = horizon::SkyMaskFromCurve(curve, cam.width, cam.height);
+void PlotCurve(const std::string& path, const horizon::HorizonCurve& curve, const PinholeCamera& cam) {
+  const Image<uint8_t> mask = horizon::SkyMaskFromCurve(curve);
   cv::Mat img(cam.height, cam.width, CV_8UC3);
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u)
       img.at<cv::Vec3b>(v, u) = mask(u, v) ? cv::Vec3b(235, 206, 135) : cv::Vec3b(60, 90, 140);
   std::vector<cv::Point> pts;
   for (int u = 0; u < cam.width; ++u) {
-    const float r = curve.row_px[u];
-    if (r >= 0 && r < cam.height) pts.emplace_back(u, static_cast<int>(std::lround(r)));
+    if (curve.HasBoundary(u)) pts.emplace_back(u, static_cast<int>(std::lround(curve.row_px[u])));
   }
   if (!pts.empty()) cv::polylines(img, pts, false, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
   WriteImage(path, FromCvMat<const uint8_t>(img));
@@ -196,10 +209,11 @@ int RunRender(const RenderArgs& a) {
       a.tiles.empty() ? terrain::TilePyramid::FromDem(a.dem, 256, cache) : terrain::TilePyramid::Open(a.tiles, cache);
 
   horizon::HorizonRenderOptions o;
-  o.azimuth_step_deg = a.azimuth_step_deg;
+  // deg * M_PI / 180 as the library converted before its options were in radians (same steps).
+  o.azimuth_step_rad = a.azimuth_step_deg * M_PI / 180.0;
   o.max_range_m = a.max_range_m;
   o.body_radius_m = horizon::ParseBodyRadius(a.body, "--body");
-  o.lod_error_deg = a.lod_error_deg;
+  o.lod_error_rad = a.lod_error_deg * M_PI / 180.0;
   std::unique_ptr<horizon::HorizonRenderer> renderer;
   if (a.method == "raycast") renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
 
@@ -211,7 +225,7 @@ int RunRender(const RenderArgs& a) {
     p.position = {en[0], en[1], a.observer_height_m, true};
     p.roll_rad = a.roll_deg * kDeg;
     p.pitch_rad = a.pitch_deg * kDeg;
-    p.yaw_rad = a.yaw_deg * kDeg;
+    p.heading_rad = a.azimuth_deg * kDeg;
     poses.push_back(p);
   } else {
     poses = ReadPoses(a.poses, a.observer_height_m);
@@ -237,14 +251,14 @@ int RunRender(const RenderArgs& a) {
             << Fmt(p.elevation_rad[i] / kDeg, 5) << "," << Fmt(p.distance_m[i], 2) << "\n";
       }
     }
-    WriteFileAtomic(a.out, csv.str());
+    WriteFileAtomic(a.output, csv.str());
     if (!a.png.empty()) PlotProfiles(a.png, profiles);
     PrintLine("wrote " + std::to_string(profiles.size()) + " profile(s) of " + std::to_string(profiles[0].size()) +
-              " azimuths to " + a.out + " (" + std::string(BackendName(renderer->backend())) + ", " +
+              " azimuths to " + a.output + " (" + std::string(BackendName(renderer->backend())) + ", " +
               renderer->last_timing().ToString() + ")");
   } else {
     const PinholeCamera cam = ReadCameraJson(a.camera);
-    std::vector<horizon::CameraHorizon> curves;
+    std::vector<horizon::HorizonCurve> curves;
     std::string method_info;
     if (renderer) {
       curves = renderer->CameraCurves(cam, poses);
@@ -258,17 +272,10 @@ int RunRender(const RenderArgs& a) {
       method_info = "raster, level " + std::to_string(a.raster_level) + ", " + raster->last_timing().ToString();
 #endif
     }
-    csv << (batch ? "pose," : "") << "column,row\n";
-    for (size_t k = 0; k < curves.size(); ++k) {
-      for (size_t u = 0; u < curves[k].row_px.size(); ++u) {
-        if (batch) csv << k << ",";
-        csv << u << "," << Fmt(curves[k].row_px[u], 3) << "\n";
-      }
-    }
-    WriteFileAtomic(a.out, csv.str());
+    horizon::WriteHorizonCurveCsv(a.output, curves);
     if (!a.png.empty()) PlotCurve(a.png, curves[0], cam);
     PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " + std::to_string(cam.width) +
-              " columns to " + a.out + " (" + method_info + ")");
+              " columns to " + a.output + " (" + method_info + ")");
   }
   return kExitOk;
 }
@@ -281,7 +288,7 @@ void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--tiles", a->tiles, "Tile pyramid directory (terranav tiles build)");
   cmd->add_option("--dem", a->dem, "A single DEM with square north-up pixels, used whole at its resolution");
   cmd->add_option("--at", a->at, "Observer E,N in the map CRS (with --local: local frame metres)");
-  cmd->add_option("--poses", a->poses, "CSV: east,north[,height_m|z_m][,roll_deg,pitch_deg,yaw_deg]");
+  cmd->add_option("--poses", a->poses, "CSV: east_m,north_m[,height_m|z_m][,azimuth_deg,pitch_deg,roll_deg]");
   cmd->add_flag("--local", a->local, "Coordinates are in the pyramid's local frame, not map coordinates");
   cmd->add_option("--observer-height-m", a->observer_height_m, "Eye height above ground [m]")->capture_default_str();
   cmd->add_option("--azimuth-step-deg", a->azimuth_step_deg, "Profile azimuth step [deg]")->capture_default_str();
@@ -292,15 +299,18 @@ void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--camera", a->camera, "Camera intrinsics JSON: render camera curves instead of profiles");
   cmd->add_option("--roll-deg", a->roll_deg, "Camera roll with --at [deg]")->capture_default_str();
   cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")->capture_default_str();
-  cmd->add_option("--yaw-deg", a->yaw_deg, "Camera yaw (azimuth of the optical axis) with --at [deg]")
+  cmd->add_option("--azimuth-deg", a->azimuth_deg,
+                  "Camera azimuth (of the optical axis, clockwise from north) with --at [deg]")
       ->capture_default_str();
+  AddDeprecatedAlias(cmd, "--yaw-deg", "--azimuth-deg", a->azimuth_deg);
   cmd->add_option("--method", a->method,
                   "raycast, or raster (EGL rasterisation of one pyramid level; camera curves only)")
       ->capture_default_str();
   cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")->capture_default_str();
   cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")->capture_default_str();
   cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")->capture_default_str();
-  cmd->add_option("-o,--output", a->out, "Output CSV")->required();
+  cmd->add_option("-o,--output", a->output, "Output CSV: a profile, or with --camera the horizon CSV (README.md)")
+      ->required();
   cmd->add_option("--png", a->png, "Plot of the profile (or the camera's sky mask and curve)");
   cmd->callback([run, a] { *run = [a]() -> int { return RunRender(*a); }; });
 }

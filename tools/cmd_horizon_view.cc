@@ -3,10 +3,10 @@
 // mask, the per-column truth rows and the camera JSON, so that `horizon detect` can follow:
 //
 //   terranav horizon view PANORAMA_DIR_OR_IMAGE -o view.png [--azimuth-deg A] [--pitch-deg P]
-//       [--roll-deg R] [--hfov-deg F] [--width W] [--height H] [--mask mask.png]
-//       [--truth-csv truth.csv] [--camera-out cam.json] [--sky file|gradient|constant]
-//       [--sky-grey G] [--noise-sigma S] [--seed N] [--top-alt-deg T] [--bottom-alt-deg B]
-//       [--left-azimuth-deg L]
+//       [--roll-deg R] [--hfov-deg F] [--width-px W] [--height-px H] [--mask mask.png]
+//       [--truth-csv truth.csv] [--camera-json cam.json] [--sky file|gradient|constant]
+//       [--sky-grey-dn G] [--noise-sigma-dn S] [--seed N] [--top-elevation-deg T]
+//       [--bottom-elevation-deg B] [--left-azimuth-deg L]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +19,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
 #include "terranav/horizon/detect.h"
+#include "terranav/horizon/horizon_curve.h"
 #include "terranav/horizon/panorama.h"
 
 namespace terranav::cli {
@@ -26,14 +27,15 @@ namespace terranav::cli {
 namespace {
 
 struct ViewArgs {
-  std::string panorama, output, mask, truth_csv, camera_out, sky = "file";
+  std::string panorama, output, mask, truth_csv, camera_json, sky = "file";
   double azimuth_deg = 0, pitch_deg = 0, roll_deg = 0, hfov_deg = 60;
   int width = 640, height = 480;
   double sky_grey = 128, noise_sigma = 0;
   uint32_t seed = 1;
-  double top_alt_deg = 90, bottom_alt_deg = -90, left_azimuth_deg = 90;
+  double top_elevation_deg = 90, bottom_elevation_deg = -90, left_azimuth_deg = 90;
   // Set when the option was given (geometry overrides).
   CLI::Option *top_opt = nullptr, *bottom_opt = nullptr, *left_opt = nullptr;
+  CLI::Option *top_alias = nullptr, *bottom_alias = nullptr;  // the names before the naming rule
 };
 
 horizon::PanoramaSky ParseSky(const std::string& s) {
@@ -46,9 +48,9 @@ horizon::PanoramaSky ParseSky(const std::string& s) {
 int RunView(const ViewArgs& a) {
   // Arguments first, so that a usage error touches no file.
   TN_CHECK(a.width >= 1 && a.width <= 16384, InvalidArgument,
-           "--width=" << a.width << ": must be in [1, 16384]");
+           "--width-px=" << a.width << ": must be in [1, 16384]");
   TN_CHECK(a.height >= 1 && a.height <= 16384, InvalidArgument,
-           "--height=" << a.height << ": must be in [1, 16384]");
+           "--height-px=" << a.height << ": must be in [1, 16384]");
   TN_CHECK(std::isfinite(a.hfov_deg) && a.hfov_deg > 0 && a.hfov_deg < 175, InvalidArgument,
            "--hfov-deg=" << a.hfov_deg << ": must be in (0, 175)");
   for (const auto& [name, v] :
@@ -64,8 +66,8 @@ int RunView(const ViewArgs& a) {
   options.Validate();
 
   horizon::EquirectPanorama pano = horizon::LoadPanorama(a.panorama);
-  if (a.top_opt->count() > 0) pano.top_alt_deg = a.top_alt_deg;
-  if (a.bottom_opt->count() > 0) pano.bottom_alt_deg = a.bottom_alt_deg;
+  if (a.top_opt->count() + a.top_alias->count() > 0) pano.top_alt_deg = a.top_elevation_deg;
+  if (a.bottom_opt->count() + a.bottom_alias->count() > 0) pano.bottom_alt_deg = a.bottom_elevation_deg;
   if (a.left_opt->count() > 0) pano.left_azimuth_deg = a.left_azimuth_deg;
   pano.Validate();
   TN_CHECK(pano.has_alpha() || (a.mask.empty() && a.truth_csv.empty()), InvalidArgument,
@@ -74,9 +76,8 @@ int RunView(const ViewArgs& a) {
 
   const double k = M_PI / 180.0;
   const PinholeCamera camera = PinholeCamera::FromFov(a.width, a.height, a.hfov_deg * k);
-  const horizon::PanoramaView v = horizon::CutPanoramaView(
-      pano, camera, horizon::CameraOrientation(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k),
-      options);
+  const Rigid3d world_from_camera = WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k);
+  const horizon::PanoramaView v = horizon::CutPanoramaView(pano, camera, world_from_camera, options);
 
   WriteImage(a.output, v.grey.view());
   if (!a.mask.empty()) {
@@ -85,13 +86,18 @@ int RunView(const ViewArgs& a) {
       for (int x = 0; x < mask.width(); ++x) mask(x, y) = v.sky_mask(x, y) ? 255 : 0;
     WriteImage(a.mask, mask.view());
   }
-  if (!a.truth_csv.empty()) horizon::WriteFirstGroundRowsCsv(a.truth_csv, v.first_ground_row);
-  if (!a.camera_out.empty()) WriteCameraJson(a.camera_out, camera);
+  if (!a.truth_csv.empty()) {
+    // The true curve in the horizon CSV (README.md "Horizon CSVs"), with its angles.
+    horizon::HorizonCurve truth = horizon::HorizonCurveFromFirstGroundRows(v.first_ground_row, a.height);
+    horizon::SetCurveAngles(truth, camera, world_from_camera);
+    horizon::WriteHorizonCurveCsv(a.truth_csv, truth);
+  }
+  if (!a.camera_json.empty()) WriteCameraJson(a.camera_json, camera);
 
   char buf[512];
   std::snprintf(
       buf, sizeof(buf),
-      "%s: %dx%d view of %s (%dx%d, altitude %.2f..%.2f, left edge at azimuth %.2f), azimuth %.2f "
+      "%s: %dx%d view of %s (%dx%d, elevation %.2f..%.2f, left edge at azimuth %.2f), azimuth %.2f "
       "pitch %.2f roll %.2f hfov %.2f deg, fx %.2f px, sky %s",
       a.output.c_str(), a.width, a.height, a.panorama.c_str(), pano.image.width(),
       pano.image.height(), pano.bottom_alt_deg, pano.top_alt_deg, pano.left_azimuth_deg,
@@ -127,27 +133,32 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
       ->capture_default_str();
   cmd->add_option("--hfov-deg", a->hfov_deg, "Horizontal field of view, degrees, (0, 175)")
       ->capture_default_str();
-  cmd->add_option("--width", a->width, "View width [px]")->capture_default_str();
-  cmd->add_option("--height", a->height, "View height [px]")->capture_default_str();
+  cmd->add_option("--width-px", a->width, "View width [px]")->capture_default_str();
+  cmd->add_option("--height-px", a->height, "View height [px]")->capture_default_str();
+  AddDeprecatedAlias(cmd, "--width", "--width-px", a->width);
+  AddDeprecatedAlias(cmd, "--height", "--height-px", a->height);
   cmd->add_option("--mask", a->mask,
                   "Sky mask PNG: 255 sky, 0 ground (needs a panorama with alpha)");
-  cmd->add_option("--truth-csv", a->truth_csv, "CSV column,row: per column the first ground row");
-  cmd->add_option("--camera-out", a->camera_out,
-                  "Camera JSON of the view (for horizon detect --camera)");
+  cmd->add_option("--truth-csv", a->truth_csv,
+                  "The true horizon from the alpha matte, as a horizon CSV (README.md \"Horizon CSVs\")");
+  cmd->add_option("--camera-json", a->camera_json, "Camera JSON of the view (for horizon detect --camera)");
+  AddDeprecatedAlias(cmd, "--camera-out", "--camera-json", a->camera_json);
   cmd->add_option("--sky", a->sky,
                   "Sky behind the alpha matte: file (the texture's own), gradient, constant")
       ->capture_default_str();
-  cmd->add_option("--sky-grey", a->sky_grey, "Grey level of --sky constant, [0, 255]")
+  cmd->add_option("--sky-grey-dn", a->sky_grey, "Grey level of --sky constant [DN], [0, 255]")
       ->capture_default_str();
-  cmd->add_option("--noise-sigma", a->noise_sigma, "Gaussian noise [grey levels], [0, 100]")
+  cmd->add_option("--noise-sigma-dn", a->noise_sigma, "Gaussian noise [DN, grey levels], [0, 100]")
       ->capture_default_str();
+  AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey);
+  AddDeprecatedAlias(cmd, "--noise-sigma", "--noise-sigma-dn", a->noise_sigma);
   cmd->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
-  a->top_opt =
-      cmd->add_option("--top-alt-deg", a->top_alt_deg,
-                      "Altitude of the texture's top edge (default: landscape.ini, else 90)");
-  a->bottom_opt =
-      cmd->add_option("--bottom-alt-deg", a->bottom_alt_deg,
-                      "Altitude of the texture's bottom edge (default: landscape.ini, else -90)");
+  a->top_opt = cmd->add_option("--top-elevation-deg", a->top_elevation_deg,
+                               "Elevation of the texture's top edge (default: landscape.ini, else 90)");
+  a->bottom_opt = cmd->add_option("--bottom-elevation-deg", a->bottom_elevation_deg,
+                                  "Elevation of the texture's bottom edge (default: landscape.ini, else -90)");
+  a->top_alias = AddDeprecatedAlias(cmd, "--top-alt-deg", "--top-elevation-deg", a->top_elevation_deg);
+  a->bottom_alias = AddDeprecatedAlias(cmd, "--bottom-alt-deg", "--bottom-elevation-deg", a->bottom_elevation_deg);
   a->left_opt =
       cmd->add_option("--left-azimuth-deg", a->left_azimuth_deg,
                       "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)");

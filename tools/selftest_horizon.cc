@@ -41,10 +41,12 @@ SelftestOutcome DetectCase(Backend backend, const std::shared_ptr<gpu::Context>&
   t0 = std::chrono::steady_clock::now();
   const horizon::HorizonDetectionResult actual = tested->Detect(img);
   out.tested_ms = MsSince(t0);
+  const std::vector<float>& want = expected.curve.row_px;
+  const std::vector<float>& got = actual.curve.row_px;
   int diff = 0;
-  for (size_t i = 0; i < expected.rows.size() && i < actual.rows.size(); ++i) diff += expected.rows[i] != actual.rows[i];
-  out.pass = expected.success && actual.success && expected.rows.size() == actual.rows.size() && diff == 0;
-  out.detail = std::to_string(diff) + " of " + std::to_string(expected.rows.size()) + " horizon rows differ (" +
+  for (size_t i = 0; i < want.size() && i < got.size(); ++i) diff += want[i] != got[i];
+  out.pass = expected.success && actual.success && want.size() == got.size() && diff == 0;
+  out.detail = std::to_string(diff) + " of " + std::to_string(want.size()) + " horizon rows differ (" +
                horizon::HorizonTerminationName(actual.termination) + ")";
   return out;
 }
@@ -62,7 +64,7 @@ SelftestOutcome RenderCase(Backend backend, const std::shared_ptr<gpu::Context>&
   }
   auto pyramid = terrain::TilePyramid::FromImage(heights, spacing, -(n / 2) * spacing, (n / 2) * spacing, 64);
   horizon::HorizonRenderOptions options;
-  options.azimuth_step_deg = 0.5;
+  options.azimuth_step_rad = 0.5 * M_PI / 180.0;
   options.max_range_m = 1200;
   auto reference = horizon::HorizonRenderer::Create(pyramid, options, Backend::kCpuReference);
   auto tested = horizon::HorizonRenderer::Create(pyramid, options, backend, ctx);

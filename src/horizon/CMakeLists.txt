@@ -8,6 +8,7 @@ set(TERRANAV_HORIZON_SOURCES
   detect_vk.cc
   detect.cc
   detect_io.cc
+  horizon_curve.cc
   baselines_cpu.cc
   panorama.cc
   render.cc

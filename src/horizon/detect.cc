@@ -519,11 +519,11 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
     // No part of the image is both smooth like a sky and above a textured ground.
     const bool ground = image_edge_density >= kAllGroundEdgeDensity;
     result.termination = ground ? HorizonTermination::kAllGround : HorizonTermination::kAllSky;
-    result.rows.assign(w, ground ? 0.0f : static_cast<float>(h));
+    result.curve.width = w;
+    result.curve.height = h;
+    result.curve.row_px.assign(w, ground ? HorizonCurve::kNoSky : HorizonCurve::kNoGround);
+    result.curve.confidence.assign(w, 0.0f);
     result.rows_int.assign(w, ground ? 0 : h);
-    result.confidence.assign(w, 0.0f);
-    result.has_sky.assign(w, ground ? 0 : 1);
-    result.has_ground.assign(w, ground ? 1 : 0);
     return result;
   }
 
@@ -567,11 +567,11 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
   // 3. Per column: intensity refinement, sub-pixel row, confidence.
   ScopedStageTimer t(timing_, "refine");
   const std::vector<float> itable = BuildIntensityLlrTable(model, options_.max_abs_llr);
-  result.rows.assign(w, 0.0f);
+  result.curve.width = w;
+  result.curve.height = h;
+  result.curve.row_px.assign(w, 0.0f);
+  result.curve.confidence.assign(w, 0.0f);
   result.rows_int.assign(w, 0);
-  result.confidence.assign(w, 0.0f);
-  result.has_sky.assign(w, 0);
-  result.has_ground.assign(w, 0);
   const int r = options_.refine_radius_px;
   // Under a black sky, a pixel is ground from the image's Otsu threshold of the detrended
   // intensity on (the two intensity populations' between-class optimum; computed in step 1).
@@ -683,7 +683,6 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
     }
     // The first ground row: the first pixel that is at least half ground.
     result.rows_int[x] = std::clamp(static_cast<int>(std::lround(row)), 0, h);
-    result.rows[x] = row;
     // Confidence: mean sky posterior of a window above the boundary minus that of a window
     // below it, both clear of the rows that see the boundary's own edge.
     auto mean_sky = [&](int from, int to, float empty) {
@@ -697,12 +696,14 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
     const float above = mean_sky(k - kEdgeReachPx - kConfidenceWindowPx, k - kEdgeReachPx, 1.0f);
     const float below = mean_sky(k + kEdgeReachPx, k + kEdgeReachPx + kConfidenceWindowPx, 0.0f);
     const float c = std::clamp(above - below, 0.0f, 1.0f);
-    result.confidence[x] = c;
+    result.curve.confidence[x] = c;
     conf_sum += c;
-    result.has_sky[x] = k > 0 ? 1 : 0;
-    result.has_ground[x] = k < h ? 1 : 0;
-    n_sky += result.has_sky[x];
-    n_ground += result.has_ground[x];
+    // The edge row (rows [0, row) are sky) in pixel-centre rows; a column without sky (k = 0) or
+    // without ground (k = h) holds its sentinel. A column with a transition keeps its sub-pixel
+    // row even where that reaches the image's edge (-0.5 or h - 0.5).
+    result.curve.row_px[x] = k == 0 ? HorizonCurve::kNoSky : k == h ? HorizonCurve::kNoGround : CentreRowFromEdgeRow(row);
+    n_sky += k > 0 ? 1 : 0;
+    n_ground += k < h ? 1 : 0;
   }
   result.mean_confidence = conf_sum / w;
   if (n_sky == 0) {

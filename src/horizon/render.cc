@@ -26,8 +26,13 @@ double ParseBodyRadius(std::string_view text, std::string_view field) {
 }
 
 void HorizonRenderOptions::Validate() const {
-  TN_CHECK(std::isfinite(azimuth_step_deg) && azimuth_step_deg >= 0.001 && azimuth_step_deg <= 90,
-           InvalidArgument, "HorizonRenderOptions.azimuth_step_deg=" << azimuth_step_deg << ": must be in [0.001, 90]");
+  // Degree bounds with a relative slack of 1e-12, so that a value converted from the CLI's
+  // degrees as deg * M_PI / 180 passes at the ends.
+  constexpr double kDeg = M_PI / 180.0, kSlack = 1e-12;
+  TN_CHECK(std::isfinite(azimuth_step_rad) && azimuth_step_rad >= 0.001 * kDeg * (1 - kSlack) &&
+               azimuth_step_rad <= 90 * kDeg * (1 + kSlack),
+           InvalidArgument, "HorizonRenderOptions.azimuth_step_rad=" << azimuth_step_rad
+                                << ": must be in [0.001, 90] degrees (1.745e-5 to 1.5708 rad)");
   TN_CHECK(std::isfinite(max_range_m) && max_range_m > 0, InvalidArgument,
            "HorizonRenderOptions.max_range_m=" << max_range_m << ": must be > 0");
   TN_CHECK(std::isfinite(body_radius_m) && body_radius_m >= 0 && (body_radius_m == 0 || body_radius_m > 1000),
@@ -36,8 +41,9 @@ void HorizonRenderOptions::Validate() const {
            "HorizonRenderOptions.step_fraction=" << step_fraction << ": must be in (0, 1]");
   TN_CHECK(std::isfinite(fixed_step_m) && fixed_step_m >= 0, InvalidArgument,
            "HorizonRenderOptions.fixed_step_m=" << fixed_step_m << ": must be >= 0 (0: step_fraction)");
-  TN_CHECK(std::isfinite(lod_error_deg) && lod_error_deg > 0 && lod_error_deg <= 10, InvalidArgument,
-           "HorizonRenderOptions.lod_error_deg=" << lod_error_deg << ": must be in (0, 10]");
+  TN_CHECK(std::isfinite(lod_error_rad) && lod_error_rad > 0 && lod_error_rad <= 10 * kDeg * (1 + kSlack),
+           InvalidArgument, "HorizonRenderOptions.lod_error_rad=" << lod_error_rad
+                                << ": must be in (0, 10] degrees (0 to 0.1745 rad)");
 }
 
 double HorizonRenderer::EyeHeight(const Observer& ob) const {
@@ -64,23 +70,23 @@ HorizonProfile HorizonRenderer::Profile(const Observer& observer) {
 }
 
 std::vector<HorizonProfile> HorizonRenderer::Profiles(std::span<const Observer> observers) {
-  const double step = options_.azimuth_step_deg * M_PI / 180.0;
-  const int count = std::max(1, static_cast<int>(std::ceil(360.0 / options_.azimuth_step_deg - 1e-9)));
+  const double step = options_.azimuth_step_rad;
+  const int count = std::max(1, static_cast<int>(std::ceil(2 * M_PI / step - 1e-9)));
   const std::vector<double> starts(observers.size(), 0.0);
   return ProfilesOver(observers, starts, step, count);
 }
 
-CameraHorizon HorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
+HorizonCurve HorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
   return CameraCurves(camera, std::span<const CameraPose>(&pose, 1)).at(0);
 }
 
-std::vector<CameraHorizon> HorizonRenderer::CameraCurves(const PinholeCamera& camera,
-                                                         std::span<const CameraPose> poses) {
+std::vector<HorizonCurve> HorizonRenderer::CameraCurves(const PinholeCamera& camera,
+                                                        std::span<const CameraPose> poses) {
   camera.Validate("camera");
   // Profiles at half a pixel (or the option's step, if finer) over each camera's azimuths; one
   // batched call per distinct fan keeps the tiles resident for all of them.
   const double pixel_rad = 1.0 / std::max(camera.fx, camera.fy);
-  const double max_step = std::min(options_.azimuth_step_deg * M_PI / 180.0, 0.5 * pixel_rad);
+  const double max_step = std::min(options_.azimuth_step_rad, 0.5 * pixel_rad);
   std::vector<internal::CameraFan> fans;
   std::vector<Observer> obs;
   std::vector<double> starts;
@@ -92,7 +98,7 @@ std::vector<CameraHorizon> HorizonRenderer::CameraCurves(const PinholeCamera& ca
     count = std::max(count, fans.back().count);
   }
   std::vector<HorizonProfile> profiles = ProfilesOver(obs, starts, max_step, count);
-  std::vector<CameraHorizon> out(poses.size());
+  std::vector<HorizonCurve> out(poses.size());
   ScopedStageTimer timer(timing_, "curve");
   for (size_t i = 0; i < poses.size(); ++i) out[i] = internal::CurveFromProfile(camera, poses[i], profiles[i]);
   return out;

@@ -9,27 +9,6 @@
 
 namespace terranav::horizon {
 
-Eigen::Matrix3d WorldFromCameraRotation(const CameraPose& pose) {
-  Eigen::Matrix3d r0;
-  r0.col(0) = Eigen::Vector3d(1, 0, 0);   // camera x -> east
-  r0.col(1) = Eigen::Vector3d(0, 0, -1);  // camera y -> down
-  r0.col(2) = Eigen::Vector3d(0, 1, 0);   // camera z -> north
-  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(-pose.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const Eigen::Matrix3d pitch = Eigen::AngleAxisd(pose.pitch_rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Matrix3d roll = Eigen::AngleAxisd(pose.roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  return yaw * pitch * r0 * roll;
-}
-
-Image<uint8_t> SkyMaskFromCurve(const CameraHorizon& curve, int width, int height) {
-  TN_CHECK(static_cast<int>(curve.row_px.size()) == width, InvalidArgument,
-           "SkyMaskFromCurve: curve has " << curve.row_px.size() << " columns, image width " << width);
-  Image<uint8_t> mask(width, height, 1, 0);
-  for (int u = 0; u < width; ++u) {
-    for (int v = 0; v < height && v < curve.row_px[static_cast<size_t>(u)]; ++v) mask(u, v) = 255;
-  }
-  return mask;
-}
-
 namespace internal {
 namespace {
 
@@ -52,7 +31,7 @@ bool SeesDirection(const PinholeCamera& cam, const Eigen::Matrix3d& camera_from_
 }  // namespace
 
 CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, double max_step_rad) {
-  const Eigen::Matrix3d wfc = WorldFromCameraRotation(pose);
+  const Eigen::Matrix3d wfc = pose.WorldFromCameraRotation();
   CameraFan fan;
   fan.step_rad = max_step_rad;
   const int full = static_cast<int>(std::ceil(2 * M_PI / max_step_rad - 1e-9));
@@ -94,8 +73,8 @@ CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, 
   return fan;
 }
 
-CameraHorizon CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose, const HorizonProfile& profile) {
-  const Eigen::Matrix3d wfc = WorldFromCameraRotation(pose);
+HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose, const HorizonProfile& profile) {
+  const Eigen::Matrix3d wfc = pose.WorldFromCameraRotation();
   const int n = static_cast<int>(profile.size());
   const bool full = profile.azimuth_step_rad * n >= 2 * M_PI - 1e-9;
   auto horizon_at = [&](double az) -> double {
@@ -119,19 +98,21 @@ CameraHorizon CurveFromProfile(const PinholeCamera& camera, const CameraPose& po
     const double el = std::atan2(d.z(), std::hypot(d.x(), d.y()));
     return el - horizon_at(std::atan2(d.x(), d.y()));
   };
-  CameraHorizon out;
+  HorizonCurve out;
+  out.width = camera.width;
+  out.height = camera.height;
   out.eye_z_m = profile.eye_z_m;
   out.row_px.resize(static_cast<size_t>(camera.width));
   const int h = camera.height;
   for (int u = 0; u < camera.width; ++u) {
     const double f_top = sky_margin(u, 0);
     if (f_top <= 0) {
-      out.row_px[static_cast<size_t>(u)] = -1;
+      out.row_px[static_cast<size_t>(u)] = HorizonCurve::kNoSky;
       continue;
     }
     const double f_bottom = sky_margin(u, h - 1);
     if (f_bottom > 0) {
-      out.row_px[static_cast<size_t>(u)] = static_cast<float>(h);
+      out.row_px[static_cast<size_t>(u)] = HorizonCurve::kNoGround;
       continue;
     }
     int lo = 0, hi = h - 1;
@@ -149,6 +130,7 @@ CameraHorizon CurveFromProfile(const PinholeCamera& camera, const CameraPose& po
     }
     out.row_px[static_cast<size_t>(u)] = static_cast<float>(lo + flo / (flo - fhi));
   }
+  SetCurveAngles(out, camera, Rigid3d(wfc, Eigen::Vector3d(pose.position.x_m, pose.position.y_m, profile.eye_z_m)));
   return out;
 }
 

@@ -14,7 +14,7 @@ MarchTable BuildMarchTable(const terrain::PyramidIndex& index, const HorizonRend
   table.radius_m = o.body_radius_m;
   table.coarsen = o.fixed_step_m == 0;
   const int nl = index.num_levels();
-  const double tan_lod = std::tan(o.lod_error_deg * M_PI / 180.0);
+  const double tan_lod = std::tan(o.lod_error_rad);
   std::vector<double> start(static_cast<size_t>(nl), 0.0);
   for (int l = 1; l < nl; ++l) {
     const double e = index.levels[static_cast<size_t>(l)].max_height_error_m;

@@ -121,12 +121,12 @@ void RasterHorizonRenderer::UploadWindow(double x_m, double y_m) {
   window_y_m_ = y_m;
 }
 
-CameraHorizon RasterHorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
+HorizonCurve RasterHorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
   return CameraCurves(camera, std::span<const CameraPose>(&pose, 1)).at(0);
 }
 
-std::vector<CameraHorizon> RasterHorizonRenderer::CameraCurves(const PinholeCamera& camera,
-                                                               std::span<const CameraPose> poses) {
+std::vector<HorizonCurve> RasterHorizonRenderer::CameraCurves(const PinholeCamera& camera,
+                                                              std::span<const CameraPose> poses) {
   camera.Validate("camera");
   timing_.Clear();
   const int ss = raster_.row_supersampling;
@@ -144,20 +144,22 @@ std::vector<CameraHorizon> RasterHorizonRenderer::CameraCurves(const PinholeCame
   ro.body_radius_m = options_.body_radius_m;
   ro.lod_error_px = raster_.lod_error_px;
 
-  std::vector<CameraHorizon> out(poses.size());
+  std::vector<HorizonCurve> out(poses.size());
   for (size_t k = 0; k < poses.size(); ++k) {
     const CameraPose& pose = poses[k];
     const double z = EyeHeight(pose.position);
     UploadWindow(pose.position.x_m, pose.position.y_m);
     ro.curvature_centre_xy_m = Eigen::Vector2d(pose.position.x_m, pose.position.y_m);
-    const Rigid3d world_from_camera(WorldFromCameraRotation(pose), Eigen::Vector3d(pose.position.x_m, pose.position.y_m, z));
+    const Rigid3d world_from_camera(pose.WorldFromCameraRotation(), Eigen::Vector3d(pose.position.x_m, pose.position.y_m, z));
     render::RenderedView view;
     {
       ScopedStageTimer timer(timing_, "render");
       view = renderer_->Render(tall, world_from_camera, ro);
     }
     ScopedStageTimer timer(timing_, "curve");
-    CameraHorizon& c = out[k];
+    HorizonCurve& c = out[k];
+    c.width = camera.width;
+    c.height = camera.height;
     c.eye_z_m = z;
     c.row_px.resize(static_cast<size_t>(camera.width));
     const int H = camera.height;
@@ -169,14 +171,15 @@ std::vector<CameraHorizon> RasterHorizonRenderer::CameraCurves(const PinholeCame
           break;
         }
       }
-      float row = static_cast<float>(H);
+      float row = HorizonCurve::kNoGround;
       if (first_ground < tall.height) {
         // The boundary lies between samples first_ground - 1 and first_ground: take the middle.
         const double r = static_cast<double>(first_ground) / ss - 0.5;
-        row = r <= 0 ? -1.f : r > H - 1 ? static_cast<float>(H) : static_cast<float>(r);
+        row = r <= 0 ? HorizonCurve::kNoSky : r > H - 1 ? HorizonCurve::kNoGround : static_cast<float>(r);
       }
       c.row_px[static_cast<size_t>(u)] = row;
     }
+    SetCurveAngles(c, camera, world_from_camera);
   }
   return out;
 }

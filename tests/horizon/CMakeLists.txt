@@ -30,6 +30,9 @@ target_include_directories(horizon_render_test PRIVATE ${PROJECT_SOURCE_DIR}/tes
 terranav_add_test(horizon_render_rhorizon_test SOURCES render_rhorizon_test.cc
   DEPS terranav_horizon GDAL::GDAL LABELS accuracy realdata slow TIMEOUT 300)
 target_include_directories(horizon_render_rhorizon_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+# The shared horizon curve: convention, sentinels, CSV, rendered vs detected (horizon_curve.h).
+terranav_add_test(horizon_curve_test SOURCES horizon_curve_test.cc DEPS terranav_horizon LABELS unit accuracy)
+target_include_directories(horizon_curve_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 terranav_add_test(horizon_detect_test SOURCES detect_test.cc
   DEPS terranav_horizon opencv_imgproc opencv_imgcodecs LABELS unit)
 terranav_add_test(horizon_detect_parity_test SOURCES detect_parity_test.cc

@@ -100,8 +100,8 @@ TEST_F(HorizonDetectParity, DetectorGivesTheSameCurveOnBothBackends) {
     const HorizonDetectionResult actual = vk_det->Detect(img.view());
     EXPECT_EQ(actual.termination, expected.termination);
     EXPECT_EQ(actual.rows_int, expected.rows_int);
-    EXPECT_EQ(actual.rows, expected.rows);
-    EXPECT_EQ(actual.confidence, expected.confidence);
+    EXPECT_EQ(actual.curve.row_px, expected.curve.row_px);
+    EXPECT_EQ(actual.curve.confidence, expected.curve.confidence);
   }
 }
 

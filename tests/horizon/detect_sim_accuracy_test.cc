@@ -64,7 +64,7 @@ constexpr SkySpec kHazy{"hazy", 0.70, 0.20, 0.40, 1500, 1.3, 0.05, 0.5};
 struct ViewPose {
   double x_m, y_m;                          // camera ground point in the site frame
   double mast_m;                            // camera height above the ground
-  double azimuth_deg, pitch_deg, roll_deg;  // CameraOrientation
+  double azimuth_deg, pitch_deg, roll_deg;  // WorldFromCamera
 };
 
 // A terrain uploaded once per process (ctest runs each TEST in its own) and the rover views
@@ -186,7 +186,7 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
       const double ground = terrain.fine->HeightAt(p.x_m, p.y_m);
       ASSERT_TRUE(std::isfinite(ground)) << terrain.name << " view " << i << " is off the fine terrain";
       const Eigen::Vector3d eye(p.x_m, p.y_m, ground + p.mast_m);
-      const Rigid3d rot = CameraOrientation(p.azimuth_deg * kDeg, p.pitch_deg * kDeg, p.roll_deg * kDeg);
+      const Rigid3d rot = WorldFromCamera(p.azimuth_deg * kDeg, p.pitch_deg * kDeg, p.roll_deg * kDeg);
       const Rigid3d site_from_camera(rot.rotation(), eye);
       render::RenderOptions o;
       // The sun from several sides of the view: behind, to the side, in front.

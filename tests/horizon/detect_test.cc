@@ -254,13 +254,13 @@ TEST(HorizonDetector, FindsAnAnalyticBoundary) {
   auto det = HorizonDetector::Create({}, Backend::kCpu);
   const HorizonDetectionResult r = det->Detect(img.view());
   ASSERT_TRUE(r.success) << HorizonTerminationName(r.termination);
-  ASSERT_EQ(r.rows.size(), 200u);
+  ASSERT_EQ(r.curve.row_px.size(), 200u);
   int exact = 0;
   for (int x = 0; x < 200; ++x) {
     EXPECT_LE(std::abs(r.rows_int[x] - truth[x]), 1) << "column " << x;
     exact += r.rows_int[x] == truth[x];
-    EXPECT_GT(r.confidence[x], 0.5f) << x;
-    EXPECT_TRUE(r.has_sky[x] && r.has_ground[x]);
+    EXPECT_GT(r.curve.confidence[x], 0.5f) << x;
+    EXPECT_TRUE(r.curve.HasBoundary(x));
   }
   EXPECT_GT(exact, 190);
   EXPECT_GT(r.mean_confidence, 0.8);
@@ -281,7 +281,8 @@ TEST(HorizonDetector, ReportsAColumnWithoutSky) {
   ASSERT_TRUE(r.success) << HorizonTerminationName(r.termination);
   for (int x = 82; x < 98; ++x) {
     EXPECT_EQ(r.rows_int[x], 0) << x;
-    EXPECT_FALSE(r.has_sky[x]) << x;
+    EXPECT_FALSE(r.curve.HasSky(x)) << x;
+    EXPECT_EQ(r.curve.row_px[x], HorizonCurve::kNoSky) << x;
   }
   for (int x = 0; x < 76; ++x) EXPECT_LE(std::abs(r.rows_int[x] - truth[x]), 1) << x;
   for (int x = 104; x < 200; ++x) EXPECT_LE(std::abs(r.rows_int[x] - truth[x]), 1) << x;
@@ -301,7 +302,7 @@ TEST(HorizonDetector, BadAndDegenerateInput) {
   std::vector<int> truth;
   const Image<uint8_t> scene = SineScene(200, 120, &truth);
   const HorizonDetectionResult one_col = det->Detect(scene.view().sub(30, 0, 1, 120));
-  ASSERT_EQ(one_col.rows.size(), 1u);
+  ASSERT_EQ(one_col.curve.row_px.size(), 1u);
   EXPECT_TRUE(one_col.success) << HorizonTerminationName(one_col.termination);
   EXPECT_LE(std::abs(one_col.rows_int[0] - truth[30]), 1);
   // A uniform grey image and a smooth gradient: all sky, no horizon.
@@ -362,25 +363,33 @@ TEST(HorizonDetector, ConvertsColourAndSixteenBit) {
 }
 
 TEST(HorizonDetector, AnglesOfALevelCamera) {
-  // A level camera facing east: a boundary on the principal row is at elevation 0 (to the
-  // 0.5-pixel convention: rows - 0.5 = cy), the centre column at azimuth 90 degrees.
+  // A level camera facing east: a boundary on the principal row (pixel-centre rows, so
+  // row_px = cy) is at elevation 0, the centre column at azimuth 90 degrees.
   PinholeCamera cam = PinholeCamera::FromFov(101, 81, 60.0 * M_PI / 180.0);
-  HorizonDetectionResult r;
+  HorizonCurve r;
   r.width = 101;
   r.height = 81;
-  r.rows.assign(101, static_cast<float>(cam.cy + 0.5));
-  const HorizonAngles a = HorizonToAngles(r, cam, CameraOrientation(M_PI / 2, 0, 0));
+  r.row_px.assign(101, static_cast<float>(cam.cy));
+  HorizonCurve a = r;
+  SetCurveAngles(a, cam, WorldFromCamera(M_PI / 2, 0, 0));
   EXPECT_NEAR(a.azimuth_rad[50], M_PI / 2, 1e-9);
   EXPECT_NEAR(a.elevation_rad[50], 0.0, 1e-9);
   EXPECT_NEAR(a.azimuth_rad[100] - M_PI / 2, std::atan((100 - cam.cx) / cam.fx), 1e-9);
   EXPECT_NEAR(a.azimuth_rad[0] - M_PI / 2, std::atan((0 - cam.cx) / cam.fx), 1e-9);
   // Pitched up by 10 degrees: the principal row looks 10 degrees up.
-  const HorizonAngles up = HorizonToAngles(r, cam, CameraOrientation(0, 10.0 * M_PI / 180.0, 0));
+  HorizonCurve up = r;
+  SetCurveAngles(up, cam, WorldFromCamera(0, 10.0 * M_PI / 180.0, 0));
   EXPECT_NEAR(up.elevation_rad[50], 10.0 * M_PI / 180.0, 1e-9);
   EXPECT_NEAR(up.azimuth_rad[50], 0.0, 1e-9);
   PinholeCamera wrong = cam;
   wrong.width = 100;
-  EXPECT_THROW(HorizonToAngles(r, wrong, Rigid3d()), InvalidArgument);
+  EXPECT_THROW(SetCurveAngles(r, wrong, Rigid3d()), InvalidArgument);
+  // Columns holding a sentinel have no direction.
+  r.row_px[3] = HorizonCurve::kNoSky;
+  r.row_px[4] = HorizonCurve::kNoGround;
+  SetCurveAngles(r, cam, Rigid3d());
+  EXPECT_TRUE(std::isnan(r.azimuth_rad[3]) && std::isnan(r.elevation_rad[4]));
+  EXPECT_FALSE(std::isnan(r.elevation_rad[5]));
 }
 
 TEST(HorizonDetector, WritesCsvAndOverlay) {
@@ -389,11 +398,11 @@ TEST(HorizonDetector, WritesCsvAndOverlay) {
   auto det = HorizonDetector::Create({}, Backend::kCpu);
   const HorizonDetectionResult r = det->Detect(img.view());
   const std::string dir = testing::TempDir();
-  WriteHorizonCsv(dir + "/curve.csv", r);
+  WriteHorizonCurveCsv(dir + "/curve.csv", r.curve);
   std::ifstream in(dir + "/curve.csv");
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line, "column,row,confidence");
+  EXPECT_EQ(line, "column,row_px,confidence,azimuth_deg,elevation_deg");
   int n = 0;
   while (std::getline(in, line)) {
     std::istringstream ss(line);
@@ -402,10 +411,17 @@ TEST(HorizonDetector, WritesCsvAndOverlay) {
     char c1, c2;
     ASSERT_TRUE(ss >> col >> c1 >> row >> c2 >> conf) << line;
     EXPECT_EQ(col, n);
-    EXPECT_NEAR(row, r.rows[n], 0.006);
+    EXPECT_NEAR(row, r.curve.row_px[n], 0.0006);
+    EXPECT_NE(line.find(",nan,nan"), std::string::npos) << line;  // no camera: no angles
     ++n;
   }
   EXPECT_EQ(n, 64);
+  const std::vector<HorizonCurve> back = ReadHorizonCurveCsv(dir + "/curve.csv", 80);
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].width, 64);
+  EXPECT_FALSE(back[0].HasAngles());
+  ASSERT_EQ(back[0].confidence.size(), 64u);
+  for (int x = 0; x < 64; ++x) EXPECT_NEAR(back[0].row_px[x], r.curve.row_px[x], 0.0006) << x;
   WriteHorizonOverlayPng(dir + "/overlay.png", img.view(), r);
   const cv::Mat png = cv::imread(dir + "/overlay.png", cv::IMREAD_COLOR);
   ASSERT_EQ(png.cols, 64);
@@ -413,7 +429,7 @@ TEST(HorizonDetector, WritesCsvAndOverlay) {
   const cv::Vec3b on = png.at<cv::Vec3b>(r.rows_int[10], 10);
   EXPECT_EQ(on[0], 0);
   EXPECT_GT(on[2], 128);
-  EXPECT_THROW(WriteHorizonCsv("/nonexistent-dir/x.csv", r), IoError);
+  EXPECT_THROW(WriteHorizonCurveCsv("/nonexistent-dir/x.csv", r.curve), IoError);
 }
 
 TEST(HorizonBaselines, FindAClearStep) {

@@ -62,7 +62,7 @@ TEST(Panorama, LevelCameraSeesTheHorizonAtTheCentreRow) {
   const EquirectPanorama pano = MakePanorama(0);
   const PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   for (double az : {0.0, 37.0, 181.5, 359.0}) {
-    const PanoramaView v = CutPanoramaView(pano, cam, CameraOrientation(az * kDeg, 0, 0));
+    const PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(az * kDeg, 0, 0));
     ASSERT_EQ(v.first_ground_row.size(), 320u);
     ASSERT_EQ(v.sky_mask.width(), 320);
     // The horizontal plane through the camera projects onto the row y = cy (119.5).
@@ -76,7 +76,7 @@ TEST(Panorama, PitchMovesTheHorizonByFocalTimesTangent) {
   const PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   for (double pitch : {7.0, -5.3, 20.0}) {
     const PanoramaView v =
-        CutPanoramaView(pano, cam, CameraOrientation(200 * kDeg, pitch * kDeg, 0));
+        CutPanoramaView(pano, cam, WorldFromCamera(200 * kDeg, pitch * kDeg, 0));
     // Pitching up by p moves the horizon's vanishing line down to y = cy + fy tan(p), every column.
     const int truth = FirstRowAtOrBelow(cam.cy + cam.fy * std::tan(pitch * kDeg));
     for (int x = 0; x < 320; ++x) ASSERT_EQ(v.first_ground_row[x], truth) << pitch << " " << x;
@@ -87,7 +87,7 @@ TEST(Panorama, RollTiltsTheHorizonByItsTangent) {
   const EquirectPanorama pano = MakePanorama(90);
   const PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   for (double roll : {10.0, -12.5}) {
-    const PanoramaView v = CutPanoramaView(pano, cam, CameraOrientation(45 * kDeg, 0, roll * kDeg));
+    const PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(45 * kDeg, 0, roll * kDeg));
     // A clockwise roll (as the camera sees it) turns the world anticlockwise in the image: the
     // horizon is the line through the principal point with y - cy = -tan(roll) (x - cx).
     int checked = 0;
@@ -105,7 +105,7 @@ TEST(Panorama, RollTiltsTheHorizonByItsTangent) {
 // cx + fx tan(a - A) and, in that column, the altitude h at row cy - fy tan(h) / cos(a - A).
 void CheckTower(const EquirectPanorama& pano, double view_az, double from, double to, double alt) {
   const PinholeCamera cam = PinholeCamera::FromFov(400, 300, 70 * kDeg);
-  const PanoramaView v = CutPanoramaView(pano, cam, CameraOrientation(view_az * kDeg, 0, 0));
+  const PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(view_az * kDeg, 0, 0));
   const double texel = 360.0 / kPanoW;
   int in_tower = 0;
   for (int x = 0; x < cam.width; ++x) {
@@ -152,7 +152,7 @@ TEST(Panorama, AzimuthWrapsAtNorthAndAtTheTextureSeam) {
 TEST(Panorama, CompositesTheSkyAndAddsSeededNoise) {
   const EquirectPanorama pano = MakePanorama(0);
   const PinholeCamera cam = PinholeCamera::FromFov(160, 120, 60 * kDeg);
-  const Rigid3d level = CameraOrientation(0, 0, 0);
+  const Rigid3d level = WorldFromCamera(0, 0, 0);
   const int sky_y = 10, ground_y = 110, x = 80;  // far from the horizon (row 59.5)
   PanoramaViewOptions o;
   PanoramaView v = CutPanoramaView(pano, cam, level, o);  // kFile, no noise
@@ -210,14 +210,14 @@ TEST(Panorama, GreyPanoramaHasNoMaskAndNeedsASkyAboveItsTexture) {
   pano.bottom_alt_deg = -30;
   pano.source = "band";
   const PinholeCamera cam = PinholeCamera::FromFov(64, 48, 40 * kDeg);
-  PanoramaView v = CutPanoramaView(pano, cam, CameraOrientation(0, 0, 0));
+  PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(0, 0, 0));
   EXPECT_TRUE(v.sky_mask.empty());
   EXPECT_TRUE(v.first_ground_row.empty());
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 64; ++x) ASSERT_EQ(v.grey(x, y), 90);
   // Looking up past the texture's top: there is sky but no file sky colour.
   try {
-    CutPanoramaView(pano, cam, CameraOrientation(0, 45 * kDeg, 0));
+    CutPanoramaView(pano, cam, WorldFromCamera(0, 45 * kDeg, 0));
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("sky=file"), std::string::npos) << e.what();
@@ -226,7 +226,7 @@ TEST(Panorama, GreyPanoramaHasNoMaskAndNeedsASkyAboveItsTexture) {
   PanoramaViewOptions o;
   o.sky = PanoramaSky::kConstant;
   o.sky_grey = 250;
-  v = CutPanoramaView(pano, cam, CameraOrientation(0, 45 * kDeg, 0), o);
+  v = CutPanoramaView(pano, cam, WorldFromCamera(0, 45 * kDeg, 0), o);
   EXPECT_EQ(v.grey(32, 0), 250);
 }
 
@@ -360,7 +360,7 @@ TEST(PanoramaRealdata, LoadsTheTwoStellariumLandscapes) {
   // a few degrees of altitude 0).
   const PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   for (const EquirectPanorama* p : {&mars, &gm}) {
-    const PanoramaView v = CutPanoramaView(*p, cam, CameraOrientation(0, 0, 0));
+    const PanoramaView v = CutPanoramaView(*p, cam, WorldFromCamera(0, 0, 0));
     for (int x = 0; x < 320; ++x) {
       const int r = v.first_ground_row[x];
       ASSERT_GT(r, 0) << p->source << " column " << x;

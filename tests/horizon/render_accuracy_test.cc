@@ -91,7 +91,7 @@ HorizonRenderOptions FlatOptions(double range) {
   HorizonRenderOptions o;
   o.body_radius_m = 0;
   o.max_range_m = range;
-  o.azimuth_step_deg = 1.0;
+  o.azimuth_step_rad = 1.0 * M_PI / 180.0;
   return o;
 }
 
@@ -136,7 +136,7 @@ TEST(HorizonRenderAccuracyTest, CraterRimAroundObserver) {
   PostGrid g = CentredGrid(600, 1);
   auto pyr = testing::MemoryPyramid(g, rim);
   HorizonRenderOptions o = FlatOptions(550);
-  o.azimuth_step_deg = 0.5;
+  o.azimuth_step_rad = 0.5 * M_PI / 180.0;
   auto r = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   const HorizonProfile p = r->Profile({0, 0, 1.5});
   const Truth t = ExactHorizon(rim, 0, 0, 1.5, 0, 550);
@@ -156,7 +156,7 @@ TEST(HorizonRenderAccuracyTest, FlatPlainOnSphereDips) {
     HorizonRenderOptions o;
     o.body_radius_m = radius;
     o.max_range_m = 5900;
-    o.azimuth_step_deg = 5;
+    o.azimuth_step_rad = 5 * M_PI / 180.0;
     auto r = HorizonRenderer::Create(pyr, o, Backend::kCpu);
     for (double h : {1.5, 2.0}) {
       const HorizonProfile p = r->Profile({0, 0, h});
@@ -201,7 +201,7 @@ TEST(HorizonRenderAccuracyTest, TwoSourcePyramidThroughGdal) {
   auto pyr = terrain::TilePyramid::Open(dir + "/pyr");
   ASSERT_GE(pyr->num_levels(), 5);
   HorizonRenderOptions o = FlatOptions(2900);
-  o.azimuth_step_deg = 3;
+  o.azimuth_step_rad = 3 * M_PI / 180.0;
   auto r = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   // Observers inside the fine DEM, off-centre so that the two rims trade places by azimuth.
   for (auto [ox, oy] : {std::pair{0.0, 0.0}, std::pair{150.0, -90.0}, std::pair{-250.0, 260.0}}) {
@@ -228,12 +228,12 @@ TEST(HorizonRenderAccuracyTest, CameraCurveOfFlatPlainIsTheDipRow) {
   PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   CameraPose pose;
   pose.position = {0, 0, 1.5};
-  pose.yaw_rad = 30 * kDeg;
+  pose.heading_rad = 30 * kDeg;
   pose.pitch_rad = 2 * kDeg;
-  const CameraHorizon c = r->CameraCurve(cam, pose);
+  const HorizonCurve c = r->CameraCurve(cam, pose);
   ASSERT_EQ(c.row_px.size(), 320u);
   const double dip = std::acos(kMarsRadiusM / (kMarsRadiusM + 1.5));
-  const Eigen::Matrix3d wfc = WorldFromCameraRotation(pose);
+  const Eigen::Matrix3d wfc = pose.WorldFromCameraRotation();
   for (int u = 0; u < 320; u += 7) {
     // Exact: the pixel in column u whose ray has elevation -dip (solve along the column).
     double lo = 0, hi = 239;
@@ -248,9 +248,9 @@ TEST(HorizonRenderAccuracyTest, CameraCurveOfFlatPlainIsTheDipRow) {
   // Roll tilts the curve: the rows at the two image edges differ by about w * tan(roll).
   pose.roll_rad = 5 * kDeg;
   pose.pitch_rad = 0;
-  const CameraHorizon rolled = r->CameraCurve(cam, pose);
+  const HorizonCurve rolled = r->CameraCurve(cam, pose);
   EXPECT_NEAR(rolled.row_px[319] - rolled.row_px[0], -319 * std::tan(5 * kDeg), 2.0);
-  const Image<uint8_t> mask = SkyMaskFromCurve(rolled, 320, 240);
+  const Image<uint8_t> mask = SkyMaskFromCurve(rolled);
   EXPECT_EQ(mask(0, 0), 255);
   EXPECT_EQ(mask(319, 239), 0);
 }

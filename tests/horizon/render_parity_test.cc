@@ -87,9 +87,9 @@ TEST_F(HorizonRenderParity, RaycastMatchesCpuReference) {
     for (double step : {1.7, 0.9}) {
       HorizonRenderOptions o;
       o.body_radius_m = radius;
-      o.azimuth_step_deg = step;
+      o.azimuth_step_rad = step * M_PI / 180.0;
       o.max_range_m = 2500;
-      o.lod_error_deg = 0.5;  // several bands
+      o.lod_error_rad = 0.5 * M_PI / 180.0;  // several bands
       auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
       const std::vector<HorizonProfile> expected = ref->Profiles(obs);
       for (const VulkanTuning& t : {VulkanTuning{16, 8}, VulkanTuning{64, 1}, VulkanTuning{7, 3}}) {
@@ -111,7 +111,7 @@ TEST_F(HorizonRenderParity, SmallAtlasEvictsAndSplitsBatches) {
   auto pyr = HillsPyramid();
   HorizonRenderOptions o;
   o.body_radius_m = 0;
-  o.azimuth_step_deg = 3;
+  o.azimuth_step_rad = 3 * M_PI / 180.0;
   o.max_range_m = 600;
   const size_t slot = (33 * 33 + 32 * 32 + 16 * 16 + 8 * 8 + 4 * 4 + 2 * 2 + 1) * sizeof(float);
   o.gpu_tile_budget_bytes = 230 * slot;  // one observer needs about 220 tiles here, all four more
@@ -142,7 +142,7 @@ TEST_F(HorizonRenderParity, CameraCurvesMatchCpu) {
   for (int k = 0; k < 3; ++k) {
     CameraPose p;
     p.position = {-100.0 + 60 * k, 40.0 * k, 1.5};
-    p.yaw_rad = 0.7 * k;
+    p.heading_rad = 0.7 * k;
     p.pitch_rad = 0.05 * k;
     p.roll_rad = -0.03 * k;
     poses.push_back(p);
@@ -151,8 +151,14 @@ TEST_F(HorizonRenderParity, CameraCurvesMatchCpu) {
   const auto b = vk->CameraCurves(cam, poses);
   for (size_t k = 0; k < poses.size(); ++k) {
     for (int u = 0; u < cam.width; ++u) {
-      // kHorizonParityRad in angle is well below 0.01 px at this focal length.
-      EXPECT_NEAR(a[k].row_px[u], b[k].row_px[u], 0.01) << "pose " << k << " column " << u;
+      // kHorizonParityRad in angle is well below 0.01 px at this focal length; a sentinel
+      // (horizon_curve.h) must be the same sentinel.
+      const float ra = a[k].row_px[u], rb = b[k].row_px[u];
+      if (!a[k].HasBoundary(u) || !b[k].HasBoundary(u)) {
+        EXPECT_EQ(ra, rb) << "pose " << k << " column " << u;
+        continue;
+      }
+      EXPECT_NEAR(ra, rb, 0.01) << "pose " << k << " column " << u;
     }
   }
 }

@@ -56,8 +56,8 @@ struct Diff {
 };
 
 // Compares raster and ray-cast curves column by column; returns the statistics.
-Diff CompareCurves(const char* what, const std::vector<CameraHorizon>& ray,
-                   const std::vector<CameraHorizon>& ras, const PinholeCamera& cam) {
+Diff CompareCurves(const char* what, const std::vector<HorizonCurve>& ray,
+                   const std::vector<HorizonCurve>& ras, const PinholeCamera& cam) {
   Diff d;
   EXPECT_EQ(ray.size(), ras.size());
   long interior = 0;
@@ -87,7 +87,7 @@ std::vector<CameraPose> HillPoses() {
   for (int k = 0; k < 4; ++k) {
     CameraPose p;
     p.position = {-100.0 + 60 * k, 40.0 * k - 30, 1.5 + 2.0 * k};
-    p.yaw_rad = 0.3 + 1.6 * k;
+    p.heading_rad = 0.3 + 1.6 * k;
     p.pitch_rad = 0.04 * (k - 1);
     p.roll_rad = -0.05 * (k - 2);
     poses.push_back(p);
@@ -120,7 +120,7 @@ TEST(HorizonRaster, HillsMatchRayCastCurvedDistortedBatch) {
   for (int k = 0; k < 6; ++k) {
     CameraPose p;
     p.position = {35.0, -20.0, 2.0};
-    p.yaw_rad = k * 1.05;
+    p.heading_rad = k * 1.05;
     p.pitch_rad = -0.03 + 0.01 * k;
     p.roll_rad = 0.02 * (k - 3);
     poses.push_back(p);
@@ -146,7 +146,7 @@ TEST(HorizonRaster, MtStHelensMatchesRayCast) {
   for (int k = 0; k < 3; ++k) {
     CameraPose p;
     p.position = {-600.0 + 500 * k, 300.0 - 250 * k, 1.7};
-    p.yaw_rad = 0.5 + 2.1 * k;
+    p.heading_rad = 0.5 + 2.1 * k;
     p.pitch_rad = 0.05;
     poses.push_back(p);
   }

@@ -170,7 +170,7 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
   HorizonRenderOptions o;
   o.body_radius_m = 0;
   o.max_range_m = max_range_m;
-  o.azimuth_step_deg = step;
+  o.azimuth_step_rad = step * M_PI / 180.0;
   auto renderer = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   Diffs all, far;
   int below = 0, below_ok = 0;

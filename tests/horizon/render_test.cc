@@ -75,7 +75,7 @@ TEST(HorizonRenderTest, SkippingEqualsReferenceBitForBit) {
     for (double step : {0.37, 1.0}) {
       HorizonRenderOptions o;
       o.body_radius_m = radius;
-      o.azimuth_step_deg = step;
+      o.azimuth_step_rad = step * M_PI / 180.0;
       o.max_range_m = 3500;
       auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
       auto fast = HorizonRenderer::Create(pyr, o, Backend::kCpu);
@@ -95,10 +95,10 @@ TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
   HorizonRenderOptions o;
   o.body_radius_m = 0;
   o.max_range_m = 3500;
-  o.lod_error_deg = 2.0;  // the rough terrain's bounds are metres: coarse levels only this way
+  o.lod_error_rad = 2.0 * M_PI / 180.0;  // the rough terrain's bounds are metres: coarse levels only this way
   const internal::MarchTable t = internal::BuildMarchTable(pyr->index(), o);
   ASSERT_GE(t.bands.size(), 2u);
-  const double tan_lod = std::tan(o.lod_error_deg * kDeg);
+  const double tan_lod = std::tan(o.lod_error_rad);
   for (const internal::MarchBand& b : t.bands) {
     // A band of level L starts no nearer than E_L / tan(lod).
     EXPECT_GE(b.start_m + 1e-9, pyr->level(b.level).max_height_error_m / tan_lod) << "level " << b.level;
@@ -109,7 +109,7 @@ TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
 
 // Seam test (issue 5): an observer near a tile and level boundary, against the whole DEM held
 // in memory at its finest level, with the same sample positions (fixed step): every sample
-// differs by at most lod_error_deg, so the horizon does too.
+// differs by at most lod_error_rad, so the horizon does too.
 TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
   if (testing::DataDir().empty()) GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
   const std::string dem = testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem";
@@ -133,9 +133,9 @@ TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
     HorizonRenderOptions o;
     o.body_radius_m = 0;
     o.max_range_m = 6000;
-    o.azimuth_step_deg = 0.5;
+    o.azimuth_step_rad = 0.5 * M_PI / 180.0;
     o.fixed_step_m = 0.5 * s;
-    o.lod_error_deg = lod_deg;
+    o.lod_error_rad = lod_deg * M_PI / 180.0;
     auto tiled = HorizonRenderer::Create(pyr, o, Backend::kCpu);
     const internal::MarchTable table = internal::BuildMarchTable(pyr->index(), o);
     EXPECT_GE(table.bands.size(), lod_deg < 0.1 ? 1u : 2u);
@@ -158,7 +158,7 @@ TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
   HorizonRenderOptions o;
   o.body_radius_m = kMarsRadiusM;
   o.max_range_m = 6000;
-  o.lod_error_deg = 1e-6;
+  o.lod_error_rad = 1e-6 * M_PI / 180.0;
   auto tiled = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   auto flat = HorizonRenderer::Create(whole, o, Backend::kCpu);
   ExpectProfilesEqual(tiled->Profile({ox, oy, 1.5}), flat->Profile({ox, oy, 1.5}), "finest tiles vs whole DEM");
@@ -195,7 +195,7 @@ TEST(HorizonRenderTest, BadInput) {
   EXPECT_THROW(terrain::TilePyramid::FromImage(none, 1, 0, 0), InvalidArgument);
   // Options.
   HorizonRenderOptions bad = o;
-  bad.azimuth_step_deg = 0;
+  bad.azimuth_step_rad = 0;
   EXPECT_THROW(HorizonRenderer::Create(pyr, bad, Backend::kCpu), InvalidArgument);
   bad = o;
   bad.max_range_m = -1;

@@ -62,7 +62,7 @@ TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec) {
   options.noise_seed = spec.noise_seed;
   PanoramaView cut = CutPanoramaView(
       AsLibraryPanorama(pano), v.camera,
-      CameraOrientation(spec.azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg),
+      WorldFromCamera(spec.azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg),
       options);
   v.grey = std::move(cut.grey);
   v.sky = std::move(cut.sky_mask);
@@ -180,7 +180,7 @@ TruthView RenderSyntheticView(const SynthSpec& spec) {
   v.camera = PinholeCamera::FromFov(spec.width, spec.height, spec.hfov_deg * kDeg);
   v.grey = Image<uint8_t>(spec.width, spec.height);
   v.sky = Image<uint8_t>(spec.width, spec.height);
-  const Eigen::Matrix3d rot = CameraOrientation(spec.view_azimuth_deg * kDeg, spec.pitch_deg * kDeg,
+  const Eigen::Matrix3d rot = WorldFromCamera(spec.view_azimuth_deg * kDeg, spec.pitch_deg * kDeg,
                                                 spec.roll_deg * kDeg)
                                   .RotationMatrix();
   const Eigen::Vector3d eye(0, 0, terrain.Height(0, 0) + 1.5);

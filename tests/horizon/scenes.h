@@ -47,7 +47,7 @@ struct ViewSpec {
   uint32_t noise_seed = 1;
   double noise_sigma = 2.0;  // grey levels
 };
-// horizon::CutPanoramaView with PinholeCamera::FromFov and CameraOrientation (panorama.h).
+// horizon::CutPanoramaView with PinholeCamera::FromFov and WorldFromCamera (core/transform.h).
 TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec);
 
 enum class SynthSky { kBlack, kClear, kDusty, kHazy };

@@ -38,6 +38,10 @@ inline constexpr double kHorizonCurvePx = 0.5;
 // Raster horizon camera curves (render_raster.h, EGL sky mask boundary) vs the CPU reference ray
 // cast on the same level, per column (issue 5): one pixel.
 inline constexpr double kHorizonRasterPx = 1.0;
+// A detected curve of an image made from a rendered curve (horizon_curve_test): the mean signed
+// row difference, so that a half-pixel slip between the edge and the centre row conventions
+// (0.5 px) fails; the detector's per-column unmixing noise averages to ~0.02 px over 300 columns.
+inline constexpr double kHorizonConventionBiasPx = 0.15;
 
 // --- simulator / renderer (tests/render, tests/sim) ---
 inline constexpr double kRenderDepthAnalyticRel = 2e-5;  // rendered depth vs analytic plane (float32 positions)

@@ -18,6 +18,7 @@
 #include "terranav/core/image.h"
 #include "terranav/core/timing.h"
 #include "terranav/core/transform.h"
+#include "terranav/horizon/horizon_curve.h"
 
 namespace terranav::gpu {
 class Context;
@@ -84,33 +85,19 @@ const char* HorizonTerminationName(HorizonTermination t);
 struct HorizonDetectionResult {
   bool success = false;
   HorizonTermination termination = HorizonTermination::kNoHorizon;
-  // Per column, the sky/ground boundary, sub-pixel where the contrast allows: rows [0, b) are
-  // sky, a blended pixel counting by its share. 0: no sky in this column; height: no ground.
-  std::vector<float> rows;
-  // Per column, the first ground row (0-based): the first pixel at least half ground,
-  // round(rows), in [0, height].
+  // Per column, the sky/ground boundary in pixel-centre rows (horizon_curve.h), sub-pixel where
+  // the contrast allows, a blended pixel counting by its share; HorizonCurve::kNoSky where the
+  // column has no sky, kNoGround where it has no ground; curve.confidence per column in [0, 1];
+  // angles once SetCurveAngles is called with the camera.
+  HorizonCurve curve;
+  // Per column, the first ground row (0-based): the first pixel at least half ground, the edge
+  // row curve.row_px + 0.5 rounded half away from zero, in [0, height] (the baselines' and the
+  // scoring's integer convention, detect_baselines.h).
   std::vector<int> rows_int;
-  std::vector<float> confidence;  // per column, [0, 1]
-  std::vector<uint8_t> has_sky;    // 1 where 0 < row, i.e. the column has a transition or is sky
-  std::vector<uint8_t> has_ground; // 1 where row < height
   double mean_confidence = 0;
   SkyGroundModel model;  // the model re-estimated on this image
   int width = 0, height = 0;
 };
-
-// A detected curve in angles: per column, azimuth [rad] clockwise from north (+y) and elevation
-// [rad] above the horizontal, of the boundary point (column, row - 0.5) seen through camera.
-struct HorizonAngles {
-  std::vector<double> azimuth_rad;
-  std::vector<double> elevation_rad;
-};
-// world_from_camera: camera frame (x right, y down, z forward) -> site frame (x east, y north,
-// z up); only its rotation is used. Throws InvalidArgument when the camera size differs.
-HorizonAngles HorizonToAngles(const HorizonDetectionResult& result, const PinholeCamera& camera,
-                              const Rigid3d& world_from_camera);
-// The camera orientation from azimuth (clockwise from north), pitch (up positive) and roll
-// (clockwise as seen by the camera) [rad]; a level camera with azimuth 0 looks north.
-Rigid3d CameraOrientation(double azimuth_rad, double pitch_rad, double roll_rad);
 
 class HorizonDetector {
  public:
@@ -133,10 +120,6 @@ class HorizonDetector {
 Image<uint8_t> ToGrey8(ImageView<const uint8_t> image);
 Image<uint8_t> ToGrey8(ImageView<const uint16_t> image);
 
-// CSV "column,row,confidence" (plus azimuth_deg,elevation_deg when angles is given), written
-// atomically.
-void WriteHorizonCsv(const std::string& path, const HorizonDetectionResult& result,
-                     const HorizonAngles* angles = nullptr);
 // The grey image in colour with the curve drawn in red (columns without a horizon not drawn),
 // written atomically as PNG.
 Image<uint8_t> DrawHorizonOverlay(ImageView<const uint8_t> grey, const HorizonDetectionResult& r);

@@ -79,7 +79,7 @@ struct PanoramaView {
 
 // Cuts the pinhole view seen by camera (distortion included: each pixel's ray is undistorted)
 // oriented by world_from_camera (camera x right, y down, z forward -> site x east, y north,
-// z up; only the rotation is used; see CameraOrientation in detect.h). Each pixel samples the
+// z up; only the rotation is used; see WorldFromCamera in core/transform.h). Each pixel samples the
 // texture bilinearly at its centre's ray (azimuth wraps at 360; rows above the texture count as
 // transparent sky, rows below as opaque ground, colour clamped to the edge row), the grey level
 // is alpha * texture + (1 - alpha) * sky, plus noise, rounded and clamped to [0, 255].

@@ -10,6 +10,7 @@
 // height h lies at elevation atan2((R+h) cos(d/R) - (R+z0), (R+h) sin(d/R)) from an eye at z0.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <span>
 #include <string>
@@ -20,6 +21,8 @@
 #include "terranav/core/camera.h"
 #include "terranav/core/image.h"
 #include "terranav/core/timing.h"
+#include "terranav/core/transform.h"
+#include "terranav/horizon/horizon_curve.h"
 #include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav::gpu {
@@ -35,18 +38,19 @@ inline constexpr double kEarthRadiusM = 6371000.0;
 double ParseBodyRadius(std::string_view text, std::string_view field = "body");
 
 struct HorizonRenderOptions {
-  double azimuth_step_deg = 0.1;  // profile azimuth step [deg], in [0.001, 90]
+  // Profile azimuth step [rad], in [0.001, 90] degrees (1.75e-5 to pi / 2); default 0.1 degree.
+  double azimuth_step_rad = 0.1 * M_PI / 180.0;
   double max_range_m = 10000;     // ray length [m], > 0
   double body_radius_m = kMarsRadiusM;  // sphere radius [m]; 0: flat (no curvature)
   // Ray-march step as a fraction of the post spacing of the level in use, (0, 1].
   double step_fraction = 0.5;
   // Fixed step [m] for every level instead (0: use step_fraction). For level-seam tests.
   double fixed_step_m = 0;
-  // Level of detail: level L is used from distance E_L / tan(lod_error_deg) on, E_L being the
+  // Level of detail: level L is used from distance E_L / tan(lod_error_rad) on, E_L being the
   // level's height-error bound (LevelInfo::max_height_error_m). Every sample then differs from
-  // the finest level's bilinear surface by at most lod_error_deg in elevation angle; the
+  // the finest level's bilinear surface by at most lod_error_rad in elevation angle; the
   // horizon, a maximum over samples, inherits that bound (plus the step's sampling error).
-  double lod_error_deg = 0.01;  // (0, 10]
+  double lod_error_rad = 0.01 * M_PI / 180.0;  // (0, 10] degrees; default 0.01 degree
   // Vulkan: memory budget of the GPU tile atlas [bytes] (also capped by the device's
   // maxStorageBufferRange); batches whose tiles exceed it are split, LRU slots reused.
   size_t gpu_tile_budget_bytes = size_t(1) << 30;
@@ -69,26 +73,22 @@ struct HorizonProfile {
   size_t size() const { return elevation_rad.size(); }
 };
 
-// Camera pose: position as an Observer; yaw = azimuth of the optical axis (clockwise from
-// north), pitch = its elevation (up positive), roll = rotation about the optical axis (positive
-// turns the camera's x axis towards its y axis, i.e. clockwise as seen from behind the camera).
-// world_from_camera = Rz(-yaw) * Rx(pitch) * R0 * Rz(roll), R0 mapping camera x, y, z to east,
-// down, north.
+// The camera pose of horizon rendering: position as an Observer (its eye height may be relative
+// to the ground, known once the terrain is read), orientation by heading (azimuth of the optical
+// axis, clockwise from north), pitch (its elevation, up positive) and roll (about the optical
+// axis, positive turning the camera's x axis towards its y axis) [rad], as the one builder
+// WorldFromCameraRotation (core/transform.h) takes them.
 struct CameraPose {
   Observer position;
-  double roll_rad = 0, pitch_rad = 0, yaw_rad = 0;
+  double heading_rad = 0, pitch_rad = 0, roll_rad = 0;
+  Eigen::Matrix3d WorldFromCameraRotation() const {
+    return terranav::WorldFromCameraRotation(heading_rad, pitch_rad, roll_rad);
+  }
+  // world_from_camera with the eye at (position.x_m, position.y_m, eye_z_m).
+  Rigid3d ToRigid(double eye_z_m) const {
+    return Rigid3d(WorldFromCameraRotation(), Eigen::Vector3d(position.x_m, position.y_m, eye_z_m));
+  }
 };
-Eigen::Matrix3d WorldFromCameraRotation(const CameraPose& pose);
-
-struct CameraHorizon {
-  // Per column: row of the sky-to-ground boundary, sub-pixel (linear between the pixel centres
-  // that straddle it); pixel (u, v) is sky iff v < row_px[u]. -1: the whole column is ground;
-  // height: the whole column is sky.
-  std::vector<float> row_px;
-  double eye_z_m = 0;
-};
-// 255 = sky, 0 = ground.
-Image<uint8_t> SkyMaskFromCurve(const CameraHorizon& curve, int width, int height);
 
 class HorizonRenderer {
  public:
@@ -102,7 +102,7 @@ class HorizonRenderer {
                                                  const VulkanTuning& tuning = {});
   virtual ~HorizonRenderer() = default;
 
-  // Full 360-degree profile from azimuth 0 at options.azimuth_step_deg. Throws InvalidArgument
+  // Full 360-degree profile from azimuth 0 at options.azimuth_step_rad. Throws InvalidArgument
   // when the observer lies outside the terrain, over no data, or under the terrain.
   HorizonProfile Profile(const Observer& observer);
   // Many observers in one call (tiles made resident once for all of them).
@@ -112,9 +112,10 @@ class HorizonRenderer {
                                                    std::span<const double> start_azimuth_rad,
                                                    double step_rad, int count) = 0;
 
-  // Horizon row per image column of a camera at a pose; batch over many poses.
-  CameraHorizon CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
-  std::vector<CameraHorizon> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
+  // Horizon row per image column of a camera at a pose (pixel-centre rows, sentinels and angles
+  // as horizon_curve.h; eye_z_m set); batch over many poses.
+  HorizonCurve CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
+  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
 
   virtual Backend backend() const = 0;
   const HorizonRenderOptions& options() const { return options_; }

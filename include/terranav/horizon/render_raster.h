@@ -6,8 +6,8 @@
 //
 // Sub-pixel rows: the view is rendered with `row_supersampling` rows per image row (fy and cy
 // scaled, so distortion models stay valid); the first ground sample from the top of a column
-// gives the row to 1 / (2 * row_supersampling) px. Output convention as CameraHorizon (render.h):
-// pixel (u, v) is sky iff v < row_px[u]; -1 the whole column is ground, height all sky.
+// gives the row to 1 / (2 * row_supersampling) px. Output: HorizonCurve (horizon_curve.h), in
+// pixel-centre rows with its sentinels and angles, as HorizonRenderer::CameraCurve.
 //
 // Range: posts farther than HorizonRenderOptions::max_range_m (map distance) from the camera,
 // and posts without data, are lowered far below the terrain, so they never reach the horizon
@@ -55,9 +55,9 @@ class RasterHorizonRenderer {
   RasterHorizonRenderer& operator=(const RasterHorizonRenderer&) = delete;
 
   // Throws InvalidArgument when the camera lies outside the terrain, over no data or under it.
-  CameraHorizon CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
+  HorizonCurve CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
   // Poses at the same map position share one upload of the terrain window.
-  std::vector<CameraHorizon> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
+  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
 
   const TimingReport& last_timing() const { return timing_; }
   const HorizonRenderOptions& options() const { return options_; }

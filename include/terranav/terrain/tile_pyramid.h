@@ -46,7 +46,7 @@ struct LevelInfo {
   int tiles_x = 0, tiles_y = 0;
   // Bound on |h_this(x) - h_finest(x)| over posts with source data of every finer level, [m],
   // accumulated level by level (0 at level 0). The horizon uses it to choose the level by
-  // distance (HorizonOptions::lod_error_deg).
+  // distance (HorizonRenderOptions::lod_error_rad).
   double max_height_error_m = 0;
   std::vector<uint8_t> present;   // tiles_x * tiles_y, 1 where the tile is stored
   std::vector<float> tile_max_m;  // per tile maximum height (NaN where absent)

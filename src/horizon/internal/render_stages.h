@@ -88,7 +88,7 @@ struct CameraFan {
   int count = 0;
 };
 CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, double max_step_rad);
-CameraHorizon CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose,
+HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose,
                                const HorizonProfile& profile);
 
 }  // namespace terranav::horizon::internal
