@@ -1,7 +1,7 @@
-// terranav stereo LEFT RIGHT -o DISP.pfm [--rig rig.json] [--min-disparity N] [--num-disparities N]
+// terranav stereo LEFT RIGHT -o DISP.pfm [--rig rig.json] [--min-disparity-px N] [--num-disparities N]
 //   [--cost census9x7|census7x7|census5x5|ncc] [--paths 1|4|8] [--backend auto|cpu|vulkan|cpu-reference]
-//   [--right-out DISP_R.pfm] [--png preview.png] [--points cloud.ply] [--max-range-m R]
-//   [--rectified-out DIR] [--timing] [--json]
+//   [--right-disparity DISP_R.pfm] [--png preview.png] [--points cloud.ply] [--max-range-m R]
+//   [--rectified DIR] [--timing] [--json]
 // Dense stereo (stereo/stereo_matcher.h): Middlebury PFM disparities (+inf invalid), a colour
 // preview with a legend, and a coloured PLY point cloud through the (rectified) rig.
 #include <chrono>
@@ -24,7 +24,7 @@ namespace terranav::cli {
 namespace {
 
 struct StereoArgs {
-  std::string left, right, out, rig, right_out, png, points, rectified_out;
+  std::string left, right, out, rig, right_disparity, png, points, rectified;
   int min_disparity = 0;
   int num_disparities = 128;
   std::string cost = "census9x7";
@@ -84,7 +84,7 @@ void CheckOutputDir(const std::string& path, const char* option) {
 }
 
 int RunStereo(const StereoArgs& a) {
-  for (auto [path, opt] : {std::pair{a.out, "-o"}, {a.right_out, "--right-out"}, {a.png, "--png"},
+  for (auto [path, opt] : {std::pair{a.out, "-o"}, {a.right_disparity, "--right-disparity"}, {a.png, "--png"},
                            {a.points, "--points"}}) {
     CheckOutputDir(path, opt);
   }
@@ -123,7 +123,7 @@ int RunStereo(const StereoArgs& a) {
 
   auto matcher = stereo::StereoMatcher::Create(o, backend);
   Image<int16_t> disp(left.width(), left.height()), disp_right;
-  if (!a.right_out.empty()) disp_right = Image<int16_t>(left.width(), left.height());
+  if (!a.right_disparity.empty()) disp_right = Image<int16_t>(left.width(), left.height());
   const auto t0 = std::chrono::steady_clock::now();
   matcher->Compute(grey_left, grey_right, disp, disp_right.view());
   const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -133,15 +133,15 @@ int RunStereo(const StereoArgs& a) {
 
   // Every output only after all the work succeeded; each file is written atomically.
   WritePfm(a.out, stereo::DisparityQ4ToFloat(disp));
-  if (!a.right_out.empty()) WritePfm(a.right_out, stereo::DisparityQ4ToFloat(disp_right));
+  if (!a.right_disparity.empty()) WritePfm(a.right_disparity, stereo::DisparityQ4ToFloat(disp_right));
   if (!a.png.empty()) WriteImage(a.png, Preview(disp, o.min_disparity, o.min_disparity + o.num_disparities - 1));
   if (!a.points.empty()) stereo::WritePly(a.points, cloud);
-  if (!a.rectified_out.empty()) {
-    TN_CHECK(rectifier != nullptr, InvalidArgument, "--rectified-out needs --rig");
-    std::filesystem::create_directories(a.rectified_out);
-    WriteImage(a.rectified_out + "/left_rectified.png", left);
-    WriteImage(a.rectified_out + "/right_rectified.png", right);
-    WriteFileAtomic(a.rectified_out + "/rig_rectified.json", rectifier->rectified().ToJson());
+  if (!a.rectified.empty()) {
+    TN_CHECK(rectifier != nullptr, InvalidArgument, "--rectified needs --rig");
+    std::filesystem::create_directories(a.rectified);
+    WriteImage(a.rectified + "/left_rectified.png", left);
+    WriteImage(a.rectified + "/right_rectified.png", right);
+    WriteFileAtomic(a.rectified + "/rig_rectified.json", rectifier->rectified().ToJson());
   }
 
   const double density = stereo::DisparityDensity(disp);
@@ -190,16 +190,19 @@ void AddStereoCommand(CLI::App& app, Runner* run) {
   c->add_option("right", a->right, "Right image, same size")->required();
   c->add_option("-o,--output", a->out, "Left disparity map, Middlebury PFM (float px, +inf invalid)")->required();
   c->add_option("--rig", a->rig, "Stereo rig JSON; the pair is rectified unless the rig already is");
-  c->add_option("--min-disparity", a->min_disparity, "Smallest disparity [px]");
+  c->add_option("--min-disparity-px", a->min_disparity, "Smallest disparity [px]");
+  AddDeprecatedAlias(c, "--min-disparity", "--min-disparity-px", a->min_disparity);
   c->add_option("--num-disparities", a->num_disparities, "Number of disparities, multiple of 16 in [16, 256]");
   c->add_option("--cost", a->cost, "census9x7|census7x7|census5x5|ncc");
   c->add_option("--paths", a->paths, "SGM paths: 1, 4 or 8");
   c->add_option("--backend", a->backend, "auto|cpu|vulkan|cpu-reference");
-  c->add_option("--right-out", a->right_out, "Right disparity map, PFM");
+  c->add_option("--right-disparity", a->right_disparity, "Right disparity map, PFM");
+  AddDeprecatedAlias(c, "--right-out", "--right-disparity", a->right_disparity);
   c->add_option("--png", a->png, "Colour-mapped preview with a legend (PNG)");
   c->add_option("--points", a->points, "Coloured point cloud, binary PLY (needs --rig)");
   c->add_option("--max-range-m", a->max_range_m, "Point cloud range limit [m]");
-  c->add_option("--rectified-out", a->rectified_out, "Folder for the rectified pair and rig_rectified.json");
+  c->add_option("--rectified", a->rectified, "Folder for the rectified pair and rig_rectified.json");
+  AddDeprecatedAlias(c, "--rectified-out", "--rectified", a->rectified);
   c->add_flag("--timing", a->timing, "Print per-stage timings");
   c->add_flag("--json", a->json, "Print settings, timings and density as JSON");
   c->callback([run, a] { *run = [a] { return RunStereo(*a); }; });

@@ -1,4 +1,4 @@
-// terranav tiles build DEM [DEM ...] -o DIR [--origin E,N] [--tile-size 256] [--resolution-m R]
+// terranav tiles build DEM [DEM ...] -o DIR [--origin E,N] [--tile-size-posts 256] [--resolution-m R]
 // terranav tiles info DIR
 // Builds / describes a tiled multi-resolution elevation model (terrain/tile_pyramid.h).
 #include <cstdio>
@@ -61,7 +61,8 @@ void AddTilesCommand(CLI::App& app, Runner* run) {
   build->add_option("-o,--output", *out, "Output directory")->required();
   build->add_option("--origin", *origin, "Map point of the local frame's origin, E,N in the first DEM's CRS "
                                          "(default: the first DEM's centre)");
-  build->add_option("--tile-size", opts->tile_size, "Tile size in posts (power of two)")->capture_default_str();
+  build->add_option("--tile-size-posts", opts->tile_size, "Tile size in posts (power of two)")->capture_default_str();
+  AddDeprecatedAlias(build, "--tile-size", "--tile-size-posts", opts->tile_size);
   build->add_option("--resolution-m", opts->resolution_m, "Level-0 post spacing [m] (0: finest source)")
       ->capture_default_str();
   build->add_option("--max-levels", opts->max_levels, "Maximum number of levels")->capture_default_str();

@@ -48,15 +48,17 @@ if [[ -f "$DATA/stellarium-mars-spirit-husband-hill/mars.png" ]]; then
   # the true horizon. Then the detector on it, with the camera, so that the curve also comes out
   # in azimuth and elevation.
   "$TN" horizon view "$DATA/stellarium-mars-spirit-husband-hill" -o "$OUT/mars_view.png" \
-    --azimuth-deg 180 --pitch-deg 0 --hfov-deg 60 --width 1388 --height 1038 \
-    --mask "$OUT/mars_view_sky.png" --truth-csv "$OUT/mars_view_truth.csv" --camera-out "$OUT/mars_view_camera.json"
+    --azimuth-deg 180 --pitch-deg 0 --hfov-deg 60 --width-px 1388 --height-px 1038 \
+    --mask "$OUT/mars_view_sky.png" --truth-csv "$OUT/mars_view_truth.csv" --camera-json "$OUT/mars_view_camera.json"
   "$TN" horizon detect "$OUT/mars_view.png" --camera "$OUT/mars_view_camera.json" --azimuth-deg 180 \
     -o "$OUT/mars_horizon.csv" --png "$OUT/mars_horizon.png"
-  # Mean |detected first ground row - true first ground row| over the columns (the detector's
-  # first ground row is its sub-pixel boundary rounded).
-  awk -F, 'FNR == 1 { next }
-           NR == FNR { truth[$1] = $2; next }
-           ($1 in truth) { d = int($2 + 0.5) - truth[$1]; s += (d < 0 ? -d : d); n++ }
+  # Mean |detected first ground row - true first ground row| over the columns. Both files are
+  # horizon CSVs (README.md "Horizon CSVs"): row_px in pixel-centre rows, -inf no sky, inf no
+  # ground; the first ground row is row_px + 0.5, the detector's rounded half up.
+  awk -F, -v H=1038 'function first(r, round) { return r == "-inf" ? 0 : r == "inf" ? H : int(r + 0.5 + round) }
+           FNR == 1 { next }
+           NR == FNR { truth[$1] = first($2, 0); next }
+           ($1 in truth) { d = first($2, 0.5) - truth[$1]; s += (d < 0 ? -d : d); n++ }
            END { if (n) printf "mars view: mean abs row error %.2f px over %d columns\n", s / n, n }' \
     "$OUT/mars_view_truth.csv" "$OUT/mars_horizon.csv"
 else
@@ -80,7 +82,7 @@ cat > "$OUT/camera_640x480.json" <<'JSON'
 {"width": 640, "height": 480, "fx": 554.26, "fy": 554.26, "cx": 319.5, "cy": 239.5}
 JSON
 "$TN" horizon render --dem "$DEM" --at "$AT" --body "$BODY" --camera "$OUT/camera_640x480.json" \
-  --yaw-deg 45 -o "$OUT/horizon_camera.csv" --png "$OUT/horizon_camera.png"
+  --azimuth-deg 45 -o "$OUT/horizon_camera.csv" --png "$OUT/horizon_camera.png"
 
 echo
 echo "demo outputs are in $OUT:"

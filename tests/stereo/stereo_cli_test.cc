@@ -51,10 +51,32 @@ class StereoCli : public ::testing::Test {
   scenes::SyntheticPair scene_;
 };
 
-TEST_F(StereoCli, WritesPfmPreviewAndJson) {
-  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/d.pfm --right-out " + dir_ +
-                        "/dr.pfm --png " + dir_ + "/p.png --num-disparities 32 --backend cpu --json");
+// The naming rule (README.md "Naming rule"): names from before it still work for one release,
+// hidden from --help, with one deprecation line each on stderr.
+TEST_F(StereoCli, OldOptionNamesStillWorkWithADeprecationLine) {
+  const std::string right = dir_ + "/old_dr.pfm";
+  std::filesystem::remove(right);
+  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/old_d.pfm --right-out " + right +
+                        " --min-disparity 0 --num-disparities 32 --backend cpu");
   ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(right));
+  EXPECT_NE(r.out.find("terranav: --right-out is deprecated and will be removed; use --right-disparity\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("--min-disparity is deprecated and will be removed; use --min-disparity-px"),
+            std::string::npos)
+      << r.out;
+  const CliRun help = Exec("--help");
+  EXPECT_NE(help.out.find("--right-disparity"), std::string::npos) << help.out;
+  EXPECT_EQ(help.out.find("--right-out"), std::string::npos) << help.out;
+  EXPECT_EQ(help.out.find("--rectified-out"), std::string::npos) << help.out;
+}
+
+TEST_F(StereoCli, WritesPfmPreviewAndJson) {
+  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/d.pfm --right-disparity " + dir_ +
+                        "/dr.pfm --png " + dir_ + "/p.png --min-disparity-px 0 --num-disparities 32 --backend cpu --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_EQ(r.out.find("deprecated"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"density\""), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"timing_ms\""), std::string::npos) << r.out;
   const Image<float> d = ReadPfm(dir_ + "/d.pfm");
