@@ -98,7 +98,7 @@ TEST(HorizonRenderTest, SameProfilesWithOneAndTwoThreads) {
   const std::vector<Observer> obs = {{0, 0, 1.5}, {-381.3, 212.7, 2.0}, {-375, -122, 1.5}};
   HorizonRenderOptions o;
   o.body_radius_m = kMarsRadiusM;
-  o.azimuth_step_deg = 0.37;
+  o.azimuth_step_rad = 0.37 * M_PI / 180.0;
   o.max_range_m = 3500;
   auto fast = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   SetNumThreads(1);
