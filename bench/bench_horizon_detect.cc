@@ -102,15 +102,27 @@ void BM_HorizonDenseStagesVulkanGpu(benchmark::State& state) {
   state.SetLabel(DeviceLabel(true));
 }
 
-// The CPU dense stages alone, for the same comparison.
+// The CPU dense stages alone, for the same comparison: the fast ones, as Backend::kCpu runs them
+// (fast::EdgeCount, then fast::LlrPrefix fused), and the reference ones (Backend::kCpuReference).
 void BM_HorizonDenseStagesCpu(benchmark::State& state) {
+  Image<uint8_t> counts(kW, kH);
+  Image<float> prefix(kW, kH + 1);
+  std::vector<float> table(horizon::kLlrTableSize, 0.5f);
+  for (auto _ : state) {
+    horizon::fast::EdgeCount(Frame().view(), horizon::kDefaultEdgeThreshold, counts.view());
+    horizon::fast::LlrPrefix(Frame().view(), counts.view(), table, {}, prefix.view());
+  }
+  state.SetLabel(DeviceLabel(false));
+}
+
+void BM_HorizonDenseStagesCpuReference(benchmark::State& state) {
   Image<uint8_t> counts(kW, kH);
   Image<float> llr(kW, kH), prefix(kW, kH + 1);
   std::vector<float> table(horizon::kLlrTableSize, 0.5f);
   for (auto _ : state) {
-    horizon::cpu::EdgeCount(Frame().view(), horizon::kDefaultEdgeThreshold, counts.view());
-    horizon::cpu::PixelLlr(Frame().view(), counts.view(), table, {}, llr.view());
-    horizon::cpu::ColumnPrefix(llr.view(), prefix.view());
+    horizon::ref::EdgeCount(Frame().view(), horizon::kDefaultEdgeThreshold, counts.view());
+    horizon::ref::PixelLlr(Frame().view(), counts.view(), table, {}, llr.view());
+    horizon::ref::ColumnPrefix(llr.view(), prefix.view());
   }
   state.SetLabel(DeviceLabel(false));
 }
@@ -128,6 +140,7 @@ void BM_HorizonBaselineOtsu(benchmark::State& state) {
 BENCHMARK(BM_HorizonDetectCpu)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDetectVulkan)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDenseStagesCpu)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HorizonDenseStagesCpuReference)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDenseStagesVulkanGpu)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonBaselineGradient)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonBaselineOtsu)->Unit(benchmark::kMillisecond);

@@ -730,9 +730,7 @@ std::unique_ptr<HorizonDetector> HorizonDetector::Create(const HorizonDetectorOp
   if (resolved == Backend::kVulkan) {
     dense = CreateVulkanDenseStages(context, tuning);
   } else {
-    // kCpu and kCpuReference share one implementation: the reference stages are already
-    // O(1) per pixel (running sums, one fused lookup-and-add pass).
-    dense = CreateCpuDenseStages();
+    dense = CreateCpuDenseStages(resolved == Backend::kCpuReference);
   }
   return std::make_unique<Detector>(options, resolved, std::move(dense));
 }

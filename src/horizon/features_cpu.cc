@@ -63,15 +63,21 @@ void ComputeEdgeCountReference(ImageView<const uint8_t> grey, int edge_threshold
   }
 }
 
-namespace cpu {
+namespace ref {
+void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count) {
+  ComputeEdgeCountReference(grey, edge_threshold, edge_count);
+}
+}  // namespace ref
+
+namespace fast {
 
 void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count) {
-  CheckSameSize(grey, edge_count, "cpu::EdgeCount(grey, edge_count)");
-  TN_CHECK(!grey.empty(), InvalidArgument, "cpu::EdgeCount: empty image");
+  CheckSameSize(grey, edge_count, "fast::EdgeCount(grey, edge_count)");
+  TN_CHECK(!grey.empty(), InvalidArgument, "fast::EdgeCount: empty image");
   TN_CHECK(grey.channels() == 1 && edge_count.channels() == 1, InvalidArgument,
-           "cpu::EdgeCount: images must have one channel");
+           "fast::EdgeCount: images must have one channel");
   TN_CHECK(edge_threshold >= 1, InvalidArgument,
-           "cpu::EdgeCount.edge_threshold=" << edge_threshold << ": must be >= 1");
+           "fast::EdgeCount.edge_threshold=" << edge_threshold << ": must be >= 1");
   const int w = grey.width(), h = grey.height();
   constexpr int r = kEdgeWindow / 2;
   if (w < 2 * r + 2) {  // too narrow for the interior loops: the reference is as fast here
@@ -126,6 +132,6 @@ void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint
   }
 }
 
-}  // namespace cpu
+}  // namespace fast
 
 }  // namespace terranav::horizon

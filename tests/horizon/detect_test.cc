@@ -109,15 +109,15 @@ TEST(HorizonFeatures, FastEdgeCountMatchesReference) {
         }
         Image<uint8_t> expected(c.w, c.h), actual(c.w, c.h, 1, 0, c.stride);
         ComputeEdgeCountReference(padded.view(), thr, expected.view());
-        cpu::EdgeCount(padded.view(), thr, actual.view());
+        fast::EdgeCount(padded.view(), thr, actual.view());
         EXPECT_TRUE(testing::ImagesEqual<uint8_t>(expected.view(), actual.view()))
             << c.w << "x" << c.h << " threshold " << thr << " kind " << kind;
       }
     }
   }
   Image<uint8_t> a(9, 9), b(9, 8);
-  EXPECT_THROW(cpu::EdgeCount(a.view(), 48, b.view()), InvalidArgument);
-  EXPECT_THROW(cpu::EdgeCount(a.view(), 0, a.view()), InvalidArgument);
+  EXPECT_THROW(fast::EdgeCount(a.view(), 48, b.view()), InvalidArgument);
+  EXPECT_THROW(fast::EdgeCount(a.view(), 0, a.view()), InvalidArgument);
 }
 
 TEST(HorizonFeatures, RejectsBadArguments) {
@@ -207,15 +207,15 @@ TEST(HorizonViterbi, FollowsAStepWithinTheBandAndRejectsBadArguments) {
 TEST(HorizonStages, PrefixIsTheRunningSumOfTheLookup) {
   const Image<uint8_t> grey = testing::RandomImage<uint8_t>(13, 11, 9);
   Image<uint8_t> edges(13, 11);
-  cpu::EdgeCount(grey.view(), 48, edges.view());
+  ref::EdgeCount(grey.view(), 48, edges.view());
   std::vector<float> table(kLlrTableSize);
   for (int i = 0; i < kLlrTableSize; ++i) table[i] = std::sin(0.37f * i);
   SkyTrend trend;
   trend.bx_q16 = -20000;
   for (int y = 0; y < 11; ++y) trend.row_base.push_back(100 + 3 * y);
   Image<float> llr(13, 11), prefix(13, 12);
-  cpu::PixelLlr(grey.view(), edges.view(), table, trend, llr.view());
-  cpu::ColumnPrefix(llr.view(), prefix.view());
+  ref::PixelLlr(grey.view(), edges.view(), table, trend, llr.view());
+  ref::ColumnPrefix(llr.view(), prefix.view());
   for (int x = 0; x < 13; ++x) {
     double s = 0;
     EXPECT_EQ(prefix(x, 0), 0.0f);

@@ -30,7 +30,8 @@ class DenseStages {
                              TimingReport& timing) = 0;
 };
 
-std::unique_ptr<DenseStages> CreateCpuDenseStages();
+// reference: the ref:: stages (Backend::kCpuReference); else the fast:: ones (Backend::kCpu).
+std::unique_ptr<DenseStages> CreateCpuDenseStages(bool reference);
 // Throws DeviceUnavailableError / VulkanError. Defined in detect_vk.cc.
 std::unique_ptr<DenseStages> CreateVulkanDenseStages(std::shared_ptr<gpu::Context> context,
                                                      const VulkanTuning& tuning);

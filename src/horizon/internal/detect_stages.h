@@ -1,6 +1,7 @@
-// The dense stages of horizon detection, each twice under one name: cpu:: (reference loops, the
-// specification) and vk:: (Vulkan kernels recorded into a gpu::Recorder). The detector chains
-// them; parity tests call them directly.
+// The dense stages of horizon detection under one name per implementation: ref:: (plain
+// reference loops, the specification), fast:: (the fast CPU path) and vk:: (Vulkan kernels
+// recorded into a gpu::Recorder, detect_stages_vk.h). The detector chains them; parity tests call
+// them directly.
 //
 // Contract:
 //  1. Edge count (features.h): uint8 in [0, 49]. Integer: bit-exact.
@@ -77,15 +78,26 @@ void SplitGaussian(const FeatureGaussian& g, FeatureGaussian* darker, FeatureGau
 // histogram. Shared by the detector and the Otsu baseline (baselines_cpu.cc).
 int OtsuThreshold(const std::array<double, 256>& hist);
 
-namespace cpu {
-// The fast path of ComputeEdgeCountReference, bit-exact with it (features_cpu.cc): branch-free
-// interior loops the compiler vectorises (Sobel, direct 7-sums), the clamped borders as in the
-// reference.
+// ref:: the plain reference loops (the specification; Backend::kCpuReference runs them).
+namespace ref {
+// Stage 1: ComputeEdgeCountReference (features.h).
 void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count);
 void PixelLlr(ImageView<const uint8_t> grey, ImageView<const uint8_t> edge_count,
               const std::vector<float>& table, const SkyTrend& trend, ImageView<float> llr);
 // prefix: width W, height H + 1.
 void ColumnPrefix(ImageView<const float> llr, ImageView<float> prefix);
-}  // namespace cpu
+}  // namespace ref
+
+// fast:: the fast CPU path (Backend::kCpu), bit-exact with ref:: (detect_parity_test.cc).
+namespace fast {
+// Stage 1 (features_cpu.cc): branch-free interior loops the compiler vectorises (Sobel, direct
+// 7-sums), the clamped borders as in the reference.
+void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint8_t> edge_count);
+// Stages 2 and 3 fused (detect_cpu.cc): the same additions in the same order as
+// ref::PixelLlr + ref::ColumnPrefix, without the llr image; the trend along a row in 16.16 steps.
+// prefix: width W, height H + 1.
+void LlrPrefix(ImageView<const uint8_t> grey, ImageView<const uint8_t> edge_count,
+               const std::vector<float>& table, const SkyTrend& trend, ImageView<float> prefix);
+}  // namespace fast
 
 }  // namespace terranav::horizon
