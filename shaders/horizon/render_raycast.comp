@@ -1,5 +1,5 @@
 // Horizon ray casting through the GPU tile atlas with maximum-mipmap skipping.
-// CPU reference: internal::cpu::MarchRays (src/horizon/render_cpu.cc), contract in
+// CPU reference: internal::ref::MarchRays (src/horizon/render_cpu.cc), contract in
 // src/horizon/internal/render_stages.h. Parity class: kHorizonParityRad (tests/testing/
 // tolerances.h): float here, double there, same samples, same skipping rule.
 // One invocation per ray: x = azimuth index, y = observer.
@@ -157,11 +157,8 @@ void main() {
     if (absent && p.coarsen != 0u) {
       const int stride = 1 << (hl - band.level);
       const int k = s - band.first + band.k0;
-      if (k % stride != 0) {
-        const float tx_exit = sa > 0.0 ? fx1 / sa : sa < 0.0 ? fx0 / sa : kInf;
-        const float ty_exit = ca > 0.0 ? -fy0 / ca : ca < 0.0 ? -fy1 / ca : kInf;
-        const float t_exit = max(t, min(min(tx_exit, ty_exit), band.end_m));
-        s = min(s + (stride - k % stride), NextSampleAfter(band, s, t_exit));
+      if (k % stride != 0) {  // not evaluated; the next sample is decided on its own (1b)
+        ++s;
         continue;
       }
     }

@@ -1,4 +1,5 @@
-// HorizonRenderer: options, observers, batches and the CPU renderers (reference and skipping).
+// HorizonRenderer: options, observers, batches and the CPU renderers (the plain reference march
+// and the fast one with skipping; render_cpu.cc).
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -144,7 +145,11 @@ class CpuHorizonRenderer final : public HorizonRenderer {
       ScopedStageTimer t(timing_, "march");
       const size_t nthreads = reference_ ? 1 : std::max<size_t>(1, std::min<size_t>(std::thread::hardware_concurrency(), 16));
       if (nthreads <= 1 || rays.size() < 64) {
-        internal::cpu::MarchRays(rt, table_, rays, elev.data(), dist.data(), !reference_);
+        if (reference_) {
+          internal::ref::MarchRays(rt, table_, rays, elev.data(), dist.data());
+        } else {
+          internal::fast::MarchRays(rt, table_, rays, elev.data(), dist.data());
+        }
       } else {
         std::vector<std::thread> pool;
         const size_t chunk = (rays.size() + nthreads - 1) / nthreads;
@@ -152,8 +157,8 @@ class CpuHorizonRenderer final : public HorizonRenderer {
           const size_t b = w * chunk, e = std::min(rays.size(), b + chunk);
           if (b >= e) break;
           pool.emplace_back([&, b, e] {
-            internal::cpu::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
-                                     elev.data() + b, dist.data() + b, true);
+            internal::fast::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
+                                      elev.data() + b, dist.data() + b);
           });
         }
         for (auto& th : pool) th.join();

@@ -1,5 +1,6 @@
-// CPU horizon ray march: the reference (every sample evaluated) and the same march with
-// maximum-mipmap skipping. Contract in internal/render_stages.h.
+// CPU horizon ray march: the reference (ref::, every sample of the table decided on its own, the
+// contract read literally) and the fast march (fast::, the same samples with maximum-mipmap
+// skipping). Contract in internal/render_stages.h.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -113,7 +114,6 @@ ResidentTerrain PinTiles(const terrain::TilePyramid& pyramid, const MarchTable& 
   return rt;
 }
 
-namespace cpu {
 namespace {
 
 enum class SampleStatus { kOk, kNoData, kOutside };
@@ -124,7 +124,7 @@ struct SampleHit {
   int i = 0, j = 0;  // post indices in the level
 };
 
-// Contract step 2. The bilinear arithmetic is written once here for both CPU paths.
+// Contract step 2. The bilinear arithmetic is written once here for both CPU marches.
 inline SampleStatus SampleHeight(const ResidentTerrain& rt, int level, double x, double y, double* h,
                                  SampleHit* hit) {
   const int nl = static_cast<int>(rt.levels.size());
@@ -176,8 +176,10 @@ inline int NextSampleAfter(const MarchTable& table, const MarchBand& band, int s
   return next;
 }
 
-void MarchOne(const ResidentTerrain& rt, const MarchTable& table, const Ray& ray, float* elev, float* dist,
-              bool skipping) {
+// The fast march: contract steps 1-4, with runs of samples below the maximum-mipmap bound (4)
+// jumped over.
+void MarchOneFast(const ResidentTerrain& rt, const MarchTable& table, const Ray& ray, float* elev,
+                  float* dist) {
   const double sa = std::sin(ray.azimuth_rad), ca = std::cos(ray.azimuth_rad);
   const double r = table.radius_m;
   const double z0 = ray.z0;
@@ -227,14 +229,14 @@ void MarchOne(const ResidentTerrain& rt, const MarchTable& table, const Ray& ray
       const int64_t stride = int64_t(1) << (hit.level - band.level);
       const int64_t k = s - band.first + band.k0;
       if (k % stride != 0) {
-        const double tx_exit = sa > 0 ? (fx1 - ray.ox) / sa : sa < 0 ? (fx0 - ray.ox) / sa : std::numeric_limits<double>::infinity();
-        const double ty_exit = ca > 0 ? (fy1 - ray.oy) / ca : ca < 0 ? (fy0 - ray.oy) / ca : std::numeric_limits<double>::infinity();
-        const double t_exit = std::max(t, std::min(std::min(tx_exit, ty_exit), band.end_m));
-        s = std::min(static_cast<int>(s + (stride - k % stride)), NextSampleAfter(table, band, s, t_exit));
+        // Not evaluated. The next sample is decided on its own, as in the reference: the level
+        // that supplies the height can change inside the band level's tile (no valid posts, or
+        // a present tile in between), and there every sample counts (contract 1b).
+        ++s;
         continue;
       }
     }
-    if (skipping && have) {
+    if (have) {
       const bool allowed = hit.level == band.level || absent;
       if (allowed) {
         const ResidentTerrain::Level& lv = rt.levels[static_cast<size_t>(hit.level)];
@@ -286,14 +288,82 @@ void MarchOne(const ResidentTerrain& rt, const MarchTable& table, const Ray& ray
   *dist = have ? static_cast<float>(best_t) : std::numeric_limits<float>::quiet_NaN();
 }
 
-}  // namespace
-
-void MarchRays(const ResidentTerrain& terrain, const MarchTable& table, std::span<const Ray> rays,
-               float* elevation_rad, float* distance_m, bool skipping) {
-  for (size_t i = 0; i < rays.size(); ++i) {
-    MarchOne(terrain, table, rays[i], elevation_rad + i, distance_m + i, skipping);
+// Contract 1b for one sample: the band's level and every level below the supplying one are absent
+// (inside the level, no resident tile) at (x, y), so the surface there is the supplying level's.
+inline bool OnlyCoarserDataAt(const ResidentTerrain& rt, int band_level, int supplying_level,
+                              double x, double y) {
+  if (supplying_level <= band_level) return false;
+  for (int l = band_level; l < supplying_level; ++l) {
+    const ResidentTerrain::Level& lv = rt.levels[static_cast<size_t>(l)];
+    const double gx = (x - rt.x0_m) * lv.inv_spacing, gy = (rt.y0_m - y) * lv.inv_spacing;
+    if (!(gx >= 0 && gy >= 0 && gx < lv.width - 1 && gy < lv.height - 1)) return false;
+    const int ti = static_cast<int>(gx) >> rt.tile_shift, tj = static_cast<int>(gy) >> rt.tile_shift;
+    if (lv.tiles[static_cast<size_t>(tj) * lv.tiles_x + ti] != nullptr) return false;
   }
+  return true;
 }
 
-}  // namespace cpu
+// The reference march: every sample of the table in order (contract 1), its height (2), whether
+// it is evaluated (1b: over coarse data only every 2^(supplying - band level)-th k), and the
+// largest num / den, the first one on ties (3). No skipping, no jumps.
+void MarchOneReference(const ResidentTerrain& rt, const MarchTable& table, const Ray& ray,
+                       float* elev, float* dist) {
+  const double sa = std::sin(ray.azimuth_rad), ca = std::cos(ray.azimuth_rad);
+  const double r = table.radius_m;
+  const double z0 = ray.z0;
+  double best = -std::numeric_limits<double>::infinity();
+  double best_t = std::numeric_limits<double>::quiet_NaN();
+  bool have = false;
+  for (size_t s = 0; s < table.size(); ++s) {
+    const double t = table.t_m[s];
+    const MarchBand& band = table.bands[static_cast<size_t>(table.band_of[s])];
+    const double x = ray.ox + t * sa, y = ray.oy + t * ca;
+    double h = 0;
+    SampleHit hit;
+    const SampleStatus st = SampleHeight(rt, band.level, x, y, &h, &hit);
+    if (st == SampleStatus::kOutside) break;
+    if (st == SampleStatus::kNoData) continue;
+    if (table.coarsen && OnlyCoarserDataAt(rt, band.level, hit.level, x, y)) {
+      const int64_t k = static_cast<int64_t>(s) - band.first + band.k0;
+      if (k % (int64_t(1) << (hit.level - band.level)) != 0) continue;
+    }
+    double num, den;
+    if (r > 0) {
+      num = (h - z0) * table.cos_phi[s] - (r + z0) * table.one_minus_cos[s];
+      den = (r + h) * table.sin_phi[s];
+    } else {
+      num = h - z0;
+      den = t;
+    }
+    const double ratio = num / den;
+    if (!have || ratio > best) {
+      best = ratio;
+      best_t = t;
+      have = true;
+    }
+  }
+  *elev = have ? static_cast<float>(std::atan(best)) : std::numeric_limits<float>::quiet_NaN();
+  *dist = have ? static_cast<float>(best_t) : std::numeric_limits<float>::quiet_NaN();
+}
+
+}  // namespace
+
+namespace ref {
+void MarchRays(const ResidentTerrain& terrain, const MarchTable& table, std::span<const Ray> rays,
+               float* elevation_rad, float* distance_m) {
+  for (size_t i = 0; i < rays.size(); ++i) {
+    MarchOneReference(terrain, table, rays[i], elevation_rad + i, distance_m + i);
+  }
+}
+}  // namespace ref
+
+namespace fast {
+void MarchRays(const ResidentTerrain& terrain, const MarchTable& table, std::span<const Ray> rays,
+               float* elevation_rad, float* distance_m) {
+  for (size_t i = 0; i < rays.size(); ++i) {
+    MarchOneFast(terrain, table, rays[i], elevation_rad + i, distance_m + i);
+  }
+}
+}  // namespace fast
+
 }  // namespace terranav::horizon::internal

@@ -8,7 +8,8 @@
 //     t < D_{b+1} and t <= max_range.
 //     1b. (Not with fixed_step_m.) Where the band's level and every level down to the one that
 //     supplies the height are absent over the band level's tile footprint, only samples with
-//     k a multiple of 2^(supplying - band level) are evaluated: coarse data at its own step.
+//     k a multiple of 2^(supplying - band level) are evaluated: coarse data at its own step. The
+//     rule holds sample by sample (the supplying level can change inside one tile).
 //  2. Height at a sample: bilinear in the first level >= L_b whose tile there is resident and
 //     whose four posts are valid; a sample outside the coarsest level ends the ray; a sample
 //     without valid posts is skipped.
@@ -75,12 +76,18 @@ struct Ray {
   double azimuth_rad = 0;
 };
 
-namespace cpu {
 // Marches rays[i] into elevation_rad[i], distance_m[i] (NaN when no sample had data).
-// skipping=false: the reference; true: maximum-mipmap skipping (identical results).
+// ref:: the plain march (Backend::kCpuReference): every sample of the table decided on its own.
+namespace ref {
 void MarchRays(const ResidentTerrain& terrain, const MarchTable& table, std::span<const Ray> rays,
-               float* elevation_rad, float* distance_m, bool skipping);
-}  // namespace cpu
+               float* elevation_rad, float* distance_m);
+}  // namespace ref
+// fast:: (Backend::kCpu): maximum-mipmap skipping (4);
+// bit-exact with ref:: (kHorizonFastExact, render_test.cc). vk:: is render_vk.cc.
+namespace fast {
+void MarchRays(const ResidentTerrain& terrain, const MarchTable& table, std::span<const Ray> rays,
+               float* elevation_rad, float* distance_m);
+}  // namespace fast
 
 // Camera curve from a profile that covers the camera's azimuths (shared by every backend).
 struct CameraFan {
