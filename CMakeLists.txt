@@ -19,6 +19,9 @@ option(TERRANAV_WITH_EGL "Build the EGL/OpenGL renderer" ON)
 option(TERRANAV_BUILD_TESTS "Build the tests" ON)
 option(TERRANAV_BUILD_BENCH "Build the benchmarks" ON)
 option(TERRANAV_WERROR "Treat warnings as errors" OFF)
+# The fast CPU stereo path has AVX2 and AVX-512 kernels on x86-64 (src/stereo/x86/) and a scalar
+# one everywhere; ON builds the scalar one only, as on aarch64, to test that configuration here.
+option(TERRANAV_SIMD_SCALAR_ONLY "Build only the scalar SIMD kernels (as on non-x86-64 targets)" OFF)
 set(TERRANAV_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)

@@ -1,6 +1,7 @@
 // Census transform: CPU reference, fast CPU, Vulkan (GPU timestamps and wall time), and OpenCV's
 // nearest peer operation at the same size. Run: build/release/bench/bench_census
 #include <chrono>
+#include <string>
 
 #include "bench_common.h"
 #include "gpu/recorder.h"
@@ -35,6 +36,24 @@ void BM_CensusFast(benchmark::State& state) {
   state.SetLabel(DeviceLabel(false));
   state.SetItemsProcessed(state.iterations() * w * h);
 }
+
+// The same census at each SIMD level of the fast stereo path (stages_fast.h); CensusFast is the
+// default level (TERRANAV_SIMD, else the widest available).
+void CensusFastAt(benchmark::State& state, stereo::fast::SimdLevel level) {
+  if (!stereo::fast::SimdLevelAvailable(level)) {
+    state.SkipWithError("SIMD level not available on this build or CPU");
+    return;
+  }
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  const Image<uint8_t> img = Noise(w, h);
+  Image<uint64_t> codes(w, h);
+  for (auto _ : state) stereo::fast::CensusTransform(img, stereo::CensusWindow::k9x7, codes, level);
+  state.SetLabel(DeviceLabel(false) + ", " + std::string(stereo::fast::SimdLevelName(level)));
+  state.SetItemsProcessed(state.iterations() * w * h);
+}
+void BM_CensusFastScalar(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kScalar); }
+void BM_CensusFastAvx2(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kAvx2); }
+void BM_CensusFastAvx512(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kAvx512); }
 
 // GPU time of the census dispatch alone, from timestamps.
 void BM_CensusVulkanGpu(benchmark::State& state) {
@@ -97,6 +116,9 @@ void BM_CensusVulkanWall(benchmark::State& state) {
 #define TN_SIZES ->Args({640, 480})->Args({1388, 1038})->Unit(benchmark::kMillisecond)
 BENCHMARK(BM_CensusReference) TN_SIZES;
 BENCHMARK(BM_CensusFast) TN_SIZES;
+BENCHMARK(BM_CensusFastScalar) TN_SIZES;
+BENCHMARK(BM_CensusFastAvx2) TN_SIZES;
+BENCHMARK(BM_CensusFastAvx512) TN_SIZES;
 BENCHMARK(BM_CensusVulkanGpu) TN_SIZES->UseManualTime();
 BENCHMARK(BM_CensusVulkanWall) TN_SIZES;
 

@@ -62,6 +62,9 @@ SelftestOutcome CensusCase(stereo::CensusWindow window, Backend backend, const s
   }
   out.pass = diff == 0;
   out.detail = std::to_string(diff) + " of " + std::to_string(static_cast<long long>(w) * h) + " codes differ";
+  if (backend != Backend::kVulkan) {  // the matcher's census kernel, at its SIMD level
+    out.detail += " (simd " + std::string(stereo::fast::SimdLevelName(stereo::fast::DefaultSimdLevel())) + ")";
+  }
   return out;
 }
 

@@ -1,76 +1,72 @@
-// Fast CPU census transform: parity-tested bit for bit against census_cpu.cc.
+// Fast CPU census transform: the census_row kernel of the fast stereo path (stages_fast.h) over an
+// edge-replicated copy of the image, rows split across threads. The fast matcher
+// (stereo_fast_cpu.cc) calls the same PadForCensus and CensusRows. Parity-tested bit for bit
+// against census_cpu.cc at every SIMD level (tests/stereo/census_test.cc).
 #include <algorithm>
+#include <cstring>
 #include <thread>
 #include <vector>
 
+#include "stereo/internal/stages_fast.h"
 #include "terranav/stereo/census.h"
 
 namespace terranav::stereo {
-namespace {
 
-template <int W, int H>
-void CensusRows(ImageView<const uint8_t> image, ImageView<uint64_t> codes, int y0, int y1) {
-  constexpr int rw = W / 2, rh = H / 2;
+namespace fast {
+
+void PadForCensus(ImageView<const uint8_t> image, CensusWindow window, Image<uint8_t>& padded) {
+  const CensusShape shape = GetCensusShape(window);
+  const int rw = shape.width / 2, rh = shape.height / 2;
   const int w = image.width(), h = image.height();
-  std::vector<int> xs(static_cast<size_t>(w + 2 * rw));
-  for (int i = 0; i < w + 2 * rw; ++i) xs[static_cast<size_t>(i)] = std::clamp(i - rw, 0, w - 1);
-  for (int y = y0; y < y1; ++y) {
-    const uint8_t* rows[H];
-    for (int dy = -rh; dy <= rh; ++dy) rows[dy + rh] = image.row(std::clamp(y + dy, 0, h - 1));
-    uint64_t* out = codes.row(y);
-    const int x_in0 = std::min(rw, w), x_in1 = std::max(x_in0, w - rw);
-    auto border = [&](int x) {
-      const uint8_t c = rows[rh][x];
-      uint64_t code = 0;
-      for (int j = 0; j < H; ++j) {
-        for (int i = 0; i < W; ++i) {
-          if (j == rh && i == rw) continue;
-          code = (code << 1) | (rows[j][xs[static_cast<size_t>(x + i)]] < c ? 1u : 0u);
-        }
-      }
-      out[x] = code;
-    };
-    for (int x = 0; x < x_in0; ++x) border(x);
-    for (int x = x_in0; x < x_in1; ++x) {  // interior: no clamping
-      const uint8_t c = rows[rh][x];
-      uint64_t code = 0;
-      for (int j = 0; j < H; ++j) {
-        const uint8_t* r = rows[j] + x - rw;
-        for (int i = 0; i < W; ++i) {
-          if (j == rh && i == rw) continue;
-          code = (code << 1) | (r[i] < c ? 1u : 0u);
-        }
-      }
-      out[x] = code;
-    }
-    for (int x = x_in1; x < w; ++x) border(x);
+  const int pw = w + 2 * rw, ph = h + 2 * rh;
+  if (padded.width() != pw || padded.height() != ph) padded = Image<uint8_t>(pw, ph);
+  for (int y = 0; y < ph; ++y) {
+    const uint8_t* src = image.row(std::clamp(y - rh, 0, h - 1));
+    uint8_t* dst = padded.row(y);
+    std::memset(dst, src[0], rw);
+    std::memcpy(dst + rw, src, w);
+    std::memset(dst + rw + w, src[w - 1], rw);
   }
 }
 
-}  // namespace
+void CensusRows(const Kernels& kernels, ImageView<const uint8_t> padded, CensusWindow window,
+                ImageView<uint64_t> codes, int y0, int y1) {
+  const CensusShape shape = GetCensusShape(window);
+  for (int y = y0; y < y1; ++y) {
+    kernels.census_row(padded.row(y), padded.stride(), codes.width(), shape.width, shape.height,
+                       codes.row(y));
+  }
+}
 
-void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
-                         int num_threads) {
+void CensusTransform(ImageView<const uint8_t> image, CensusWindow window,
+                     ImageView<uint64_t> codes, SimdLevel level, int num_threads) {
   CheckSameSize(image, codes, "CensusTransformFast(image, codes)");
   TN_CHECK(image.channels() == 1 && codes.channels() == 1, InvalidArgument,
            "CensusTransformFast: image and codes must have one channel");
-  if (image.empty()) return;
-  int threads = num_threads > 0 ? num_threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = std::min(threads, image.height());
-  auto run = [&](int y0, int y1) {
-    switch (window) {
-      case CensusWindow::k5x5: CensusRows<5, 5>(image, codes, y0, y1); break;
-      case CensusWindow::k7x7: CensusRows<7, 7>(image, codes, y0, y1); break;
-      case CensusWindow::k9x7: CensusRows<9, 7>(image, codes, y0, y1); break;
-    }
-  };
   GetCensusShape(window);  // validates the enum
+  const Kernels& kernels = KernelsFor(level);
+  if (image.empty()) return;
+  Image<uint8_t> padded;
+  PadForCensus(image, window, padded);
+  int threads = num_threads > 0 ? num_threads
+                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(threads, image.height());
+  const int h = image.height();
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) {
-    pool.emplace_back(run, image.height() * t / threads, image.height() * (t + 1) / threads);
+    pool.emplace_back([&, t] {
+      CensusRows(kernels, padded.view(), window, codes, h * t / threads, h * (t + 1) / threads);
+    });
   }
-  run(0, image.height() / threads);
+  CensusRows(kernels, padded.view(), window, codes, 0, h / threads);
   for (std::thread& th : pool) th.join();
+}
+
+}  // namespace fast
+
+void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
+                         int num_threads) {
+  fast::CensusTransform(image, window, codes, fast::DefaultSimdLevel(), num_threads);
 }
 
 }  // namespace terranav::stereo

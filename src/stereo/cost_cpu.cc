@@ -14,15 +14,15 @@ uint8_t NccQuantise(int64_t cov, int64_t var_left, int64_t var_right) {
   return static_cast<uint8_t>(std::clamp(c, 0.0, static_cast<double>(kNccMaxCost)));
 }
 
-namespace cpu {
+namespace ref {
 
 void CensusCost(ImageView<const uint64_t> codes_left, ImageView<const uint64_t> codes_right,
                 int min_disparity, int max_cost, CostVolume& cost, int y_begin) {
-  CheckSameSize(codes_left, codes_right, "cpu::CensusCost(codes_left, codes_right)");
+  CheckSameSize(codes_left, codes_right, "ref::CensusCost(codes_left, codes_right)");
   const int w = codes_left.width();
   TN_CHECK(cost.width == w && y_begin >= 0 && y_begin + cost.height <= codes_left.height(),
            InvalidArgument,
-           "cpu::CensusCost: cost volume " << cost.width << "x" << cost.height << " at row "
+           "ref::CensusCost: cost volume " << cost.width << "x" << cost.height << " at row "
                                            << y_begin << " does not fit codes " << w << "x"
                                            << codes_left.height());
   for (int r = 0; r < cost.height; ++r) {
@@ -43,12 +43,12 @@ void CensusCost(ImageView<const uint64_t> codes_left, ImageView<const uint64_t> 
 
 void NccCost(ImageView<const uint8_t> left, ImageView<const uint8_t> right, int window,
              int min_disparity, CostVolume& cost, int y_begin) {
-  CheckSameSize(left, right, "cpu::NccCost(left, right)");
+  CheckSameSize(left, right, "ref::NccCost(left, right)");
   TN_CHECK(window >= 3 && window <= 11 && window % 2 == 1, InvalidArgument,
-           "cpu::NccCost: window=" << window << ": must be odd in [3, 11]");
+           "ref::NccCost: window=" << window << ": must be odd in [3, 11]");
   const int w = left.width(), h = left.height();
   TN_CHECK(cost.width == w && y_begin >= 0 && y_begin + cost.height <= h, InvalidArgument,
-           "cpu::NccCost: cost volume " << cost.width << "x" << cost.height << " at row "
+           "ref::NccCost: cost volume " << cost.width << "x" << cost.height << " at row "
                                         << y_begin << " does not fit image " << w << "x" << h);
   const int rad = window / 2;
   const int64_t n = static_cast<int64_t>(window) * window;
@@ -81,5 +81,5 @@ void NccCost(ImageView<const uint8_t> left, ImageView<const uint8_t> right, int 
   }
 }
 
-}  // namespace cpu
+}  // namespace ref
 }  // namespace terranav::stereo

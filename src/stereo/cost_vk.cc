@@ -1,6 +1,6 @@
 // Vulkan matching costs (shaders/stereo/cost_census.comp, cost_ncc.comp, ncc_stats.comp) and the
 // device disparity layout shared by the cost, SGM and WTA stages. Census is bit-exact with
-// cpu::CensusCost; NCC agrees with cpu::NccCost within kNccCostMaxDiff (tolerances.h).
+// ref::CensusCost; NCC agrees with ref::NccCost within kNccCostMaxDiff (tolerances.h).
 #include <algorithm>
 
 #include "abi.h"

@@ -32,11 +32,11 @@ void CheckSumFits(const CostSum& sum, ImageView<int16_t> disparity, int y_begin,
 
 }  // namespace
 
-namespace cpu {
+namespace ref {
 
 void WinnerTakeAll(const CostSum& sum, int min_disparity, int uniqueness_ratio, bool subpixel,
                    ImageView<int16_t> disparity_q4, int y_begin) {
-  CheckSumFits(sum, disparity_q4, y_begin, "cpu::WinnerTakeAll");
+  CheckSumFits(sum, disparity_q4, y_begin, "ref::WinnerTakeAll");
   const int nd = sum.depth;
   for (int r = 0; r < sum.height; ++r) {
     for (int x = 0; x < sum.width; ++x) {
@@ -66,7 +66,7 @@ void WinnerTakeAll(const CostSum& sum, int min_disparity, int uniqueness_ratio, 
 
 void RightDisparity(const CostSum& sum, int min_disparity, bool subpixel,
                     ImageView<int16_t> disparity_q4, int y_begin) {
-  CheckSumFits(sum, disparity_q4, y_begin, "cpu::RightDisparity");
+  CheckSumFits(sum, disparity_q4, y_begin, "ref::RightDisparity");
   const int nd = sum.depth, w = sum.width;
   for (int r = 0; r < sum.height; ++r) {
     for (int xr = 0; xr < w; ++xr) {
@@ -92,7 +92,7 @@ void RightDisparity(const CostSum& sum, int min_disparity, bool subpixel,
 }
 
 void Median3x3(ImageView<const int16_t> in, ImageView<int16_t> out) {
-  CheckSameSize(in, out, "cpu::Median3x3(in, out)");
+  CheckSameSize(in, out, "ref::Median3x3(in, out)");
   const int w = in.width(), h = in.height();
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
@@ -114,7 +114,7 @@ void Median3x3(ImageView<const int16_t> in, ImageView<int16_t> out) {
 }
 
 void LeftRightCheck(ImageView<int16_t> left_q4, ImageView<const int16_t> right_q4, int max_diff_px) {
-  CheckSameSize(left_q4, right_q4, "cpu::LeftRightCheck(left, right)");
+  CheckSameSize(left_q4, right_q4, "ref::LeftRightCheck(left, right)");
   const int w = left_q4.width();
   for (int y = 0; y < left_q4.height(); ++y) {
     for (int x = 0; x < w; ++x) {
@@ -171,5 +171,5 @@ void RemoveSpeckles(ImageView<int16_t> disparity_q4, int window_size, int range_
   }
 }
 
-}  // namespace cpu
+}  // namespace ref
 }  // namespace terranav::stereo

@@ -1,6 +1,6 @@
 // Vulkan disparity stages (shaders/stereo/wta.comp, median3x3.comp, lr_check.comp): winner-take-
 // all with uniqueness and sub-pixel step, right map, 3x3 median and left-right check, bit-exact
-// with the cpu:: stages of disparity_cpu.cc.
+// with the ref:: stages of disparity_cpu.cc.
 #include "abi.h"
 #include "stereo/internal/stages.h"
 

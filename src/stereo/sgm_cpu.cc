@@ -6,14 +6,14 @@
 
 #include "stereo/internal/stages_cpu.h"
 
-namespace terranav::stereo::cpu {
+namespace terranav::stereo::ref {
 
 void AggregateSgm(const CostVolume& cost, ImageView<const uint8_t> grey, const SgmParams& params,
                   CostSum& sum) {
   TN_CHECK(params.paths == 1 || params.paths == 4 || params.paths == 8, InvalidArgument,
-           "cpu::AggregateSgm: paths=" << params.paths << ": must be 1, 4 or 8");
+           "ref::AggregateSgm: paths=" << params.paths << ": must be 1, 4 or 8");
   TN_CHECK(grey.width() == cost.width && grey.height() == cost.height, InvalidArgument,
-           "cpu::AggregateSgm: grey " << grey.width() << "x" << grey.height()
+           "ref::AggregateSgm: grey " << grey.width() << "x" << grey.height()
                                       << " differs from the cost volume " << cost.width << "x"
                                       << cost.height);
   const int w = cost.width, h = cost.height, nd = cost.depth;
@@ -52,4 +52,4 @@ void AggregateSgm(const CostVolume& cost, ImageView<const uint8_t> grey, const S
   }
 }
 
-}  // namespace terranav::stereo::cpu
+}  // namespace terranav::stereo::ref

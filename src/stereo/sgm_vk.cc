@@ -1,5 +1,5 @@
 // Vulkan semi-global matching (shaders/stereo/sgm.comp; Hirschmueller 2008), processed in row
-// strips with the path state carried across strip boundaries, bit-exact with cpu::AggregateSgm
+// strips with the path state carried across strip boundaries, bit-exact with ref::AggregateSgm
 // on the whole image (see stages_vk.h for the order of the two sweeps).
 #include <algorithm>
 

@@ -1,9 +1,10 @@
 // The fast CPU stereo path: the stages of stages_cpu.h fused row by row and run on a small pool
-// of std::threads, with the row kernels of stereo_fast_kernels.inc vectorised for AVX-512, AVX2
-// or the baseline instruction set (chosen at run time). Memory is bounded by processing the image
-// in blocks of kBlockRows rows: only the costs and path costs of one block are held, and the
-// upward SGM paths restart each block from checkpoints saved by a first, bottom-to-top pass.
-// Bit-exact with the reference for census and NCC (the NCC cost is the reference's, per strip).
+// of std::threads, with the row kernels of stereo_fast_kernels.inc at the SIMD level of
+// stages_fast.h (AVX-512, AVX2 or scalar; TERRANAV_SIMD or the widest available). Memory is
+// bounded by processing the image in blocks of kBlockRows rows: only the costs and path costs of
+// one block are held, and the upward SGM paths restart each block from checkpoints saved by a
+// first, bottom-to-top pass. Bit-exact with the reference for census and NCC (the NCC cost is the
+// reference's, per strip).
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -17,67 +18,11 @@
 
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages_cpu.h"
-
-// The kernels use GCC vector types in always-inline helpers only: no vector crosses an ABI
-// boundary, so the note about AVX vector arguments is moot.
-#pragma GCC diagnostic ignored "-Wpsabi"
+#include "stereo/internal/stages_fast.h"
 
 namespace terranav::stereo {
 
-#define TN_KERNEL_NS kernels_avx512
-#define TN_KERNEL_TARGET __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512vpopcntdq,avx2,popcnt,prefer-vector-width=512")))
-#include "stereo/stereo_fast_kernels.inc"
-#undef TN_KERNEL_NS
-#undef TN_KERNEL_TARGET
-
-#define TN_KERNEL_NS kernels_avx2
-#define TN_KERNEL_TARGET __attribute__((target("avx2,popcnt")))
-#include "stereo/stereo_fast_kernels.inc"
-#undef TN_KERNEL_NS
-#undef TN_KERNEL_TARGET
-
-#define TN_KERNEL_NS kernels_base
-#define TN_KERNEL_TARGET
-#include "stereo/stereo_fast_kernels.inc"
-#undef TN_KERNEL_NS
-#undef TN_KERNEL_TARGET
-
 namespace {
-
-// Kernel table for the instruction set of this machine.
-struct Kernels {
-  decltype(&kernels_base::CensusRow) census_row;
-  decltype(&kernels_base::CensusCostRow) census_cost_row;
-  decltype(&kernels_base::HorizontalRow) horizontal_row;
-  decltype(&kernels_base::PathRow) path_row;
-  decltype(&kernels_base::SumWtaRow) sum_wta_row;
-  decltype(&kernels_base::RightRow) right_row;
-  decltype(&kernels_base::MedianRow) median_row;
-  const char* name;
-};
-
-#define TN_KERNEL_TABLE(ns, label)                                                              \
-  Kernels {                                                                                     \
-    ns::CensusRow, ns::CensusCostRow, ns::HorizontalRow, ns::PathRow, ns::SumWtaRow,             \
-        ns::RightRow, ns::MedianRow, label                                                      \
-  }
-
-const Kernels& SelectKernels() {
-  static const Kernels k = [] {
-    __builtin_cpu_init();
-    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
-        __builtin_cpu_supports("avx512vpopcntdq") && __builtin_cpu_supports("avx2") &&
-        __builtin_cpu_supports("popcnt")) {
-      return TN_KERNEL_TABLE(kernels_avx512, "avx512");
-    }
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("popcnt")) {
-      return TN_KERNEL_TABLE(kernels_avx2, "avx2");
-    }
-    return TN_KERNEL_TABLE(kernels_base, "baseline");
-  }();
-  return k;
-}
 
 // A fixed pool of threads; Run() hands out task indices and returns when all are done. The
 // calling thread works too.
@@ -187,10 +132,10 @@ struct PathBuffer {
 
 class StereoMatcherCpuFast final : public StereoMatcher {
  public:
-  explicit StereoMatcherCpuFast(const StereoMatcherOptions& options)
+  StereoMatcherCpuFast(const StereoMatcherOptions& options, fast::SimdLevel level)
       : StereoMatcher(options, Backend::kCpu),
         pool_(std::max(1, static_cast<int>(std::thread::hardware_concurrency()))),
-        k_(SelectKernels()) {}
+        k_(fast::KernelsFor(level)) {}
 
   std::string device_name() const override { return std::string("cpu (") + k_.name + ")"; }
 
@@ -199,15 +144,38 @@ class StereoMatcherCpuFast final : public StereoMatcher {
                  ImageView<int16_t> disparity_q4, ImageView<int16_t> right_disparity_q4) override;
 
  private:
+  // The steps of DoCompute, in order.
+  void BeginFrame(ImageView<const uint8_t> left, ImageView<const uint8_t> right);
+  void ComputeCensus();  // codes of both images, and the right codes reversed along each row
+  void PrepareBuffers();
+  void SaveUpwardCheckpoints();  // pass 1, bottom to top
+  void AggregateAndSelect(bool need_right);  // pass 2, top to bottom: raw_left_, raw_right_
+  void FilterMedian(bool need_right);        // raw_* -> out_*
+  void CheckLeftRight();
+  void RemoveSpeckles();
+  void CopyOut(ImageView<int16_t> disparity_q4, ImageView<int16_t> right_disparity_q4) const;
+
+  // Pieces of the passes.
   void Census(ImageView<const uint8_t> image, Image<uint64_t>& codes);
+  // Cost rows of a block into cost_, in parallel over rows; with_horizontal: also the horizontal
+  // path costs into horizontal_.
+  void CostBlock(int y0, int rows, bool with_horizontal);
   // local_cost: census costs are recomputed per task (into a per-worker row) instead of read
   // from cost_, which then need not be filled (the checkpoint pass).
   void RunPaths(int y0, int rows, bool down, bool up, bool local_cost = false);
+  // Before block b of pass 2: the downward paths continue from the previous block's last row, the
+  // upward ones from the checkpoint of the block below.
+  void CarryPathRows(int b, int rows, int num_blocks);
+  void SumWtaBlock(int y0, int rows, bool need_right);
+  void Median(const Image<int16_t>& in, Image<int16_t>& out);
 
   WorkerPool pool_;
-  const Kernels& k_;
+  const fast::Kernels& k_;
   // Per call.
   int w_ = 0, h_ = 0, nd_ = 0, ndp_ = 0;  // ndp_: pixel stride of the volumes, multiple of 32
+  size_t row_l_ = 0;                      // elements of one volume row: w_ * ndp_
+  int num_blocks_ = 0;
+  bool ncc_ = false;
   ImageView<const uint8_t> left_, right_;
   Image<uint64_t> codes_left_, codes_right_, codes_right_rev_;
   Image<uint8_t> padded_;
@@ -222,30 +190,18 @@ class StereoMatcherCpuFast final : public StereoMatcher {
 };
 
 void StereoMatcherCpuFast::Census(ImageView<const uint8_t> image, Image<uint64_t>& codes) {
-  const CensusShape shape = GetCensusShape(WindowOf(options_.cost));
-  const int rw = shape.width / 2, rh = shape.height / 2;
-  const int pw = w_ + 2 * rw, ph = h_ + 2 * rh;
-  Reuse(padded_, pw, ph);
-  Image<uint8_t>& padded = padded_;
-  for (int y = 0; y < ph; ++y) {
-    const uint8_t* src = image.row(std::clamp(y - rh, 0, h_ - 1));
-    uint8_t* dst = padded.row(y);
-    std::memset(dst, src[0], rw);
-    std::memcpy(dst + rw, src, w_);
-    std::memset(dst + rw + w_, src[w_ - 1], rw);
-  }
+  const CensusWindow window = WindowOf(options_.cost);
+  fast::PadForCensus(image, window, padded_);
   Reuse(codes, w_, h_);
   const int chunks = (h_ + 31) / 32;
   pool_.Run(chunks, [&](int c, int) {
-    for (int y = c * 32; y < std::min(h_, c * 32 + 32); ++y) {
-      k_.census_row(padded.row(y), padded.stride(), w_, shape.width, shape.height, codes.row(y));
-    }
+    fast::CensusRows(k_, padded_.view(), window, codes.view(), c * 32, std::min(h_, c * 32 + 32));
   });
 }
 
 void StereoMatcherCpuFast::RunPaths(int y0, int rows, bool down, bool up, bool local_cost) {
   const StereoMatcherOptions& o = options_;
-  const size_t row_l = static_cast<size_t>(w_) * ndp_;
+  const size_t row_l = row_l_;
   // Tasks: a vertical path split in column chunks, a diagonal one as a whole.
   struct Task {
     PathBuffer* path;
@@ -294,30 +250,59 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
                                      ImageView<int16_t> disparity_q4,
                                      ImageView<int16_t> right_disparity_q4) {
   const StereoMatcherOptions& o = options_;
+  const bool need_right = o.lr_check || !right_disparity_q4.empty();
+  BeginFrame(left, right);
+  if (!ncc_) {
+    ScopedStageTimer t(timing_, "census");
+    ComputeCensus();
+  }
+  PrepareBuffers();
+  if (o.paths > 1) {
+    ScopedStageTimer t(timing_, "sgm_up_checkpoints");
+    SaveUpwardCheckpoints();
+  }
+  AggregateAndSelect(need_right);
+  FilterMedian(need_right);
+  if (o.lr_check) {
+    ScopedStageTimer t(timing_, "lr_check");
+    CheckLeftRight();
+  }
+  if (o.speckle_window_size > 0) {
+    ScopedStageTimer t(timing_, "speckle");
+    RemoveSpeckles();
+  }
+  CopyOut(disparity_q4, right_disparity_q4);
+}
+
+void StereoMatcherCpuFast::BeginFrame(ImageView<const uint8_t> left, ImageView<const uint8_t> right) {
+  const StereoMatcherOptions& o = options_;
   w_ = left.width();
   h_ = left.height();
   nd_ = o.num_disparities;
   ndp_ = (nd_ + 31) / 32 * 32;
+  row_l_ = static_cast<size_t>(w_) * ndp_;
+  num_blocks_ = (h_ + kBlockRows - 1) / kBlockRows;
+  ncc_ = o.cost == MatchingCost::kNcc;
   const SgmParams sgm{o.paths, o.p1, o.p2, o.p2_edge_adaptive};
   for (int diff = 0; diff < 256; ++diff) p2_table_[diff] = static_cast<uint16_t>(EffectiveP2(sgm, diff, 0));
   left_ = left;
   right_ = right;
-  const bool ncc = o.cost == MatchingCost::kNcc;
-  const bool need_right = o.lr_check || !right_disparity_q4.empty();
-  const size_t row_l = static_cast<size_t>(w_) * ndp_;
+}
 
-  if (!ncc) {
-    ScopedStageTimer t(timing_, "census");
-    Census(left, codes_left_);
-    Census(right, codes_right_);
-    Reuse(codes_right_rev_, w_, h_);
-    for (int y = 0; y < h_; ++y) {
-      const uint64_t* src = codes_right_.row(y);
-      uint64_t* dst = codes_right_rev_.row(y);
-      for (int x = 0; x < w_; ++x) dst[x] = src[w_ - 1 - x];
-    }
+void StereoMatcherCpuFast::ComputeCensus() {
+  Census(left_, codes_left_);
+  Census(right_, codes_right_);
+  Reuse(codes_right_rev_, w_, h_);
+  for (int y = 0; y < h_; ++y) {
+    const uint64_t* src = codes_right_.row(y);
+    uint64_t* dst = codes_right_rev_.row(y);
+    for (int x = 0; x < w_; ++x) dst[x] = src[w_ - 1 - x];
   }
+}
 
+void StereoMatcherCpuFast::PrepareBuffers() {
+  const StereoMatcherOptions& o = options_;
+  const size_t row_l = row_l_;
   cost_.resize(kBlockRows * row_l);
   horizontal_.resize(kBlockRows * row_l);
   if (paths_.empty()) {
@@ -333,158 +318,170 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
     p.l.resize((kBlockRows + 1) * row_l);
     p.m.resize(static_cast<size_t>(kBlockRows + 1) * w_);
   }
-  const int num_blocks = (h_ + kBlockRows - 1) / kBlockRows;
-  const bool any_upward = o.paths > 1;
-  const int cost_bits = o.census_bits();
-
-  // Cost rows of a block, in parallel over rows.
-  auto cost_block = [&](int y0, int rows, bool with_horizontal) {
-    pool_.Run(rows, [&](int r, int worker) {
-      const int y = y0 + r;
-      uint8_t* c = cost_.data() + r * row_l;
-      if (ncc) {
-        CostVolume strip;
-        strip.Resize(w_, 1, nd_);
-        cpu::NccCost(left_, right_, o.ncc_window, o.min_disparity, strip, y);
-        for (int x = 0; x < w_; ++x) {
-          std::memcpy(c + static_cast<size_t>(x) * ndp_, strip.at(x, 0), nd_);
-          std::memset(c + static_cast<size_t>(x) * ndp_ + nd_, 0, ndp_ - nd_);
-        }
-      } else {
-        k_.census_cost_row(codes_left_.row(y), codes_right_rev_.row(y), w_, 0, w_, nd_, ndp_,
-                           o.min_disparity, cost_bits, c);
-      }
-      if (with_horizontal) {
-        uint16_t* scratch = scratch_h_[worker].data();
-        k_.horizontal_row(c, left_.row(y), w_, nd_, ndp_, o.p1, p2_table_, o.paths > 1,
-                          horizontal_.data() + r * row_l, scratch);
-      }
-    });
-  };
   if (scratch_s_.empty() || scratch_s_[0].size() != row_l || scratch_keys_[0].size() != static_cast<size_t>(w_ + 2 * nd_)) {
     scratch_h_.assign(pool_.size(), std::vector<uint16_t>(2 * ndp_ + 2 * kPad));
     scratch_s_.assign(pool_.size(), std::vector<uint16_t>(row_l));
     scratch_keys_.assign(pool_.size(), std::vector<uint32_t>(w_ + 2 * nd_));
     scratch_cost_.assign(pool_.size(), std::vector<uint8_t>(row_l));
   }
+}
 
-  // Pass 1 (bottom to top): checkpoints of the upward paths at the top row of every block.
-  if (any_upward) {
-    ScopedStageTimer t(timing_, "sgm_up_checkpoints");
-    for (PathBuffer& p : paths_) {
-      if (p.dy < 0) {
-        p.checkpoints_l.resize(num_blocks * row_l);
-        p.checkpoints_m.resize(static_cast<size_t>(num_blocks) * w_);
+void StereoMatcherCpuFast::CostBlock(int y0, int rows, bool with_horizontal) {
+  const StereoMatcherOptions& o = options_;
+  const size_t row_l = row_l_;
+  const int cost_bits = o.census_bits();
+  pool_.Run(rows, [&](int r, int worker) {
+    const int y = y0 + r;
+    uint8_t* c = cost_.data() + r * row_l;
+    if (ncc_) {
+      CostVolume strip;
+      strip.Resize(w_, 1, nd_);
+      ref::NccCost(left_, right_, o.ncc_window, o.min_disparity, strip, y);
+      for (int x = 0; x < w_; ++x) {
+        std::memcpy(c + static_cast<size_t>(x) * ndp_, strip.at(x, 0), nd_);
+        std::memset(c + static_cast<size_t>(x) * ndp_ + nd_, 0, ndp_ - nd_);
       }
+    } else {
+      k_.census_cost_row(codes_left_.row(y), codes_right_rev_.row(y), w_, 0, w_, nd_, ndp_,
+                         o.min_disparity, cost_bits, c);
     }
-    for (int b = num_blocks - 1; b >= 1; --b) {
-      const int y0 = b * kBlockRows, rows = std::min(kBlockRows, h_ - y0);
-      if (ncc) cost_block(y0, rows, false);
-      RunPaths(y0, rows, false, true, /*local_cost=*/!ncc);
-      for (PathBuffer& p : paths_) {
-        if (p.dy >= 0) continue;
-        std::memcpy(p.checkpoints_l.data() + b * row_l, p.l.data(), row_l * sizeof(uint16_t));
-        std::memcpy(p.checkpoints_m.data() + static_cast<size_t>(b) * w_, p.m.data(), w_ * sizeof(uint16_t));
-        // The next block up continues from this row.
-        std::memcpy(p.l.data() + kBlockRows * row_l, p.l.data(), row_l * sizeof(uint16_t));
-        std::memcpy(p.m.data() + static_cast<size_t>(kBlockRows) * w_, p.m.data(), w_ * sizeof(uint16_t));
-      }
+    if (with_horizontal) {
+      uint16_t* scratch = scratch_h_[worker].data();
+      k_.horizontal_row(c, left_.row(y), w_, nd_, ndp_, o.p1, p2_table_, o.paths > 1,
+                        horizontal_.data() + r * row_l, scratch);
+    }
+  });
+}
+
+void StereoMatcherCpuFast::SaveUpwardCheckpoints() {
+  const size_t row_l = row_l_;
+  for (PathBuffer& p : paths_) {
+    if (p.dy < 0) {
+      p.checkpoints_l.resize(num_blocks_ * row_l);
+      p.checkpoints_m.resize(static_cast<size_t>(num_blocks_) * w_);
     }
   }
+  for (int b = num_blocks_ - 1; b >= 1; --b) {
+    const int y0 = b * kBlockRows, rows = std::min(kBlockRows, h_ - y0);
+    if (ncc_) CostBlock(y0, rows, false);
+    RunPaths(y0, rows, false, true, /*local_cost=*/!ncc_);
+    for (PathBuffer& p : paths_) {
+      if (p.dy >= 0) continue;
+      std::memcpy(p.checkpoints_l.data() + b * row_l, p.l.data(), row_l * sizeof(uint16_t));
+      std::memcpy(p.checkpoints_m.data() + static_cast<size_t>(b) * w_, p.m.data(), w_ * sizeof(uint16_t));
+      // The next block up continues from this row.
+      std::memcpy(p.l.data() + kBlockRows * row_l, p.l.data(), row_l * sizeof(uint16_t));
+      std::memcpy(p.m.data() + static_cast<size_t>(kBlockRows) * w_, p.m.data(), w_ * sizeof(uint16_t));
+    }
+  }
+}
 
+void StereoMatcherCpuFast::CarryPathRows(int b, int rows, int num_blocks) {
+  const size_t row_l = row_l_;
+  for (PathBuffer& p : paths_) {
+    if (p.dy > 0 && b > 0) {  // previous block's last row -> row 0
+      std::memcpy(p.l.data(), p.l.data() + kBlockRows * row_l, row_l * sizeof(uint16_t));
+      std::memcpy(p.m.data(), p.m.data() + static_cast<size_t>(kBlockRows) * w_, w_ * sizeof(uint16_t));
+    }
+    if (p.dy < 0 && b + 1 < num_blocks) {  // checkpoint of the block below -> row `rows`
+      std::memcpy(p.l.data() + rows * row_l, p.checkpoints_l.data() + (b + 1) * row_l,
+                  row_l * sizeof(uint16_t));
+      std::memcpy(p.m.data() + static_cast<size_t>(rows) * w_,
+                  p.checkpoints_m.data() + static_cast<size_t>(b + 1) * w_, w_ * sizeof(uint16_t));
+    }
+  }
+}
+
+void StereoMatcherCpuFast::SumWtaBlock(int y0, int rows, bool need_right) {
+  const StereoMatcherOptions& o = options_;
+  const size_t row_l = row_l_;
+  pool_.Run(rows, [&](int r, int worker) {
+    std::vector<const uint16_t*> parts;
+    parts.push_back(horizontal_.data() + r * row_l);
+    for (PathBuffer& p : paths_) {
+      parts.push_back(p.l.data() + (p.dy > 0 ? r + 1 : r) * row_l);
+    }
+    uint16_t* s = scratch_s_[worker].data();
+    const int y = y0 + r;
+    k_.sum_wta_row(parts.data(), static_cast<int>(parts.size()), w_, nd_, ndp_, o.min_disparity,
+                   o.uniqueness_ratio, o.subpixel, s, raw_left_.row(y));
+    if (need_right) {
+      k_.right_row(s, w_, nd_, ndp_, o.min_disparity, o.subpixel, scratch_keys_[worker].data(),
+                   raw_right_.row(y));
+    }
+  });
+}
+
+void StereoMatcherCpuFast::AggregateAndSelect(bool need_right) {
   Reuse(raw_left_, w_, h_);
   Reuse(raw_right_, w_, h_);
-  Image<int16_t>& raw_left = raw_left_;
-  Image<int16_t>& raw_right = raw_right_;
-  {
-    for (int b = 0; b < num_blocks; ++b) {
-      const int y0 = b * kBlockRows, rows = std::min(kBlockRows, h_ - y0);
-      {
-        ScopedStageTimer tc(timing_, "cost_horizontal");
-        cost_block(y0, rows, true);
-      }
-      for (PathBuffer& p : paths_) {
-        if (p.dy > 0 && b > 0) {  // previous block's last row -> row 0
-          std::memcpy(p.l.data(), p.l.data() + kBlockRows * row_l, row_l * sizeof(uint16_t));
-          std::memcpy(p.m.data(), p.m.data() + static_cast<size_t>(kBlockRows) * w_, w_ * sizeof(uint16_t));
-        }
-        if (p.dy < 0 && b + 1 < num_blocks) {  // checkpoint of the block below -> row `rows`
-          std::memcpy(p.l.data() + rows * row_l, p.checkpoints_l.data() + (b + 1) * row_l,
-                      row_l * sizeof(uint16_t));
-          std::memcpy(p.m.data() + static_cast<size_t>(rows) * w_,
-                      p.checkpoints_m.data() + static_cast<size_t>(b + 1) * w_, w_ * sizeof(uint16_t));
-        }
-      }
-      {
-        ScopedStageTimer tp(timing_, "paths_vertical_diagonal");
-        RunPaths(y0, rows, true, true);
-      }
-      ScopedStageTimer tw(timing_, "sum_wta");
-      pool_.Run(rows, [&](int r, int worker) {
-        std::vector<const uint16_t*> parts;
-        parts.push_back(horizontal_.data() + r * row_l);
-        for (PathBuffer& p : paths_) {
-          parts.push_back(p.l.data() + (p.dy > 0 ? r + 1 : r) * row_l);
-        }
-        uint16_t* s = scratch_s_[worker].data();
-        const int y = y0 + r;
-        k_.sum_wta_row(parts.data(), static_cast<int>(parts.size()), w_, nd_, ndp_, o.min_disparity,
-                       o.uniqueness_ratio, o.subpixel, s, raw_left.row(y));
-        if (need_right) {
-          k_.right_row(s, w_, nd_, ndp_, o.min_disparity, o.subpixel, scratch_keys_[worker].data(),
-                       raw_right.row(y));
-        }
-      });
+  for (int b = 0; b < num_blocks_; ++b) {
+    const int y0 = b * kBlockRows, rows = std::min(kBlockRows, h_ - y0);
+    {
+      ScopedStageTimer tc(timing_, "cost_horizontal");
+      CostBlock(y0, rows, true);
     }
+    CarryPathRows(b, rows, num_blocks_);
+    {
+      ScopedStageTimer tp(timing_, "paths_vertical_diagonal");
+      RunPaths(y0, rows, true, true);
+    }
+    ScopedStageTimer tw(timing_, "sum_wta");
+    SumWtaBlock(y0, rows, need_right);
   }
+}
 
+void StereoMatcherCpuFast::Median(const Image<int16_t>& in, Image<int16_t>& out) {
+  const int chunks = (h_ + 31) / 32;
+  pool_.Run(chunks, [&](int c, int) {
+    std::vector<int16_t> pad(3 * static_cast<size_t>(w_ + 2));
+    for (int y = c * 32; y < std::min(h_, c * 32 + 32); ++y) {
+      for (int j = 0; j < 3; ++j) {
+        const int16_t* src = in.row(std::clamp(y + j - 1, 0, h_ - 1));
+        int16_t* dst = pad.data() + j * static_cast<size_t>(w_ + 2);
+        dst[0] = src[0];
+        std::memcpy(dst + 1, src, w_ * sizeof(int16_t));
+        dst[w_ + 1] = src[w_ - 1];
+      }
+      k_.median_row(pad.data() + 1, pad.data() + (w_ + 2) + 1, pad.data() + 2 * (w_ + 2) + 1,
+                    w_, out.row(y));
+    }
+  });
+}
+
+void StereoMatcherCpuFast::FilterMedian(bool need_right) {
   Reuse(out_left_, w_, h_);
   Reuse(out_right_, w_, h_);
-  Image<int16_t>& out_left = out_left_;
-  Image<int16_t>& out_right = out_right_;
-  if (o.median) {
+  if (options_.median) {
     ScopedStageTimer t(timing_, "median");
-    auto median = [&](const Image<int16_t>& in, Image<int16_t>& out) {
-      const int chunks = (h_ + 31) / 32;
-      pool_.Run(chunks, [&](int c, int) {
-        std::vector<int16_t> pad(3 * static_cast<size_t>(w_ + 2));
-        for (int y = c * 32; y < std::min(h_, c * 32 + 32); ++y) {
-          for (int j = 0; j < 3; ++j) {
-            const int16_t* src = in.row(std::clamp(y + j - 1, 0, h_ - 1));
-            int16_t* dst = pad.data() + j * static_cast<size_t>(w_ + 2);
-            dst[0] = src[0];
-            std::memcpy(dst + 1, src, w_ * sizeof(int16_t));
-            dst[w_ + 1] = src[w_ - 1];
-          }
-          k_.median_row(pad.data() + 1, pad.data() + (w_ + 2) + 1, pad.data() + 2 * (w_ + 2) + 1,
-                        w_, out.row(y));
-        }
-      });
-    };
-    median(raw_left, out_left);
-    if (need_right) median(raw_right, out_right);
+    Median(raw_left_, out_left_);
+    if (need_right) Median(raw_right_, out_right_);
   } else {
     std::swap(out_left_, raw_left_);
     std::swap(out_right_, raw_right_);
   }
-  if (o.lr_check) {
-    ScopedStageTimer t(timing_, "lr_check");
-    const int chunks = (h_ + 63) / 64;
-    pool_.Run(chunks, [&](int c, int) {
-      const int y0 = c * 64, rows = std::min(64, h_ - y0);
-      cpu::LeftRightCheck(out_left.view().sub(0, y0, w_, rows),
-                          ImageView<const int16_t>(out_right.view().sub(0, y0, w_, rows)),
-                          o.lr_max_diff_px);
-    });
-  }
-  if (o.speckle_window_size > 0) {
-    ScopedStageTimer t(timing_, "speckle");
-    cpu::RemoveSpeckles(out_left, o.speckle_window_size, o.speckle_range);
-  }
+}
+
+void StereoMatcherCpuFast::CheckLeftRight() {
+  const int chunks = (h_ + 63) / 64;
+  pool_.Run(chunks, [&](int c, int) {
+    const int y0 = c * 64, rows = std::min(64, h_ - y0);
+    ref::LeftRightCheck(out_left_.view().sub(0, y0, w_, rows),
+                        ImageView<const int16_t>(out_right_.view().sub(0, y0, w_, rows)),
+                        options_.lr_max_diff_px);
+  });
+}
+
+void StereoMatcherCpuFast::RemoveSpeckles() {
+  ref::RemoveSpeckles(out_left_, options_.speckle_window_size, options_.speckle_range);
+}
+
+void StereoMatcherCpuFast::CopyOut(ImageView<int16_t> disparity_q4,
+                                   ImageView<int16_t> right_disparity_q4) const {
   for (int y = 0; y < h_; ++y) {
-    std::memcpy(disparity_q4.row(y), out_left.row(y), w_ * sizeof(int16_t));
+    std::memcpy(disparity_q4.row(y), out_left_.row(y), w_ * sizeof(int16_t));
     if (!right_disparity_q4.empty()) {
-      std::memcpy(right_disparity_q4.row(y), out_right.row(y), w_ * sizeof(int16_t));
+      std::memcpy(right_disparity_q4.row(y), out_right_.row(y), w_ * sizeof(int16_t));
     }
   }
 }
@@ -492,7 +489,12 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
 }  // namespace
 
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options) {
-  return std::unique_ptr<StereoMatcher>(new StereoMatcherCpuFast(options));
+  return CreateStereoMatcherCpuFast(options, fast::DefaultSimdLevel());
+}
+
+std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options,
+                                                          fast::SimdLevel level) {
+  return std::unique_ptr<StereoMatcher>(new StereoMatcherCpuFast(options, level));
 }
 
 }  // namespace terranav::stereo

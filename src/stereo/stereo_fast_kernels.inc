@@ -1,6 +1,7 @@
 // Row kernels of the fast CPU stereo path (stereo_fast_cpu.cc), included once per instruction set
-// with TN_KERNEL_NS and TN_KERNEL_TARGET defined: plain loops over d or x that the compiler
-// vectorises for that target. Only raw pointers and local helpers here, so that no inline function
+// by its own source (fast_kernels_scalar.cc, x86/fast_kernels_avx2.cc, x86/fast_kernels_avx512.cc,
+// each compiled with the -m flags of its level) with TN_KERNEL_NS and TN_KERNEL_TARGET defined:
+// plain loops over d or x that the compiler vectorises for that target. Only raw pointers and local helpers here, so that no inline function
 // of a shared header is ever compiled for a wider instruction set than the default one.
 // Every kernel reproduces the reference (stages_cpu.h, stages.h) bit for bit.
 

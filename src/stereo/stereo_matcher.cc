@@ -1,5 +1,5 @@
 // StereoMatcher: options, input checks, backend choice, and the reference matcher that chains the
-// cpu:: stages of stages_cpu.h in the order of the contract (stages.h).
+// ref:: stages of stages_cpu.h in the order of the contract (stages.h).
 #include "terranav/stereo/stereo_matcher.h"
 
 #include <cmath>
@@ -175,45 +175,45 @@ class StereoMatcherCpuReference final : public StereoMatcher {
     CostVolume cost(w, h, o.num_disparities);
     if (o.cost == MatchingCost::kNcc) {
       ScopedStageTimer t(timing_, "cost");
-      cpu::NccCost(left, right, o.ncc_window, o.min_disparity, cost);
+      ref::NccCost(left, right, o.ncc_window, o.min_disparity, cost);
     } else {
       Image<uint64_t> codes_left(w, h), codes_right(w, h);
       {
         ScopedStageTimer t(timing_, "census");
-        cpu::CensusTransform(left, CensusWindowOf(o.cost), codes_left);
-        cpu::CensusTransform(right, CensusWindowOf(o.cost), codes_right);
+        ref::CensusTransform(left, CensusWindowOf(o.cost), codes_left);
+        ref::CensusTransform(right, CensusWindowOf(o.cost), codes_right);
       }
       ScopedStageTimer t(timing_, "cost");
-      cpu::CensusCost(codes_left, codes_right, o.min_disparity, o.census_bits(), cost);
+      ref::CensusCost(codes_left, codes_right, o.min_disparity, o.census_bits(), cost);
     }
     CostSum sum;
     {
       ScopedStageTimer t(timing_, "sgm");
-      cpu::AggregateSgm(cost, left, SgmParams{o.paths, o.p1, o.p2, o.p2_edge_adaptive}, sum);
+      ref::AggregateSgm(cost, left, SgmParams{o.paths, o.p1, o.p2, o.p2_edge_adaptive}, sum);
     }
     const bool need_right = o.lr_check || !right_disparity_q4.empty();
     Image<int16_t> raw_left(w, h), raw_right(w, h);
     {
       ScopedStageTimer t(timing_, "wta");
-      cpu::WinnerTakeAll(sum, o.min_disparity, o.uniqueness_ratio, o.subpixel, raw_left);
-      if (need_right) cpu::RightDisparity(sum, o.min_disparity, o.subpixel, raw_right);
+      ref::WinnerTakeAll(sum, o.min_disparity, o.uniqueness_ratio, o.subpixel, raw_left);
+      if (need_right) ref::RightDisparity(sum, o.min_disparity, o.subpixel, raw_right);
     }
     Image<int16_t> out_left(w, h), out_right(w, h);
     if (o.median) {
       ScopedStageTimer t(timing_, "median");
-      cpu::Median3x3(raw_left, out_left);
-      if (need_right) cpu::Median3x3(raw_right, out_right);
+      ref::Median3x3(raw_left, out_left);
+      if (need_right) ref::Median3x3(raw_right, out_right);
     } else {
       out_left = raw_left;
       out_right = raw_right;
     }
     if (o.lr_check) {
       ScopedStageTimer t(timing_, "lr_check");
-      cpu::LeftRightCheck(out_left, out_right, o.lr_max_diff_px);
+      ref::LeftRightCheck(out_left, out_right, o.lr_max_diff_px);
     }
     if (o.speckle_window_size > 0) {
       ScopedStageTimer t(timing_, "speckle");
-      cpu::RemoveSpeckles(out_left, o.speckle_window_size, o.speckle_range);
+      ref::RemoveSpeckles(out_left, o.speckle_window_size, o.speckle_range);
     }
     for (int y = 0; y < h; ++y) {
       std::copy(out_left.row(y), out_left.row(y) + w, disparity_q4.row(y));

@@ -125,7 +125,7 @@ class StereoMatcherVk final : public StereoMatcher {
     for (const StageTiming& st : rec.timing().stages()) timing_.Add(st.stage, st.ms);
     if (o.speckle_window_size > 0) {
       ScopedStageTimer t(timing_, "speckle");
-      cpu::RemoveSpeckles(disparity_q4, o.speckle_window_size, o.speckle_range);
+      ref::RemoveSpeckles(disparity_q4, o.speckle_window_size, o.speckle_range);
     }
   }
 

@@ -18,8 +18,11 @@ terranav_add_test(stereo_fast_parity_test
   SOURCES stereo_fast_parity_test.cc
   DEPS terranav_stereo
   LABELS unit parity)
+if(TERRANAV_SIMD_SCALAR_ONLY)  # the build that stands for aarch64 must hold the scalar level only
+  target_compile_definitions(stereo_fast_parity_test PRIVATE TERRANAV_EXPECT_SCALAR_ONLY=1)
+endif()
 
-# Dense stereo, Vulkan side (issue 3): every vk:: stage against its cpu:: stage, then the chain.
+# Dense stereo, Vulkan side (issue 3): every vk:: stage against its ref:: stage, then the chain.
 terranav_add_test(stereo_parity_test
   SOURCES stereo_parity_test.cc
   DEPS terranav_stereo terranav_shaders

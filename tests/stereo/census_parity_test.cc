@@ -24,7 +24,7 @@ TEST_F(CensusParity, BitExactOverSizesWindowsAndTuning) {
     const Image<uint8_t> image = testing::RandomImage<uint8_t>(c.w, c.h, 1234 + c.w, 0, 255, c.host_stride);
     for (CensusWindow window : {CensusWindow::k5x5, CensusWindow::k7x7, CensusWindow::k9x7}) {
       Image<uint64_t> expected(c.w, c.h);
-      cpu::CensusTransform(image, window, expected);
+      ref::CensusTransform(image, window, expected);
       for (const VulkanTuning& t : tunings) {
         if (c.w > 100 && t.local_x == 1) continue;  // 1x1 groups on the big image only cost time
         vk::CensusTransform kernel(ctx_, window, t);
@@ -36,7 +36,7 @@ TEST_F(CensusParity, BitExactOverSizesWindowsAndTuning) {
         kernel.Record(rec, d_image, d_codes);
         rec.Download(d_codes, actual.view());
         rec.SubmitAndWait();
-        ASSERT_TRUE(testing::ImagesNear<uint64_t>(expected, actual, testing::kCensusExact))
+        ASSERT_TRUE(testing::ImagesEqual<uint64_t>(expected, actual))
             << c.w << "x" << c.h << " window " << CensusWindowName(window) << " tuning " << t.local_x << "x"
             << t.local_y;
       }

@@ -2,6 +2,7 @@
 // Woodfill 1994), the documented bit order and clamp-to-edge border; and fast-CPU parity.
 #include <gtest/gtest.h>
 
+#include "stereo/internal/stages_fast.h"
 #include "terranav/stereo/census.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
@@ -111,17 +112,25 @@ TEST(Census, RejectsMismatchedSizes) {
   EXPECT_THROW(CensusTransformFast(img, CensusWindow::k5x5, codes), InvalidArgument);
 }
 
-// The fast CPU path is bit-exact with the reference (awkward sizes, padded strides, threads).
+// The fast CPU path is bit-exact with the reference (awkward sizes, padded strides, threads), at
+// every SIMD level this build and CPU have (the census kernel of the fast matcher, stages_fast.h).
 TEST(Census, FastPathMatchesReference) {
   for (auto [w, h, stride] : {std::tuple{1, 1, -1}, {7, 5, 9}, {4, 30, -1}, {631, 479, 640}}) {
     const Image<uint8_t> img = testing::RandomImage<uint8_t>(w, h, 17, 0, 255, stride);
     for (CensusWindow win : kWindows) {
+      Image<uint64_t> expected(w, h);
+      CensusTransformReference(img, win, expected);
       for (int threads : {1, 2, 7}) {
-        Image<uint64_t> expected(w, h), actual(w, h, 1, 0, w + 5);
-        CensusTransformReference(img, win, expected);
+        Image<uint64_t> actual(w, h, 1, 0, w + 5);
         CensusTransformFast(img, win, actual, threads);
-        ASSERT_TRUE(testing::ImagesNear<uint64_t>(expected, actual, testing::kCensusExact))
+        ASSERT_TRUE(testing::ImagesEqual<uint64_t>(expected, actual))
             << w << "x" << h << " " << CensusWindowName(win) << " threads " << threads;
+      }
+      for (fast::SimdLevel level : fast::AvailableSimdLevels()) {
+        Image<uint64_t> actual(w, h, 1, 0, w + 5);
+        fast::CensusTransform(img, win, actual, level, 2);
+        ASSERT_TRUE(testing::ImagesEqual<uint64_t>(expected, actual))
+            << w << "x" << h << " " << CensusWindowName(win) << " simd " << fast::SimdLevelName(level);
       }
     }
   }

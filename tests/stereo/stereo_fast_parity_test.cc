@@ -1,11 +1,21 @@
 // Parity of the fast CPU stereo path (stereo_fast_cpu.cc) with the reference matcher: bit-exact
 // left and right maps for every cost, path count and filter setting, at awkward sizes (several
-// row blocks with a partial last one, padded strides, negative minimum disparity).
+// row blocks with a partial last one, padded strides, negative minimum disparity), at every SIMD
+// level this build and CPU have (stages_fast.h; scalar always); and TERRANAV_SIMD.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "stereo/internal/matcher_factory.h"
+#include "stereo/internal/stages_fast.h"
+#include "terranav/core/error.h"
 #include "terranav/stereo/stereo_matcher.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
+#include "parity_harness.h"
 #include "stereo_scenes.h"
 
 namespace terranav::stereo {
@@ -18,14 +28,18 @@ struct Case {
 void ExpectParity(const StereoMatcherOptions& o, const Image<uint8_t>& left,
                   const Image<uint8_t>& right, const std::string& what) {
   auto ref = StereoMatcher::Create(o, Backend::kCpuReference);
-  auto fast = StereoMatcher::Create(o, Backend::kCpu);
   const int w = left.width(), h = left.height();
-  Image<int16_t> dl_ref(w, h), dr_ref(w, h), dl_fast(w, h, 1, 0, w + 3), dr_fast(w, h);
+  Image<int16_t> dl_ref(w, h), dr_ref(w, h);
   ref->Compute(left, right, dl_ref, dr_ref);
-  fast->Compute(left, right, dl_fast, dr_fast);
-  EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dl_ref, dl_fast)) << what << " (left map)";
-  EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dr_ref, dr_fast)) << what << " (right map)";
-  EXPECT_GT(DisparityDensity(dl_fast), 0.0) << what;
+  for (fast::SimdLevel level : fast::AvailableSimdLevels()) {
+    auto fast_matcher = CreateStereoMatcherCpuFast(o, level);
+    Image<int16_t> dl_fast(w, h, 1, 0, w + 3), dr_fast(w, h);
+    fast_matcher->Compute(left, right, dl_fast, dr_fast);
+    const std::string at = what + ", simd " + std::string(fast::SimdLevelName(level));
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dl_ref, dl_fast)) << at << " (left map)";
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dr_ref, dr_fast)) << at << " (right map)";
+    EXPECT_GT(DisparityDensity(dl_fast), 0.0) << at;
+  }
 }
 
 TEST(StereoFastParity, CensusAllPathCountsAndFilters) {
@@ -88,6 +102,58 @@ TEST(StereoFastParity, NccIsBitExact) {
     o.paths = paths;
     ExpectParity(o, scene.left, scene.right, "ncc paths " + std::to_string(paths));
   }
+}
+
+// The harness of parity_harness.h without a device: ref:: vs fast:: at every SIMD level, the
+// census stage and the chain (stereo_parity_test.cc runs it with Vulkan too).
+TEST(StereoFastParity, HarnessCasesWithoutDevice) {
+  const auto scene = scenes::SlantedPlane(71, 37, 6.0, 0.04, 0.01);
+  for (MatchingCost cost : {MatchingCost::kCensus9x7, MatchingCost::kCensus5x5, MatchingCost::kNcc}) {
+    parity::ParityCase c{std::string(MatchingCostName(cost)), scene.left, scene.right, {}};
+    c.options.num_disparities = 32;
+    c.options.cost = cost;
+    c.options.lr_check = true;
+    ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, nullptr, {}));
+  }
+}
+
+// The levels: scalar always; on x86-64 builds without TERRANAV_SIMD_SCALAR_ONLY, AVX2 and
+// AVX-512 where the CPU has them. An unavailable level is refused with the available ones named.
+TEST(StereoFastSimd, LevelsAndTheEnvironmentSwitch) {
+  const std::vector<fast::SimdLevel> levels = fast::AvailableSimdLevels();
+  ASSERT_FALSE(levels.empty());
+  EXPECT_EQ(levels.front(), fast::SimdLevel::kScalar);
+  std::string names;
+  for (fast::SimdLevel l : levels) names += " " + std::string(fast::SimdLevelName(l));
+  std::printf("SIMD levels built and supported here:%s\n", names.c_str());
+  for (fast::SimdLevel l : {fast::SimdLevel::kScalar, fast::SimdLevel::kAvx2, fast::SimdLevel::kAvx512}) {
+    EXPECT_EQ(fast::ParseSimdLevel(fast::SimdLevelName(l)), l);
+    if (!fast::SimdLevelAvailable(l)) {
+      EXPECT_THROW(fast::KernelsFor(l), InvalidArgument) << fast::SimdLevelName(l);
+    } else {
+      EXPECT_EQ(std::string(fast::KernelsFor(l).name), fast::SimdLevelName(l));
+    }
+  }
+  EXPECT_THROW(fast::ParseSimdLevel("sse9"), InvalidArgument);
+#if defined(TERRANAV_EXPECT_SCALAR_ONLY)
+  EXPECT_EQ(levels.size(), 1u) << "a TERRANAV_SIMD_SCALAR_ONLY build has only the scalar kernels";
+#endif
+
+  const char* saved = std::getenv("TERRANAV_SIMD");
+  const std::string saved_value = saved != nullptr ? saved : "";
+  StereoMatcherOptions o;
+  o.num_disparities = 16;
+  for (fast::SimdLevel l : levels) {
+    ::setenv("TERRANAV_SIMD", std::string(fast::SimdLevelName(l)).c_str(), 1);
+    EXPECT_EQ(fast::DefaultSimdLevel(), l);
+    auto m = StereoMatcher::Create(o, Backend::kCpu);
+    EXPECT_EQ(m->device_name(), "cpu (" + std::string(fast::SimdLevelName(l)) + ")");
+  }
+  ::setenv("TERRANAV_SIMD", "sse9", 1);
+  EXPECT_THROW(StereoMatcher::Create(o, Backend::kCpu), InvalidArgument);
+  ::unsetenv("TERRANAV_SIMD");
+  EXPECT_EQ(fast::DefaultSimdLevel(), levels.back());
+  if (saved != nullptr) ::setenv("TERRANAV_SIMD", saved_value.c_str(), 1);
 }
 
 }  // namespace

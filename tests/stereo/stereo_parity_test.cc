@@ -1,4 +1,4 @@
-// Parity: the Vulkan stereo stages (shaders/stereo/*.comp, src/stereo/*_vk.cc) against their cpu::
+// Parity: the Vulkan stereo stages (shaders/stereo/*.comp, src/stereo/*_vk.cc) against their ref::
 // reference stages, then the whole Vulkan matcher against the CPU reference matcher. Census and
 // every integer stage are bit-exact; NCC costs agree within kNccCostMaxDiff on at most
 // kNccCostMaxMismatchFraction of the costs, and everything after the cost is bit-exact given the
@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "gpu/recorder.h"
+#include "parity_harness.h"
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages.h"
 #include "testing/images.h"
@@ -127,10 +128,10 @@ TEST_F(StereoParity, CensusCostBitExact) {
     const Image<uint8_t> right = ShiftedRight(left, 3, 12);
     for (CensusWindow window : {CensusWindow::k5x5, CensusWindow::k9x7}) {
       Image<uint64_t> cl(c.w, c.h), cr(c.w, c.h);
-      cpu::CensusTransform(left, window, cl);
-      cpu::CensusTransform(right, window, cr);
+      ref::CensusTransform(left, window, cl);
+      ref::CensusTransform(right, window, cr);
       CostVolume expected(c.w, c.h, c.num_d);
-      cpu::CensusCost(cl, cr, c.min_d, GetCensusShape(window).bits(), expected);
+      ref::CensusCost(cl, cr, c.min_d, GetCensusShape(window).bits(), expected);
       for (const VulkanTuning& t : kTunings) {
         if (c.w > 100 && t.local_x != 16) continue;  // the big case once: it checks size, not shape
         const vk::DisparityLayout layout = vk::MakeDisparityLayout(*ctx_, c.num_d);
@@ -181,7 +182,7 @@ TEST_F(StereoParity, NccCostWithinTolerance) {
       }
     }
     CostVolume expected(c.w, c.h, c.num_d);
-    cpu::NccCost(left, right, c.window, c.min_d, expected);
+    ref::NccCost(left, right, c.window, c.min_d, expected);
     for (const VulkanTuning& t : kTunings) {
       const vk::DisparityLayout layout = vk::MakeDisparityLayout(*ctx_, c.num_d);
       vk::NccCost kernel(ctx_, layout, c.min_d, c.window, t);
@@ -239,7 +240,7 @@ void RunSgmCase(const std::shared_ptr<gpu::Context>& ctx, const SgmCase& c, cons
   const Image<uint8_t> grey = RandomImage<uint8_t>(c.w, c.h, seed + 1, 0, 255, c.w + 3);
   const SgmParams params{c.paths, c.p1, c.p2, c.edge_adaptive};
   CostSum expected;
-  cpu::AggregateSgm(cost, grey, params, expected);
+  ref::AggregateSgm(cost, grey, params, expected);
 
   const vk::DisparityLayout layout = vk::MakeDisparityLayout(*ctx, c.num_d, c.threads);
   vk::SgmAggregate sgm(ctx, layout, params, max_cost, t, subgroup_ops);
@@ -337,8 +338,8 @@ TEST_F(StereoParity, WtaAndRightMapBitExact) {
     std::uniform_int_distribution<int> dist(0, c.max_s);
     for (uint16_t& v : sum.data) v = static_cast<uint16_t>(dist(rng));
     Image<int16_t> exp_l(c.w, c.h), exp_r(c.w, c.h);
-    cpu::WinnerTakeAll(sum, c.min_d, c.uniqueness, c.subpixel, exp_l);
-    cpu::RightDisparity(sum, c.min_d, c.subpixel, exp_r);
+    ref::WinnerTakeAll(sum, c.min_d, c.uniqueness, c.subpixel, exp_l);
+    ref::RightDisparity(sum, c.min_d, c.subpixel, exp_r);
     for (const VulkanTuning& t : kTunings) {
       if (c.w > 100 && t.local_x != 16) continue;
       const vk::DisparityLayout layout = vk::MakeDisparityLayout(*ctx_, c.num_d);
@@ -394,7 +395,7 @@ TEST_F(StereoParity, MedianAndLeftRightCheckBitExact) {
     const Image<int16_t> left = RandomQ4(s.w, s.h, 3 + s.w, 0.2, -40, 16 * 6, s.stride);
     const Image<int16_t> right = RandomQ4(s.w, s.h, 4 + s.w, 0.2, -40, 16 * 6);
     Image<int16_t> exp_median(s.w, s.h);
-    cpu::Median3x3(left, exp_median);
+    ref::Median3x3(left, exp_median);
     for (const VulkanTuning& t : kTunings) {
       if (s.w > 100 && t.local_x != 16) continue;
       vk::Median3x3 median(ctx_, t);
@@ -411,7 +412,7 @@ TEST_F(StereoParity, MedianAndLeftRightCheckBitExact) {
           << "median " << s.w << "x" << s.h << " tuning " << TuningName(t);
       for (int max_diff : {0, 1, 3}) {
         Image<int16_t> expected = Image<int16_t>::FromView(left);
-        cpu::LeftRightCheck(expected, right, max_diff);
+        ref::LeftRightCheck(expected, right, max_diff);
         vk::LeftRightCheck lr(ctx_, max_diff, t);
         Image<int16_t> actual(s.w, s.h);
         gpu::Recorder rec2(ctx_);
@@ -536,14 +537,14 @@ TEST_F(StereoParity, ChainNccBitExactGivenTheCost) {
     }
   }
   CostSum sum;
-  cpu::AggregateSgm(cost, left, SgmParams{o.paths, o.p1, o.p2, o.p2_edge_adaptive}, sum);
+  ref::AggregateSgm(cost, left, SgmParams{o.paths, o.p1, o.p2, o.p2_edge_adaptive}, sum);
   Image<int16_t> raw_l(w, h), raw_r(w, h), exp_l(w, h), exp_r(w, h);
-  cpu::WinnerTakeAll(sum, o.min_disparity, o.uniqueness_ratio, o.subpixel, raw_l);
-  cpu::RightDisparity(sum, o.min_disparity, o.subpixel, raw_r);
-  cpu::Median3x3(raw_l, exp_l);
-  cpu::Median3x3(raw_r, exp_r);
-  cpu::LeftRightCheck(exp_l, exp_r, o.lr_max_diff_px);
-  cpu::RemoveSpeckles(exp_l, o.speckle_window_size, o.speckle_range);
+  ref::WinnerTakeAll(sum, o.min_disparity, o.uniqueness_ratio, o.subpixel, raw_l);
+  ref::RightDisparity(sum, o.min_disparity, o.subpixel, raw_r);
+  ref::Median3x3(raw_l, exp_l);
+  ref::Median3x3(raw_r, exp_r);
+  ref::LeftRightCheck(exp_l, exp_r, o.lr_max_diff_px);
+  ref::RemoveSpeckles(exp_l, o.speckle_window_size, o.speckle_range);
 
   for (int strip_rows : {0, 6}) {
     auto matcher = vk::CreateMatcher(o, ctx_, {}, strip_rows);
@@ -552,6 +553,24 @@ TEST_F(StereoParity, ChainNccBitExactGivenTheCost) {
     ASSERT_TRUE(ImagesEqual<int16_t>(exp_l, act_l)) << "NCC left map, strips " << strip_rows;
     ASSERT_TRUE(ImagesEqual<int16_t>(exp_r, act_r)) << "NCC right map, strips " << strip_rows;
     EXPECT_GT(DisparityDensity(act_l), 0.3);
+  }
+}
+
+// The module's harness (parity_harness.h): ref::, fast:: at every SIMD level and vk:: over the
+// tuning sweep from one call, the census stage and the chain, on an odd size with padded strides.
+TEST_F(StereoParity, HarnessRunsEveryBackendOnOneCase) {
+  const int w = 97, h = 41;
+  const Image<uint8_t> left_c = TexturedImage(w, h, 3);
+  const Image<uint8_t> right_c = ShiftedRight(left_c, 5, 9);
+  for (auto [cost, paths] : {std::pair{MatchingCost::kCensus9x7, 8}, {MatchingCost::kCensus7x7, 4}}) {
+    parity::ParityCase c{std::string(MatchingCostName(cost)), Image<uint8_t>(w, h, 1, 0, w + 7),
+                                  Image<uint8_t>(w, h, 1, 0, w + 7), Options(cost, -2, 32, paths)};
+    for (int y = 0; y < h; ++y) {
+      std::copy(left_c.row(y), left_c.row(y) + w, c.left.row(y));
+      std::copy(right_c.row(y), right_c.row(y) + w, c.right.row(y));
+    }
+    c.options.lr_check = true;
+    ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, ctx_, kTunings));
   }
 }
 

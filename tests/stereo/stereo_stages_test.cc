@@ -1,4 +1,4 @@
-// Unit tests of the cpu:: stereo stages (stages.h contract) on small inputs whose results are
+// Unit tests of the ref:: stereo stages (stages.h contract) on small inputs whose results are
 // worked out by hand, and of StereoMatcherOptions::Validate.
 #include <gtest/gtest.h>
 
@@ -17,12 +17,12 @@ TEST(StereoStages, CensusCostIsHammingDistanceAndMaxOutside) {
     r(x, 0) = 0b0001u << x;
   }
   CostVolume cost(4, 1, 3);
-  cpu::CensusCost(l, r, /*min_disparity=*/0, /*max_cost=*/62, cost);
+  ref::CensusCost(l, r, /*min_disparity=*/0, /*max_cost=*/62, cost);
   EXPECT_EQ(cost.at(0, 0)[0], 2);   // 1011 ^ 0001
   EXPECT_EQ(cost.at(0, 0)[1], 62);  // x - 1 < 0
   EXPECT_EQ(cost.at(2, 0)[2], __builtin_popcountll((0b1011u << 2) ^ 0b0001u));
   CostVolume neg(4, 1, 2);
-  cpu::CensusCost(l, r, /*min_disparity=*/-1, 62, neg);
+  ref::CensusCost(l, r, /*min_disparity=*/-1, 62, neg);
   EXPECT_EQ(neg.at(3, 0)[0], 62);  // x + 1 = 4 outside
   EXPECT_EQ(neg.at(2, 0)[0], __builtin_popcountll((0b1011u << 2) ^ (0b0001u << 3)));
 }
@@ -35,12 +35,12 @@ TEST(StereoStages, NccCostOfEqualInvertedAndFlatWindows) {
       inv(x, y) = static_cast<uint8_t>(255 - a(x, y));
     }
   CostVolume c(9, 9, 2);
-  cpu::NccCost(a, a, 3, 0, c);
+  ref::NccCost(a, a, 3, 0, c);
   EXPECT_EQ(c.at(4, 4)[0], 0);    // rho = 1
   EXPECT_EQ(c.at(0, 4)[1], 127);  // x - 1 < 0
-  cpu::NccCost(a, inv, 5, 0, c);
+  ref::NccCost(a, inv, 5, 0, c);
   EXPECT_EQ(c.at(4, 4)[0], 127);  // rho = -1
-  cpu::NccCost(a, flat, 3, 0, c);
+  ref::NccCost(a, flat, 3, 0, c);
   EXPECT_EQ(c.at(4, 4)[0], 64);   // zero variance: rho = 0, round(63.5) = 64
 }
 
@@ -51,7 +51,7 @@ TEST(StereoStages, SgmOnePathMatchesHandComputedRecurrence) {
   std::copy(c1, c1 + 3, cost.at(1, 0));
   Image<uint8_t> grey(2, 1, 1, 100);
   CostSum s;
-  cpu::AggregateSgm(cost, grey, SgmParams{1, 2, 6, false}, s);
+  ref::AggregateSgm(cost, grey, SgmParams{1, 2, 6, false}, s);
   // L(1, d) = C(1, d) + min(L(0, d), L(0, d +- 1) + 2, 0 + 6) - 0.
   EXPECT_EQ(s.at(0, 0)[0], 0);
   EXPECT_EQ(s.at(1, 0)[0], 7);
@@ -59,7 +59,7 @@ TEST(StereoStages, SgmOnePathMatchesHandComputedRecurrence) {
   EXPECT_EQ(s.at(1, 0)[2], 10);
   // Edge-adaptive: |dI| = 16 halves P2 to 3 (above P1 + 1 = 3).
   grey(1, 0) = 116;
-  cpu::AggregateSgm(cost, grey, SgmParams{1, 2, 6, true}, s);
+  ref::AggregateSgm(cost, grey, SgmParams{1, 2, 6, true}, s);
   EXPECT_EQ(s.at(1, 0)[2], 7);
   EXPECT_EQ(EffectiveP2(SgmParams{1, 2, 6, true}, 0, 255), 3);  // floored at P1 + 1
 }
@@ -70,7 +70,7 @@ TEST(StereoStages, SgmPathsOnOnePixelSumTheCost) {
   Image<uint8_t> grey(1, 1);
   for (int paths : {1, 4, 8}) {
     CostSum s;
-    cpu::AggregateSgm(cost, grey, SgmParams{paths, 1, 5, false}, s);
+    ref::AggregateSgm(cost, grey, SgmParams{paths, 1, 5, false}, s);
     for (int d = 0; d < 4; ++d) EXPECT_EQ(s.at(0, 0)[d], paths * (3 * d + 1));
   }
 }
@@ -84,9 +84,9 @@ TEST(StereoStages, SgmFourPathsOnAConstantColumnFavourTheCommonMinimum) {
   for (int d = 0; d < 4; ++d) cost.at(2, 2)[d] = static_cast<uint8_t>(d == 0 ? 0 : 12);
   Image<uint8_t> grey(5, 5);
   CostSum s;
-  cpu::AggregateSgm(cost, grey, SgmParams{4, 3, 20, false}, s);
+  ref::AggregateSgm(cost, grey, SgmParams{4, 3, 20, false}, s);
   Image<int16_t> disp(5, 5);
-  cpu::WinnerTakeAll(s, 0, 0, false, disp);
+  ref::WinnerTakeAll(s, 0, 0, false, disp);
   EXPECT_EQ(disp(2, 2), 2 * 16);
 }
 
@@ -101,12 +101,12 @@ CostSum OneRowSum(const std::vector<std::vector<int>>& per_pixel) {
 TEST(StereoStages, WtaSubpixelUsesFloorDivisionAndTiesTakeSmallestD) {
   const CostSum s = OneRowSum({{50, 20, 10, 14, 60}, {50, 14, 10, 20, 60}, {5, 5, 9, 9, 9}});
   Image<int16_t> d(3, 1);
-  cpu::WinnerTakeAll(s, /*min_disparity=*/3, /*uniqueness=*/0, /*subpixel=*/true, d);
+  ref::WinnerTakeAll(s, /*min_disparity=*/3, /*uniqueness=*/0, /*subpixel=*/true, d);
   // den = 20 + 14 - 20 = 14: floor((6 * 16 + 14) / 28) = 3; floor((-96 + 14) / 28) = -3.
   EXPECT_EQ(d(0, 0), (3 + 2) * 16 + 3);
   EXPECT_EQ(d(1, 0), (3 + 2) * 16 - 3);
   EXPECT_EQ(d(2, 0), 3 * 16);  // tie -> d = 0, no sub-pixel at the range border
-  cpu::WinnerTakeAll(s, 3, 0, false, d);
+  ref::WinnerTakeAll(s, 3, 0, false, d);
   EXPECT_EQ(d(0, 0), 5 * 16);
 }
 
@@ -114,9 +114,9 @@ TEST(StereoStages, UniquenessFollowsOpenCvRule) {
   // Best 100 at d = 1; d = 4 (|4 - 1| > 1) has 104: 104 * 95 < 100 * 100 fails ratio 5.
   const CostSum s = OneRowSum({{120, 100, 101, 130, 104}});
   Image<int16_t> d(1, 1);
-  cpu::WinnerTakeAll(s, 0, 5, false, d);
+  ref::WinnerTakeAll(s, 0, 5, false, d);
   EXPECT_EQ(d(0, 0), kInvalidQ4);
-  cpu::WinnerTakeAll(s, 0, 3, false, d);  // 104 * 97 = 10088 >= 10000: unique
+  ref::WinnerTakeAll(s, 0, 3, false, d);  // 104 * 97 = 10088 >= 10000: unique
   EXPECT_EQ(d(0, 0), 16);
 }
 
@@ -124,7 +124,7 @@ TEST(StereoStages, RightMapReadsTheDiagonalOfS) {
   // w = 4, D = 2, min 0: S_R(xr, d) = S(xr + d, d).
   const CostSum s = OneRowSum({{1, 9}, {9, 9}, {9, 2}, {3, 9}});
   Image<int16_t> r(4, 1);
-  cpu::RightDisparity(s, 0, false, r);
+  ref::RightDisparity(s, 0, false, r);
   EXPECT_EQ(r(0, 0), 0);       // S(0,0)=1 vs S(1,1)=9
   EXPECT_EQ(r(1, 0), 16);      // S(1,0)=9 vs S(2,1)=2
   EXPECT_EQ(r(2, 0), 0);       // S(2,0)=9 vs S(3,1)=9: tie -> 0
@@ -137,10 +137,10 @@ TEST(StereoStages, MedianKeepsInvalidCentreAndSortsInvalidLowest) {
   in(1, 0) = kInvalidQ4;
   in(2, 2) = 400;
   in(1, 2) = kInvalidQ4;
-  cpu::Median3x3(in, out);
+  ref::Median3x3(in, out);
   EXPECT_EQ(out(1, 1), 32);
   in(1, 1) = kInvalidQ4;
-  cpu::Median3x3(in, out);
+  ref::Median3x3(in, out);
   EXPECT_EQ(out(1, 1), kInvalidQ4);
   // (2, 0) sees, clamped, 3 invalid and 6 valid values.
   EXPECT_EQ(out(2, 0), 32);
@@ -152,7 +152,7 @@ TEST(StereoStages, LeftRightCheck) {
   r(1, 0) = 2 * 16 + 7;
   r(2, 0) = 4 * 16;
   r(3, 0) = kInvalidQ4;
-  cpu::LeftRightCheck(l, r, 1);
+  ref::LeftRightCheck(l, r, 1);
   EXPECT_EQ(l(0, 0), kInvalidQ4);  // xr = -2
   EXPECT_EQ(l(3, 0), 2 * 16 + 7);  // xr = 1 agrees
   EXPECT_EQ(l(4, 0), kInvalidQ4);  // xr = 2: differs by 25/16 > 1 px
@@ -160,7 +160,7 @@ TEST(StereoStages, LeftRightCheck) {
   Image<int16_t> l2(3, 1, 1, 8);  // 0.5 px rounds up to 1
   Image<int16_t> r2(3, 1, 1, 8);
   r2(1, 0) = kInvalidQ4;
-  cpu::LeftRightCheck(l2, r2, 0);
+  ref::LeftRightCheck(l2, r2, 0);
   EXPECT_EQ(l2(2, 0), kInvalidQ4);
   EXPECT_EQ(l2(1, 0), 8);
 }
@@ -171,14 +171,14 @@ TEST(StereoStages, SpeckleRemovalDropsSmallRegionsOnly) {
     for (int x = 2; x < 4; ++x) d(x, y) = 800;  // 4-pixel island
   d(6, 6) = 160 + 33;                           // one pixel more than 2 px off
   d(0, 7) = 160 + 32;                           // within range: stays
-  cpu::RemoveSpeckles(d, 5, 2);
+  ref::RemoveSpeckles(d, 5, 2);
   EXPECT_EQ(d(2, 2), kInvalidQ4);
   EXPECT_EQ(d(6, 6), kInvalidQ4);
   EXPECT_EQ(d(0, 7), 160 + 32);
   EXPECT_EQ(d(0, 0), 160);
   Image<int16_t> e(8, 8, 1, 160);
   for (int x = 0; x < 4; ++x) e(x, 0) = 800;
-  cpu::RemoveSpeckles(e, 4, 2);  // exactly the window size: kept
+  ref::RemoveSpeckles(e, 4, 2);  // exactly the window size: kept
   EXPECT_EQ(e(0, 0), 800);
 }
 

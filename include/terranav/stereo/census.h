@@ -36,8 +36,10 @@ void CensusTransformReference(ImageView<const uint8_t> image, CensusWindow windo
 
 namespace terranav::stereo {
 
-// The fast CPU census: same codes as the reference (parity-tested bit for bit), with the interior
-// free of clamping and rows split across threads (num_threads <= 0: hardware concurrency).
+// The fast CPU census: same codes as the reference (parity-tested bit for bit); the census kernel
+// of the fast stereo matcher (Backend::kCpu) at its SIMD level (environment TERRANAV_SIMD=scalar,
+// avx2 or avx512; default the widest this build and CPU support), rows split across threads
+// (num_threads <= 0: hardware concurrency).
 void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
                          int num_threads = 0);
 

@@ -4,6 +4,7 @@
 
 #include <memory>
 
+#include "stereo/internal/stages_fast.h"
 #include "terranav/core/backend.h"
 #include "terranav/stereo/stereo_matcher.h"
 
@@ -11,8 +12,12 @@ namespace terranav::stereo {
 
 // The plain reference loops of stages_cpu.h (stereo_matcher.cc).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatcherOptions& options);
-// The fast CPU path: threads over rows/columns, vectorised loops, row blocks (stereo_fast_cpu.cc).
+// The fast CPU path: threads over rows/columns, vectorised loops, row blocks (stereo_fast_cpu.cc),
+// at fast::DefaultSimdLevel() (TERRANAV_SIMD, else the widest available), or at a given level
+// (InvalidArgument where it is not available; parity tests run every level).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options);
+std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options,
+                                                          fast::SimdLevel level);
 // Vulkan (stereo_matcher_vk.cc); hooked into Create where TERRANAV_HAVE_STEREO_MATCHER_VK is set
 // in stereo_matcher.cc.
 std::unique_ptr<StereoMatcher> CreateStereoMatcherVk(const StereoMatcherOptions& options,

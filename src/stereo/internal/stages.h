@@ -1,6 +1,8 @@
-// The stages of the stereo pipeline, each twice under one name: cpu:: (stages_cpu.h, reference
-// loops, the specification) and vk:: (stages_vk.h, Vulkan kernels recorded into a
-// gpu::Recorder). The public classes only chain stages; parity tests call the stages directly.
+// The stages of the stereo pipeline under one name per implementation: ref:: (stages_cpu.h,
+// reference loops, the specification; Backend::kCpuReference), fast:: (stages_fast.h, the fast
+// CPU path's row kernels at a selectable SIMD level; Backend::kCpu) and vk:: (stages_vk.h, Vulkan
+// kernels recorded into a gpu::Recorder). The public classes only chain stages; parity tests call
+// the stages directly (tests/stereo/stereo_fast_parity_test.cc, stereo_parity_test.cc).
 //
 // Contract (integer end to end for census; both implementations follow it to the bit):
 //  1. Census codes of left and right (census.h documents bits and borders).
@@ -39,4 +41,5 @@
 #pragma once
 
 #include "stereo/internal/stages_cpu.h"
+#include "stereo/internal/stages_fast.h"
 #include "stereo/internal/stages_vk.h"

@@ -1,4 +1,4 @@
-// cpu:: stages of the stereo pipeline: the reference loops (the specification). See stages.h for
+// ref:: stages of the stereo pipeline: the reference loops (the specification). See stages.h for
 // the contract both implementations follow.
 #pragma once
 
@@ -67,7 +67,7 @@ inline constexpr PathDirection kPathDirections[8] = {{1, 0},  {-1, 0}, {0, 1},  
 // n*sum(X^2) - sum(X)^2. Shared by the reference and the fast path so both quantise identically.
 uint8_t NccQuantise(int64_t cov, int64_t var_left, int64_t var_right);
 
-namespace cpu {
+namespace ref {
 inline void CensusTransform(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes) {
   CensusTransformReference(image, window, codes);
 }
@@ -102,6 +102,6 @@ void LeftRightCheck(ImageView<int16_t> left_q4, ImageView<const int16_t> right_q
 
 // Stage 9: speckle removal in place; range_px in pixels (compared in x16 units).
 void RemoveSpeckles(ImageView<int16_t> disparity_q4, int window_size, int range_px);
-}  // namespace cpu
+}  // namespace ref
 
 }  // namespace terranav::stereo

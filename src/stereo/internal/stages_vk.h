@@ -86,7 +86,7 @@ class NccCost {
 };
 
 // Stage 3, SGM over a width x height image processed in strips of strip_rows rows, bit-exact with
-// cpu::AggregateSgm on the whole image: the path state of the downward paths is carried from strip
+// ref::AggregateSgm on the whole image: the path state of the downward paths is carried from strip
 // to strip; that of the upward paths comes from a first sweep over the strips from the bottom
 // (RecordUpward), which keeps one row of state per strip boundary. The constructor builds the
 // kernel; Prepare() allocates the carried state for an image size. Order of use per frame:
