@@ -30,6 +30,7 @@
 #include "terranav/render/heightfield_renderer.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
+#include "testing/egl_test.h"
 #include "testing/data.h"
 
 namespace terranav::horizon::testing {
@@ -333,10 +334,8 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
   EXPECT_GE(m.viterbi.ShareWithin(2), m.otsu.ShareWithin(2)) << label;
 }
 
-#define TN_REQUIRE_EGL()                                                               \
-  do {                                                                                 \
-    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
-  } while (0)
+// Skips visibly without EGL; fails under TERRANAV_REQUIRE_EGL=1 (testing/egl_test.h).
+#define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 TEST(HorizonDetectSimAccuracy, GeneratedBlackSky) {
   TN_REQUIRE_EGL();

@@ -10,6 +10,7 @@
 #include <cstdio>
 
 #include "terrain/synthetic_dem.h"
+#include "testing/egl_test.h"
 #include "testing/data.h"
 #include "testing/tolerances.h"
 #include "terranav/core/error.h"
@@ -26,10 +27,8 @@ std::shared_ptr<render::EglContext> Context() {
   static std::shared_ptr<render::EglContext> ctx = render::EglContext::TryCreate();
   return ctx;
 }
-#define TN_REQUIRE_EGL()                                                                   \
-  do {                                                                                     \
-    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
-  } while (0)
+// Skips visibly without EGL; fails under TERRANAV_REQUIRE_EGL=1 (testing/egl_test.h).
+#define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 double Hills(double x, double y) {
   return 25 * std::sin(x / 83.0 + 0.4) * std::cos(y / 57.0) + 12 * std::sin((x - 2 * y) / 41.0) +

@@ -6,6 +6,7 @@
 
 #include "terranav/core/error.h"
 #include "terranav/render/heightfield_renderer.h"
+#include "testing/egl_test.h"
 #include "testing/tolerances.h"
 
 namespace terranav::render {
@@ -15,10 +16,8 @@ std::shared_ptr<EglContext> Context() {
   static std::shared_ptr<EglContext> ctx = EglContext::TryCreate();
   return ctx;
 }
-#define TN_REQUIRE_EGL()                                                            \
-  do {                                                                              \
-    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
-  } while (0)
+// Skips visibly without EGL; fails under TERRANAV_REQUIRE_EGL=1 (testing/egl_test.h).
+#define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 // Camera looking along azimuth 0 (north), optical axis at elevation `el`, at height h.
 Rigid3d LookNorth(double el, double h) {

@@ -10,6 +10,7 @@
 #include "terranav/core/error.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
+#include "testing/egl_test.h"
 #include "testing/tolerances.h"
 
 namespace terranav::sim {
@@ -19,10 +20,8 @@ std::shared_ptr<render::EglContext> Context() {
   static std::shared_ptr<render::EglContext> ctx = render::EglContext::TryCreate();
   return ctx;
 }
-#define TN_REQUIRE_EGL()                                                            \
-  do {                                                                              \
-    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
-  } while (0)
+// Skips visibly without EGL; fails under TERRANAV_REQUIRE_EGL=1 (testing/egl_test.h).
+#define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 Rigid3d Look(const Eigen::Vector3d& eye, double azimuth, double elevation) {
   const Eigen::Vector3d z(std::sin(azimuth) * std::cos(elevation), std::cos(azimuth) * std::cos(elevation), std::sin(elevation));

@@ -12,6 +12,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
+#include "testing/egl_test.h"
 #include "testing/data.h"
 
 namespace terranav::sim {
@@ -21,10 +22,8 @@ std::shared_ptr<render::EglContext> Context() {
   static std::shared_ptr<render::EglContext> ctx = render::EglContext::TryCreate();
   return ctx;
 }
-#define TN_REQUIRE_EGL()                                                            \
-  do {                                                                              \
-    if (!Context()) GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)"; \
-  } while (0)
+// Skips visibly without EGL; fails under TERRANAV_REQUIRE_EGL=1 (testing/egl_test.h).
+#define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 Terrain SiteTerrain(uint64_t seed) {
   TerrainGenOptions o;
@@ -192,7 +191,7 @@ TEST(SimBadInput, CameraOutsideTerrainAndImpossiblePaths) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("tilt"), std::string::npos) << e.what();
   }
-  if (!Context()) GTEST_SKIP() << "no EGL context for the camera check";
+  TN_REQUIRE_EGL();  // the camera check needs a context
   Scene scene(Context(), t);
   const PinholeCamera cam = PinholeCamera::FromFov(32, 32, 1.0);
   EXPECT_THROW(scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(50, 0, 2)), {}),

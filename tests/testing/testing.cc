@@ -7,6 +7,7 @@
 #include <random>
 
 #include "testing/data.h"
+#include "testing/egl_test.h"
 #include "testing/images.h"
 #include "testing/vulkan_test.h"
 
@@ -74,6 +75,11 @@ Image<uint8_t> TexturedImage(int width, int height, uint32_t seed) {
 
 bool GpuRequired() {
   const char* env = std::getenv("TERRANAV_REQUIRE_GPU");
+  return env != nullptr && std::string(env) == "1";
+}
+
+bool EglRequired() {
+  const char* env = std::getenv("TERRANAV_REQUIRE_EGL");
   return env != nullptr && std::string(env) == "1";
 }
 
