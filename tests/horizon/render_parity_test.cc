@@ -1,11 +1,16 @@
-// Parity: Vulkan horizon ray casting (shaders/horizon/render_raycast.comp) against the CPU
-// reference on the same multi-level pyramid: elevation within kHorizonParityRad, distances
+// Parity: the fast CPU march (bit-exact) and Vulkan horizon ray casting
+// (shaders/horizon/render_raycast.comp) against the plain CPU reference, from one harness, on the
+// same multi-level pyramid: elevation within kHorizonParityRad, distances
 // equal where both pick the same sample, over observers, curvature on and off, awkward azimuth
 // counts, a VulkanTuning sweep, an atlas budget that forces eviction and batch splitting, and
 // zero validation errors (VulkanTest).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "terrain/synthetic_dem.h"
 #include "testing/data.h"
@@ -79,10 +84,54 @@ ParityStats CompareProfiles(const std::vector<HorizonProfile>& ref, const std::v
 
 class HorizonRenderParity : public testing::VulkanTest {};
 
+// The parity harness of horizon rendering: on one case (pyramid, observers, options) it runs the
+// plain reference march (ref::), the fast CPU march (fast::, bit-exact: kHorizonFastExact) and,
+// with a context, the Vulkan march over every tuning (kHorizonParityRad, distances within
+// kHorizonParityDistanceMismatchFraction), and compares each with the reference.
+void RenderParity(const std::shared_ptr<terrain::TilePyramid>& pyr, const std::vector<Observer>& obs,
+                  const HorizonRenderOptions& o, const std::shared_ptr<gpu::Context>& ctx,
+                  std::span<const VulkanTuning> tunings, const std::string& what) {
+  auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
+  ASSERT_EQ(ref->backend(), Backend::kCpuReference);
+  const std::vector<HorizonProfile> expected = ref->Profiles(obs);
+  {
+    auto fast = HorizonRenderer::Create(pyr, o, Backend::kCpu);
+    const std::vector<HorizonProfile> actual = fast->Profiles(obs);
+    ASSERT_EQ(actual.size(), expected.size());
+    for (size_t i = 0; i < obs.size(); ++i) {
+      ASSERT_EQ(actual[i].size(), expected[i].size());
+      for (size_t k = 0; k < expected[i].size(); ++k) {
+        const auto same = [](float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+        ASSERT_TRUE(std::abs(double(expected[i].elevation_rad[k]) - actual[i].elevation_rad[k]) <=
+                        testing::kHorizonFastExact ||
+                    same(expected[i].elevation_rad[k], actual[i].elevation_rad[k]))
+            << what << ": fast:: observer " << i << " azimuth " << k << ": " << expected[i].elevation_rad[k]
+            << " vs " << actual[i].elevation_rad[k];
+        ASSERT_TRUE(same(expected[i].distance_m[k], actual[i].distance_m[k]))
+            << what << ": fast:: observer " << i << " azimuth " << k << ": " << expected[i].distance_m[k]
+            << " m vs " << actual[i].distance_m[k] << " m";
+      }
+    }
+  }
+  if (!ctx) return;
+  for (const VulkanTuning& t : tunings) {
+    auto vk = HorizonRenderer::Create(pyr, o, Backend::kVulkan, ctx, t);
+    ASSERT_EQ(vk->backend(), Backend::kVulkan);
+    const std::vector<HorizonProfile> actual = vk->Profiles(obs);
+    const ParityStats s = CompareProfiles(expected, actual);
+    EXPECT_GT(s.compared, 100);
+    EXPECT_LE(s.max_diff_rad, testing::kHorizonParityRad)
+        << what << " tuning " << t.local_x << "x" << t.local_y << ": worst azimuth " << s.worst << ", "
+        << s.detail;
+    EXPECT_LE(s.distance_mismatch, testing::kHorizonParityDistanceMismatchFraction * s.compared);
+  }
+}
+
 TEST_F(HorizonRenderParity, RaycastMatchesCpuReference) {
   auto pyr = HillsPyramid();
   const std::vector<Observer> obs = {{0, 0, 1.5}, {-211.3, 150.7, 2.0}, {250.5, -270.1, 0.0}, {-1500, 1100, 10.0},
                                      {117, 214, 1.5}};
+  const VulkanTuning tunings[] = {{16, 8}, {64, 1}, {7, 3}};
   for (double radius : {0.0, kMarsRadiusM}) {
     for (double step : {1.7, 0.9}) {
       HorizonRenderOptions o;
@@ -90,19 +139,8 @@ TEST_F(HorizonRenderParity, RaycastMatchesCpuReference) {
       o.azimuth_step_deg = step;
       o.max_range_m = 2500;
       o.lod_error_deg = 0.5;  // several bands
-      auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
-      const std::vector<HorizonProfile> expected = ref->Profiles(obs);
-      for (const VulkanTuning& t : {VulkanTuning{16, 8}, VulkanTuning{64, 1}, VulkanTuning{7, 3}}) {
-        auto vk = HorizonRenderer::Create(pyr, o, Backend::kVulkan, ctx_, t);
-        ASSERT_EQ(vk->backend(), Backend::kVulkan);
-        const std::vector<HorizonProfile> actual = vk->Profiles(obs);
-        const ParityStats s = CompareProfiles(expected, actual);
-        EXPECT_GT(s.compared, 100);
-        EXPECT_LE(s.max_diff_rad, testing::kHorizonParityRad)
-            << "R " << radius << " step " << step << " tuning " << t.local_x << "x" << t.local_y << ": worst azimuth "
-            << s.worst << ", " << s.detail;
-        EXPECT_LE(s.distance_mismatch, testing::kHorizonParityDistanceMismatchFraction * s.compared);
-      }
+      ASSERT_NO_FATAL_FAILURE(RenderParity(pyr, obs, o, ctx_, tunings,
+                                           "R " + std::to_string(radius) + " step " + std::to_string(step)));
     }
   }
 }
