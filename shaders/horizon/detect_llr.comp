@@ -1,5 +1,5 @@
 // Per-pixel sky-minus-ground log-likelihood ratio by table lookup for horizon detection. CPU
-// reference: cpu::PixelLlr (src/horizon/detect_cpu.cc). Parity class: bit-exact
+// reference: ref::PixelLlr (src/horizon/detect_cpu.cc). Parity class: bit-exact
 // (tests/testing/tolerances.h, kHorizonLlrExact): the value is copied from the same table.
 #version 450
 #extension GL_GOOGLE_include_directive : require

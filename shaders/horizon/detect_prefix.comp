@@ -1,5 +1,5 @@
 // Column prefix sums of the log-likelihood ratio for horizon detection. CPU reference:
-// cpu::ColumnPrefix (src/horizon/detect_cpu.cc). Parity class: bit-exact
+// ref::ColumnPrefix (src/horizon/detect_cpu.cc). Parity class: bit-exact
 // (tests/testing/tolerances.h, kHorizonPrefixExact): one invocation per column adds the rows in
 // the reference's order, and `precise` forbids reassociation and contraction.
 #version 450

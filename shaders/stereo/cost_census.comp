@@ -1,4 +1,4 @@
-// Census matching cost (Hamming distance of census codes). CPU reference: cpu::CensusCost
+// Census matching cost (Hamming distance of census codes). CPU reference: ref::CensusCost
 // (src/stereo/cost_cpu.cc), stages.h item 2. Parity class: bit-exact (tests/testing/tolerances.h,
 // kCostExact).
 // One invocation per (pixel, 4 consecutive disparities): it writes one uint of the uint8 strip

@@ -1,4 +1,4 @@
-// Zero-mean NCC matching cost. CPU reference: cpu::NccCost (src/stereo/cost_cpu.cc) with
+// Zero-mean NCC matching cost. CPU reference: ref::NccCost (src/stereo/cost_cpu.cc) with
 // NccQuantise, stages.h item 2. Parity class: tolerance kNccCostMaxDiff (tests/testing/
 // tolerances.h): the window sums and cov = n sum(LR) - sum(L) sum(R), var = n sum(X^2) - sum(X)^2
 // are exact integers (they fit int32 for windows up to 11x11: n sum(LR) <= 121^2 * 255^2 < 2^31);

@@ -1,4 +1,4 @@
-// Left-right consistency check. CPU reference: cpu::LeftRightCheck (src/stereo/disparity_cpu.cc),
+// Left-right consistency check. CPU reference: ref::LeftRightCheck (src/stereo/disparity_cpu.cc),
 // stages.h item 8. Parity class: bit-exact (tests/testing/tolerances.h, kDisparityExact).
 // xr = x - floor((q4 + 8) / 16) (arithmetic shift); invalid where xr leaves the image, the right
 // map is invalid at xr or differs by more than max_diff_q4. Out of place (the reference updates

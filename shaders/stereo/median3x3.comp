@@ -1,4 +1,4 @@
-// 3x3 median of a q4 disparity map. CPU reference: cpu::Median3x3 (src/stereo/disparity_cpu.cc),
+// 3x3 median of a q4 disparity map. CPU reference: ref::Median3x3 (src/stereo/disparity_cpu.cc),
 // stages.h item 7. Parity class: bit-exact (tests/testing/tolerances.h, kDisparityExact).
 // Clamp to edge; invalid (INT16_MIN) sorts lowest; an invalid centre stays invalid. The median
 // (the 5th smallest of 9) is unique, so the exchange network (Devillard's opt_med9) gives the

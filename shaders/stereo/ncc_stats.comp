@@ -1,5 +1,5 @@
 // Window sums of an 8-bit image for NCC: (sum I, sum I^2) over a (2r+1)^2 window, clamp to edge,
-// exact integers. CPU reference: the sums inside cpu::NccCost (src/stereo/cost_cpu.cc), stages.h
+// exact integers. CPU reference: the sums inside ref::NccCost (src/stereo/cost_cpu.cc), stages.h
 // item 2. Parity class: bit-exact (integers; checked through the NCC cost, kNccCostMaxDiff).
 #version 450
 #extension GL_GOOGLE_include_directive : require

@@ -1,4 +1,4 @@
-// Semi-global matching, one path direction (Hirschmueller 2008). CPU reference: cpu::AggregateSgm
+// Semi-global matching, one path direction (Hirschmueller 2008). CPU reference: ref::AggregateSgm
 // (src/stereo/sgm_cpu.cc), stages.h item 3. Parity class: bit-exact (tests/testing/tolerances.h,
 // kSgmExact): integer costs and penalties, integer min/plus only.
 //

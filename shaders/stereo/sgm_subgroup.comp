@@ -1,7 +1,7 @@
 // Semi-global matching, one path direction, with subgroup operations (subgroupMin and
 // subgroupShuffle replace the shared-memory exchange where a workgroup is one subgroup; chosen
 // when the device supports subgroup arithmetic and shuffles in compute). CPU reference:
-// cpu::AggregateSgm (src/stereo/sgm_cpu.cc), stages.h item 3. Parity class: bit-exact
+// ref::AggregateSgm (src/stereo/sgm_cpu.cc), stages.h item 3. Parity class: bit-exact
 // (tests/testing/tolerances.h, kSgmExact). Otherwise identical to sgm.comp (sgm_body.glsl).
 #version 450
 #extension GL_GOOGLE_include_directive : require

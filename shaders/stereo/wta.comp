@@ -1,5 +1,5 @@
 // Winner-take-all with OpenCV's uniqueness rule and parabola sub-pixel step, left and right maps.
-// CPU reference: cpu::WinnerTakeAll and cpu::RightDisparity (src/stereo/disparity_cpu.cc),
+// CPU reference: ref::WinnerTakeAll and ref::RightDisparity (src/stereo/disparity_cpu.cc),
 // stages.h items 4-6. Parity class: bit-exact (tests/testing/tolerances.h, kDisparityExact).
 // One invocation per two horizontally adjacent pixels (int16 maps are written a uint at a time).
 // The sub-pixel floor division is done on a non-negative numerator: with S(d*) the minimum of its
