@@ -1,4 +1,5 @@
-// HorizonRenderer: options, observers, batches and the CPU renderers (reference and skipping).
+// HorizonRenderer: options, observers, batches and the CPU renderers (the plain reference march
+// and the fast one with skipping; render_cpu.cc).
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -151,14 +152,18 @@ class CpuHorizonRenderer final : public HorizonRenderer {
       // Rays are independent: the split never changes a result.
       const int nthreads = reference_ ? 1 : NumThreads();
       if (nthreads <= 1 || rays.size() < 64) {
-        internal::cpu::MarchRays(rt, table_, rays, elev.data(), dist.data(), !reference_);
+        if (reference_) {
+          internal::ref::MarchRays(rt, table_, rays, elev.data(), dist.data());
+        } else {
+          internal::fast::MarchRays(rt, table_, rays, elev.data(), dist.data());
+        }
       } else {
         const size_t chunk = (rays.size() + nthreads - 1) / nthreads;
         const int64_t chunks = static_cast<int64_t>((rays.size() + chunk - 1) / chunk);
         ParallelFor(0, chunks, [&](int64_t w, int) {
           const size_t b = static_cast<size_t>(w) * chunk, e = std::min(rays.size(), b + chunk);
-          internal::cpu::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
-                                   elev.data() + b, dist.data() + b, true);
+          internal::fast::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
+                                    elev.data() + b, dist.data() + b);
         }, nthreads);
       }
     }
