@@ -47,7 +47,9 @@ ${entries}  };
   add_library(terranav_shaders STATIC ${registry} ${headers} ${PROJECT_SOURCE_DIR}/src/gpu/shader_registry.cc)
   add_library(terranav::shaders ALIAS terranav_shaders)
   set_target_properties(terranav_shaders PROPERTIES EXPORT_NAME shaders)
-  target_include_directories(terranav_shaders PRIVATE ${gen_dir}
-    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>)
+  # src/ only privately (the registry's own header): exporting it would open every module's
+  # internals to whoever links the shaders (ARCHITECTURE.md, "Modules and layers").
+  target_include_directories(terranav_shaders PRIVATE ${gen_dir} ${PROJECT_SOURCE_DIR}/src
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
   install(TARGETS terranav_shaders EXPORT terranavTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()

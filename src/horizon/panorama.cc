@@ -1,5 +1,5 @@
 // Equirectangular panoramas, the Stellarium spherical-landscape loader, and pinhole views cut from
-// them (panorama.h). The view cutter is the one the horizon tests used since issue 6 (moved here
+// them (panorama.h). The view cutter is the one the horizon tests always used (moved here
 // from tests/horizon/scenes.cc unchanged in its arithmetic, so that recorded accuracy numbers stay
 // comparable).
 #include "terranav/horizon/panorama.h"

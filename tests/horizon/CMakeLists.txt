@@ -19,7 +19,7 @@ foreach(_case bad-path bad-args mars)
   set_tests_properties(horizon_cli_view_${_case} PROPERTIES LABELS "unit" TIMEOUT 120 SKIP_RETURN_CODE 77)
 endforeach()
 
-# Horizon rendering (issue 5): analytic accuracy, CPU paths, seams, bad input, Vulkan parity,
+# Horizon rendering: analytic accuracy, CPU paths, seams, bad input, Vulkan parity,
 # and the comparison with GRASS r.horizon on real DEMs.
 terranav_add_test(horizon_render_accuracy_test SOURCES render_accuracy_test.cc
   DEPS terranav_horizon GDAL::GDAL LABELS accuracy)

@@ -153,8 +153,8 @@ TEST(HorizonDetectFastParity, DetectorFastEqualsReference) {
   const HorizonDetectionResult actual = fast_det->Detect(img.view());
   EXPECT_EQ(actual.termination, expected.termination);
   EXPECT_EQ(actual.rows_int, expected.rows_int);
-  EXPECT_EQ(actual.rows, expected.rows);
-  EXPECT_EQ(actual.confidence, expected.confidence);
+  EXPECT_EQ(actual.curve.row_px, expected.curve.row_px);
+  EXPECT_EQ(actual.curve.confidence, expected.curve.confidence);
 }
 
 TEST_F(HorizonDetectParity, RejectsMismatchedDeviceImages) {

@@ -1,4 +1,4 @@
-// Horizon profiles of analytic terrains against their exact horizons (issue 5): a cone, a ridge,
+// Horizon profiles of analytic terrains against their exact horizons: a cone, a ridge,
 // a crater rim around the observer (1-D maximisation of the exact height function along each
 // ray), and a flat plain on a sphere (dip = acos(R / (R + h))), each below 0.01 degrees; a
 // two-source, multi-level pyramid built through GDAL; camera curves from a known profile.

@@ -1,4 +1,4 @@
-// Horizon profiles of real DEMs against GRASS GIS r.horizon (issue 5): Mt St Helens (USGS DEM,
+// Horizon profiles of real DEMs against GRASS GIS r.horizon: Mt St Helens (USGS DEM,
 // 30 m), Vestfold Hills (32 m), NRW 1 m surface model, and the Moon (LOLA LDEM_4 through the
 // tile pyramid's local frame, 7.6 km posts). Several observers each, curvature off in both,
 // observers on post centres at ground level (r.horizon's observer is the cell's elevation).

@@ -126,7 +126,7 @@ TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
   for (size_t k = 1; k < t.size(); ++k) ASSERT_GT(t.t_m[k], t.t_m[k - 1]);
 }
 
-// Seam test (issue 5): an observer near a tile and level boundary, against the whole DEM held
+// Seam test: an observer near a tile and level boundary, against the whole DEM held
 // in memory at its finest level, with the same sample positions (fixed step): every sample
 // differs by at most lod_error_rad, so the horizon does too.
 TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {

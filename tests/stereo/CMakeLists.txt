@@ -8,7 +8,7 @@ terranav_add_test(census_parity_test
   LABELS gpu parity)
 target_include_directories(census_parity_test PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
 
-# Dense stereo, CPU side (issue 3): stage unit tests, fast-path parity, synthetic accuracy,
+# Dense stereo, CPU side: stage unit tests, fast-path parity, synthetic accuracy,
 # Middlebury accuracy against OpenCV StereoSGBM, and the CLI.
 terranav_add_test(stereo_stages_test
   SOURCES stereo_stages_test.cc
@@ -22,7 +22,7 @@ if(TERRANAV_SIMD_SCALAR_ONLY)  # the build that stands for aarch64 must hold the
   target_compile_definitions(stereo_fast_parity_test PRIVATE TERRANAV_EXPECT_SCALAR_ONLY=1)
 endif()
 
-# Dense stereo, Vulkan side (issue 3): every vk:: stage against its ref:: stage, then the chain.
+# Dense stereo, Vulkan side: every vk:: stage against its ref:: stage, then the chain.
 terranav_add_test(stereo_parity_test
   SOURCES stereo_parity_test.cc
   DEPS terranav_stereo terranav_shaders

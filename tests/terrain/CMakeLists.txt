@@ -1,4 +1,4 @@
-# Terrain module tests: the tile pyramid (issue 5).
+# Terrain module tests: the tile pyramid.
 terranav_add_test(terrain_tile_pyramid_test
   SOURCES tile_pyramid_test.cc
   DEPS terranav_terrain GDAL::GDAL
