@@ -393,36 +393,25 @@ class Detector final : public HorizonDetector {
            std::unique_ptr<DenseStages> dense)
       : options_(options), backend_(backend), dense_(std::move(dense)) {}
 
-  HorizonDetectionResult Detect(ImageView<const uint8_t> grey) override;
-  const TimingReport& last_timing() const override { return timing_; }
   Backend backend() const override { return backend_; }
 
  private:
+  HorizonDetectionResult DoDetect(ImageView<const uint8_t> grey) override;
+
   HorizonDetectorOptions options_;
   Backend backend_;
   std::unique_ptr<DenseStages> dense_;
-  TimingReport timing_;
   Image<uint8_t> edges_;
   Image<float> prefix_;
   double otsu_t_ = 0;
 };
 
-HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
-  timing_.Clear();
-  TN_CHECK(grey.channels() == 1, InvalidArgument,
-           "HorizonDetector::Detect: image has " << grey.channels()
-                                                 << " channels; convert with ToGrey8 first");
-  TN_CHECK(!grey.empty(), InvalidArgument,
-           "HorizonDetector::Detect: empty image (" << grey.width() << "x" << grey.height() << ")");
+HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
   const int w = grey.width(), h = grey.height();
   HorizonDetectionResult result;
   result.width = w;
   result.height = h;
   result.model = SkyGroundModel::Prior();
-  if (h < 2) {
-    result.termination = HorizonTermination::kImageTooSmall;
-    return result;
-  }
   if (edges_.width() != w || edges_.height() != h) edges_ = Image<uint8_t>(w, h);
   if (prefix_.width() != w || prefix_.height() != h + 1) prefix_ = Image<float>(w, h + 1);
   dense_->ComputeEdgeCount(grey, options_.edge_threshold, edges_.view(), timing_);
@@ -720,6 +709,24 @@ HorizonDetectionResult Detector::Detect(ImageView<const uint8_t> grey) {
 }
 
 }  // namespace
+
+HorizonDetectionResult HorizonDetector::Detect(ImageView<const uint8_t> grey) {
+  timing_.Clear();
+  TN_CHECK(grey.channels() == 1, InvalidArgument,
+           "HorizonDetector::Detect: image has " << grey.channels()
+                                                 << " channels; convert with ToGrey8 first");
+  TN_CHECK(!grey.empty(), InvalidArgument,
+           "HorizonDetector::Detect: empty image (" << grey.width() << "x" << grey.height() << ")");
+  if (grey.height() < 2) {
+    HorizonDetectionResult result;
+    result.width = grey.width();
+    result.height = grey.height();
+    result.model = SkyGroundModel::Prior();
+    result.termination = HorizonTermination::kImageTooSmall;
+    return result;
+  }
+  return DoDetect(grey);
+}
 
 std::unique_ptr<HorizonDetector> HorizonDetector::Create(const HorizonDetectorOptions& options,
                                                          Backend backend,

@@ -77,6 +77,20 @@ std::vector<HorizonProfile> HorizonRenderer::Profiles(std::span<const Observer> 
   return ProfilesOver(observers, starts, step, count);
 }
 
+std::vector<HorizonProfile> HorizonRenderer::ProfilesOver(std::span<const Observer> observers,
+                                                          std::span<const double> starts, double step_rad,
+                                                          int count) {
+  TN_CHECK(starts.size() == observers.size(), InvalidArgument,
+           "HorizonRenderer::ProfilesOver: " << starts.size() << " start azimuths for " << observers.size() << " observers");
+  TN_CHECK(count >= 1 && std::isfinite(step_rad), InvalidArgument,
+           "HorizonRenderer::ProfilesOver: count=" << count << ", step_rad=" << step_rad << ": need count >= 1");
+  std::vector<double> eye_z_m;
+  eye_z_m.reserve(observers.size());
+  for (const Observer& o : observers) eye_z_m.push_back(EyeHeight(o));  // throws for a bad observer
+  timing_.Clear();
+  return DoProfilesOver(observers, eye_z_m, starts, step_rad, count);
+}
+
 HorizonCurve HorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
   return CameraCurves(camera, std::span<const CameraPose>(&pose, 1)).at(0);
 }
@@ -116,18 +130,13 @@ class CpuHorizonRenderer final : public HorizonRenderer {
   }
   Backend backend() const override { return reference_ ? Backend::kCpuReference : Backend::kCpu; }
 
-  std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers, std::span<const double> starts,
-                                           double step_rad, int count) override {
-    TN_CHECK(starts.size() == observers.size(), InvalidArgument,
-             "HorizonRenderer::ProfilesOver: " << starts.size() << " start azimuths for " << observers.size() << " observers");
-    TN_CHECK(count >= 1 && std::isfinite(step_rad), InvalidArgument,
-             "HorizonRenderer::ProfilesOver: count=" << count << ", step_rad=" << step_rad << ": need count >= 1");
-    timing_.Clear();
-    std::vector<double> xs, ys, zs;
+  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers, std::span<const double> eye_z_m,
+                                             std::span<const double> starts, double step_rad, int count) override {
+    std::vector<double> xs, ys;
+    const std::span<const double> zs = eye_z_m;
     for (const Observer& o : observers) {
       xs.push_back(o.x_m);
       ys.push_back(o.y_m);
-      zs.push_back(EyeHeight(o));
     }
     internal::ResidentTerrain rt;
     {

@@ -115,16 +115,10 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
 
   Backend backend() const override { return Backend::kVulkan; }
 
-  std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers, std::span<const double> starts,
-                                           double step_rad, int count) override {
-    TN_CHECK(starts.size() == observers.size(), InvalidArgument,
-             "HorizonRenderer::ProfilesOver: " << starts.size() << " start azimuths for " << observers.size() << " observers");
-    TN_CHECK(count >= 1 && std::isfinite(step_rad), InvalidArgument,
-             "HorizonRenderer::ProfilesOver: count=" << count << ", step_rad=" << step_rad << ": need count >= 1");
-    timing_.Clear();
+  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers, std::span<const double> eye_z_m,
+                                             std::span<const double> starts, double step_rad, int count) override {
     std::vector<HorizonProfile> out(observers.size());
-    std::vector<double> zs;
-    for (const Observer& o : observers) zs.push_back(EyeHeight(o));
+    const std::span<const double> zs = eye_z_m;
     // Chunks of observers whose tiles fit the atlas.
     size_t i = 0;
     while (i < observers.size()) {
@@ -146,7 +140,7 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
                                                                << rt.keep.size() << " tiles, the atlas holds " << capacity_);
         j = i + (j - i) / 2;
       }
-      RunChunk(observers.subspan(i, j - i), std::span<const double>(zs).subspan(i, j - i), starts.subspan(i, j - i),
+      RunChunk(observers.subspan(i, j - i), zs.subspan(i, j - i), starts.subspan(i, j - i),
                step_rad, count, rt, std::span<HorizonProfile>(out).subspan(i, j - i));
       i = j;
     }

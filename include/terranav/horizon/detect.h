@@ -108,11 +108,19 @@ class HorizonDetector {
                                                  std::shared_ptr<gpu::Context> context = nullptr,
                                                  const VulkanTuning& tuning = {});
   virtual ~HorizonDetector() = default;
-  // grey: 8-bit single channel. An empty image or one column throws InvalidArgument; one row
-  // returns kImageTooSmall.
-  virtual HorizonDetectionResult Detect(ImageView<const uint8_t> grey) = 0;
-  virtual const TimingReport& last_timing() const = 0;
+  // grey: 8-bit single channel. A colour or empty image throws InvalidArgument; one row returns
+  // kImageTooSmall. Checks the input, clears the timing, then runs the backend (DoDetect).
+  HorizonDetectionResult Detect(ImageView<const uint8_t> grey);
+  const TimingReport& last_timing() const { return timing_; }
   virtual Backend backend() const = 0;
+
+ protected:
+  HorizonDetector() = default;
+  TimingReport timing_;
+
+ private:
+  // grey is valid and at least 1x2 here.
+  virtual HorizonDetectionResult DoDetect(ImageView<const uint8_t> grey) = 0;
 };
 
 // Any 8/16-bit grey, BGR or BGRA image -> 8-bit grey (16-bit: value / 257 rounded; colour:

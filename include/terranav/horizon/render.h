@@ -107,10 +107,11 @@ class HorizonRenderer {
   HorizonProfile Profile(const Observer& observer);
   // Many observers in one call (tiles made resident once for all of them).
   std::vector<HorizonProfile> Profiles(std::span<const Observer> observers);
-  // Per observer k a profile over `count` azimuths from start_azimuth_rad[k] at step_rad.
-  virtual std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers,
-                                                   std::span<const double> start_azimuth_rad,
-                                                   double step_rad, int count) = 0;
+  // Per observer k a profile over `count` azimuths from start_azimuth_rad[k] at step_rad. Checks
+  // the arguments and every observer (as Profile), clears the timing, then runs the backend.
+  std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers,
+                                           std::span<const double> start_azimuth_rad, double step_rad,
+                                           int count);
 
   // Horizon row per image column of a camera at a pose (pixel-centre rows, sentinels and angles
   // as horizon_curve.h; eye_z_m set); batch over many poses.
@@ -130,6 +131,13 @@ class HorizonRenderer {
   std::shared_ptr<const terrain::TilePyramid> terrain_;
   HorizonRenderOptions options_;
   TimingReport timing_;
+
+ private:
+  // The arguments are checked; eye_z_m[k] is EyeHeight(observers[k]).
+  virtual std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers,
+                                                     std::span<const double> eye_z_m,
+                                                     std::span<const double> start_azimuth_rad,
+                                                     double step_rad, int count) = 0;
 };
 
 }  // namespace terranav::horizon
