@@ -1,10 +1,12 @@
 // Tile pyramid: building from GeoTIFFs (finer wins, nodata fill, levels, error bound), the
 // stored form as GDAL sees it, lazy loading and LRU eviction, max mips, and bad input.
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <random>
 
 #include "terrain/synthetic_dem.h"
@@ -148,10 +150,18 @@ TEST(TilePyramidTest, NodataIsFilledFromCoarserLevelAndMarked) {
   ASSERT_NE(tile, nullptr);
   const size_t q = static_cast<size_t>(j % 64) * 65 + i % 64;
   EXPECT_EQ(tile->fill[q], kFillCoarser);
-  // Filled from level 1 (4 m), itself averaged from the fine source (the hole's surroundings)
-  // and the coarse one (+5 m) where the fine one had nothing.
+  // Filled from the coarse source (Smooth + 5), not the fine one (Smooth): level 1 (4 m) is
+  // averaged from the fine source alone (the coarse one is not used below 8 / 1.5 m), so deep in
+  // the hole it is itself filled from level 2 (8 m), where the fine source's 8 m footprints hold
+  // only hole and the coarse source is sampled bilinearly. Posts of every level sit on multiples
+  // of their spacing, the coarse pixels' centres 4 m off them, so the post (10, 80) is the
+  // convex combination of coarse samples 0.375 at x = 4, 0.5 at x = 12, 0.125 at x = 20 (level 2
+  // bilinear at x = 8 and 16, level 1 at x = 8 and 12, level 0 between them) and 0.5 each at
+  // y = 76 and 84. Each linear step reproduces linear functions, so the combination's error is
+  // at most 1/2 (max |f_xx| sum w dx^2 + max |f_yy| sum w dy^2) = 1/2 (20 / 90^2 * 28 + 15 / 70^2
+  // * 16) = 0.059 m for the separable Smooth, plus float32 rounding (1e-5 m at 100 m).
   EXPECT_FALSE(std::isnan(tile->heights[q]));
-  EXPECT_NEAR(tile->heights[q], Smooth(x, y), 5.5);
+  EXPECT_NEAR(tile->heights[q], Smooth(x, y) + 5, 0.06);
   // Outside the hole: source data.
   const size_t q2 = static_cast<size_t>((j + 20) % 64) * 65 + (i + 1) % 64;
   auto tile2 = pyr->GetTile(0, (i + 1) / 64, (j + 20) / 64);
@@ -269,7 +279,8 @@ TEST(TilePyramidTest, GeographicSourceGoesToLocalAzimuthalEquidistantFrame) {
   TilePyramidBuildOptions o;
   o.dem_paths = {lbl};
   o.has_origin = true;
-  // In the source's simple cylindrical CRS (metres on the 1737.4 km sphere): 10 E, 20 N.
+  // In the source's simple cylindrical CRS (metres on the 1737.4 km sphere, longitude origin 180):
+  // 170 W, 20 N.
   o.origin_e = 10.0 * M_PI / 180 * 1737400;
   o.origin_n = 20.0 * M_PI / 180 * 1737400;
   o.resolution_m = 30000;
@@ -279,25 +290,41 @@ TEST(TilePyramidTest, GeographicSourceGoesToLocalAzimuthalEquidistantFrame) {
   EXPECT_EQ(ix.origin_e, 0);
   EXPECT_NE(ix.crs_wkt.find("Azimuthal"), std::string::npos);
   auto pyr = TilePyramid::Open(out);
-  // LDEM_4: heights 0.5 m per DN about the 1737.4 km sphere: within the Moon's relief.
-  const double h = pyr->HeightAt(0, 0);
-  EXPECT_GT(h, -10000);
-  EXPECT_LT(h, 11000);
-  // Compare with the source pixel at the origin.
+  const double h = pyr->HeightAt(0, 0);  // post (0, 0) of level 0: no interpolation
+  // Oracle: GDAL's own warper, set up independently of the build's tiling: one 30 km pixel
+  // centred on the origin in the pyramid's CRS, the resampling the build documents for posts
+  // more than 1.5 times coarser than the source ("average": 30 km posts over 7.6 km pixels),
+  // the exact transformer (-et 0) instead of the build's approximate one, and the LBL's scale
+  // (0.5 m per DN) with its offset (the 1737.4 km radius) read as heights above the sphere.
   GDALAllRegister();
-  GDALDataset* ds = GDALDataset::Open(lbl.c_str(), GDAL_OF_RASTER);
-  ASSERT_NE(ds, nullptr);
-  double gt[6];
-  ds->GetGeoTransform(gt);
-  const int col = static_cast<int>((o.origin_e - gt[0]) / gt[1]), row = static_cast<int>((o.origin_n - gt[3]) / gt[5]);
-  float dn = 0;
-  ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Read, col, row, 1, 1, &dn, 1, 1, GDT_Float32, 0, 0, nullptr), CE_None);
-  int has = 0;
-  double scale = ds->GetRasterBand(1)->GetScale(&has);
-  if (!has) scale = 1;
-  GDALClose(ds);
-  // 30 km posts average ~4x4 source pixels of 7.6 km: allow the local relief.
-  EXPECT_NEAR(h, dn * scale, 1500) << "source DN " << dn;
+  GDALDataset* src = GDALDataset::Open(lbl.c_str(), GDAL_OF_RASTER);
+  ASSERT_NE(src, nullptr);
+  int has_scale = 0;
+  double scale = src->GetRasterBand(1)->GetScale(&has_scale);
+  if (!has_scale) scale = 1;
+  EXPECT_NEAR(src->GetRasterBand(1)->GetOffset(), 1737400, 1e-6);
+  std::unique_ptr<GDALDataset, void (*)(GDALDataset*)> dst(
+      GetGDALDriverManager()->GetDriverByName("MEM")->Create("", 1, 1, 1, GDT_Float32, nullptr),
+      [](GDALDataset* d) { GDALClose(d); });
+  const double s = o.resolution_m;
+  double gt[6] = {-s / 2, s, 0, s / 2, 0, -s};
+  dst->SetGeoTransform(gt);
+  dst->SetProjection(ix.crs_wkt.c_str());
+  dst->GetRasterBand(1)->SetNoDataValue(std::nan(""));
+  const char* argv[] = {"-r", "average", "-et", "0", "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
+  GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
+  GDALDatasetH src_h = GDALDataset::ToHandle(src);
+  int usage_error = 0;
+  ASSERT_NE(GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error), nullptr);
+  GDALWarpAppOptionsFree(wo);
+  GDALClose(src);
+  float dn = NAN;
+  ASSERT_EQ(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, 1, 1, &dn, 1, 1, GDT_Float32, 0, 0, nullptr), CE_None);
+  const double expected = dn * scale;
+  ASSERT_TRUE(std::isfinite(expected));
+  // Both are one float32 average of the same pixels scaled by 0.5 (exact) and stored as float32:
+  // a few roundings of relative size 2^-24 apart.
+  EXPECT_NEAR(h, expected, 1e-6 * std::abs(expected)) << "GDAL average of the source pixels: " << expected << " m";
 }
 
 }  // namespace
