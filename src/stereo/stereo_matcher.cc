@@ -7,11 +7,7 @@
 
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages_cpu.h"
-#include "terranav/core/log.h"
 #include "terranav/gpu/context.h"
-
-// The single Vulkan hook: set to 1 once stereo_matcher_vk.cc defines CreateStereoMatcherVk.
-#define TERRANAV_HAVE_STEREO_MATCHER_VK 1
 
 namespace terranav::stereo {
 
@@ -111,22 +107,10 @@ std::unique_ptr<StereoMatcher> StereoMatcher::Create(const StereoMatcherOptions&
   options.Validate();
   if (backend == Backend::kCpu) return CreateStereoMatcherCpuFast(options);
   if (backend == Backend::kCpuReference) return CreateStereoMatcherCpuReference(options);
-#if TERRANAV_HAVE_STEREO_MATCHER_VK
   if (gpu::ResolveBackend(backend, &context) == Backend::kVulkan) {
     return CreateStereoMatcherVk(options, std::move(context), tuning);
   }
   return CreateStereoMatcherCpuFast(options);
-#else
-  (void)context;
-  (void)tuning;
-  if (backend == Backend::kVulkan) TN_THROW(DeviceUnavailableError, "Vulkan stereo not built");
-  static bool logged = false;
-  if (!logged) {
-    logged = true;
-    TN_LOG(kInfo, "StereoMatcher: Vulkan stereo not built; backend auto uses the fast CPU path");
-  }
-  return CreateStereoMatcherCpuFast(options);
-#endif
 }
 
 float DisparityQ4ToFloat(int16_t q4) {

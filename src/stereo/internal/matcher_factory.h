@@ -13,8 +13,7 @@ namespace terranav::stereo {
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatcherOptions& options);
 // The fast CPU path: threads over rows/columns, vectorised loops, row blocks (stereo_fast_cpu.cc).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options);
-// Vulkan (stereo_matcher_vk.cc); hooked into Create where TERRANAV_HAVE_STEREO_MATCHER_VK is set
-// in stereo_matcher.cc.
+// Vulkan (stereo_matcher_vk.cc).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherVk(const StereoMatcherOptions& options,
                                                      std::shared_ptr<gpu::Context> context,
                                                      const VulkanTuning& tuning);
