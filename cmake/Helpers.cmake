@@ -71,15 +71,3 @@ function(terranav_add_bench name)
   # Benchmarks time internal stages too (terranav_all_internal), as the tests do.
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark terranav_warnings terranav_all_internal)
 endfunction()
-
-# terranav_mark_known_failure(BINARY TEST LABELS ...): gives one discovered test of BINARY (e.g.
-# "Suite.Name") the label known_failure in addition to LABELS. The CI presets exclude that label:
-# such a test states a goal the code does not meet yet (recorded in the issue notes); it stays
-# runnable with `ctest -L known_failure` and is never weakened to pass.
-function(terranav_mark_known_failure binary test)
-  cmake_parse_arguments(ARG "" "" "LABELS" ${ARGN})
-  set(script "${CMAKE_CURRENT_BINARY_DIR}/${binary}_known_failure_${test}.cmake")
-  file(WRITE ${script}
-    "set_tests_properties(\"${binary}.${test}\" PROPERTIES LABELS \"${ARG_LABELS};known_failure\")\n")
-  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${script})
-endfunction()
