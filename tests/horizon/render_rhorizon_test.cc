@@ -1,10 +1,13 @@
-// Horizon profiles of real DEMs against GRASS GIS r.horizon (issue 5): Mt St Helens (USGS DEM,
-// 30 m), Vestfold Hills (32 m), NRW 1 m surface model, and the Moon (LOLA LDEM_4 through the
-// tile pyramid's local frame, 7.6 km posts). Several observers each, curvature off in both,
-// observers on post centres at ground level (r.horizon's observer is the cell's elevation).
-// GRASS runs in batch mode (grass --tmp-location / --exec); the test skips visibly without it.
-// Prints mean / median / max absolute differences per DEM; asserts bounds that follow from the
-// two samplers (see the comment at the assertions).
+// Horizon profiles of real DEMs against GRASS GIS r.horizon: Mt St Helens (USGS DEM, 30 m),
+// Vestfold Hills (32 m), NRW 1 m surface model, and the Moon (LOLA LDEM_4 through the tile
+// pyramid's local frame, 7.6 km posts), plus smooth synthetic ridges. Several observers each, on
+// post centres at ground level plus 1.5 m. GRASS runs in batch mode (grass -c / --exec); the test
+// skips visibly without it.
+// The assertion is sampler-matched: r.horizon against a replica of its own method (nearest cell,
+// one cell per step, its Earth curvature and true directions) on our level-0 posts, within
+// float32 rounding. Our reference ray march (bilinear heights at half a post) against r.horizon
+// is printed for every DEM and asserted on the smooth ridges only, where the two samplers must
+// agree (the bound at the assertion).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,12 +17,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
+#include <memory>
 #include <sstream>
 
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 
 #include "testing/data.h"
+#include "testing/tolerances.h"
 #include "terranav/horizon/render.h"
 #include "terranav/terrain/tile_pyramid.h"
 
@@ -27,6 +33,7 @@ namespace terranav::horizon {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+constexpr double kRad2Deg = 180.0 / M_PI;  // r.horizon's rad2deg
 
 bool HaveGrass() { return std::system("command -v grass > /dev/null 2>&1") == 0; }
 
@@ -53,10 +60,11 @@ struct MapPoint {
 // r.horizon's eye (the cell's elevation) and nothing else it samples.
 struct GrassResult {
   std::vector<std::pair<double, double>> az_el;
+  std::vector<int> direction;  // per az_el entry: r.horizon's direction index (counter-clockwise from east)
   double seconds = 0;
 };
 std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapPoint>& pts, double res,
-                                  double eye_height_m, double step_deg, double max_dist_m) {
+                                  double eye_height_m, double step_deg, double max_dist_m, double buffer_m) {
   const std::string dir = testing::TempDir();
   std::ostringstream script;
   script << "#!/bin/sh\nset -e\nr.in.gdal -o --quiet input='" << dem << "' output=dem\n";
@@ -68,12 +76,12 @@ std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapP
                   "r.mapcalc --quiet --overwrite expression='obs = if(abs(x() - %.6f) < %.6f && abs(y() - %.6f) < %.6f, dem + %g, dem)'\n"
                   "g.region n=%.6f s=%.6f e=%.6f w=%.6f\n"
                   "t0=$(date +%%s.%%N)\n"
-                  "r.horizon -d --quiet --overwrite elevation=obs step=%g bufferzone=%g maxdistance=%g output=hz\n"
+                  "r.horizon -d --quiet --overwrite elevation=obs step=%g bufferzone=%.6f maxdistance=%.6f output=hz\n"
                   "t1=$(date +%%s.%%N)\n"
                   "echo \"@@ %zu $t0 $t1\"\n"
                   "r.what map=$(g.list raster pattern='hz_*' sep=,) coordinates=%.6f,%.6f\n"
                   "g.remove -f --quiet type=raster pattern='hz_*'\n",
-                  e, h, n, h, eye_height_m, n + h, n - h, e + h, e - h, step_deg, max_dist_m, max_dist_m, k, e, n);
+                  e, h, n, h, eye_height_m, n + h, n - h, e + h, e - h, step_deg, buffer_m, max_dist_m, k, e, n);
     script << c;
   }
   const std::string sp = dir + "/run.sh";
@@ -108,6 +116,7 @@ std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapP
       const double az = std::fmod(450.0 - ccw, 360.0);
       if (f[i].empty() || f[i] == "*") continue;
       res_out[cur].az_el.push_back({az, std::stod(f[i])});
+      res_out[cur].direction.push_back(static_cast<int>(i - 3));
     }
     cur = -1;
   }
@@ -145,7 +154,147 @@ struct Diffs {
     return v[v.size() / 2];
   }
   double Max() const { return abs_deg.empty() ? NAN : *std::max_element(abs_deg.begin(), abs_deg.end()); }
+  double ShareBelow(double bound) const {
+    return abs_deg.empty() ? NAN : std::count_if(abs_deg.begin(), abs_deg.end(), [&](double d) { return d <= bound; }) /
+                                       static_cast<double>(abs_deg.size());
+  }
 };
+
+// r.horizon's own method, re-implemented on the pyramid's level-0 posts (GRASS GIS
+// raster/r.horizon, Huld & Cebecauer 2006), so that the comparison can hold the harness and the
+// data path to a tight bound: r.horizon reads the region of the observer's cell buffered by
+// `bufferzone` (whole cells here), nodata as -9999 m; per direction it starts at the observer's
+// grid point, steps one cell (its `distance` coefficient 1.0) along the direction, and each time
+// the step enters a new cell (nearest cell: round the position to a cell centre) takes that
+// cell's height at the distance between the two cell centres. The horizon's tangent starts below
+// every cell (GRASS 8.2 reports horizons below the horizontal) and is the largest
+// (z - z0 - L^2 / 2R) / L, R the Earth's 6371 km hard-wired (also for the Moon: r.horizon has no
+// curvature or radius option). It stops outside the
+// region, once the line of sight clears the highest cell, or at the first cell at or beyond
+// maxdistance (or beyond the distance at which the highest cell subtends 0.5 degrees, if nearer).
+// Directions are counter-clockwise from true east: r.horizon finds each one's grid direction by
+// moving 1e-4 rad in latitude and longitude from the observer cell's south-west corner and
+// projecting back (so in polar stereographic, grid and true north differ by the longitude).
+struct RHorizonRegion {
+  int cells = 0;                // (2 * buffer + 1) on each side
+  double cell_m = 0;
+  double west = 0, south = 0;   // map coordinates of the region's corner
+  std::vector<float> z;         // row-major from the south, as r.horizon holds it
+  float zmax = 0;
+  float At(int ci, int cj) const { return z[static_cast<size_t>(cj) * cells + ci]; }
+};
+
+float PostHeight(const terrain::TilePyramid& pyr, int i, int j) {
+  const terrain::LevelInfo& l0 = pyr.level(0);
+  if (i < 0 || j < 0 || i >= l0.width || j >= l0.height) return NAN;
+  const int t = pyr.tile_size();
+  auto tile = pyr.GetTile(0, i / t, j / t);
+  if (!tile) return NAN;
+  return tile->heights[static_cast<size_t>(j % t) * (t + 1) + i % t];
+}
+
+RHorizonRegion ReadRegion(const terrain::TilePyramid& pyr, const MapPoint& obs, int buffer_cells, double eye_height_m) {
+  const terrain::PyramidIndex& ix = pyr.index();
+  const double s = pyr.level(0).spacing_m;
+  const int io = static_cast<int>(std::lround((pyr.LocalX(obs.e) - ix.x0_m) / s));
+  const int jo = static_cast<int>(std::lround((ix.y0_m - pyr.LocalY(obs.n)) / s));
+  RHorizonRegion r;
+  r.cells = 2 * buffer_cells + 1;
+  r.cell_m = s;
+  r.west = obs.e - s / 2 - buffer_cells * s;
+  r.south = obs.n - s / 2 - buffer_cells * s;
+  r.z.resize(static_cast<size_t>(r.cells) * r.cells);
+  r.zmax = 1e-20f;  // r.horizon's running maximum starts at a tiny positive value
+  for (int cj = 0; cj < r.cells; ++cj) {
+    for (int ci = 0; ci < r.cells; ++ci) {
+      float h = PostHeight(pyr, io - buffer_cells + ci, jo + buffer_cells - cj);
+      if (ci == buffer_cells && cj == buffer_cells) h = static_cast<float>(double(h) + eye_height_m);  // r.mapcalc
+      if (std::isnan(h)) h = -9999.0f;
+      r.z[static_cast<size_t>(cj) * r.cells + ci] = h;
+      r.zmax = std::max(r.zmax, h);
+    }
+  }
+  return r;
+}
+
+// Grid direction (sin, cos) of true direction `ccw_rad` (counter-clockwise from east) at map
+// point (xp, yp), r.horizon's way.
+std::pair<double, double> GridDirection(OGRCoordinateTransformation& to_geo, OGRCoordinateTransformation& to_map,
+                                        double xp, double yp, double ccw_rad) {
+  double lon = xp, lat = yp;
+  to_geo.Transform(1, &lon, &lat);
+  lat *= kDeg;
+  lon *= kDeg;
+  double a = ccw_rad + M_PI / 2;
+  if (a >= 2 * M_PI) a -= 2 * M_PI;
+  const double dlat = -0.0001 * std::cos(a), dlon = 0.0001 * std::sin(a) / std::cos(lat);
+  lat = (lat + dlat) * kRad2Deg;
+  lon = (lon + dlon) * kRad2Deg;
+  to_map.Transform(1, &lon, &lat);
+  const double de = lon - xp, dn = lat - yp, dd = std::sqrt(de * de + dn * dn);
+  double sn = dn / dd, cs = de / dd;
+  if (std::abs(sn) < 1e-7) sn = 0;
+  if (std::abs(cs) < 1e-7) cs = 0;
+  return {sn, cs};
+}
+
+// Horizon elevation [deg] along grid direction (sn, cs) from the region's centre cell, with
+// r.horizon's skipping of 100x100-cell blocks whose highest cell (at least 1e-20 m) is not above
+// the line of sight where the ray enters them: the skip stays inside the block, but below the
+// horizontal (the line then falls with distance) it can step over a cell that would have raised
+// the horizon (without it, 3 % of the St Helens directions differ by up to 2.9 degrees), so it is
+// part of the method reproduced here.
+double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double max_dist_m) {
+  constexpr double kEarthR = 6371000.0, kTanHalfDegree = 0.008727, kBlock = 100;
+  const int c0 = r.cells / 2, nb = (r.cells + 99) / 100;
+  std::vector<float> block(static_cast<size_t>(nb) * nb, 1e-20f);
+  for (int cj = 0; cj < r.cells; ++cj)
+    for (int ci = 0; ci < r.cells; ++ci) {
+      float& b = block[static_cast<size_t>(cj / 100) * nb + ci / 100];
+      b = std::max(b, r.At(ci, cj));
+    }
+  const double s = r.cell_m, inv = 1.0 / s;
+  const double step_x = s * cs, step_y = s * sn;
+  const double cells_per_step_x = cs != 0 ? kBlock / cs : 32000, cells_per_step_y = sn != 0 ? kBlock / sn : 32000;
+  const double xg = c0 * s, yg = c0 * s;
+  const double z0 = r.At(c0, c0);
+  const double max_len = std::min((r.zmax - z0) / kTanHalfDegree, max_dist_m);
+  double x = xg, y = yg, tan_h = -std::numeric_limits<double>::infinity();
+  int pi = 0, pj = 0;  // r.horizon's previous cell starts at (0, 0)
+  int bi = static_cast<int>(std::floor(c0 / kBlock)), bj = bi;
+  for (;;) {
+    x += step_x;
+    y += step_y;
+    const double sx = x * inv + 0.5, sy = y * inv + 0.5;
+    const int ci = static_cast<int>(sx), cj = static_cast<int>(sy);
+    if (ci < 0 || ci >= r.cells || cj < 0 || cj >= r.cells) break;
+    if (ci == pi && cj == pj) continue;
+    const double dx = xg - ci * s, dy = yg - cj * s;
+    const double len = std::sqrt(dx * dx + dy * dy);
+    const double curv = 0.5 * len * len * (1.0 / kEarthR);
+    const int obi = bi, obj = bj;
+    bi = static_cast<int>(std::floor(ci / kBlock));
+    bj = static_cast<int>(std::floor(cj / kBlock));
+    if ((bi != obi || bj != obj) && block[static_cast<size_t>(bj) * nb + bi] <= z0 + curv + len * tan_h) {
+      int skip_x = 32000, skip_y = 32000;
+      if (cs > 0) skip_x = static_cast<int>(std::floor(std::abs((std::ceil(sx / kBlock) - sx / kBlock) * cells_per_step_x)));
+      if (cs < 0) skip_x = static_cast<int>(std::floor(std::abs((std::floor(sx / kBlock) - sx / kBlock) * cells_per_step_x)));
+      if (sn > 0) skip_y = static_cast<int>(std::floor(std::abs((std::ceil(sy / kBlock) - sy / kBlock) * cells_per_step_y)));
+      if (sn < 0) skip_y = static_cast<int>(std::floor(std::abs((std::floor(cj / kBlock) - sy / kBlock) * cells_per_step_y)));
+      const int skip = std::min(skip_x, skip_y);
+      y += skip * step_y;
+      x += skip * step_x;
+      continue;
+    }
+    pi = ci;
+    pj = cj;
+    const double line = z0 + curv + len * tan_h;
+    const double zp = r.At(ci, cj);
+    if (line < zp) tan_h = (zp - z0 - curv) / len;
+    if (line >= r.zmax || len >= max_len) break;
+  }
+  return std::atan(tan_h) * kRad2Deg;
+}
 
 // Observers at grid fractions, snapped to post centres with data.
 std::vector<MapPoint> Observers(const terrain::TilePyramid& pyr, std::initializer_list<std::pair<double, double>> fr) {
@@ -161,62 +310,92 @@ std::vector<MapPoint> Observers(const terrain::TilePyramid& pyr, std::initialize
   return pts;
 }
 
+// Per DEM: r.horizon against the replica of its own method on our level-0 posts (asserted), and
+// against our reference ray march (bilinear heights at half a post; printed, and asserted on
+// smooth terrain only, where `bilinear_median_bound_deg` is finite).
 void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr, const std::string& grass_dem,
-             double max_range_m, std::initializer_list<std::pair<double, double>> fractions, double median_bound_deg) {
+             double max_range_m, std::initializer_list<std::pair<double, double>> fractions,
+             double bilinear_median_bound_deg = NAN) {
   const std::vector<MapPoint> pts = Observers(*pyr, fractions);
   ASSERT_GE(pts.size(), 2u) << name;
   const double step = 1.0, eye = 1.5;
-  const auto grass = RHorizon(grass_dem, pts, pyr->level(0).spacing_m, eye, step, max_range_m);
+  const double cell = pyr->level(0).spacing_m;
+  // Whole cells of buffer: a fractional one makes GRASS resample the DEM onto a region whose
+  // resolution is no longer the cell r.horizon steps by.
+  const int buffer_cells = static_cast<int>(std::ceil(max_range_m / cell));
+  const auto grass = RHorizon(grass_dem, pts, cell, eye, step, max_range_m, buffer_cells * cell);
+  // r.horizon's projection and the latitude/longitude on the same datum.
+  GDALAllRegister();
+  GDALDataset* ds = GDALDataset::Open(grass_dem.c_str(), GDAL_OF_RASTER);
+  ASSERT_NE(ds, nullptr) << grass_dem;
+  ASSERT_NE(ds->GetSpatialRef(), nullptr) << grass_dem;
+  OGRSpatialReference map_srs(*ds->GetSpatialRef());
+  GDALClose(ds);
+  std::unique_ptr<OGRSpatialReference> geo_srs(map_srs.CloneGeogCS());
+  map_srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  geo_srs->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> to_geo(OGRCreateCoordinateTransformation(&map_srs, geo_srs.get()));
+  std::unique_ptr<OGRCoordinateTransformation> to_map(OGRCreateCoordinateTransformation(geo_srs.get(), &map_srs));
+  ASSERT_TRUE(to_geo && to_map) << name;
+
   HorizonRenderOptions o;
-  o.body_radius_m = 0;
+  o.body_radius_m = kEarthRadiusM;  // r.horizon's curvature (its radius is the Earth's, whatever the body)
   o.max_range_m = max_range_m;
-  o.azimuth_step_deg = step;
-  auto renderer = HorizonRenderer::Create(pyr, o, Backend::kCpu);
-  Diffs all, far;
-  int below = 0, below_ok = 0;
-  const double far_m = 10 * pyr->level(0).spacing_m;
+  auto renderer = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
+  Diffs all, far, replica;
+  const double far_m = 10 * cell;
   for (size_t k = 0; k < pts.size(); ++k) {
     ASSERT_EQ(grass[k].az_el.size(), 360u) << name << " observer " << k << ": r.horizon gave " << grass[k].az_el.size()
                                            << " directions";
-    const auto t0 = std::chrono::steady_clock::now();
-    const HorizonProfile p = renderer->Profile({pyr->LocalX(pts[k].e), pyr->LocalY(pts[k].n), eye});
-    const double ours_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    Diffs d;
-    for (auto [az, el] : grass[k].az_el) {
-      const int i = static_cast<int>(std::lround(az / step)) % 360;
-      const double ours = p.elevation_rad[i] / kDeg;
-      if (std::isnan(ours)) continue;
-      // r.horizon reports no horizon below the horizontal (it starts its search at 0 degrees):
-      // there, only check that ours is below it too.
-      if (el < 0.01) {
-        ++below;
-        if (ours < 0.05 + median_bound_deg) ++below_ok;
-        continue;
-      }
-      d.abs_deg.push_back(std::abs(ours - el));
-      if (p.distance_m[i] >= far_m) far.abs_deg.push_back(std::abs(ours - el));
+    const RHorizonRegion region = ReadRegion(*pyr, pts[k], buffer_cells, eye);
+    const double xp = region.west + buffer_cells * cell, yp = region.south + buffer_cells * cell;
+    // Per r.horizon direction: its grid direction (the replica's, and ours as an azimuth clockwise
+    // from grid north), the replica's and our reference's horizon.
+    const Observer ob{pyr->LocalX(pts[k].e), pyr->LocalY(pts[k].n), eye};
+    std::vector<Observer> obs(grass[k].az_el.size(), ob);
+    std::vector<double> az_rad;
+    Diffs rep, d;
+    for (size_t q = 0; q < grass[k].az_el.size(); ++q) {
+      const auto [sn, cs] = GridDirection(*to_geo, *to_map, xp, yp, (step * kDeg) * grass[k].direction[q]);
+      az_rad.push_back(std::atan2(cs, sn));
+      rep.abs_deg.push_back(std::abs(RHorizonReplicaDeg(region, sn, cs, max_range_m) - grass[k].az_el[q].second));
     }
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<HorizonProfile> p = renderer->ProfilesOver(obs, az_rad, 0.0, 1);
+    const double ours_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    for (size_t q = 0; q < grass[k].az_el.size(); ++q) {
+      const double ours = p[q].elevation_rad[0] / kDeg, el = grass[k].az_el[q].second;
+      if (std::isnan(ours)) continue;
+      d.abs_deg.push_back(std::abs(ours - el));
+      if (p[q].distance_m[0] >= far_m) far.abs_deg.push_back(std::abs(ours - el));
+    }
+    replica.abs_deg.insert(replica.abs_deg.end(), rep.abs_deg.begin(), rep.abs_deg.end());
     all.abs_deg.insert(all.abs_deg.end(), d.abs_deg.begin(), d.abs_deg.end());
-    std::printf("[ r.horizon ] %s observer %zu (%.1f, %.1f): mean %.3f median %.3f max %.3f deg over %zu azimuths; "
-                "r.horizon %.0f ms, ours %.1f ms\n",
-                name.c_str(), k, pts[k].e, pts[k].n, d.Mean(), d.Median(), d.Max(), d.abs_deg.size(),
-                grass[k].seconds * 1000, ours_ms);
+    std::printf("[ r.horizon ] %s observer %zu (%.1f, %.1f): replica of r.horizon: median %.2e max %.2e deg; "
+                "bilinear reference: mean %.3f median %.3f max %.3f deg over %zu azimuths; r.horizon %.0f ms, ours %.1f ms\n",
+                name.c_str(), k, pts[k].e, pts[k].n, rep.Median(), rep.Max(), d.Mean(), d.Median(), d.Max(),
+                d.abs_deg.size(), grass[k].seconds * 1000, ours_ms);
   }
-  std::printf("[ r.horizon ] %s all: mean %.3f median %.3f max %.3f deg (%zu azimuths above 0; %d of %d below 0 agree)\n",
-              name.c_str(), all.Mean(), all.Median(), all.Max(), all.abs_deg.size(), below_ok, below);
-  std::printf("[ r.horizon ] %s horizon >= 10 posts away: mean %.3f median %.3f max %.3f deg (%zu azimuths)\n",
+  const double within = replica.ShareBelow(testing::kRHorizonReplicaDeg);
+  std::printf("[ r.horizon ] %s replica of r.horizon's sampler: median %.2e max %.2e deg, %.2f %% of %zu directions "
+              "within %g deg\n",
+              name.c_str(), replica.Median(), replica.Max(), 100 * within, replica.abs_deg.size(),
+              testing::kRHorizonReplicaDeg);
+  std::printf("[ r.horizon ] %s bilinear reference, all: mean %.3f median %.3f max %.3f deg (%zu azimuths)\n",
+              name.c_str(), all.Mean(), all.Median(), all.Max(), all.abs_deg.size());
+  std::printf("[ r.horizon ] %s bilinear reference, horizon >= 10 posts away: mean %.3f median %.3f max %.3f deg "
+              "(%zu azimuths)\n",
               name.c_str(), far.Mean(), far.Median(), far.Max(), far.abs_deg.size());
-  // r.horizon steps from the cell centre one cell at a time (nearest-cell heights); we march
-  // bilinear heights at half a post. The typical (median) difference is a fraction of the angle
-  // one post subtends at the horizon's distance; outliers (max) come from near ridges that one
-  // sampler catches and the other steps over.
-  // On rough real terrain the two samplers differ by degrees (see the report): the bound is a
-  // coarse sanity check on horizons at least 10 posts away; the tight check of the harness and
-  // of both tools is the smooth synthetic terrain below.
-  if (far.abs_deg.size() >= 20) {
-    EXPECT_LT(far.Median(), median_bound_deg) << name;
+  EXPECT_LE(replica.Median(), testing::kRHorizonReplicaDeg) << name;
+  EXPECT_GE(within, testing::kRHorizonReplicaShare) << name;
+  // Our sampler differs from r.horizon's (bilinear heights at half a post against the nearest
+  // cell at each cell): on smooth terrain the two agree (kRHorizonSmoothBilinearDeg); on rough
+  // real terrain they differ by degrees where one catches a ridge the other steps over, so there
+  // the numbers above are information only.
+  if (std::isfinite(bilinear_median_bound_deg)) {
+    ASSERT_GE(far.abs_deg.size(), 20u) << name;
+    EXPECT_LT(far.Median(), bilinear_median_bound_deg) << name;
   }
-  EXPECT_GE(below_ok, below * 9 / 10) << name;
 }
 
 class RHorizonTest : public ::testing::Test {
@@ -243,22 +422,22 @@ TEST_F(RHorizonTest, SmoothSyntheticRidgesAgree) {
   // A GeoTIFF of the same posts for GRASS (UTM 32N, pixel centres on the posts).
   const std::string tif = dir + "/ridges.tif";
   WriteFloatTiffWithGeo(tif, img, 500000 - 2000 - 5, 5700000 + 2000 + 5, 10, 32632);
-  Compare("synthetic-ridges", pyr, tif, 1900, {{0.5, 0.5}, {0.45, 0.55}}, 0.05);
+  Compare("synthetic-ridges", pyr, tif, 1900, {{0.5, 0.5}, {0.45, 0.55}}, testing::kRHorizonSmoothBilinearDeg);
 }
 
 TEST_F(RHorizonTest, MountStHelens) {
   const std::string dem = testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem";
-  Compare("st-helens", terrain::TilePyramid::FromDem(dem), dem, 10000, {{0.45, 0.5}, {0.3, 0.3}, {0.7, 0.75}}, 2.5);
+  Compare("st-helens", terrain::TilePyramid::FromDem(dem), dem, 10000, {{0.45, 0.5}, {0.3, 0.3}, {0.7, 0.75}});
 }
 
 TEST_F(RHorizonTest, VestfoldHills) {
   const std::string dem = testing::DataDir() + "/geotiff-test-data-dems/vestfold.tif";
-  Compare("vestfold", terrain::TilePyramid::FromDem(dem), dem, 10000, {{0.5, 0.5}, {0.3, 0.6}}, 2.5);
+  Compare("vestfold", terrain::TilePyramid::FromDem(dem), dem, 10000, {{0.5, 0.5}, {0.3, 0.6}});
 }
 
 TEST_F(RHorizonTest, Nrw1mSurfaceModel) {
   const std::string dem = testing::DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
-  Compare("nrw-1m", terrain::TilePyramid::FromDem(dem), dem, 1500, {{0.5, 0.5}, {0.25, 0.7}}, 2.5);
+  Compare("nrw-1m", terrain::TilePyramid::FromDem(dem), dem, 1500, {{0.5, 0.5}, {0.25, 0.7}});
 }
 
 TEST_F(RHorizonTest, MoonThroughTilePyramid) {
@@ -276,7 +455,7 @@ TEST_F(RHorizonTest, MoonThroughTilePyramid) {
   terrain::BuildTilePyramid(bo, dir + "/moon");
   auto pyr = terrain::TilePyramid::Open(dir + "/moon");
   // r.horizon reads the same level-0 GeoTIFF (heights on the pyramid's own posts).
-  Compare("moon", pyr, dir + "/moon/level_0.tif", 300000, {{0.5, 0.5}, {0.53, 0.46}}, 2.5);
+  Compare("moon", pyr, dir + "/moon/level_0.tif", 300000, {{0.5, 0.5}, {0.53, 0.46}});
 }
 
 }  // namespace
