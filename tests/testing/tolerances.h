@@ -1,42 +1,57 @@
-// Every parity and accuracy tolerance of the test suite, in one place. Shader headers quote the
-// entry they are held to. Integer stages are exact; float stages have a written bound.
+// Every parity and accuracy tolerance of the test suite, in one place, each with its reason.
+// Shader headers quote the entry they are held to. Integer stages are exact; float stages have a
+// written bound.
 #pragma once
 
 namespace terranav::testing {
 
 // --- parity (CPU reference vs Vulkan on the same input) ---
-inline constexpr int kCensusExact = 0;  // census codes: bit-exact
-inline constexpr int kHorizonFeaturesExact = 0;  // horizon edge counts (detect_edges/box_*.comp)
-inline constexpr double kHorizonLlrExact = 0.0;  // horizon pixel llr: a table lookup (detect_llr)
-inline constexpr double kHorizonPrefixExact = 0.0;  // column prefix sums, same order (detect_prefix)
-inline constexpr double kViterbiScoreAbs = 1e-9;  // horizon Viterbi vs brute force, double sums
-inline constexpr int kCostExact = 0;        // census matching cost (Hamming distance): bit-exact
-inline constexpr int kSgmExact = 0;         // SGM sums S (integer costs and penalties): bit-exact
-inline constexpr int kDisparityExact = 0;   // WTA, sub-pixel, right map, median, LR check: bit-exact
+// Integer arithmetic on integer inputs has one right answer on every device: these are exact.
+inline constexpr int kCensusExact = 0;           // census codes: integer comparisons of integer pixels
+inline constexpr int kHorizonFeaturesExact = 0;  // horizon edge counts (detect_edges/box_*.comp): integer sums
+inline constexpr double kHorizonLlrExact = 0.0;  // horizon pixel llr (detect_llr): a lookup of the same table entry
+// Column prefix sums (detect_prefix): the same float additions in the same order (no
+// contraction, -ffp-contract=off) round the same way on both sides.
+inline constexpr double kHorizonPrefixExact = 0.0;
+// Horizon Viterbi vs brute force: double sums of at most a few dozen float terms of size ~3, in
+// different orders, round apart by ~1e-14; two different paths differ by at least a float ulp of
+// a term (~2e-7). 1e-9 lies between the two.
+inline constexpr double kViterbiScoreAbs = 1e-9;
+inline constexpr int kCostExact = 0;        // census matching cost: Hamming distance of integer codes
+inline constexpr int kSgmExact = 0;         // SGM sums S: integer costs and penalties, integer minima
+inline constexpr int kDisparityExact = 0;   // WTA, sub-pixel, right map, median, LR check: integer rules on S
 // NCC cost: rho is float on Vulkan, double on the CPU (both from exact integer window sums);
 // |rho error| ~1e-6 moves 63.5 (1 - rho) by ~1e-4, so a cost may differ by one quantisation
 // step, and only where it sits that close to a rounding boundary (expected share ~1e-4).
 inline constexpr int kNccCostMaxDiff = 1;                    // [cost units]
-inline constexpr double kNccCostMaxMismatchFraction = 1e-3;  // share of costs off by one step
+inline constexpr double kNccCostMaxMismatchFraction = 1e-3;  // share of costs off by one step: 10x the expected
 // Horizon ray casting (render_raycast.comp vs the CPU reference): float on the GPU, double on
-// the CPU, same samples. Elevation angle within 1e-5 rad; the horizon distance may jump to
-// another sample where two are that close in angle, so it is compared only where both agree on
-// the maximising sample (within one step), and their share is bounded.
+// the CPU, same samples. Elevation angle within 1e-5 rad: on the parity terrains (heights of the
+// order of 100 m) h - z0 carries ~1e-5 m of float32 rounding, 1e-6 rad at a horizon 10 m away;
+// 1e-5 rad (0.6 mdeg) leaves ten times that and is far below one sample's angular step; the horizon
+// distance may jump to another sample where two are that close in angle, so it is compared only
+// where both agree on the maximising sample (within one step), and their share is bounded.
 inline constexpr double kHorizonParityRad = 1e-5;
 inline constexpr double kHorizonParityDistanceMismatchFraction = 0.02;
-// Fast CPU horizon (maximum-mipmap skipping) vs the reference: bit-exact (same samples).
-inline constexpr double kHorizonFastExact = 0.0;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
-inline constexpr double kDistortionRoundTripPx = 1e-9;  // Project(Unproject(p)) vs p
-inline constexpr double kRigidRoundTripM = 1e-12;       // (a*b) * inverse(b) vs a
+// Project(Unproject(p)) vs p: Unproject polishes its inverse to 1e-12 in normalised coordinates
+// (camera.cc), 1e-9 px at a focal length of 1000 px.
+inline constexpr double kDistortionRoundTripPx = 1e-9;
+// (a*b) * inverse(b) vs a: a handful of double rotations and additions of metre-sized vectors,
+// rounding ~1e-15 m each.
+inline constexpr double kRigidRoundTripM = 1e-12;
 // Horizon profiles of analytic terrains (cone, ridge, crater rim, plain on a sphere) against
-// their exact horizons (issue 5): 0.01 degrees.
+// their exact horizons: 0.01 degrees, the default lod_error_deg the renderer promises for its
+// level choice (render.h); the terrains are sampled finely enough (1 m posts) that interpolation
+// and step errors stay below it.
 inline constexpr double kHorizonAnalyticDeg = 0.01;
-// Camera horizon curve from an analytic profile: within half a pixel of the exact row.
+// Camera horizon curve from an analytic profile: within half a pixel of the exact row, the
+// rounding of a boundary to the pixel grid.
 inline constexpr double kHorizonCurvePx = 0.5;
 // Raster horizon camera curves (render_raster.h, EGL sky mask boundary) vs the CPU reference ray
-// cast on the same level, per column (issue 5): one pixel.
+// cast on the same level, per column: one pixel, the rasteriser's coverage decision at a pixel
+// centre against a sub-pixel curve.
 inline constexpr double kHorizonRasterPx = 1.0;
 // GRASS r.horizon against the replica of its own method on the same cells (render_rhorizon_test):
 // the same double arithmetic on the same float32 heights, so what is left is r.horizon storing
@@ -55,11 +70,29 @@ inline constexpr double kRHorizonReplicaShare = 0.99;
 inline constexpr double kRHorizonSmoothBilinearDeg = 0.05;
 
 // --- simulator / renderer (tests/render, tests/sim) ---
-inline constexpr double kRenderDepthAnalyticRel = 2e-5;  // rendered depth vs analytic plane (float32 positions)
-inline constexpr double kRenderDepthRayCastRel = 1e-4;   // rendered depth vs CPU ray cast of the same DEM
-inline constexpr double kRenderRadianceAbs = 1e-4;       // Lambert radiance vs analytic (float32 shading)
-inline constexpr double kSkyBoundaryPx = 1.0;            // first ground row vs horizon ray cast, per column
-inline constexpr double kDisparityReprojectionPx = 1e-3; // GT disparity vs reprojection through the rig
-inline constexpr double kWarpMeanAbsDn = 2.0;            // right warped onto left by GT disparity, noise-free
+// Rendered depth vs the analytic plane: GL carries float32 positions and depth (2^-24 = 6e-8
+// relative per rounding) through a view and a projection matrix and perspective-correct
+// interpolation, some tens of roundings amplified where the plane is seen at a grazing angle;
+// 2e-5 is well above that and 50 times below the 1e-3 of a one-post (0.1 m at 100 m) error.
+inline constexpr double kRenderDepthAnalyticRel = 2e-5;
+// Rendered depth vs the CPU ray cast of the same DEM: both hit the same triangles (sim/terrain.h:
+// the ray cast bisects its crossing to double precision), so what is left is GL's float32 as
+// above, five times the analytic bound for the longer chain of a whole terrain and, on a
+// sphere, the curvature drop being linear over a triangle on the GPU (error <= posting^2 / 8R).
+inline constexpr double kRenderDepthRayCastRel = 1e-4;
+// Lambert radiance vs analytic: float32 shading of values ~0.4 (a few operations at 2^-24,
+// ~1e-7); 1e-4 leaves room for the normal's float32 rounding and is far below the 0.16 between
+// lit and shadowed.
+inline constexpr double kRenderRadianceAbs = 1e-4;
+// First ground row vs the horizon ray cast, per column: the rasteriser decides coverage at pixel
+// centres, the oracle at whole rows: one pixel.
+inline constexpr double kSkyBoundaryPx = 1.0;
+// GT disparity vs reprojection through the rig: disparity is stored as float32 (2^-24 relative
+// of at most ~100 px, 6e-6 px) from double geometry; 1e-3 px is far below any matcher's accuracy.
+inline constexpr double kDisparityReprojectionPx = 1e-3;
+// Right image warped onto the left by GT disparity, noise-free: the residual is the bilinear
+// resampling of a textured image at sub-pixel shifts (a few DN of 255 on the test texture);
+// 2 DN, while the test also requires a 1.5 px wrong disparity to give more than twice the error.
+inline constexpr double kWarpMeanAbsDn = 2.0;
 
 }  // namespace terranav::testing
