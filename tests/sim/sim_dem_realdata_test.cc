@@ -1,10 +1,16 @@
 // Real elevation models through GDAL (../shared/data): values at the site origin equal the DEM's
-// own pixel, heights in the known range of each place; bad files give IoError naming the path.
+// own pixel, every height within the range of the source pixels under the site; bad files give
+// IoError naming the path.
 #include <gdal_priv.h>
 #include <gtest/gtest.h>
 #include <ogr_spatialref.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <memory>
+#include <utility>
+#include <vector>
 #include <fstream>
 
 #include "terranav/core/error.h"
@@ -42,11 +48,66 @@ PixelTruth Pixel(const std::string& path, int col, int row) {
   return {x, y, v * scale + offset};
 }
 
+// Lowest and highest height (scale and offset applied) of the source pixels that bilinear
+// resampling can reach from a square site of side `extent_m` plus one `margin_m` all round, in
+// the azimuthal equidistant frame of the DEM's datum centred on (lon, lat): the pixels whose
+// centres lie within one pixel of the site's footprint in the source grid.
+std::pair<double, double> SourceRange(const std::string& path, double lon, double lat, double extent_m,
+                                      double margin_m) {
+  GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
+  EXPECT_NE(ds, nullptr);
+  double gt[6], inv[6];
+  ds->GetGeoTransform(gt);
+  EXPECT_TRUE(GDALInvGeoTransform(gt, inv));
+  OGRSpatialReference src(*ds->GetSpatialRef()), local;
+  local.CopyGeogCSFrom(&src);
+  local.SetAE(lat, lon, 0, 0);
+  src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  local.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+  std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&local, &src));
+  EXPECT_NE(ct, nullptr);
+  double c0 = 1e300, c1 = -1e300, r0 = 1e300, r1 = -1e300;
+  const double half = extent_m / 2 + margin_m;
+  for (int j = 0; j <= 60; ++j) {
+    for (int i = 0; i <= 60; ++i) {
+      double x = -half + 2 * half * i / 60, y = -half + 2 * half * j / 60;
+      EXPECT_TRUE(ct->Transform(1, &x, &y));
+      const double col = inv[0] + inv[1] * x + inv[2] * y, row = inv[3] + inv[4] * x + inv[5] * y;
+      c0 = std::min(c0, col);
+      c1 = std::max(c1, col);
+      r0 = std::min(r0, row);
+      r1 = std::max(r1, row);
+    }
+  }
+  // Pixel k's centre is at k + 0.5: bilinear at c uses the pixels floor(c - 0.5) and the next.
+  const int i0 = std::max(0, static_cast<int>(std::floor(c0 - 0.5)) - 1);
+  const int i1 = std::min(ds->GetRasterXSize() - 1, static_cast<int>(std::floor(c1 - 0.5)) + 2);
+  const int j0 = std::max(0, static_cast<int>(std::floor(r0 - 0.5)) - 1);
+  const int j1 = std::min(ds->GetRasterYSize() - 1, static_cast<int>(std::floor(r1 - 0.5)) + 2);
+  const int w = i1 - i0 + 1, h = j1 - j0 + 1;
+  std::vector<double> v(static_cast<size_t>(w) * h);
+  GDALRasterBand* b = ds->GetRasterBand(1);
+  EXPECT_EQ(b->RasterIO(GF_Read, i0, j0, w, h, v.data(), w, h, GDT_Float64, 0, 0, nullptr), CE_None);
+  int has = 0;
+  double scale = b->GetScale(&has);
+  if (!has) scale = 1;
+  double offset = b->GetOffset(&has);
+  if (!has) offset = 0;
+  const double nodata = b->GetNoDataValue(&has);
+  double lo = 1e300, hi = -1e300;
+  for (double d : v) {
+    if (has && (d == nodata || std::abs(d) > 1e30)) continue;
+    lo = std::min(lo, d * scale + offset);
+    hi = std::max(hi, d * scale + offset);
+  }
+  GDALClose(ds);
+  return {lo, hi};
+}
+
 struct Case {
   const char* file;
   int col, row;        // origin pixel
   double extent_m;
-  double lo_m, hi_m;   // known range of heights over the site
   double radius_offset_m = 0;
 };
 
@@ -54,10 +115,10 @@ TEST(DemRealData, ResamplesEachFormatIntoTheSiteFrame) {
   TN_REQUIRE_DATA_DIR();
   const std::string dir = testing::DataDir();
   const Case cases[] = {
-      {"geotiff-test-data-dems/vestfold.tif", 190, 610, 4000, -50, 600},          // polar stereographic
-      {"geotiff-test-data-dems/LisbonElevation.tif", 270, 210, 3000, -20, 300},   // EPSG:4326
-      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 4000, 600, 2600},  // USGS DEM, NAD27 UTM
-      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 200000, -10000, 11000, 1737400},      // PDS3, Moon
+      {"geotiff-test-data-dems/vestfold.tif", 190, 610, 4000},                 // polar stereographic
+      {"geotiff-test-data-dems/LisbonElevation.tif", 270, 210, 3000},          // EPSG:4326
+      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 4000},      // USGS DEM, NAD27 UTM
+      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 200000, 1737400},           // PDS3, Moon
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.file);
@@ -80,8 +141,15 @@ TEST(DemRealData, ResamplesEachFormatIntoTheSiteFrame) {
         hi = std::max(hi, t.height_m(x, y));
       }
     }
-    EXPECT_GE(lo, c.lo_m);
-    EXPECT_LE(hi, c.hi_m);
+    // Bilinear resampling makes every post a convex combination of four source pixels: the site's
+    // heights lie within those of the pixels under it (float32 storage: 1e-6 relative).
+    const auto [raw_lo, raw_hi] = SourceRange(path, p.lon, p.lat, c.extent_m, o.posting_m);
+    const double src_lo = raw_lo - c.radius_offset_m, src_hi = raw_hi - c.radius_offset_m;
+    const double tol = 1e-6 * std::max({1.0, std::abs(src_lo), std::abs(src_hi)});
+    std::printf("[ measured ] %s: site heights %.2f..%.2f m, source pixels under the site %.2f..%.2f m\n", c.file, lo,
+                hi, src_lo, src_hi);
+    EXPECT_GE(lo, src_lo - tol);
+    EXPECT_LE(hi, src_hi + tol);
     EXPECT_GT(hi - lo, 1.0) << "a real landscape has relief";
     EXPECT_FALSE(t.crs_wkt.empty());
   }
