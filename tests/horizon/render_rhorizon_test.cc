@@ -55,9 +55,9 @@ struct MapPoint {
 // r.horizon at every point in one GRASS session: per point, (compass azimuth, degrees) and the
 // seconds r.horizon itself took. GRASS 8.2's point mode (coordinates=) returns zeros for part
 // of the directions (OSGeo/grass#3288, #3441, fixed in 8.3), so r.horizon runs in raster mode on
-// a one-cell region at the observer with a buffer of the maximum distance. r.horizon has no
-// observer height: the observer's cell is raised by eye_height_m (r.mapcalc), which moves
-// r.horizon's eye (the cell's elevation) and nothing else it samples.
+// a one-cell region at the observer with a buffer of at least the maximum distance (whole cells,
+// see Compare). r.horizon has no observer height: the observer's cell is raised by eye_height_m
+// (r.mapcalc), which moves r.horizon's eye (the cell's elevation) and nothing else it samples.
 struct GrassResult {
   std::vector<std::pair<double, double>> az_el;
   std::vector<int> direction;  // per az_el entry: r.horizon's direction index (counter-clockwise from east)
@@ -160,18 +160,18 @@ struct Diffs {
   }
 };
 
-// r.horizon's own method, re-implemented on the pyramid's level-0 posts (GRASS GIS
-// raster/r.horizon, Huld & Cebecauer 2006), so that the comparison can hold the harness and the
-// data path to a tight bound: r.horizon reads the region of the observer's cell buffered by
+// r.horizon's own method, re-implemented on the pyramid's level-0 posts (GRASS GIS r.horizon,
+// Huld & Cebecauer 2006), so that the comparison can hold the harness and the data path to a
+// tight bound: r.horizon reads the region of the observer's cell buffered by
 // `bufferzone` (whole cells here), nodata as -9999 m; per direction it starts at the observer's
 // grid point, steps one cell (its `distance` coefficient 1.0) along the direction, and each time
 // the step enters a new cell (nearest cell: round the position to a cell centre) takes that
 // cell's height at the distance between the two cell centres. The horizon's tangent starts below
 // every cell (GRASS 8.2 reports horizons below the horizontal) and is the largest
 // (z - z0 - L^2 / 2R) / L, R the Earth's 6371 km hard-wired (also for the Moon: r.horizon has no
-// curvature or radius option). It stops outside the
-// region, once the line of sight clears the highest cell, or at the first cell at or beyond
-// maxdistance (or beyond the distance at which the highest cell subtends 0.5 degrees, if nearer).
+// curvature or radius option). It stops outside the region, once the line of sight clears the
+// highest cell, or at the first cell at or beyond maxdistance (or beyond the distance at which
+// the highest cell subtends 0.5 degrees, if nearer).
 // Directions are counter-clockwise from true east: r.horizon finds each one's grid direction by
 // moving 1e-4 rad in latitude and longitude from the observer cell's south-west corner and
 // projecting back (so in polar stereographic, grid and true north differ by the longitude).
