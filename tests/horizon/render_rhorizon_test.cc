@@ -4,8 +4,8 @@
 // post centres at ground level plus 1.5 m. GRASS runs in batch mode (grass -c / --exec); the test
 // skips visibly without it.
 // The assertion is sampler-matched: r.horizon against a replica of its own method (nearest cell,
-// one cell per step, its Earth curvature and true directions) on our level-0 posts, within
-// float32 rounding. Our reference ray march (bilinear heights at half a post) against r.horizon
+// one cell per step, its Earth curvature and true directions) on our level-0 posts, every
+// direction within float32 rounding. Our reference ray march (bilinear heights at half a post) against r.horizon
 // is printed for every DEM and asserted on the smooth ridges only, where the two samplers must
 // agree (the bound at the assertion).
 #include <gtest/gtest.h>
@@ -154,10 +154,6 @@ struct Diffs {
     return v[v.size() / 2];
   }
   double Max() const { return abs_deg.empty() ? NAN : *std::max_element(abs_deg.begin(), abs_deg.end()); }
-  double ShareBelow(double bound) const {
-    return abs_deg.empty() ? NAN : std::count_if(abs_deg.begin(), abs_deg.end(), [&](double d) { return d <= bound; }) /
-                                       static_cast<double>(abs_deg.size());
-  }
 };
 
 // r.horizon's own method, re-implemented on the pyramid's level-0 posts (GRASS GIS r.horizon,
@@ -324,7 +320,10 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
   // resolution is no longer the cell r.horizon steps by.
   const int buffer_cells = static_cast<int>(std::ceil(max_range_m / cell));
   const auto grass = RHorizon(grass_dem, pts, cell, eye, step, max_range_m, buffer_cells * cell);
-  // r.horizon's projection and the latitude/longitude on the same datum.
+  // r.horizon's projection and its latitude/longitude: GRASS 8.2 (on PROJ 6 or later) reaches an
+  // Earth datum's latitude/longitude through its shift to WGS 84, so its directions are WGS 84's
+  // (on NAD27 the datum's own meridians differ by ~1e-7 rad, enough to move a sample lying that
+  // close to a cell boundary into the neighbouring cell); other bodies keep their own sphere.
   GDALAllRegister();
   GDALDataset* ds = GDALDataset::Open(grass_dem.c_str(), GDAL_OF_RASTER);
   ASSERT_NE(ds, nullptr) << grass_dem;
@@ -332,6 +331,9 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
   OGRSpatialReference map_srs(*ds->GetSpatialRef());
   GDALClose(ds);
   std::unique_ptr<OGRSpatialReference> geo_srs(map_srs.CloneGeogCS());
+  if (std::abs(map_srs.GetSemiMajor() - 6378137.0) < 10000) {
+    ASSERT_EQ(geo_srs->importFromEPSG(4326), OGRERR_NONE);
+  }
   map_srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   geo_srs->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   std::unique_ptr<OGRCoordinateTransformation> to_geo(OGRCreateCoordinateTransformation(&map_srs, geo_srs.get()));
@@ -376,18 +378,14 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
                 name.c_str(), k, pts[k].e, pts[k].n, rep.Median(), rep.Max(), d.Mean(), d.Median(), d.Max(),
                 d.abs_deg.size(), grass[k].seconds * 1000, ours_ms);
   }
-  const double within = replica.ShareBelow(testing::kRHorizonReplicaDeg);
-  std::printf("[ r.horizon ] %s replica of r.horizon's sampler: median %.2e max %.2e deg, %.2f %% of %zu directions "
-              "within %g deg\n",
-              name.c_str(), replica.Median(), replica.Max(), 100 * within, replica.abs_deg.size(),
-              testing::kRHorizonReplicaDeg);
+  std::printf("[ r.horizon ] %s replica of r.horizon's sampler: median %.2e max %.2e deg over %zu directions\n",
+              name.c_str(), replica.Median(), replica.Max(), replica.abs_deg.size());
   std::printf("[ r.horizon ] %s bilinear reference, all: mean %.3f median %.3f max %.3f deg (%zu azimuths)\n",
               name.c_str(), all.Mean(), all.Median(), all.Max(), all.abs_deg.size());
   std::printf("[ r.horizon ] %s bilinear reference, horizon >= 10 posts away: mean %.3f median %.3f max %.3f deg "
               "(%zu azimuths)\n",
               name.c_str(), far.Mean(), far.Median(), far.Max(), far.abs_deg.size());
-  EXPECT_LE(replica.Median(), testing::kRHorizonReplicaDeg) << name;
-  EXPECT_GE(within, testing::kRHorizonReplicaShare) << name;
+  EXPECT_LE(replica.Max(), testing::kRHorizonReplicaDeg) << name << ": every direction";
   // Our sampler differs from r.horizon's (bilinear heights at half a post against the nearest
   // cell at each cell): on smooth terrain the two agree (kRHorizonSmoothBilinearDeg); on rough
   // real terrain they differ by degrees where one catches a ridge the other steps over, so there

@@ -56,13 +56,9 @@ inline constexpr double kHorizonRasterPx = 1.0;
 // GRASS r.horizon against the replica of its own method on the same cells (render_rhorizon_test):
 // the same double arithmetic on the same float32 heights, so what is left is r.horizon storing
 // degrees as float32 (2^-24 * 90 deg = 5e-6 deg) and printing them through r.what: 1e-4 deg is 20
-// times that, and still 500 times below the 0.05 deg at which the two samplers would show.
+// times that, and still 500 times below the 0.05 deg at which the two samplers would show. Held
+// for every direction.
 inline constexpr double kRHorizonReplicaDeg = 1e-4;
-// Share of directions within kRHorizonReplicaDeg: the rest is for rays where one sample lies
-// within the last bits of the two direction computations (GRASS's PROJ pipeline and ours, which
-// differ by ~1e-7 rad on NAD27 UTM) of a cell boundary, so the two pick neighbouring cells; that
-// can move the horizon only if the picked cell is the horizon's, a small fraction of 1 %.
-inline constexpr double kRHorizonReplicaShare = 0.99;
 // Our bilinear reference against r.horizon on the smooth synthetic ridges (10 m posts, Gaussian
 // sigma 100 m, crest 100 m high, 500 m away): at the crest, where the horizon is, nearest-cell
 // and bilinear heights differ by at most 1/2 |h''| (cell / sqrt 2)^2 = 0.25 m, 0.03 deg at
