@@ -5,9 +5,9 @@
 // skips visibly without it.
 // The assertion is sampler-matched: r.horizon against a replica of its own method (nearest cell,
 // one cell per step, its Earth curvature and true directions) on our level-0 posts, every
-// direction within float32 rounding. Our reference ray march (bilinear heights at half a post) against r.horizon
-// is printed for every DEM and asserted on the smooth ridges only, where the two samplers must
-// agree (the bound at the assertion).
+// direction within float32 rounding. Our reference ray march (bilinear heights at half a post)
+// against r.horizon is printed for every DEM and asserted on the smooth ridges only, where the two
+// samplers must agree (the bound at the assertion).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -251,7 +251,7 @@ double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double 
     }
   const double s = r.cell_m, inv = 1.0 / s;
   const double step_x = s * cs, step_y = s * sn;
-  const double cells_per_step_x = cs != 0 ? kBlock / cs : 32000, cells_per_step_y = sn != 0 ? kBlock / sn : 32000;
+  const double steps_per_block_x = cs != 0 ? kBlock / cs : 32000, steps_per_block_y = sn != 0 ? kBlock / sn : 32000;
   const double xg = c0 * s, yg = c0 * s;
   const double z0 = r.At(c0, c0);
   const double max_len = std::min((r.zmax - z0) / kTanHalfDegree, max_dist_m);
@@ -273,10 +273,10 @@ double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double 
     bj = static_cast<int>(std::floor(cj / kBlock));
     if ((bi != obi || bj != obj) && block[static_cast<size_t>(bj) * nb + bi] <= z0 + curv + len * tan_h) {
       int skip_x = 32000, skip_y = 32000;
-      if (cs > 0) skip_x = static_cast<int>(std::floor(std::abs((std::ceil(sx / kBlock) - sx / kBlock) * cells_per_step_x)));
-      if (cs < 0) skip_x = static_cast<int>(std::floor(std::abs((std::floor(sx / kBlock) - sx / kBlock) * cells_per_step_x)));
-      if (sn > 0) skip_y = static_cast<int>(std::floor(std::abs((std::ceil(sy / kBlock) - sy / kBlock) * cells_per_step_y)));
-      if (sn < 0) skip_y = static_cast<int>(std::floor(std::abs((std::floor(cj / kBlock) - sy / kBlock) * cells_per_step_y)));
+      if (cs > 0) skip_x = static_cast<int>(std::floor(std::abs((std::ceil(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
+      if (cs < 0) skip_x = static_cast<int>(std::floor(std::abs((std::floor(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
+      if (sn > 0) skip_y = static_cast<int>(std::floor(std::abs((std::ceil(sy / kBlock) - sy / kBlock) * steps_per_block_y)));
+      if (sn < 0) skip_y = static_cast<int>(std::floor(std::abs((std::floor(cj / kBlock) - sy / kBlock) * steps_per_block_y)));
       const int skip = std::min(skip_x, skip_y);
       y += skip * step_y;
       x += skip * step_x;
