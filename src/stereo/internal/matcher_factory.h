@@ -18,8 +18,7 @@ std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatch
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options);
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options,
                                                           fast::SimdLevel level);
-// Vulkan (stereo_matcher_vk.cc); hooked into Create where TERRANAV_HAVE_STEREO_MATCHER_VK is set
-// in stereo_matcher.cc.
+// Vulkan (stereo_matcher_vk.cc).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherVk(const StereoMatcherOptions& options,
                                                      std::shared_ptr<gpu::Context> context,
                                                      const VulkanTuning& tuning);
