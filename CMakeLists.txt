@@ -14,7 +14,7 @@ endif()
 
 # Vulkan is not optional: every kernel has a Vulkan path and the CPU fallback is chosen at run
 # time (Backend::kAuto), so one build serves machines with and without a device. Hence no
-# TERRANAV_WITH_VULKAN option, unlike STYLE.md section 8.
+# TERRANAV_WITH_VULKAN option.
 option(TERRANAV_WITH_EGL "Build the EGL/OpenGL renderer" ON)
 option(TERRANAV_BUILD_TESTS "Build the tests" ON)
 option(TERRANAV_BUILD_BENCH "Build the benchmarks" ON)

@@ -1,4 +1,4 @@
-# Google Benchmark binaries, one per module, and comparison tools against peers (STYLE.md 7).
+# Google Benchmark binaries, one per module, and comparison tools against peers.
 add_library(terranav_bench_common STATIC bench_common.cc)
 target_include_directories(terranav_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(terranav_bench_common PUBLIC terranav_core terranav_gpu benchmark::benchmark)

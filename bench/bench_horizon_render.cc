@@ -1,7 +1,7 @@
 // Horizon rendering: GRASS r.horizon (whole command, as users run it), the CPU reference, the
-// fast CPU path and Vulkan, in one process on the same DEMs and observers (STYLE.md 7).
+// fast CPU path and Vulkan, in one process on the same DEMs and observers.
 //  - "nrw": the 1000x1000 NRW 1 m surface model, as one level (r.horizon's input too);
-//  - "twolevel": the paper's setup (SPEC.md 2.4) from real data: the central 800 x 800 m of the
+//  - "twolevel": the rover-localization paper's setup from real data: the central 800 x 800 m of the
 //    NRW 1 m model inside a 10 x 10 km, 9 m model made from the Vestfold Hills DEM (32 m,
 //    resampled, placed around the NRW tile and offset to its mean height), built with
 //    BuildTilePyramid (tile 256).

@@ -1,4 +1,4 @@
-# Test suites by module. Labels (STYLE.md section 6): unit, gpu, parity, accuracy, realdata, slow.
+# Test suites by module. Labels: unit, gpu, parity, accuracy, realdata, slow.
 add_library(terranav_testing STATIC testing/testing.cc)
 target_include_directories(terranav_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(terranav_testing PRIVATE TERRANAV_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")

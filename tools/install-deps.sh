@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs terranav's build and run-time dependencies on Debian 12 (the list in PLATFORM.md).
+# Installs terranav's build and run-time dependencies on Debian 12 (checked on Debian 12 bookworm).
 # Idempotent: installs only what is missing; runs as root, or through sudo otherwise.
 set -euo pipefail
 
@@ -10,6 +10,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libegl-dev libgles-dev libopengl-dev libgl-dev
   libgdal-dev gdal-bin libceres-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang-format
 )
 # Peers that tests and benchmarks compare against (they skip visibly when absent):
 # GRASS GIS r.horizon for the horizon renderer. TERRANAV_WITH_PEERS=0 leaves them out.

@@ -396,7 +396,7 @@ Backend ResolveBackend(Backend requested, std::shared_ptr<Context>* context) {
     std::call_once(logged, [] { TN_LOG(kInfo, "no Vulkan device: using the CPU backend"); });
     return Backend::kCpu;
   }
-  // Departure from STYLE.md ("kAuto: Vulkan if a device exists"): a CPU-type device (lavapipe)
+  // Departure from the usual rule ("kAuto: Vulkan if a device exists"): a CPU-type device (lavapipe)
   // runs the same kernels several times slower than the fast CPU path on the same cores, so
   // kAuto takes the CPU path there. Backend::kVulkan still runs on it (parity tests, validation).
   if (requested == Backend::kAuto && ctx->info().type == "cpu") {

@@ -1,4 +1,4 @@
-// EGL surfaceless / device platform context creation (PLATFORM.md: eglGetDisplay(EGL_DEFAULT_DISPLAY)
+// EGL surfaceless / device platform context creation (eglGetDisplay(EGL_DEFAULT_DISPLAY)
 // needs EGL_PLATFORM=surfaceless, the platform display does not).
 #include "terranav/render/egl_context.h"
 

@@ -70,7 +70,8 @@ Terrain LoadDem(const std::string& path, const DemLoadOptions& o) {
   geog.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   OGRSpatialReference src(*dem_srs);
   src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-  double lon0 = o.origin_lon_deg, lat0 = o.origin_lat_deg;
+  // OGR takes degrees.
+  double lon0 = o.origin_lon_rad * 180.0 / M_PI, lat0 = o.origin_lat_rad * 180.0 / M_PI;
   if (std::isnan(lon0) || std::isnan(lat0)) {
     std::unique_ptr<OGRCoordinateTransformation> to_geog(OGRCreateCoordinateTransformation(&src, &geog));
     TN_CHECK(to_geog != nullptr, IoError, path << ": its CRS cannot be transformed to geographic coordinates ("
@@ -81,7 +82,9 @@ Terrain LoadDem(const std::string& path, const DemLoadOptions& o) {
     if (std::isnan(lat0)) lat0 = y;
   }
   TN_CHECK(std::isfinite(lon0) && std::isfinite(lat0) && std::abs(lat0) <= 90, InvalidArgument,
-           "DemLoadOptions.origin_lon_deg/origin_lat_deg=" << lon0 << "," << lat0 << ": not a valid position");
+           "DemLoadOptions.origin_lon_rad/origin_lat_rad=" << o.origin_lon_rad << "," << o.origin_lat_rad
+                                                                  << " (" << lon0 << "," << lat0
+                                                                  << " deg): not a valid position");
   OGRSpatialReference local;
   local.CopyGeogCSFrom(dem_srs);
   local.SetAE(lat0, lon0, 0, 0);

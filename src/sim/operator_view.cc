@@ -1,4 +1,4 @@
-// Operator view (lander paper's simulator window, SPEC.md 1.6): rover left/right cameras, a free
+// Operator view (the lander paper's simulator window): rover left/right cameras, a free
 // 3D view of the textured terrain with rover and lander, and the rover-cab view, in one mosaic.
 #include <opencv2/imgproc.hpp>
 

@@ -138,7 +138,7 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
   res.rig = RoverRig(o);
   internal::DatasetWriter writer(out_dir, "traverse", scene.terrain(), "x east, y north, z up, metres", o.seed);
   writer.WriteTerrain(scene.terrain());
-  // The track CSV of SPEC.md section 5, for the odometry (observed; unknown values left empty)
+  // The track CSV of README.md, "Simulated dataset", for the odometry (observed; unknown values left empty)
   // and the true poses.
   const char* header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
   std::string odometry_csv = header, true_csv = header;

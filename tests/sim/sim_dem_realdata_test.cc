@@ -127,8 +127,8 @@ TEST(DemRealData, ResamplesEachFormatIntoTheSiteFrame) {
     const std::string path = dir + "/" + c.file;
     const PixelTruth p = Pixel(path, c.col, c.row);
     DemLoadOptions o;
-    o.origin_lon_deg = p.lon;
-    o.origin_lat_deg = p.lat;
+    o.origin_lon_rad = p.lon * M_PI / 180.0;
+    o.origin_lat_rad = p.lat * M_PI / 180.0;
     o.extent_m = c.extent_m;
     o.posting_m = c.extent_m / 150;
     const Terrain t = LoadDem(path, o);
@@ -163,8 +163,8 @@ TEST(DemRealData, StHelensSummitHeight) {
   DemLoadOptions o;
   o.extent_m = 6000;
   o.posting_m = 30;
-  o.origin_lon_deg = -122.19;
-  o.origin_lat_deg = 46.20;
+  o.origin_lon_rad = -122.19 * M_PI / 180.0;
+  o.origin_lat_rad = 46.20 * M_PI / 180.0;
   const Terrain t = LoadDem(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o);
   float hi = -1e30f;
   for (int y = 0; y < t.height(); ++y) {
@@ -205,8 +205,8 @@ TEST(DemRealData, SimulatorAndPyramidReadIdenticalHeights) {
     // The site origin on the pixel centre; a 3x3 grid whose centre post is the origin.
     const PixelTruth p = Pixel(path, px.col, px.row);
     DemLoadOptions o;
-    o.origin_lon_deg = p.lon;
-    o.origin_lat_deg = p.lat;
+    o.origin_lon_rad = p.lon * M_PI / 180.0;
+    o.origin_lat_rad = p.lat * M_PI / 180.0;
     o.posting_m = std::abs(reader.info().geotransform[1]);
     o.extent_m = 2 * o.posting_m;
     const Terrain t = LoadDem(path, o);

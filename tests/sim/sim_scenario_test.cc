@@ -93,7 +93,7 @@ void AddRig(std::set<std::string>& keys, const std::string& p) {
   AddPose(keys, p + ".right_from_left");
 }
 
-// What the vehicle observes (SPEC.md section 5): raw images, encoder readings, the nominal head or
+// What the vehicle observes (README.md, "Naming rule" and "Simulated dataset"): raw images, encoder readings, the nominal head or
 // rig, wheel odometry, gravity, timestamps, the start pose, the site frame; and definitions.
 std::set<std::string> ObservationKeys(const std::string& scenario) {
   std::set<std::string> k = {"format", "schema_version", "scenario", "site_frame.definition", "site_frame.crs_wkt",
@@ -297,7 +297,7 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
     EXPECT_LT((down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
   }
   EXPECT_LT((read.site_from_rover_start.translation() - r.frames[0].site_from_rover.translation()).norm(), 1e-12);
-  // The track CSVs of SPEC.md section 5.
+  // The track CSVs of README.md, "Simulated dataset".
   const std::string header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
   EXPECT_EQ(Bytes(out + "/odometry.csv").substr(0, header.size()), header);
   EXPECT_EQ(Bytes(out + "/truth/track.csv").substr(0, header.size()), header);

@@ -1,4 +1,4 @@
-// Pipeline commands read a simulated dataset's observations only (SPEC.md section 5): a dataset
+// Pipeline commands read a simulated dataset's observations only (README.md, "Naming rule" and "Simulated dataset"): a dataset
 // is copied, truth.json and truth/ are removed from the copy (root ignores permissions, so the
 // truth is deleted rather than made unreadable), and every command that consumes a dataset runs on
 // both: the dataset reader, `terranav stereo` on a pair with the manifest's nominal rig, and

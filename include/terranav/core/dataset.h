@@ -1,6 +1,6 @@
 // Reader of a simulated dataset's manifest.json: what the lander or rover observes (raw images,
 // encoder readings, the nominal head or rig, wheel odometry, gravity, timestamps, the start pose,
-// the site frame). SPEC.md section 5; the layout is in README.md, "Simulated datasets". It never
+// the site frame); the layout is in README.md, "Simulated dataset". It never
 // opens truth.json or truth/: pipeline code reads observations only.
 #pragma once
 

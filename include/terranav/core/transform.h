@@ -1,5 +1,5 @@
 // Rigid transforms named by frames: `world_from_rover * rover_from_camera` maps camera points to
-// the world. Rotation as a unit quaternion, translation in metres (SPEC.md section 4).
+// the world. Rotation as a unit quaternion, translation in metres (ARCHITECTURE.md, Conventions).
 #pragma once
 
 #include <Eigen/Core>
@@ -42,7 +42,7 @@ class Rigid3d {
   Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();
 };
 
-// The one camera rotation builder (SPEC.md section 4): world_from_camera for a camera (x right,
+// The one camera rotation builder (ARCHITECTURE.md, Conventions): world_from_camera for a camera (x right,
 // y down, z forward) in a site frame (x east, y north, z up) from heading = azimuth of the optical
 // axis, clockwise from north (+y); pitch = its elevation, up positive; roll about the optical axis,
 // positive turning the camera's x axis towards its y axis (clockwise as seen from behind the

@@ -1,6 +1,6 @@
 // One horizon curve for detection, rendering, the CLI's CSVs and localization (README.md
 // "Horizon curves"): per image column the row where sky meets ground, in pixel-centre
-// coordinates (SPEC.md section 4), with named sentinels, and per column the azimuth and elevation
+// coordinates (ARCHITECTURE.md, Conventions), with named sentinels, and per column the azimuth and elevation
 // of the boundary point once a camera and its orientation are given.
 #pragma once
 
@@ -17,7 +17,7 @@
 
 namespace terranav::horizon {
 
-// Row coordinate: pixel-centre rows (SPEC.md section 4), as floats: row v is the centre of the
+// Row coordinate: pixel-centre rows (ARCHITECTURE.md, Conventions), as floats: row v is the centre of the
 // v-th pixel row, which covers [v - 0.5, v + 0.5); the top edge of the image is -0.5 and the bottom
 // edge height - 0.5. A boundary row b says: pixel (u, v) is sky iff v < b, i.e. iff more than half
 // of the pixel lies above the boundary. A column without a boundary holds a sentinel; both are

@@ -26,6 +26,11 @@
 
 namespace terranav::horizon {
 
+// The panorama's geometry stays in degrees, a departure from the library's radians
+// (ARCHITECTURE.md, Conventions) on purpose: these fields mirror the Stellarium landscape file
+// (ini angles in degrees), and the view cutter places texel edges exactly at the file's degree
+// values; a degrees -> radians -> degrees round trip is not exact (30 deg already is not), so the
+// cut views, and the truth masks the accuracy tests score, would move by an ulp.
 struct EquirectPanorama {
   // 1 (grey), 3 (BGR) or 4 (BGRA) channels, 8 bit. Alpha: 0 = sky (transparent), 255 = ground.
   Image<uint8_t> image;

@@ -1,10 +1,10 @@
-// Horizon rendering from a tiled orbital DEM (SPEC.md 2.4, rover-localization paper): per azimuth
+// Horizon rendering from a tiled orbital DEM (the rover-localization paper): per azimuth
 // the highest elevation angle of the terrain seen from an observer, by ray marching the bilinear
 // surface with the level chosen by distance, and per image column of a posed camera the row
 // where sky meets ground. Empty-space skipping with maximum mipmaps (Tevs, Ihrke & Seidel 2008,
 // "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering").
 //
-// Conventions (SPEC.md 4): local frame x east, y north, z up [m]; azimuth clockwise from north
+// Conventions (ARCHITECTURE.md): local frame x east, y north, z up [m]; azimuth clockwise from north
 // (+y); elevation above the local horizontal. Curvature: the map plane is taken as the tangent
 // plane with map distance = arc length on a sphere of radius R, so a point at map distance d and
 // height h lies at elevation atan2((R+h) cos(d/R) - (R+z0), (R+h) sin(d/R)) from an eye at z0.

@@ -1,4 +1,4 @@
-// Horizon camera curves by rasterisation, as the rover-localization paper does (SPEC.md 2.4):
+// Horizon camera curves by rasterisation, as the rover-localization paper does:
 // the tile meshes of one pyramid level around the camera are drawn through EGL/OpenGL
 // (render::HeightfieldRenderer, planet curvature as a d^2 / (2 R) drop about the camera) and the
 // boundary of the rendered surface, the top of the ground in each column of the sky mask, is the

@@ -1,7 +1,7 @@
 // Simulator scenarios with ground truth: stereo rendering with rectified ground-truth disparity,
-// the lander's pan-tilt ring/segment acquisition (lander paper, SPEC.md 1), a rover traverse with
-// a contact-plane gravity model and wheel odometry (rover paper, SPEC.md 2), the operator view
-// mosaic (SPEC.md 1.6), and the dataset layout they write (README "Simulated datasets").
+// the lander's pan-tilt ring/segment acquisition (the lander paper), a rover traverse with
+// a contact-plane gravity model and wheel odometry (the rover-localization paper), the operator view
+// mosaic (the lander paper's simulator), and the dataset layout they write (README.md, "Simulated dataset").
 #pragma once
 
 #include <Eigen/Core>

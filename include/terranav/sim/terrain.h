@@ -1,4 +1,4 @@
-// Simulator terrain in the site frame (SPEC.md 4: x east, y north, z up, metres): procedural
+// Simulator terrain in the site frame (ARCHITECTURE.md, Conventions: x east, y north, z up, metres): procedural
 // planetary terrain (fBm gradient noise; simple bowl craters with raised rims and ejecta
 // following a cumulative size-frequency distribution N(>D) = a D^-b, Melosh 1989; rocks with the
 // Golombek & Rapp 1997 size distribution F_k(D) = k exp(-q(k) D)), real elevation models read
@@ -85,8 +85,9 @@ struct TerrainGenStats {
 Terrain GenerateTerrain(const TerrainGenOptions& options, TerrainGenStats* stats = nullptr);
 
 struct DemLoadOptions {
-  double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();  // NaN: the DEM's centre
-  double origin_lat_deg = std::numeric_limits<double>::quiet_NaN();
+  // [rad] geographic position of the site origin on the DEM's datum; NaN: the DEM's centre
+  double origin_lon_rad = std::numeric_limits<double>::quiet_NaN();
+  double origin_lat_rad = std::numeric_limits<double>::quiet_NaN();
   double extent_m = 0;   // [m] side of the square site grid; 0: half the DEM's smaller side
   double posting_m = 0;  // [m] 0: the DEM's native posting at the origin
   int max_posts = 2048;  // cap per side; the posting grows to respect it

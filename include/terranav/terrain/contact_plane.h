@@ -1,5 +1,5 @@
 // Rover attitude on terrain from its four wheel contacts (the gravity model of the lander paper's
-// simulator, SPEC.md 1.6): the chassis rests on the least-squares plane through the terrain
+// simulator): the chassis rests on the least-squares plane through the terrain
 // heights under wheels at (+-wheelbase/2, +-track/2), as a rocker-bogie averages them. Used by the
 // simulator to place the rover and by planning to test poses, without any renderer.
 #pragma once

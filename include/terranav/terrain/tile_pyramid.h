@@ -1,4 +1,4 @@
-// Tiled multi-resolution elevation model (SPEC.md 2.4, after the rover-localization paper: a small
+// Tiled multi-resolution elevation model (after the rover-localization paper: a small
 // fine DEM inside a wide coarse one, split into tiles with subsampled levels). Level L has post
 // spacing spacing_m(0) * 2^L; every tile stores (T+1)^2 posts (one post of apron, so bilinear
 // interpolation never leaves a tile) and a maximum-height mip chain for conservative

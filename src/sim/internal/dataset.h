@@ -1,4 +1,4 @@
-// The one writer of simulated datasets (README "Simulated datasets", SPEC.md section 5):
+// The one writer of simulated datasets (README.md, "Simulated dataset"):
 // manifest.json holds what the vehicle observes, truth.json and truth/ everything else, with the
 // same keys where the two mirror each other.
 #pragma once
