@@ -15,7 +15,8 @@ Image<uint8_t> Noise(int w, int h) {
   Image<uint8_t> img(w, h);
   uint32_t s = 1;
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) img(x, y) = static_cast<uint8_t>((s = s * 1664525u + 1013904223u) >> 24);
+    for (int x = 0; x < w; ++x)
+      img(x, y) = static_cast<uint8_t>((s = s * 1664525u + 1013904223u) >> 24);
   return img;
 }
 
@@ -51,9 +52,15 @@ void CensusFastAt(benchmark::State& state, stereo::fast::SimdLevel level) {
   state.SetLabel(DeviceLabel(false) + ", " + std::string(stereo::fast::SimdLevelName(level)));
   state.SetItemsProcessed(state.iterations() * w * h);
 }
-void BM_CensusFastScalar(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kScalar); }
-void BM_CensusFastAvx2(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kAvx2); }
-void BM_CensusFastAvx512(benchmark::State& state) { CensusFastAt(state, stereo::fast::SimdLevel::kAvx512); }
+void BM_CensusFastScalar(benchmark::State& state) {
+  CensusFastAt(state, stereo::fast::SimdLevel::kScalar);
+}
+void BM_CensusFastAvx2(benchmark::State& state) {
+  CensusFastAt(state, stereo::fast::SimdLevel::kAvx2);
+}
+void BM_CensusFastAvx512(benchmark::State& state) {
+  CensusFastAt(state, stereo::fast::SimdLevel::kAvx512);
+}
 
 // GPU time of the census dispatch alone, from timestamps.
 void BM_CensusVulkanGpu(benchmark::State& state) {

@@ -80,7 +80,8 @@ void BM_HorizonDenseStagesVulkanGpu(benchmark::State& state) {
   gpu::DeviceImage<float> d_llr(ctx, kW, kH), d_prefix(ctx, kW, kH + 1);
   std::vector<float> table(horizon::kLlrTableSize, 0.5f);
   std::vector<int32_t> base(kH, 128);
-  gpu::Buffer d_table(ctx, table.size() * sizeof(float)), d_base(ctx, base.size() * sizeof(int32_t));
+  gpu::Buffer d_table(ctx, table.size() * sizeof(float)),
+      d_base(ctx, base.size() * sizeof(int32_t));
   {
     gpu::Recorder rec(ctx);
     rec.Upload(d_grey, Frame().view());

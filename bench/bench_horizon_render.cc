@@ -1,7 +1,8 @@
 // Horizon rendering: GRASS r.horizon (whole command, as users run it), the CPU reference, the
 // fast CPU path and Vulkan, in one process on the same DEMs and observers.
 //  - "nrw": the 1000x1000 NRW 1 m surface model, as one level (r.horizon's input too);
-//  - "twolevel": the rover-localization paper's setup from real data: the central 800 x 800 m of the
+//  - "twolevel": the rover-localization paper's setup from real data: the central 800 x 800 m of
+//  the
 //    NRW 1 m model inside a 10 x 10 km, 9 m model made from the Vestfold Hills DEM (32 m,
 //    resampled, placed around the NRW tile and offset to its mean height), built with
 //    BuildTilePyramid (tile 256).
@@ -11,6 +12,7 @@
 #include <gdal_priv.h>
 #include <gdal_utils.h>
 #include <ogr_spatialref.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -19,7 +21,6 @@
 #include <filesystem>
 #include <map>
 #include <random>
-#include <unistd.h>
 
 #include "bench_common.h"
 #include "terranav/core/error.h"
@@ -41,13 +42,17 @@ std::string DataDir() {
 }
 std::string WorkDir() {
   static std::string dir = [] {
-    const std::string d = (std::filesystem::temp_directory_path() / ("terranav-bench-horizon-" + std::to_string(::getpid()))).string();
+    const std::string d = (std::filesystem::temp_directory_path() /
+                           ("terranav-bench-horizon-" + std::to_string(::getpid())))
+                              .string();
     std::filesystem::create_directories(d);
     return d;
   }();
   return dir;
 }
-std::string NrwPath() { return DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif"; }
+std::string NrwPath() {
+  return DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
+}
 
 std::map<std::string, double>& Results() {
   static std::map<std::string, double> r;
@@ -73,18 +78,22 @@ std::string TwoLevelDir() {
   // Coarse: 320 x 320 Vestfold pixels (32 m), re-georeferenced around the NRW tile in EPSG:25832
   // and offset to NRW's mean height, then warped to 9 m over 10 x 10 km.
   {
-    GDALDataset* v = GDALDataset::Open((DataDir() + "/geotiff-test-data-dems/vestfold.tif").c_str(), GDAL_OF_RASTER);
+    GDALDataset* v = GDALDataset::Open((DataDir() + "/geotiff-test-data-dems/vestfold.tif").c_str(),
+                                       GDAL_OF_RASTER);
     std::vector<float> h(320 * 320);
-    if (v->GetRasterBand(1)->RasterIO(GF_Read, 300, 280, 320, 320, h.data(), 320, 320, GDT_Float32, 0, 0, nullptr) != CE_None) std::abort();
+    if (v->GetRasterBand(1)->RasterIO(GF_Read, 300, 280, 320, 320, h.data(), 320, 320, GDT_Float32,
+                                      0, 0, nullptr) != CE_None)
+      std::abort();
     GDALClose(v);
     double sum = 0;
     int n = 0;
     for (float x : h)
       if (std::isfinite(x) && std::abs(x) < 1e30f) sum += x, ++n;
     const double shift = 60.0 - (n ? sum / n : 0.0);
-    for (float& x : h) x = std::isfinite(x) && std::abs(x) < 1e30f ? static_cast<float>(x + shift) : std::nanf("");
-    GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create((work + "/coarse32.tif").c_str(), 320, 320, 1,
-                                                                             GDT_Float32, nullptr);
+    for (float& x : h)
+      x = std::isfinite(x) && std::abs(x) < 1e30f ? static_cast<float>(x + shift) : std::nanf("");
+    GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+        (work + "/coarse32.tif").c_str(), 320, 320, 1, GDT_Float32, nullptr);
     const double cx = 356500, cy = 5699500;
     double gt[6] = {cx - 160 * 32.0, 32, 0, cy + 160 * 32.0, 0, -32};
     ds->SetGeoTransform(gt);
@@ -92,9 +101,12 @@ std::string TwoLevelDir() {
     srs.importFromEPSG(25832);
     ds->SetSpatialRef(&srs);
     ds->GetRasterBand(1)->SetNoDataValue(std::nan(""));
-    if (ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, 320, 320, h.data(), 320, 320, GDT_Float32, 0, 0, nullptr) != CE_None) std::abort();
+    if (ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, 320, 320, h.data(), 320, 320, GDT_Float32, 0,
+                                       0, nullptr) != CE_None)
+      std::abort();
     GDALClose(ds);
-    const char* argv[] = {"-tr", "9", "9", "-te", "351500", "5694500", "361500", "5704500", "-r", "cubic", "-q", nullptr};
+    const char* argv[] = {"-tr",    "9",       "9",  "-te",   "351500", "5694500",
+                          "361500", "5704500", "-r", "cubic", "-q",     nullptr};
     GDALWarpAppOptions* o = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
     GDALDatasetH src = GDALOpen((work + "/coarse32.tif").c_str(), GA_ReadOnly);
     GDALDatasetH out = GDALWarp((work + "/coarse9.tif").c_str(), nullptr, 1, &src, o, nullptr);
@@ -116,7 +128,9 @@ std::string TwoLevelDir() {
 std::shared_ptr<terrain::TilePyramid> Terrain(const std::string& which) {
   static std::map<std::string, std::shared_ptr<terrain::TilePyramid>> cache;
   auto& p = cache[which];
-  if (!p) p = which == "nrw" ? terrain::TilePyramid::FromDem(NrwPath()) : terrain::TilePyramid::Open(TwoLevelDir());
+  if (!p)
+    p = which == "nrw" ? terrain::TilePyramid::FromDem(NrwPath())
+                       : terrain::TilePyramid::Open(TwoLevelDir());
   return p;
 }
 
@@ -135,7 +149,8 @@ horizon::Observer CentreObserver(const terrain::TilePyramid& p) {
   return {p.LocalX(356500.5), p.LocalY(5699500.5), 1.5};
 }
 
-void BM_Profile(benchmark::State& state, std::string which, Backend backend, double lod_deg = 0.01) {
+void BM_Profile(benchmark::State& state, std::string which, Backend backend,
+                double lod_deg = 0.01) {
   g_lod_deg = lod_deg;
   auto pyr = Terrain(which);
   std::shared_ptr<gpu::Context> ctx = backend == Backend::kVulkan ? bench::BenchContext() : nullptr;
@@ -160,10 +175,12 @@ void BM_Profile(benchmark::State& state, std::string which, Backend backend, dou
       state.SetIterationTime(s);
     }
   }
-  const std::string key = which + "/" + std::string(BackendName(backend)) + (lod_deg != 0.01 ? "/lod" + std::to_string(lod_deg).substr(0, 3) : "");
+  const std::string key = which + "/" + std::string(BackendName(backend)) +
+                          (lod_deg != 0.01 ? "/lod" + std::to_string(lod_deg).substr(0, 3) : "");
   g_lod_deg = 0.01;
   Results()[key] = total / std::max(n, 1) * 1000.0;
-  state.SetLabel(bench::DeviceLabel(backend == Backend::kVulkan) + (backend == Backend::kVulkan ? " (GPU timestamps)" : ""));
+  state.SetLabel(bench::DeviceLabel(backend == Backend::kVulkan) +
+                 (backend == Backend::kVulkan ? " (GPU timestamps)" : ""));
 }
 
 // r.horizon on the NRW DEM, whole command per observer: `grass LOCATION --exec r.horizon ...`
@@ -176,15 +193,18 @@ void BM_RHorizon(benchmark::State& state) {
   const std::string work = WorkDir();
   const std::string loc = work + "/grassloc";
   if (!std::filesystem::exists(loc)) {
-    const std::string setup = "grass -c '" + NrwPath() + "' -e '" + loc + "' > /dev/null 2>&1 && grass '" + loc +
-                              "/PERMANENT' --exec r.in.gdal -o --quiet input='" + NrwPath() + "' output=dem > /dev/null 2>&1";
+    const std::string setup = "grass -c '" + NrwPath() + "' -e '" + loc +
+                              "' > /dev/null 2>&1 && grass '" + loc +
+                              "/PERMANENT' --exec r.in.gdal -o --quiet input='" + NrwPath() +
+                              "' output=dem > /dev/null 2>&1";
     if (std::system(setup.c_str()) != 0) {
       state.SkipWithError("GRASS location setup failed");
       return;
     }
   }
   const std::string cmd = "grass '" + loc +
-                          "/PERMANENT' --exec r.horizon -d --quiet elevation=dem coordinates=356500.5,5699500.5 step=0.1 "
+                          "/PERMANENT' --exec r.horizon -d --quiet elevation=dem "
+                          "coordinates=356500.5,5699500.5 step=0.1 "
                           "maxdistance=10000 file=- > /dev/null 2>&1";
   double total = 0;
   int n = 0;
@@ -202,7 +222,8 @@ void BM_RHorizon(benchmark::State& state) {
   // The GRASS session alone (g.version), to tell start-up from r.horizon's own work.
   const auto t0 = std::chrono::steady_clock::now();
   std::system(("grass '" + loc + "/PERMANENT' --exec g.version > /dev/null 2>&1").c_str());
-  Results()["nrw/grass-session"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1000.0;
+  Results()["nrw/grass-session"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1000.0;
   Results()["nrw/r.horizon"] = total / std::max(n, 1) * 1000.0;
   state.SetLabel("GRASS 8.2 r.horizon, whole command");
 }
@@ -243,8 +264,10 @@ void BM_CameraCurves(benchmark::State& state, Backend backend) {
     total += s;
     ++n;
   }
-  state.counters["curves_per_s"] = benchmark::Counter(static_cast<double>(batch) * n / std::max(total, 1e-9));
-  Results()["curves/" + std::string(BackendName(backend))] = static_cast<double>(batch) * n / std::max(total, 1e-9);
+  state.counters["curves_per_s"] =
+      benchmark::Counter(static_cast<double>(batch) * n / std::max(total, 1e-9));
+  Results()["curves/" + std::string(BackendName(backend))] =
+      static_cast<double>(batch) * n / std::max(total, 1e-9);
   state.SetLabel(bench::DeviceLabel(backend == Backend::kVulkan) + ", wall");
 }
 
@@ -289,26 +312,68 @@ void BM_CameraCurvesRaster(benchmark::State& state) {
     total += s;
     ++n;
   }
-  state.counters["curves_per_s"] = benchmark::Counter(static_cast<double>(batch) * n / std::max(total, 1e-9));
+  state.counters["curves_per_s"] =
+      benchmark::Counter(static_cast<double>(batch) * n / std::max(total, 1e-9));
   Results()["curves/raster"] = static_cast<double>(batch) * n / std::max(total, 1e-9);
   state.SetLabel("EGL raster, level " + std::to_string(ro.level) + ", wall");
 }
-BENCHMARK(BM_CameraCurvesRaster)->Name("BM_CameraCurves/raster")->Arg(8)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CameraCurvesRaster)
+    ->Name("BM_CameraCurves/raster")
+    ->Arg(8)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
 #endif
 
-BENCHMARK(BM_RHorizon)->Name("BM_RHorizon/nrw")->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, nrw_cpu_reference, "nrw", Backend::kCpuReference)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, nrw_cpu, "nrw", Backend::kCpu)->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, nrw_vulkan, "nrw", Backend::kVulkan)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu_reference, "twolevel", Backend::kCpuReference)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu, "twolevel", Backend::kCpu)->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, twolevel_vulkan, "twolevel", Backend::kVulkan)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RHorizon)
+    ->Name("BM_RHorizon/nrw")
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, nrw_cpu_reference, "nrw", Backend::kCpuReference)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, nrw_cpu, "nrw", Backend::kCpu)
+    ->UseManualTime()
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, nrw_vulkan, "nrw", Backend::kVulkan)
+    ->UseManualTime()
+    ->Iterations(5)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu_reference, "twolevel", Backend::kCpuReference)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu, "twolevel", Backend::kCpu)
+    ->UseManualTime()
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, twolevel_vulkan, "twolevel", Backend::kVulkan)
+    ->UseManualTime()
+    ->Iterations(5)
+    ->Unit(benchmark::kMillisecond);
 // The level-of-detail budget traded for speed: 1 degree lets the 8-16 m levels take over
 // within a few hundred metres on this terrain (bound E_L / tan(lod)).
-BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu_lod1deg, "twolevel", Backend::kCpu, 1.0)->UseManualTime()->Iterations(10)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Profile, twolevel_vulkan_lod1deg, "twolevel", Backend::kVulkan, 1.0)->UseManualTime()->Iterations(5)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CameraCurves, cpu, Backend::kCpu)->Arg(8)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_CameraCurves, vulkan, Backend::kVulkan)->Arg(8)->UseManualTime()->Iterations(3)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, twolevel_cpu_lod1deg, "twolevel", Backend::kCpu, 1.0)
+    ->UseManualTime()
+    ->Iterations(10)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Profile, twolevel_vulkan_lod1deg, "twolevel", Backend::kVulkan, 1.0)
+    ->UseManualTime()
+    ->Iterations(5)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CameraCurves, cpu, Backend::kCpu)
+    ->Arg(8)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_CameraCurves, vulkan, Backend::kVulkan)
+    ->Arg(8)
+    ->UseManualTime()
+    ->Iterations(3)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace terranav
@@ -321,18 +386,23 @@ int main(int argc, char** argv) {
   auto& r = terranav::Results();
   auto get = [&](const std::string& k) { return r.count(k) ? r[k] : NAN; };
   std::printf("\nhorizon render, mean wall ms per 360-degree profile (0.1 deg, 10 km):\n");
-  for (const char* k : {"nrw/r.horizon", "nrw/grass-session", "nrw/cpu-reference", "nrw/cpu", "nrw/vulkan",
-                        "twolevel/cpu-reference", "twolevel/cpu", "twolevel/vulkan", "twolevel/cpu/lod1.0",
-                        "twolevel/vulkan/lod1.0"}) {
+  for (const char* k : {"nrw/r.horizon", "nrw/grass-session", "nrw/cpu-reference", "nrw/cpu",
+                        "nrw/vulkan", "twolevel/cpu-reference", "twolevel/cpu", "twolevel/vulkan",
+                        "twolevel/cpu/lod1.0", "twolevel/vulkan/lod1.0"}) {
     std::printf("  %-24s %10.2f\n", k, get(k));
   }
-  std::printf("ratios: r.horizon / cpu (nrw) %.1fx, r.horizon / vulkan (nrw) %.1fx, reference / cpu (twolevel) %.1fx, "
-              "cpu / vulkan (twolevel) %.2fx\n",
-              get("nrw/r.horizon") / get("nrw/cpu"), get("nrw/r.horizon") / get("nrw/vulkan"),
-              get("twolevel/cpu-reference") / get("twolevel/cpu"), get("twolevel/cpu") / get("twolevel/vulkan"));
-  std::printf("camera curves (1388 columns) per second: cpu %.1f, vulkan %.1f, raster %.1f\n", get("curves/cpu"),
-              get("curves/vulkan"), get("curves/raster"));
+  std::printf(
+      "ratios: r.horizon / cpu (nrw) %.1fx, r.horizon / vulkan (nrw) %.1fx, reference / cpu "
+      "(twolevel) %.1fx, "
+      "cpu / vulkan (twolevel) %.2fx\n",
+      get("nrw/r.horizon") / get("nrw/cpu"), get("nrw/r.horizon") / get("nrw/vulkan"),
+      get("twolevel/cpu-reference") / get("twolevel/cpu"),
+      get("twolevel/cpu") / get("twolevel/vulkan"));
+  std::printf("camera curves (1388 columns) per second: cpu %.1f, vulkan %.1f, raster %.1f\n",
+              get("curves/cpu"), get("curves/vulkan"), get("curves/raster"));
   std::error_code ec;
-  std::filesystem::remove_all(std::filesystem::temp_directory_path() / ("terranav-bench-horizon-" + std::to_string(::getpid())), ec);
+  std::filesystem::remove_all(std::filesystem::temp_directory_path() /
+                                  ("terranav-bench-horizon-" + std::to_string(::getpid())),
+                              ec);
   return 0;
 }

@@ -29,7 +29,8 @@ const sim::Terrain& SiteTerrain() {
 }
 
 Rigid3d Look(const Eigen::Vector3d& eye, double azimuth, double elevation) {
-  const Eigen::Vector3d z(std::sin(azimuth) * std::cos(elevation), std::cos(azimuth) * std::cos(elevation), std::sin(elevation));
+  const Eigen::Vector3d z(std::sin(azimuth) * std::cos(elevation),
+                          std::cos(azimuth) * std::cos(elevation), std::sin(elevation));
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
   Eigen::Matrix3d r;
   r.col(0) = x;
@@ -39,7 +40,8 @@ Rigid3d Look(const Eigen::Vector3d& eye, double azimuth, double elevation) {
 }
 
 void Fps(benchmark::State& state, int views) {
-  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["views"] = views;
   state.SetLabel(Egl() ? Egl()->renderer() : "no EGL");
 }
@@ -66,7 +68,8 @@ void BM_RoverStereoFrame1388(benchmark::State& state) {
   sim::Scene scene(Egl(), SiteTerrain());
   sim::RoverOptions ro;
   const StereoRig rig = sim::RoverRig(ro);
-  const Rigid3d pose = sim::SettleRover(SiteTerrain(), 2, -6, 1.3, ro) * sim::RoverFromLeftCamera(ro);
+  const Rigid3d pose =
+      sim::SettleRover(SiteTerrain(), 2, -6, 1.3, ro) * sim::RoverFromLeftCamera(ro);
   sim::StereoRenderOptions o = ro.stereo;
   sim::RenderStereo(scene, rig, pose, o, 0);
   for (auto _ : state) benchmark::DoNotOptimize(sim::RenderStereo(scene, rig, pose, o, 0));
@@ -126,13 +129,15 @@ void BM_RayCastDepthCpu128(benchmark::State& state) {
     double sum = 0;
     for (int y = 0; y < 128; ++y) {
       for (int x = 0; x < 128; ++x) {
-        const double r = sim::RayCastTerrain(t, pose.translation(), pose.rotation() * cam.Unproject({double(x), double(y)}), 30);
+        const double r = sim::RayCastTerrain(
+            t, pose.translation(), pose.rotation() * cam.Unproject({double(x), double(y)}), 30);
         if (std::isfinite(r)) sum += r;
       }
     }
     benchmark::DoNotOptimize(sum);
   }
-  state.counters["pixels_per_s"] = benchmark::Counter(128.0 * 128 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["pixels_per_s"] =
+      benchmark::Counter(128.0 * 128 * state.iterations(), benchmark::Counter::kIsRate);
   state.SetLabel(DeviceLabel(false));
 }
 
@@ -145,7 +150,8 @@ void BM_RenderPixelsPerSecond128(benchmark::State& state) {
   o.shadows = false;
   scene.Render(cam, pose, o);
   for (auto _ : state) benchmark::DoNotOptimize(scene.Render(cam, pose, o));
-  state.counters["pixels_per_s"] = benchmark::Counter(128.0 * 128 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["pixels_per_s"] =
+      benchmark::Counter(128.0 * 128 * state.iterations(), benchmark::Counter::kIsRate);
   state.SetLabel(Egl()->renderer());
 }
 
@@ -165,7 +171,12 @@ void BM_GenerateTerrain100m(benchmark::State& state) {
 
 BENCHMARK(BM_LanderStereoPair1024)->Unit(benchmark::kMillisecond)->MinTime(2)->UseRealTime();
 BENCHMARK(BM_RoverStereoFrame1388)->Unit(benchmark::kMillisecond)->MinTime(2)->UseRealTime();
-BENCHMARK(BM_HorizonLod10km)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2)->UseRealTime();
+BENCHMARK(BM_HorizonLod10km)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2)
+    ->UseRealTime();
 BENCHMARK(BM_RayCastDepthCpu128)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 BENCHMARK(BM_RenderPixelsPerSecond128)->Unit(benchmark::kMillisecond)->MinTime(1)->UseRealTime();
 BENCHMARK(BM_GenerateTerrain100m)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();

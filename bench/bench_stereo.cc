@@ -15,9 +15,9 @@
 #include <sstream>
 
 #include "bench_common.h"
+#include "stereo/internal/stages_vk.h"
 #include "terranav/core/error.h"
 #include "terranav/core/opencv.h"
-#include "stereo/internal/stages_vk.h"
 #include "terranav/stereo/stereo_matcher.h"
 
 namespace terranav::bench {
@@ -44,7 +44,8 @@ const Pair& GetPair(int w, int h, int range) {
       return static_cast<double>(x % 1000) / 999.0;
     };
     const double fu = u / 2.0, fv = v / 2.0;
-    const long long iu = static_cast<long long>(std::floor(fu)), iv = static_cast<long long>(std::floor(fv));
+    const long long iu = static_cast<long long>(std::floor(fu)),
+                    iv = static_cast<long long>(std::floor(fv));
     const double a = fu - iu, b = fv - iv;
     return 40 + 170 * ((1 - a) * (1 - b) * hash(iu, iv) + a * (1 - b) * hash(iu + 1, iv) +
                        (1 - a) * b * hash(iu, iv + 1) + a * b * hash(iu + 1, iv + 1));
@@ -81,8 +82,8 @@ double ResetPeak() {
 
 void Finish(benchmark::State& state, double rss0, int w, int h, const std::string& label) {
   state.counters["peak_MiB"] = RssMiB("VmHWM:") - rss0;
-  state.counters["Mpx_per_s"] = benchmark::Counter(static_cast<double>(w) * h / 1e6 * state.iterations(),
-                                                   benchmark::Counter::kIsRate);
+  state.counters["Mpx_per_s"] = benchmark::Counter(
+      static_cast<double>(w) * h / 1e6 * state.iterations(), benchmark::Counter::kIsRate);
   state.SetLabel(label);
 }
 
@@ -95,7 +96,8 @@ void RunTerranav(benchmark::State& state, Backend backend, int paths) {
   o.paths = paths;
   std::unique_ptr<stereo::StereoMatcher> m;
   try {
-    m = stereo::StereoMatcher::Create(o, backend, backend == Backend::kVulkan ? BenchContext() : nullptr);
+    m = stereo::StereoMatcher::Create(o, backend,
+                                      backend == Backend::kVulkan ? BenchContext() : nullptr);
   } catch (const Error& e) {
     state.SkipWithError(e.what());
     return;
@@ -104,7 +106,9 @@ void RunTerranav(benchmark::State& state, Backend backend, int paths) {
   const double rss0 = ResetPeak();
   m->Compute(p.left, p.right, disp);  // warm-up (pipeline JIT on lavapipe)
   for (auto _ : state) m->Compute(p.left, p.right, disp);
-  Finish(state, rss0, w, h, backend == Backend::kVulkan ? m->device_name() : DeviceLabel(false) + ", " + m->device_name());
+  Finish(state, rss0, w, h,
+         backend == Backend::kVulkan ? m->device_name()
+                                     : DeviceLabel(false) + ", " + m->device_name());
   state.counters["density"] = stereo::DisparityDensity(disp);
 }
 
@@ -171,7 +175,8 @@ void RunOpenCv(benchmark::State& state, int which) {
   const double rss0 = ResetPeak();
   m->compute(l, r, disp);
   for (auto _ : state) m->compute(l, r, disp);
-  Finish(state, rss0, w, h, DeviceLabel(false) + ", opencv threads " + std::to_string(cv::getNumThreads()));
+  Finish(state, rss0, w, h,
+         DeviceLabel(false) + ", opencv threads " + std::to_string(cv::getNumThreads()));
 }
 
 void BM_OpenCvBM(benchmark::State& s) { RunOpenCv(s, 0); }
@@ -180,17 +185,23 @@ void BM_OpenCvSGBM(benchmark::State& s) { RunOpenCv(s, 2); }
 
 #define TN_SMALL ->Args({640, 480, 64})
 #define TN_ALL ->Args({640, 480, 64})->Args({1024, 1024, 128})->Args({1388, 1038, 128})
-BENCHMARK(BM_TerranavReference) TN_SMALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->Iterations(1);
-BENCHMARK(BM_TerranavFast4) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_TerranavFast8) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_TerranavVulkan4) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_TerranavVulkan4Gpu) TN_ALL->UseManualTime()->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
-    ->MinTime(1.0);
-BENCHMARK(BM_TerranavVulkan8Gpu) TN_ALL->UseManualTime()->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()
-    ->MinTime(1.0);
+BENCHMARK(BM_TerranavReference)
+TN_SMALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->Iterations(1);
+BENCHMARK(BM_TerranavFast4)
+TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_TerranavFast8)
+TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_TerranavVulkan4)
+TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_TerranavVulkan4Gpu)
+TN_ALL->UseManualTime()->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_TerranavVulkan8Gpu)
+TN_ALL->UseManualTime()->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
 BENCHMARK(BM_OpenCvBM) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_OpenCvSGBM3Way) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
-BENCHMARK(BM_OpenCvSGBM) TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_OpenCvSGBM3Way)
+TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
+BENCHMARK(BM_OpenCvSGBM)
+TN_ALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->MinTime(1.0);
 
 // Console output plus, at the end, each case's ratio to SGBM_3WAY at the same size.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -202,7 +213,11 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const std::string name = r.benchmark_name();
       size_t slash = name.find('/');
       const size_t tail = name.find("/min_time");
-      rows_.push_back({name.substr(0, slash), slash == std::string::npos ? "" : name.substr(slash + 1, tail == std::string::npos ? std::string::npos : tail - slash - 1),
+      rows_.push_back({name.substr(0, slash),
+                       slash == std::string::npos
+                           ? ""
+                           : name.substr(slash + 1, tail == std::string::npos ? std::string::npos
+                                                                              : tail - slash - 1),
                        r.GetAdjustedRealTime(), r.GetAdjustedCPUTime(),
                        r.counters.count("peak_MiB") ? r.counters.at("peak_MiB").value : 0});
     }
@@ -212,14 +227,15 @@ class RatioReporter : public benchmark::ConsoleReporter {
     std::map<std::string, const Row*> base;
     for (const Row& r : rows_)
       if (r.name == "BM_OpenCvSGBM3Way") base[r.size] = &r;
-    std::printf("\nratio to OpenCV SGBM_3WAY in this run (< 1: faster). wall: ms per frame; cpu: process\n"
-                "CPU ms per frame over all threads (the better measure on a loaded machine)\n");
-    std::printf("%-22s %-14s %10s %8s %10s %8s %9s\n", "case", "size", "wall ms", "ratio", "cpu ms", "ratio",
-                "peak MiB");
+    std::printf(
+        "\nratio to OpenCV SGBM_3WAY in this run (< 1: faster). wall: ms per frame; cpu: process\n"
+        "CPU ms per frame over all threads (the better measure on a loaded machine)\n");
+    std::printf("%-22s %-14s %10s %8s %10s %8s %9s\n", "case", "size", "wall ms", "ratio", "cpu ms",
+                "ratio", "peak MiB");
     for (const Row& r : rows_) {
       const auto b = base.find(r.size);
-      std::printf("%-22s %-14s %10.2f %8.3f %10.2f %8.3f %9.1f\n", r.name.c_str(), r.size.c_str(), r.ms,
-                  b != base.end() ? r.ms / b->second->ms : NAN, r.cpu_ms,
+      std::printf("%-22s %-14s %10.2f %8.3f %10.2f %8.3f %9.1f\n", r.name.c_str(), r.size.c_str(),
+                  r.ms, b != base.end() ? r.ms / b->second->ms : NAN, r.cpu_ms,
                   b != base.end() ? r.cpu_ms / b->second->cpu_ms : NAN, r.peak);
     }
   }

@@ -1,6 +1,7 @@
 // terranav horizon: the `horizon` subcommand group. `horizon detect` finds the skyline in a rover
 // image (Bayesian sky/ground model + Viterbi, src/horizon/detect.cc); `horizon render` lives in
-// cmd_horizon_render.cc and `horizon view` in cmd_horizon_view.cc; both are added to the group below.
+// cmd_horizon_render.cc and `horizon view` in cmd_horizon_view.cc; both are added to the group
+// below.
 //
 //   terranav horizon detect IMAGE -o curve.csv [--camera cam.json] [--azimuth-deg A]
 //       [--pitch-deg P] [--roll-deg R] [--max-jump-px N] [--png overlay.png]
@@ -44,7 +45,8 @@ int RunDetect(const DetectArgs& a) {
              "--camera " << a.camera << ": camera is " << camera.width << "x" << camera.height
                          << " but " << a.image << " is " << grey.width() << "x" << grey.height());
     const double k = M_PI / 180.0;
-    horizon::SetCurveAngles(curve, camera, WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k));
+    horizon::SetCurveAngles(curve, camera,
+                            WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k));
   }
   horizon::WriteHorizonCurveCsv(a.output, curve);
   if (!a.png.empty()) horizon::WriteHorizonOverlayPng(a.png, grey.view(), r);
@@ -61,7 +63,8 @@ int RunDetect(const DetectArgs& a) {
 }  // namespace
 
 void AddHorizonCommand(CLI::App& app, Runner* run) {
-  CLI::App* horizon = app.add_subcommand("horizon", "Horizon detection in images and rendering from DEMs");
+  CLI::App* horizon =
+      app.add_subcommand("horizon", "Horizon detection in images and rendering from DEMs");
   horizon->require_subcommand(1);
 
   auto* detect = horizon->add_subcommand(
@@ -69,11 +72,15 @@ void AddHorizonCommand(CLI::App& app, Runner* run) {
   auto a = std::make_shared<DetectArgs>();
   detect->add_option("image", a->image, "Input image (8/16-bit grey or colour; converted to grey)")
       ->required();
-  detect->add_option("-o,--output", a->output,
-                     "Output horizon CSV: column,row_px,confidence,azimuth_deg,elevation_deg (README.md)")
+  detect
+      ->add_option(
+          "-o,--output", a->output,
+          "Output horizon CSV: column,row_px,confidence,azimuth_deg,elevation_deg (README.md)")
       ->required();
-  detect->add_option("--camera", a->camera, "Camera JSON (intrinsics); adds azimuth/elevation columns");
-  detect->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north");
+  detect->add_option("--camera", a->camera,
+                     "Camera JSON (intrinsics); adds azimuth/elevation columns");
+  detect->add_option("--azimuth-deg", a->azimuth_deg,
+                     "Camera azimuth, degrees clockwise from north");
   detect->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive");
   detect->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees");
   detect->add_option("--max-jump-px", a->max_jump_px,

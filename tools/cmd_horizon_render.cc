@@ -1,10 +1,9 @@
 // terranav horizon render (--tiles DIR | --dem FILE) (--at E,N | --poses poses.csv) ... -o OUT.csv
 // Horizon profiles (azimuth_deg, elevation_deg, distance_m) or, with --camera, camera horizon
 // curves (the horizon CSV of horizon_curve.h) rendered from an elevation model (horizon/render.h).
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
 #include <fstream>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "cli_common.h"
@@ -60,7 +59,8 @@ std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double defau
   std::ifstream in(path);
   TN_CHECK(in.good(), IoError, path << ": cannot open");
   std::string header;
-  TN_CHECK(static_cast<bool>(std::getline(in, header)), IoError, path << ": empty file (need a header line)");
+  TN_CHECK(static_cast<bool>(std::getline(in, header)), IoError,
+           path << ": empty file (need a header line)");
   std::vector<std::string> cols;
   {
     std::stringstream ss(header);
@@ -82,17 +82,19 @@ std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double defau
     if (i >= 0) return i;
     const int j = find(old_name);
     if (j >= 0) {
-      TN_LOG(kWarning, path << ": column '" << old_name << "' is deprecated and will be removed; name it '" << name
-                            << "'");
+      TN_LOG(kWarning, path << ": column '" << old_name
+                            << "' is deprecated and will be removed; name it '" << name << "'");
     }
     return j;
   };
   const int ie = find_renamed("east_m", "east"), in_ = find_renamed("north_m", "north");
   const int ih = find("height_m"), iz = find("z_m");
-  const int ir = find("roll_deg"), ip = find("pitch_deg"), iy = find_renamed("azimuth_deg", "yaw_deg");
+  const int ir = find("roll_deg"), ip = find("pitch_deg"),
+            iy = find_renamed("azimuth_deg", "yaw_deg");
   TN_CHECK(ie >= 0 && in_ >= 0, IoError,
            path << ": header '" << header
-                << "' must name columns east_m,north_m (optional height_m or z_m, azimuth_deg, pitch_deg, roll_deg)");
+                << "' must name columns east_m,north_m (optional height_m or z_m, azimuth_deg, "
+                   "pitch_deg, roll_deg)");
   TN_CHECK(ih < 0 || iz < 0, IoError, path << ": give height_m or z_m, not both");
   std::vector<horizon::CameraPose> poses;
   std::string line;
@@ -102,7 +104,8 @@ std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double defau
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = path + ":" + std::to_string(lineno);
     const std::vector<double> v = SplitNumbers(line, where);
-    TN_CHECK(v.size() == cols.size(), IoError, where << ": " << v.size() << " values for " << cols.size() << " columns");
+    TN_CHECK(v.size() == cols.size(), IoError,
+             where << ": " << v.size() << " values for " << cols.size() << " columns");
     for (double x : v) TN_CHECK(std::isfinite(x), IoError, where << ": non-finite value");
     horizon::CameraPose p;
     p.position.x_m = v[ie];
@@ -147,18 +150,23 @@ void PlotProfiles(const std::string& path, const std::vector<horizon::HorizonPro
   };
   for (int a = 0; a <= 360; a += 30) {
     cv::line(img, px(a, lo), px(a, hi), cv::Scalar(220, 220, 220));
-    cv::putText(img, std::to_string(a), px(a, lo) + cv::Point(-10, 18), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+    cv::putText(img, std::to_string(a), px(a, lo) + cv::Point(-10, 18), cv::FONT_HERSHEY_SIMPLEX,
+                0.4, cv::Scalar(0, 0, 0));
   }
   for (double e = lo; e <= hi + 1e-9; e += 5) {
-    cv::line(img, px(0, e), px(360, e), e == 0 ? cv::Scalar(120, 120, 120) : cv::Scalar(220, 220, 220));
-    cv::putText(img, Fmt(e, 0), px(0, e) + cv::Point(-34, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0));
+    cv::line(img, px(0, e), px(360, e),
+             e == 0 ? cv::Scalar(120, 120, 120) : cv::Scalar(220, 220, 220));
+    cv::putText(img, Fmt(e, 0), px(0, e) + cv::Point(-34, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(0, 0, 0));
   }
-  const cv::Scalar colours[] = {{200, 80, 0}, {0, 120, 0}, {0, 0, 200}, {150, 0, 150}, {0, 140, 200}};
+  const cv::Scalar colours[] = {
+      {200, 80, 0}, {0, 120, 0}, {0, 0, 200}, {150, 0, 150}, {0, 140, 200}};
   for (size_t k = 0; k < profiles.size(); ++k) {
     const auto& p = profiles[k];
     std::vector<cv::Point> pts;
     for (size_t i = 0; i < p.size(); ++i) {
-      const double az = std::fmod((p.start_azimuth_rad + i * p.azimuth_step_rad) / kDeg + 360.0, 360.0);
+      const double az =
+          std::fmod((p.start_azimuth_rad + i * p.azimuth_step_rad) / kDeg + 360.0, 360.0);
       if (std::isnan(p.elevation_rad[i])) continue;
       if (!pts.empty() && px(az, 0).x < pts.back().x) {
         cv::polylines(img, pts, false, colours[k % 5], 1, cv::LINE_AA);
@@ -168,13 +176,14 @@ void PlotProfiles(const std::string& path, const std::vector<horizon::HorizonPro
     }
     cv::polylines(img, pts, false, colours[k % 5], 1, cv::LINE_AA);
   }
-  cv::putText(img, "horizon elevation [deg] vs azimuth [deg, clockwise from north]", cv::Point(m, 24),
-              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0));
+  cv::putText(img, "horizon elevation [deg] vs azimuth [deg, clockwise from north]",
+              cv::Point(m, 24), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0));
   WriteImage(path, FromCvMat<const uint8_t>(img));
 }
 
 // The implied sky mask (sky blue, ground brown) with the curve drawn over it.
-void PlotCurve(const std::string& path, const horizon::HorizonCurve& curve, const PinholeCamera& cam) {
+void PlotCurve(const std::string& path, const horizon::HorizonCurve& curve,
+               const PinholeCamera& cam) {
   const Image<uint8_t> mask = horizon::SkyMaskFromCurve(curve);
   cv::Mat img(cam.height, cam.width, CV_8UC3);
   for (int v = 0; v < cam.height; ++v)
@@ -189,24 +198,29 @@ void PlotCurve(const std::string& path, const horizon::HorizonCurve& curve, cons
 }
 
 int RunRender(const RenderArgs& a) {
-  TN_CHECK(a.tiles.empty() != a.dem.empty(), InvalidArgument, "give exactly one of --tiles DIR or --dem FILE");
-  TN_CHECK(a.at.empty() != a.poses.empty(), InvalidArgument, "give exactly one of --at E,N or --poses poses.csv");
+  TN_CHECK(a.tiles.empty() != a.dem.empty(), InvalidArgument,
+           "give exactly one of --tiles DIR or --dem FILE");
+  TN_CHECK(a.at.empty() != a.poses.empty(), InvalidArgument,
+           "give exactly one of --at E,N or --poses poses.csv");
   TN_CHECK(a.method == "raycast" || a.method == "raster", InvalidArgument,
            "--method=" << a.method << ": must be raycast or raster");
 #ifndef TERRANAV_HORIZON_RASTER
   TN_CHECK(a.method == "raycast", InvalidArgument,
-           "--method=raster: the EGL rasterisation path is not part of this build (TERRANAV_WITH_EGL=OFF); "
+           "--method=raster: the EGL rasterisation path is not part of this build "
+           "(TERRANAV_WITH_EGL=OFF); "
            "use --method raycast");
 #endif
   TN_CHECK(a.method == "raycast" || !a.camera.empty(), InvalidArgument,
-           "--method=raster renders camera horizon curves only: give --camera cam.json, or use --method raycast "
+           "--method=raster renders camera horizon curves only: give --camera cam.json, or use "
+           "--method raycast "
            "for profiles");
   TN_CHECK(std::isfinite(a.host_budget_mib) && a.host_budget_mib > 0, InvalidArgument,
            "--host-budget-mib=" << a.host_budget_mib << ": must be > 0");
   terrain::TileCacheOptions cache;
   cache.host_budget_bytes = static_cast<size_t>(a.host_budget_mib * 1024 * 1024);
-  std::shared_ptr<terrain::TilePyramid> pyr =
-      a.tiles.empty() ? terrain::TilePyramid::FromDem(a.dem, 256, cache) : terrain::TilePyramid::Open(a.tiles, cache);
+  std::shared_ptr<terrain::TilePyramid> pyr = a.tiles.empty()
+                                                  ? terrain::TilePyramid::FromDem(a.dem, 256, cache)
+                                                  : terrain::TilePyramid::Open(a.tiles, cache);
 
   horizon::HorizonRenderOptions o;
   // deg * M_PI / 180 as the library converted before its options were in radians (same steps).
@@ -215,7 +229,8 @@ int RunRender(const RenderArgs& a) {
   o.body_radius_m = horizon::ParseBodyRadius(a.body, "--body");
   o.lod_error_rad = a.lod_error_deg * M_PI / 180.0;
   std::unique_ptr<horizon::HorizonRenderer> renderer;
-  if (a.method == "raycast") renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
+  if (a.method == "raycast")
+    renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
 
   std::vector<horizon::CameraPose> poses;
   if (!a.at.empty()) {
@@ -253,8 +268,9 @@ int RunRender(const RenderArgs& a) {
     }
     WriteFileAtomic(a.output, csv.str());
     if (!a.png.empty()) PlotProfiles(a.png, profiles);
-    PrintLine("wrote " + std::to_string(profiles.size()) + " profile(s) of " + std::to_string(profiles[0].size()) +
-              " azimuths to " + a.output + " (" + std::string(BackendName(renderer->backend())) + ", " +
+    PrintLine("wrote " + std::to_string(profiles.size()) + " profile(s) of " +
+              std::to_string(profiles[0].size()) + " azimuths to " + a.output + " (" +
+              std::string(BackendName(renderer->backend())) + ", " +
               renderer->last_timing().ToString() + ")");
   } else {
     const PinholeCamera cam = ReadCameraJson(a.camera);
@@ -262,20 +278,22 @@ int RunRender(const RenderArgs& a) {
     std::string method_info;
     if (renderer) {
       curves = renderer->CameraCurves(cam, poses);
-      method_info = std::string(BackendName(renderer->backend())) + ", " + renderer->last_timing().ToString();
+      method_info =
+          std::string(BackendName(renderer->backend())) + ", " + renderer->last_timing().ToString();
     } else {
 #ifdef TERRANAV_HORIZON_RASTER
       horizon::RasterHorizonOptions ro;
       ro.level = a.raster_level;
       auto raster = horizon::RasterHorizonRenderer::Create(pyr, o, ro);
       curves = raster->CameraCurves(cam, poses);
-      method_info = "raster, level " + std::to_string(a.raster_level) + ", " + raster->last_timing().ToString();
+      method_info = "raster, level " + std::to_string(a.raster_level) + ", " +
+                    raster->last_timing().ToString();
 #endif
     }
     horizon::WriteHorizonCurveCsv(a.output, curves);
     if (!a.png.empty()) PlotCurve(a.png, curves[0], cam);
-    PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " + std::to_string(cam.width) +
-              " columns to " + a.output + " (" + method_info + ")");
+    PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " +
+              std::to_string(cam.width) + " columns to " + a.output + " (" + method_info + ")");
   }
   return kExitOk;
 }
@@ -283,22 +301,31 @@ int RunRender(const RenderArgs& a) {
 }  // namespace
 
 void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
-  auto* cmd = horizon->add_subcommand("render", "Render horizon profiles or camera horizon curves from a DEM");
+  auto* cmd = horizon->add_subcommand(
+      "render", "Render horizon profiles or camera horizon curves from a DEM");
   auto a = std::make_shared<RenderArgs>();
   cmd->add_option("--tiles", a->tiles, "Tile pyramid directory (terranav tiles build)");
-  cmd->add_option("--dem", a->dem, "A single DEM with square north-up pixels, used whole at its resolution");
+  cmd->add_option("--dem", a->dem,
+                  "A single DEM with square north-up pixels, used whole at its resolution");
   cmd->add_option("--at", a->at, "Observer E,N in the map CRS (with --local: local frame metres)");
-  cmd->add_option("--poses", a->poses, "CSV: east_m,north_m[,height_m|z_m][,azimuth_deg,pitch_deg,roll_deg]");
-  cmd->add_flag("--local", a->local, "Coordinates are in the pyramid's local frame, not map coordinates");
-  cmd->add_option("--observer-height-m", a->observer_height_m, "Eye height above ground [m]")->capture_default_str();
-  cmd->add_option("--azimuth-step-deg", a->azimuth_step_deg, "Profile azimuth step [deg]")->capture_default_str();
+  cmd->add_option("--poses", a->poses,
+                  "CSV: east_m,north_m[,height_m|z_m][,azimuth_deg,pitch_deg,roll_deg]");
+  cmd->add_flag("--local", a->local,
+                "Coordinates are in the pyramid's local frame, not map coordinates");
+  cmd->add_option("--observer-height-m", a->observer_height_m, "Eye height above ground [m]")
+      ->capture_default_str();
+  cmd->add_option("--azimuth-step-deg", a->azimuth_step_deg, "Profile azimuth step [deg]")
+      ->capture_default_str();
   cmd->add_option("--max-range-m", a->max_range_m, "Maximum range [m]")->capture_default_str();
-  cmd->add_option("--body", a->body, "mars, moon, earth, none, or a radius in metres")->capture_default_str();
+  cmd->add_option("--body", a->body, "mars, moon, earth, none, or a radius in metres")
+      ->capture_default_str();
   cmd->add_option("--lod-error-deg", a->lod_error_deg, "Level-of-detail angular error budget [deg]")
       ->capture_default_str();
-  cmd->add_option("--camera", a->camera, "Camera intrinsics JSON: render camera curves instead of profiles");
+  cmd->add_option("--camera", a->camera,
+                  "Camera intrinsics JSON: render camera curves instead of profiles");
   cmd->add_option("--roll-deg", a->roll_deg, "Camera roll with --at [deg]")->capture_default_str();
-  cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")->capture_default_str();
+  cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")
+      ->capture_default_str();
   cmd->add_option("--azimuth-deg", a->azimuth_deg,
                   "Camera azimuth (of the optical axis, clockwise from north) with --at [deg]")
       ->capture_default_str();
@@ -306,10 +333,14 @@ void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--method", a->method,
                   "raycast, or raster (EGL rasterisation of one pyramid level; camera curves only)")
       ->capture_default_str();
-  cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")->capture_default_str();
-  cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")->capture_default_str();
-  cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")->capture_default_str();
-  cmd->add_option("-o,--output", a->output, "Output CSV: a profile, or with --camera the horizon CSV (README.md)")
+  cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")
+      ->capture_default_str();
+  cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")
+      ->capture_default_str();
+  cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")
+      ->capture_default_str();
+  cmd->add_option("-o,--output", a->output,
+                  "Output CSV: a profile, or with --camera the horizon CSV (README.md)")
       ->required();
   cmd->add_option("--png", a->png, "Plot of the profile (or the camera's sky mask and curve)");
   cmd->callback([run, a] { *run = [a]() -> int { return RunRender(*a); }; });

@@ -67,7 +67,8 @@ int RunView(const ViewArgs& a) {
 
   horizon::EquirectPanorama pano = horizon::LoadPanorama(a.panorama);
   if (a.top_opt->count() + a.top_alias->count() > 0) pano.top_alt_deg = a.top_elevation_deg;
-  if (a.bottom_opt->count() + a.bottom_alias->count() > 0) pano.bottom_alt_deg = a.bottom_elevation_deg;
+  if (a.bottom_opt->count() + a.bottom_alias->count() > 0)
+    pano.bottom_alt_deg = a.bottom_elevation_deg;
   if (a.left_opt->count() > 0) pano.left_azimuth_deg = a.left_azimuth_deg;
   pano.Validate();
   TN_CHECK(pano.has_alpha() || (a.mask.empty() && a.truth_csv.empty()), InvalidArgument,
@@ -76,8 +77,10 @@ int RunView(const ViewArgs& a) {
 
   const double k = M_PI / 180.0;
   const PinholeCamera camera = PinholeCamera::FromFov(a.width, a.height, a.hfov_deg * k);
-  const Rigid3d world_from_camera = WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k);
-  const horizon::PanoramaView v = horizon::CutPanoramaView(pano, camera, world_from_camera, options);
+  const Rigid3d world_from_camera =
+      WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k);
+  const horizon::PanoramaView v =
+      horizon::CutPanoramaView(pano, camera, world_from_camera, options);
 
   WriteImage(a.output, v.grey.view());
   if (!a.mask.empty()) {
@@ -88,7 +91,8 @@ int RunView(const ViewArgs& a) {
   }
   if (!a.truth_csv.empty()) {
     // The true curve in the horizon CSV (README.md "Horizon CSVs"), with its angles.
-    horizon::HorizonCurve truth = horizon::HorizonCurveFromFirstGroundRows(v.first_ground_row, a.height);
+    horizon::HorizonCurve truth =
+        horizon::HorizonCurveFromFirstGroundRows(v.first_ground_row, a.height);
     horizon::SetCurveAngles(truth, camera, world_from_camera);
     horizon::WriteHorizonCurveCsv(a.truth_csv, truth);
   }
@@ -139,9 +143,11 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
   AddDeprecatedAlias(cmd, "--height", "--height-px", a->height);
   cmd->add_option("--mask", a->mask,
                   "Sky mask PNG: 255 sky, 0 ground (needs a panorama with alpha)");
-  cmd->add_option("--truth-csv", a->truth_csv,
-                  "The true horizon from the alpha matte, as a horizon CSV (README.md \"Horizon CSVs\")");
-  cmd->add_option("--camera-json", a->camera_json, "Camera JSON of the view (for horizon detect --camera)");
+  cmd->add_option(
+      "--truth-csv", a->truth_csv,
+      "The true horizon from the alpha matte, as a horizon CSV (README.md \"Horizon CSVs\")");
+  cmd->add_option("--camera-json", a->camera_json,
+                  "Camera JSON of the view (for horizon detect --camera)");
   AddDeprecatedAlias(cmd, "--camera-out", "--camera-json", a->camera_json);
   cmd->add_option("--sky", a->sky,
                   "Sky behind the alpha matte: file (the texture's own), gradient, constant")
@@ -153,12 +159,16 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
   AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey);
   AddDeprecatedAlias(cmd, "--noise-sigma", "--noise-sigma-dn", a->noise_sigma);
   cmd->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
-  a->top_opt = cmd->add_option("--top-elevation-deg", a->top_elevation_deg,
-                               "Elevation of the texture's top edge (default: landscape.ini, else 90)");
-  a->bottom_opt = cmd->add_option("--bottom-elevation-deg", a->bottom_elevation_deg,
-                                  "Elevation of the texture's bottom edge (default: landscape.ini, else -90)");
-  a->top_alias = AddDeprecatedAlias(cmd, "--top-alt-deg", "--top-elevation-deg", a->top_elevation_deg);
-  a->bottom_alias = AddDeprecatedAlias(cmd, "--bottom-alt-deg", "--bottom-elevation-deg", a->bottom_elevation_deg);
+  a->top_opt =
+      cmd->add_option("--top-elevation-deg", a->top_elevation_deg,
+                      "Elevation of the texture's top edge (default: landscape.ini, else 90)");
+  a->bottom_opt =
+      cmd->add_option("--bottom-elevation-deg", a->bottom_elevation_deg,
+                      "Elevation of the texture's bottom edge (default: landscape.ini, else -90)");
+  a->top_alias =
+      AddDeprecatedAlias(cmd, "--top-alt-deg", "--top-elevation-deg", a->top_elevation_deg);
+  a->bottom_alias = AddDeprecatedAlias(cmd, "--bottom-alt-deg", "--bottom-elevation-deg",
+                                       a->bottom_elevation_deg);
   a->left_opt =
       cmd->add_option("--left-azimuth-deg", a->left_azimuth_deg,
                       "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)");

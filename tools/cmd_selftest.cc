@@ -13,7 +13,8 @@
 namespace terranav::cli {
 
 void AddSelftestCommand(CLI::App& app, Runner* run) {
-  auto* cmd = app.add_subcommand("selftest", "Run every kernel against its CPU reference on generated data");
+  auto* cmd = app.add_subcommand("selftest",
+                                 "Run every kernel against its CPU reference on generated data");
   struct Args {
     std::string backend = "vulkan";
     bool json = false;
@@ -26,7 +27,8 @@ void AddSelftestCommand(CLI::App& app, Runner* run) {
     *run = [args]() -> int {
       const Backend backend = ParseBackend(args->backend, "--backend");
       std::shared_ptr<gpu::Context> ctx;
-      if (backend == Backend::kVulkan) ctx = gpu::Context::Create();  // throws DeviceUnavailableError
+      if (backend == Backend::kVulkan)
+        ctx = gpu::Context::Create();  // throws DeviceUnavailableError
       std::vector<gpu::SelftestCase> cases = stereo::Selftests();
       for (gpu::SelftestCase& c : horizon::Selftests()) cases.push_back(std::move(c));
       if (backend == Backend::kCpu) {
@@ -35,7 +37,8 @@ void AddSelftestCommand(CLI::App& app, Runner* run) {
       nlohmann::json results = nlohmann::json::array();
       int failures = 0;
       const std::string device = ctx ? ctx->info().name : std::string("cpu");
-      if (!args->json) PrintLine("terranav selftest on " + device + " (backend " + args->backend + ")");
+      if (!args->json)
+        PrintLine("terranav selftest on " + device + " (backend " + args->backend + ")");
       for (const gpu::SelftestCase& c : cases) {
         gpu::SelftestOutcome o;
         try {
@@ -50,20 +53,28 @@ void AddSelftestCommand(CLI::App& app, Runner* run) {
           ctx->ResetValidationErrors();
         }
         failures += o.pass ? 0 : 1;
-        results.push_back({{"kernel", c.name}, {"pass", o.pass}, {"detail", o.detail},
-                           {"reference_ms", o.reference_ms}, {"tested_ms", o.tested_ms}});
+        results.push_back({{"kernel", c.name},
+                           {"pass", o.pass},
+                           {"detail", o.detail},
+                           {"reference_ms", o.reference_ms},
+                           {"tested_ms", o.tested_ms}});
         if (!args->json) {
           char line[256];
-          std::snprintf(line, sizeof(line), "%-4s %-22s reference %8.2f ms  %s %8.2f ms  %s", o.pass ? "PASS" : "FAIL",
-                        c.name.c_str(), o.reference_ms, args->backend.c_str(), o.tested_ms, o.detail.c_str());
+          std::snprintf(line, sizeof(line), "%-4s %-22s reference %8.2f ms  %s %8.2f ms  %s",
+                        o.pass ? "PASS" : "FAIL", c.name.c_str(), o.reference_ms,
+                        args->backend.c_str(), o.tested_ms, o.detail.c_str());
           PrintLine(line);
         }
       }
       if (args->json) {
-        PrintLine(nlohmann::json{{"device", device}, {"backend", args->backend}, {"results", results},
-                                 {"failures", failures}}.dump(2));
+        PrintLine(nlohmann::json{{"device", device},
+                                 {"backend", args->backend},
+                                 {"results", results},
+                                 {"failures", failures}}
+                      .dump(2));
       } else {
-        PrintLine(std::to_string(cases.size() - failures) + " passed, " + std::to_string(failures) + " failed");
+        PrintLine(std::to_string(cases.size() - failures) + " passed, " + std::to_string(failures) +
+                  " failed");
       }
       return failures == 0 ? kExitOk : kExitFailed;
     };

@@ -1,5 +1,7 @@
-// terranav stereo LEFT RIGHT -o DISP.pfm [--rig rig.json] [--min-disparity-px N] [--num-disparities N]
-//   [--cost census9x7|census7x7|census5x5|ncc] [--paths 1|4|8] [--backend auto|cpu|vulkan|cpu-reference]
+// terranav stereo LEFT RIGHT -o DISP.pfm [--rig rig.json] [--min-disparity-px N] [--num-disparities
+// N]
+//   [--cost census9x7|census7x7|census5x5|ncc] [--paths 1|4|8] [--backend
+//   auto|cpu|vulkan|cpu-reference]
 //   [--right-disparity DISP_R.pfm] [--png preview.png] [--points cloud.ply] [--max-range-m R]
 //   [--rectified DIR] [--timing] [--json]
 // Dense stereo (stereo/stereo_matcher.h): Middlebury PFM disparities (+inf invalid), a colour
@@ -38,7 +40,8 @@ Image<uint8_t> ToGrey(const Image<uint8_t>& image) {
   if (image.channels() == 1) return image;
   Image<uint8_t> grey(image.width(), image.height());
   cv::Mat g = ToCvMat(grey.view());
-  cv::cvtColor(ToCvMat(image.view()), g, image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  cv::cvtColor(ToCvMat(image.view()), g,
+               image.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
   return grey;
 }
 
@@ -57,7 +60,8 @@ Image<uint8_t> Preview(ImageView<const int16_t> d, double lo, double hi) {
   const int bar_x0 = std::min(w / 4, 80), bar_x1 = std::max(bar_x0 + 1, w - std::min(w / 4, 80));
   for (int y = h + 4; y < h + 16; ++y)
     for (int x = bar_x0; x < bar_x1; ++x) {
-      grey.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(255.0 * (x - bar_x0) / std::max(1, bar_x1 - bar_x0 - 1));
+      grey.at<uint8_t>(y, x) =
+          cv::saturate_cast<uint8_t>(255.0 * (x - bar_x0) / std::max(1, bar_x1 - bar_x0 - 1));
       mask.at<uint8_t>(y, x) = 255;
     }
   cv::Mat colour;
@@ -65,10 +69,11 @@ Image<uint8_t> Preview(ImageView<const int16_t> d, double lo, double hi) {
   colour.setTo(cv::Scalar::all(0), ~mask);
   char text[64];
   std::snprintf(text, sizeof(text), "%.1f px", lo);
-  cv::putText(colour, text, cv::Point(2, h + 30), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar::all(255), 1);
-  std::snprintf(text, sizeof(text), "%.1f px", hi);
-  cv::putText(colour, text, cv::Point(std::max(0, bar_x1 - 40), h + 30), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+  cv::putText(colour, text, cv::Point(2, h + 30), cv::FONT_HERSHEY_SIMPLEX, 0.4,
               cv::Scalar::all(255), 1);
+  std::snprintf(text, sizeof(text), "%.1f px", hi);
+  cv::putText(colour, text, cv::Point(std::max(0, bar_x1 - 40), h + 30), cv::FONT_HERSHEY_SIMPLEX,
+              0.4, cv::Scalar::all(255), 1);
   cv::putText(colour, "disparity (black: invalid)", cv::Point(std::max(0, w / 2 - 80), h + 30),
               cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar::all(255), 1);
   Image<uint8_t> out(colour.cols, colour.rows, 3);
@@ -84,7 +89,9 @@ void CheckOutputDir(const std::string& path, const char* option) {
 }
 
 int RunStereo(const StereoArgs& a) {
-  for (auto [path, opt] : {std::pair{a.out, "-o"}, {a.right_disparity, "--right-disparity"}, {a.png, "--png"},
+  for (auto [path, opt] : {std::pair{a.out, "-o"},
+                           {a.right_disparity, "--right-disparity"},
+                           {a.png, "--png"},
                            {a.points, "--points"}}) {
     CheckOutputDir(path, opt);
   }
@@ -103,14 +110,16 @@ int RunStereo(const StereoArgs& a) {
 
   Image<uint8_t> left = ReadImage8(a.left), right = ReadImage8(a.right);
   TN_CHECK(left.width() == right.width() && left.height() == right.height(), InvalidArgument,
-           "left " << a.left << " is " << left.width() << "x" << left.height() << " but right " << a.right
-                   << " is " << right.width() << "x" << right.height() << ": the pair must have one size");
+           "left " << a.left << " is " << left.width() << "x" << left.height() << " but right "
+                   << a.right << " is " << right.width() << "x" << right.height()
+                   << ": the pair must have one size");
   std::unique_ptr<stereo::StereoRectifier> rectifier;
   if (!a.rig.empty()) {
     const StereoRig rig = ReadRigJson(a.rig);
     TN_CHECK(rig.left.width == left.width() && rig.left.height == left.height(), InvalidArgument,
              "--rig " << a.rig << ": calibrated for " << rig.left.width << "x" << rig.left.height
-                      << " images but " << a.left << " is " << left.width() << "x" << left.height());
+                      << " images but " << a.left << " is " << left.width() << "x"
+                      << left.height());
     rectifier = std::make_unique<stereo::StereoRectifier>(rig);
     if (!rectifier->passthrough()) {
       Image<uint8_t> l2, r2;
@@ -126,15 +135,19 @@ int RunStereo(const StereoArgs& a) {
   if (!a.right_disparity.empty()) disp_right = Image<int16_t>(left.width(), left.height());
   const auto t0 = std::chrono::steady_clock::now();
   matcher->Compute(grey_left, grey_right, disp, disp_right.view());
-  const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double wall_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   stereo::PointCloud cloud;
-  if (!a.points.empty()) cloud = stereo::DisparityToPointCloud(disp, rectifier->rectified(), left, pco);
+  if (!a.points.empty())
+    cloud = stereo::DisparityToPointCloud(disp, rectifier->rectified(), left, pco);
 
   // Every output only after all the work succeeded; each file is written atomically.
   WritePfm(a.out, stereo::DisparityQ4ToFloat(disp));
-  if (!a.right_disparity.empty()) WritePfm(a.right_disparity, stereo::DisparityQ4ToFloat(disp_right));
-  if (!a.png.empty()) WriteImage(a.png, Preview(disp, o.min_disparity, o.min_disparity + o.num_disparities - 1));
+  if (!a.right_disparity.empty())
+    WritePfm(a.right_disparity, stereo::DisparityQ4ToFloat(disp_right));
+  if (!a.png.empty())
+    WriteImage(a.png, Preview(disp, o.min_disparity, o.min_disparity + o.num_disparities - 1));
   if (!a.points.empty()) stereo::WritePly(a.points, cloud);
   if (!a.rectified.empty()) {
     TN_CHECK(rectifier != nullptr, InvalidArgument, "--rectified needs --rig");
@@ -154,12 +167,19 @@ int RunStereo(const StereoArgs& a) {
     j["height"] = left.height();
     j["backend"] = std::string(BackendName(matcher->backend()));
     j["device"] = matcher->device_name();
-    j["settings"] = {{"min_disparity", o.min_disparity}, {"num_disparities", o.num_disparities},
-                     {"cost", std::string(stereo::MatchingCostName(o.cost))}, {"paths", o.paths},
-                     {"p1", o.p1}, {"p2", o.p2}, {"p2_edge_adaptive", o.p2_edge_adaptive},
-                     {"uniqueness_ratio", o.uniqueness_ratio}, {"lr_check", o.lr_check},
-                     {"lr_max_diff_px", o.lr_max_diff_px}, {"median", o.median},
-                     {"speckle_window_size", o.speckle_window_size}, {"speckle_range", o.speckle_range},
+    j["settings"] = {{"min_disparity", o.min_disparity},
+                     {"num_disparities", o.num_disparities},
+                     {"cost", std::string(stereo::MatchingCostName(o.cost))},
+                     {"paths", o.paths},
+                     {"p1", o.p1},
+                     {"p2", o.p2},
+                     {"p2_edge_adaptive", o.p2_edge_adaptive},
+                     {"uniqueness_ratio", o.uniqueness_ratio},
+                     {"lr_check", o.lr_check},
+                     {"lr_max_diff_px", o.lr_max_diff_px},
+                     {"median", o.median},
+                     {"speckle_window_size", o.speckle_window_size},
+                     {"speckle_range", o.speckle_range},
                      {"rectified", rectifier != nullptr && !rectifier->passthrough()}};
     j["density"] = density;
     j["wall_ms"] = wall_ms;
@@ -170,12 +190,15 @@ int RunStereo(const StereoArgs& a) {
     PrintLine(j.dump(2));
   } else {
     char line[256];
-    std::snprintf(line, sizeof(line), "%s: %dx%d, disparities [%d, %d], %s, %d paths, density %.1f%%, %.1f ms (%s)",
+    std::snprintf(line, sizeof(line),
+                  "%s: %dx%d, disparities [%d, %d], %s, %d paths, density %.1f%%, %.1f ms (%s)",
                   a.out.c_str(), left.width(), left.height(), o.min_disparity,
-                  o.min_disparity + o.num_disparities - 1, std::string(stereo::MatchingCostName(o.cost)).c_str(),
-                  o.paths, 100.0 * density, wall_ms, matcher->device_name().c_str());
+                  o.min_disparity + o.num_disparities - 1,
+                  std::string(stereo::MatchingCostName(o.cost)).c_str(), o.paths, 100.0 * density,
+                  wall_ms, matcher->device_name().c_str());
     PrintLine(line);
-    if (!a.points.empty()) PrintLine(a.points + ": " + std::to_string(cloud.points_m.size()) + " points");
+    if (!a.points.empty())
+      PrintLine(a.points + ": " + std::to_string(cloud.points_m.size()) + " points");
     if (a.timing) PrintLine("timing: " + matcher->last_timing().ToString());
   }
   return kExitOk;
@@ -185,14 +208,19 @@ int RunStereo(const StereoArgs& a) {
 
 void AddStereoCommand(CLI::App& app, Runner* run) {
   auto a = std::make_shared<StereoArgs>();
-  auto* c = app.add_subcommand("stereo", "Dense stereo disparity (census/NCC + semi-global matching)");
+  auto* c =
+      app.add_subcommand("stereo", "Dense stereo disparity (census/NCC + semi-global matching)");
   c->add_option("left", a->left, "Left image (grey or colour; converted to grey)")->required();
   c->add_option("right", a->right, "Right image, same size")->required();
-  c->add_option("-o,--output", a->out, "Left disparity map, Middlebury PFM (float px, +inf invalid)")->required();
-  c->add_option("--rig", a->rig, "Stereo rig JSON; the pair is rectified unless the rig already is");
+  c->add_option("-o,--output", a->out,
+                "Left disparity map, Middlebury PFM (float px, +inf invalid)")
+      ->required();
+  c->add_option("--rig", a->rig,
+                "Stereo rig JSON; the pair is rectified unless the rig already is");
   c->add_option("--min-disparity-px", a->min_disparity, "Smallest disparity [px]");
   AddDeprecatedAlias(c, "--min-disparity", "--min-disparity-px", a->min_disparity);
-  c->add_option("--num-disparities", a->num_disparities, "Number of disparities, multiple of 16 in [16, 256]");
+  c->add_option("--num-disparities", a->num_disparities,
+                "Number of disparities, multiple of 16 in [16, 256]");
   c->add_option("--cost", a->cost, "census9x7|census7x7|census5x5|ncc");
   c->add_option("--paths", a->paths, "SGM paths: 1, 4 or 8");
   c->add_option("--backend", a->backend, "auto|cpu|vulkan|cpu-reference");
@@ -201,7 +229,8 @@ void AddStereoCommand(CLI::App& app, Runner* run) {
   c->add_option("--png", a->png, "Colour-mapped preview with a legend (PNG)");
   c->add_option("--points", a->points, "Coloured point cloud, binary PLY (needs --rig)");
   c->add_option("--max-range-m", a->max_range_m, "Point cloud range limit [m]");
-  c->add_option("--rectified", a->rectified, "Folder for the rectified pair and rig_rectified.json");
+  c->add_option("--rectified", a->rectified,
+                "Folder for the rectified pair and rig_rectified.json");
   AddDeprecatedAlias(c, "--rectified-out", "--rectified", a->rectified);
   c->add_flag("--timing", a->timing, "Print per-stage timings");
   c->add_flag("--json", a->json, "Print settings, timings and density as JSON");

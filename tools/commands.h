@@ -15,13 +15,14 @@ using Runner = std::function<int()>;
 // The naming rule's transition (README.md "Naming rule"): an old option name stays one release as
 // a hidden alias bound to the same variable; each use prints one deprecation line to stderr.
 template <typename T>
-CLI::Option* AddDeprecatedAlias(CLI::App* app, const std::string& old_name, const std::string& new_name,
-                                T& variable) {
+CLI::Option* AddDeprecatedAlias(CLI::App* app, const std::string& old_name,
+                                const std::string& new_name, T& variable) {
   CLI::Option* opt = app->add_option(old_name, variable, "Deprecated alias of " + new_name);
   opt->group("");  // hidden from --help
   opt->check(CLI::Validator(
       [old_name, new_name](std::string&) {
-        std::cerr << "terranav: " << old_name << " is deprecated and will be removed; use " << new_name << "\n";
+        std::cerr << "terranav: " << old_name << " is deprecated and will be removed; use "
+                  << new_name << "\n";
         return std::string();
       },
       "", "deprecated"));

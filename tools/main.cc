@@ -9,14 +9,17 @@
 
 int main(int argc, char** argv) {
   using namespace terranav;
-  CLI::App app{"terranav: stereo, elevation models, horizons and navigation for planetary landers and rovers"};
+  CLI::App app{
+      "terranav: stereo, elevation models, horizons and navigation for planetary landers and "
+      "rovers"};
   app.set_version_flag("--version", std::string("terranav ") + TERRANAV_VERSION);
   app.require_subcommand(1);
   cli::Runner run;
   int threads = 0;
   try {
     // Global: `terranav --threads 2 stereo ...` or after the subcommand (fallthrough).
-    app.add_option("--threads", threads, "CPU threads for every CPU path (0: all cores); results do not change")
+    app.add_option("--threads", threads,
+                   "CPU threads for every CPU path (0: all cores); results do not change")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     app.fallthrough();

@@ -6,7 +6,9 @@
 
 #ifdef __cplusplus
 #include <cstdint>
-#define TN_ABI_BEGIN namespace terranav::abi { using uint = std::uint32_t;
+#define TN_ABI_BEGIN        \
+  namespace terranav::abi { \
+  using uint = std::uint32_t;
 #define TN_ABI_END }
 #define TN_ABI_SIZE(T, n) static_assert(sizeof(T) == (n), #T ": C++ and GLSL layouts must match");
 #else
@@ -16,8 +18,8 @@
 #endif
 
 #include "gpu_abi.h"
-#include "stereo_abi.h"
 #include "horizon_abi.h"
+#include "stereo_abi.h"
 #include "terrain_abi.h"
 
 #endif  // TERRANAV_ABI_H_

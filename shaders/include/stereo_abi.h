@@ -21,11 +21,11 @@ struct CostCensusPush {
   uint width;
   uint rows;
   uint y0;
-  uint codes_stride;   // [codes] per row, both images
+  uint codes_stride;  // [codes] per row, both images
   uint num_disparities;
-  uint dp;             // padded disparity count (multiple of 4) of the strip layout
+  uint dp;  // padded disparity count (multiple of 4) of the strip layout
   int min_disparity;
-  uint max_cost;       // the window's bit count, the cost where x - disparity leaves the image
+  uint max_cost;  // the window's bit count, the cost where x - disparity leaves the image
 };
 TN_ABI_SIZE(CostCensusPush, 32)
 
@@ -70,7 +70,7 @@ struct SgmPush {
   uint p2;
   uint edge_adaptive;
   uint image_stride_bytes;
-  uint has_carry_in;   // the line's predecessor row (outside this strip) is in carry_in
+  uint has_carry_in;  // the line's predecessor row (outside this strip) is in carry_in
   uint write_carry_out;
   uint sum_mode;
   uint pad0;

@@ -6,7 +6,7 @@ TN_ABI_BEGIN
 struct TerrainLevelGpu {
   float spacing_m;
   float inv_spacing;
-  int width;         // [posts]
+  int width;  // [posts]
   int height;
   int tiles_x;
   int tiles_y;
@@ -39,8 +39,8 @@ struct HorizonRayPush {
   uint slot_mips;     // floats per atlas slot of max mips, sum over m of (tile_size >> m)^2
   float radius_m;     // 0: flat
   float skip_margin_m;
-  uint skipping;      // 0: evaluate every sample
-  uint coarsen;       // contract 1b: coarse data at its own step (0 with a fixed step)
+  uint skipping;  // 0: evaluate every sample
+  uint coarsen;   // contract 1b: coarse data at its own step (0 with a fixed step)
 };
 TN_ABI_SIZE(HorizonRayPush, 48)
 

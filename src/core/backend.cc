@@ -6,10 +6,14 @@ namespace terranav {
 
 std::string_view BackendName(Backend b) {
   switch (b) {
-    case Backend::kAuto: return "auto";
-    case Backend::kCpu: return "cpu";
-    case Backend::kCpuReference: return "cpu-reference";
-    case Backend::kVulkan: return "vulkan";
+    case Backend::kAuto:
+      return "auto";
+    case Backend::kCpu:
+      return "cpu";
+    case Backend::kCpuReference:
+      return "cpu-reference";
+    case Backend::kVulkan:
+      return "vulkan";
   }
   return "?";
 }
@@ -19,8 +23,8 @@ Backend ParseBackend(std::string_view text, std::string_view field) {
   if (text == "cpu") return Backend::kCpu;
   if (text == "cpu-reference") return Backend::kCpuReference;
   if (text == "vulkan") return Backend::kVulkan;
-  TN_THROW(InvalidArgument, field << "='" << text
-                                  << "': must be one of auto, cpu, cpu-reference, vulkan");
+  TN_THROW(InvalidArgument,
+           field << "='" << text << "': must be one of auto, cpu, cpu-reference, vulkan");
 }
 
 }  // namespace terranav

@@ -12,7 +12,8 @@ void CheckPositive(const std::string& name, const char* field, double v) {
            name << "." << field << "=" << v << ": must be finite and > 0");
 }
 void CheckFinite(const std::string& name, const char* field, double v) {
-  TN_CHECK(std::isfinite(v), InvalidArgument, name << "." << field << "=" << v << ": must be finite");
+  TN_CHECK(std::isfinite(v), InvalidArgument,
+           name << "." << field << "=" << v << ": must be finite");
 }
 
 }  // namespace
@@ -78,7 +79,8 @@ Eigen::Vector2d PinholeCamera::Project(const Eigen::Vector3d& p) const {
 }
 
 Eigen::Vector3d PinholeCamera::Unproject(const Eigen::Vector2d& pixel) const {
-  const Eigen::Vector2d u = Undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
+  const Eigen::Vector2d u =
+      Undistort(Eigen::Vector2d((pixel.x() - cx) / fx, (pixel.y() - cy) / fy));
   return Eigen::Vector3d(u.x(), u.y(), 1.0).normalized();
 }
 
@@ -90,9 +92,9 @@ double PinholeCamera::VerticalFovRad() const {
 }
 
 PinholeCamera PinholeCamera::FromFov(int width, int height, double horizontal_fov_rad) {
-  TN_CHECK(horizontal_fov_rad > 0 && horizontal_fov_rad < M_PI, InvalidArgument,
-           "PinholeCamera::FromFov horizontal_fov_rad=" << horizontal_fov_rad
-                                                       << ": must be in (0, pi)");
+  TN_CHECK(
+      horizontal_fov_rad > 0 && horizontal_fov_rad < M_PI, InvalidArgument,
+      "PinholeCamera::FromFov horizontal_fov_rad=" << horizontal_fov_rad << ": must be in (0, pi)");
   PinholeCamera c;
   c.width = width;
   c.height = height;

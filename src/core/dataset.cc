@@ -58,7 +58,8 @@ struct Node {
   int Int(int lo, int hi) const {
     if (!value.is_number_integer()) Fail("expected an integer");
     const long long v = value.get<long long>();
-    if (v < lo || v > hi) Fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (v < lo || v > hi)
+      Fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return static_cast<int>(v);
   }
   std::string String() const {
@@ -93,7 +94,8 @@ struct Node {
   // A path relative to the dataset folder that must name an existing file.
   std::string File(const std::string& folder) const {
     const std::string rel = String();
-    if (rel.empty() || std::filesystem::path(rel).is_absolute()) Fail("expected a path relative to the dataset folder");
+    if (rel.empty() || std::filesystem::path(rel).is_absolute())
+      Fail("expected a path relative to the dataset folder");
     const std::string full = (std::filesystem::path(folder) / rel).string();
     if (!std::filesystem::is_regular_file(full)) Fail("no such file (" + full + ")");
     return full;
@@ -160,9 +162,11 @@ void ReadTraverse(const Node& root, DatasetManifest& m) {
     const Node f = frames.At(i);
     DatasetTraverseFrame fr;
     fr.index = f["index"].Int(0, 1 << 30);
-    if (fr.index != static_cast<int>(i)) f["index"].Fail("expected " + std::to_string(i) + " (frames in order)");
+    if (fr.index != static_cast<int>(i))
+      f["index"].Fail("expected " + std::to_string(i) + " (frames in order)");
     fr.time_s = f["time_s"].Number();
-    if (i > 0 && !(fr.time_s > m.frames.back().time_s)) f["time_s"].Fail("must increase from frame to frame");
+    if (i > 0 && !(fr.time_s > m.frames.back().time_s))
+      f["time_s"].Fail("must increase from frame to frame");
     fr.left_image = f["left"]["image"].File(m.folder);
     fr.right_image = f["right"]["image"].File(m.folder);
     const Node odo = f["odometry"];

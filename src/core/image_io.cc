@@ -60,8 +60,9 @@ std::string Encode(const std::string& path, const cv::Mat& m) {
   const std::string ext = Extension(path);
   TN_CHECK(ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
                ext == ".pgm" || ext == ".ppm",
-           IoError, path << ": unsupported image extension '" << ext
-                         << "' (use .png, .jpg, .jpeg, .tif, .tiff, .pgm or .ppm)");
+           IoError,
+           path << ": unsupported image extension '" << ext
+                << "' (use .png, .jpg, .jpeg, .tif, .tiff, .pgm or .ppm)");
   std::vector<uchar> buf;
   bool ok = false;
   try {
@@ -79,7 +80,8 @@ std::string ReadFileToString(const std::string& path) {
   std::error_code ec;
   TN_CHECK(std::filesystem::is_regular_file(path, ec), IoError, path << ": no such file");
   std::ifstream in(path, std::ios::binary);
-  TN_CHECK(in.good(), IoError, path << ": cannot open for reading (" << std::strerror(errno) << ")");
+  TN_CHECK(in.good(), IoError,
+           path << ": cannot open for reading (" << std::strerror(errno) << ")");
   std::ostringstream ss;
   ss << in.rdbuf();
   TN_CHECK(!in.bad(), IoError, path << ": read error");
@@ -89,11 +91,12 @@ std::string ReadFileToString(const std::string& path) {
 void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   static std::atomic<unsigned> counter{0};
   const std::filesystem::path target(path);
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" +
-                          std::to_string(counter.fetch_add(1));
+  const std::string tmp =
+      path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter.fetch_add(1));
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    TN_CHECK(out.good(), IoError, path << ": cannot open for writing (" << std::strerror(errno) << ")");
+    TN_CHECK(out.good(), IoError,
+             path << ": cannot open for writing (" << std::strerror(errno) << ")");
     out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     out.flush();
     if (!out.good()) {
@@ -154,16 +157,20 @@ Image<float> ReadPfm(const std::string& path) {
   in.get();  // the single whitespace byte after the scale
   const size_t offset = static_cast<size_t>(in.tellg());
   const size_t n = static_cast<size_t>(width) * height * channels;
-  TN_CHECK(bytes.size() >= offset + n * 4, IoError,
-           path << ": truncated PFM (" << bytes.size() - offset << " data bytes, need " << n * 4 << ")");
+  TN_CHECK(
+      bytes.size() >= offset + n * 4, IoError,
+      path << ": truncated PFM (" << bytes.size() - offset << " data bytes, need " << n * 4 << ")");
   const bool little = scale < 0;
   Image<float> img(static_cast<int>(width), static_cast<int>(height), channels);
   const unsigned char* p = reinterpret_cast<const unsigned char*>(bytes.data()) + offset;
   for (int row = 0; row < height; ++row) {
     float* dst = img.row(static_cast<int>(height) - 1 - row);  // PFM rows run bottom to top
     for (long long i = 0; i < width * channels; ++i, p += 4) {
-      uint32_t u = little ? (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24)
-                          : (uint32_t(p[3]) | uint32_t(p[2]) << 8 | uint32_t(p[1]) << 16 | uint32_t(p[0]) << 24);
+      uint32_t u =
+          little
+              ? (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24)
+              : (uint32_t(p[3]) | uint32_t(p[2]) << 8 | uint32_t(p[1]) << 16 |
+                 uint32_t(p[0]) << 24);
       std::memcpy(&dst[i], &u, 4);
     }
   }
@@ -174,8 +181,8 @@ void WritePfm(const std::string& path, ImageView<const float> image) {
   TN_CHECK(!image.empty(), InvalidArgument, path << ": refusing to write an empty PFM");
   TN_CHECK(image.channels() == 1 || image.channels() == 3, InvalidArgument,
            path << ": PFM holds 1 or 3 channels, not " << image.channels());
-  std::string out = (image.channels() == 3 ? "PF\n" : "Pf\n") + std::to_string(image.width()) + " " +
-                    std::to_string(image.height()) + "\n-1\n";
+  std::string out = (image.channels() == 3 ? "PF\n" : "Pf\n") + std::to_string(image.width()) +
+                    " " + std::to_string(image.height()) + "\n-1\n";
   const size_t row_bytes = static_cast<size_t>(image.width()) * image.channels() * 4;
   out.reserve(out.size() + row_bytes * image.height());
   for (int row = image.height() - 1; row >= 0; --row) {
@@ -183,7 +190,8 @@ void WritePfm(const std::string& path, ImageView<const float> image) {
     for (size_t i = 0; i < static_cast<size_t>(image.width()) * image.channels(); ++i) {
       uint32_t u;
       std::memcpy(&u, &src[i], 4);
-      const char b[4] = {char(u & 0xff), char((u >> 8) & 0xff), char((u >> 16) & 0xff), char(u >> 24)};
+      const char b[4] = {char(u & 0xff), char((u >> 8) & 0xff), char((u >> 16) & 0xff),
+                         char(u >> 24)};
       out.append(b, 4);
     }
   }
@@ -193,15 +201,18 @@ void WritePfm(const std::string& path, ImageView<const float> image) {
 Image<float> ReadFloatTiff(const std::string& path) {
   cv::Mat m = ReadAny(path, cv::IMREAD_UNCHANGED);
   TN_CHECK(m.channels() == 1, IoError, path << ": " << m.channels() << " bands; expected 1");
-  TN_CHECK(m.depth() == CV_32F, IoError, path << ": sample type " << m.depth() << " is not float32");
+  TN_CHECK(m.depth() == CV_32F, IoError,
+           path << ": sample type " << m.depth() << " is not float32");
   return CopyMat<float>(m);
 }
 
 void WriteFloatTiff(const std::string& path, ImageView<const float> image) {
   TN_CHECK(!image.empty(), InvalidArgument, path << ": refusing to write an empty TIFF");
-  TN_CHECK(image.channels() == 1, InvalidArgument, path << ": float TIFF holds 1 band, not " << image.channels());
+  TN_CHECK(image.channels() == 1, InvalidArgument,
+           path << ": float TIFF holds 1 band, not " << image.channels());
   const std::string ext = Extension(path);
-  TN_CHECK(ext == ".tif" || ext == ".tiff", IoError, path << ": float TIFF needs a .tif or .tiff extension");
+  TN_CHECK(ext == ".tif" || ext == ".tiff", IoError,
+           path << ": float TIFF needs a .tif or .tiff extension");
   WriteFileAtomic(path, Encode(path, ToCvMat(image)));
 }
 

@@ -19,8 +19,9 @@ struct Where {
 };
 
 const json& Require(const json& j, const Where& w, const std::string& field) {
-  TN_CHECK(j.is_object(), IoError,
-           w.source << ": field '" << (w.path.empty() ? "(root)" : w.path) << "' must be an object");
+  TN_CHECK(
+      j.is_object(), IoError,
+      w.source << ": field '" << (w.path.empty() ? "(root)" : w.path) << "' must be an object");
   auto it = j.find(field);
   TN_CHECK(it != j.end(), IoError, w.source << ": missing field '" << w.Field(field) << "'");
   return *it;
@@ -28,8 +29,9 @@ const json& Require(const json& j, const Where& w, const std::string& field) {
 
 double ReadNumber(const json& j, const Where& w, const std::string& field) {
   const json& v = Require(j, w, field);
-  TN_CHECK(v.is_number(), IoError,
-           w.source << ": field '" << w.Field(field) << "' = " << v.dump() << ": expected a number");
+  TN_CHECK(
+      v.is_number(), IoError,
+      w.source << ": field '" << w.Field(field) << "' = " << v.dump() << ": expected a number");
   const double d = v.get<double>();
   TN_CHECK(std::isfinite(d), IoError,
            w.source << ": field '" << w.Field(field) << "' = " << d << ": must be finite");
@@ -38,7 +40,8 @@ double ReadNumber(const json& j, const Where& w, const std::string& field) {
 
 int ReadPositiveInt(const json& j, const Where& w, const std::string& field) {
   const json& v = Require(j, w, field);
-  TN_CHECK(v.is_number_integer() && v.get<long long>() > 0 && v.get<long long>() < (1 << 30), IoError,
+  TN_CHECK(v.is_number_integer() && v.get<long long>() > 0 && v.get<long long>() < (1 << 30),
+           IoError,
            w.source << ": field '" << w.Field(field) << "' = " << v.dump()
                     << ": expected a positive integer");
   return v.get<int>();
@@ -52,8 +55,8 @@ double ReadOptionalNumber(const json& j, const Where& w, const std::string& fiel
 std::vector<double> ReadArray(const json& j, const Where& w, const std::string& field, size_t n) {
   const json& v = Require(j, w, field);
   TN_CHECK(v.is_array() && v.size() == n, IoError,
-           w.source << ": field '" << w.Field(field) << "' = " << v.dump() << ": expected an array of "
-                    << n << " numbers");
+           w.source << ": field '" << w.Field(field) << "' = " << v.dump()
+                    << ": expected an array of " << n << " numbers");
   std::vector<double> out;
   for (size_t i = 0; i < n; ++i) {
     TN_CHECK(v[i].is_number() && std::isfinite(v[i].get<double>()), IoError,
@@ -72,8 +75,10 @@ PinholeCamera CameraFromJson(const json& j, const Where& w) {
   c.fy = ReadNumber(j, w, "fy");
   c.cx = ReadNumber(j, w, "cx");
   c.cy = ReadNumber(j, w, "cy");
-  TN_CHECK(c.fx > 0, IoError, w.source << ": field '" << w.Field("fx") << "' = " << c.fx << ": must be > 0");
-  TN_CHECK(c.fy > 0, IoError, w.source << ": field '" << w.Field("fy") << "' = " << c.fy << ": must be > 0");
+  TN_CHECK(c.fx > 0, IoError,
+           w.source << ": field '" << w.Field("fx") << "' = " << c.fx << ": must be > 0");
+  TN_CHECK(c.fy > 0, IoError,
+           w.source << ": field '" << w.Field("fy") << "' = " << c.fy << ": must be > 0");
   if (j.contains("distortion")) {
     const json& d = j["distortion"];
     Where wd{w.source, w.Field("distortion")};
@@ -131,14 +136,16 @@ StereoRig RigFromJsonText(const std::string& text, const std::string& source) {
   TN_CHECK(std::abs(norm - 1.0) < 1e-6, IoError,
            source << ": field 'right_from_left.rotation_wxyz' has norm " << norm
                   << ": must be a unit quaternion (|q| = 1 within 1e-6)");
-  rig.right_from_left = Rigid3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]),
-                                Eigen::Vector3d(tr[0], tr[1], tr[2]));
+  rig.right_from_left =
+      Rigid3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]), Eigen::Vector3d(tr[0], tr[1], tr[2]));
   TN_CHECK(rig.BaselineM() > 0, IoError,
            source << ": field 'right_from_left.translation_m' = [0,0,0]: baseline must be > 0");
   return rig;
 }
 
-std::string CameraToJsonText(const PinholeCamera& camera) { return CameraToJson(camera).dump(2) + "\n"; }
+std::string CameraToJsonText(const PinholeCamera& camera) {
+  return CameraToJson(camera).dump(2) + "\n";
+}
 
 std::string RigToJsonText(const StereoRig& rig) {
   const Eigen::Quaterniond& q = rig.right_from_left.rotation();
@@ -146,14 +153,17 @@ std::string RigToJsonText(const StereoRig& rig) {
   json j{{"left", CameraToJson(rig.left)},
          {"right", CameraToJson(rig.right)},
          {"right_from_left",
-          {{"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}}, {"translation_m", {t.x(), t.y(), t.z()}}}}};
+          {{"rotation_wxyz", {q.w(), q.x(), q.y(), q.z()}},
+           {"translation_m", {t.x(), t.y(), t.z()}}}}};
   return j.dump(2) + "\n";
 }
 
 PinholeCamera ReadCameraJson(const std::string& path) {
   return CameraFromJsonText(ReadFileToString(path), path);
 }
-StereoRig ReadRigJson(const std::string& path) { return RigFromJsonText(ReadFileToString(path), path); }
+StereoRig ReadRigJson(const std::string& path) {
+  return RigFromJsonText(ReadFileToString(path), path);
+}
 void WriteCameraJson(const std::string& path, const PinholeCamera& camera) {
   camera.Validate(path);
   WriteFileAtomic(path, CameraToJsonText(camera));

@@ -51,7 +51,8 @@ void RunInline(int64_t begin, int64_t end, const ThreadPool::Task& fn) {
 }  // namespace
 
 void SetNumThreads(int n) {
-  TN_CHECK(n >= 0, InvalidArgument, "SetNumThreads(n=" << n << "): must be >= 0 (0: hardware concurrency)");
+  TN_CHECK(n >= 0, InvalidArgument,
+           "SetNumThreads(n=" << n << "): must be >= 0 (0: hardware concurrency)");
   g_num_threads.store(n);
 }
 
@@ -123,7 +124,8 @@ ThreadPool::ThreadPool(int num_threads) : impl_(std::make_unique<Impl>()) {
     try {
       impl_->workers.emplace_back([impl = impl_.get(), i] { impl->Loop(i); });
     } catch (const std::system_error& e) {  // fewer threads, same results
-      TN_LOG(kWarning, "ThreadPool: could only start " << i << " of " << n << " threads (" << e.what() << ")");
+      TN_LOG(kWarning, "ThreadPool: could only start " << i << " of " << n << " threads ("
+                                                       << e.what() << ")");
       break;
     }
   }

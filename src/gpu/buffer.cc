@@ -7,7 +7,8 @@
 
 namespace terranav::gpu {
 
-MemoryArena::MemoryArena(Context::Impl& ctx, VkDeviceSize block_size) : ctx_(ctx), block_size_(block_size) {}
+MemoryArena::MemoryArena(Context::Impl& ctx, VkDeviceSize block_size)
+    : ctx_(ctx), block_size_(block_size) {}
 
 MemoryArena::~MemoryArena() {
   for (Block& b : blocks_) {
@@ -34,10 +35,11 @@ uint32_t MemoryArena::FindType(uint32_t bits, VkMemoryPropertyFlags required,
     if (fallback < 0) fallback = static_cast<int>(i);
   }
   if (fallback < 0) {
-    throw VulkanError((internal::MessageBuilder() << "no Vulkan memory type with flags 0x" << std::hex
-                                                  << required << " for buffer type bits 0x" << bits)
-                          .str(),
-                      static_cast<int>(VK_ERROR_OUT_OF_DEVICE_MEMORY));
+    throw VulkanError(
+        (internal::MessageBuilder() << "no Vulkan memory type with flags 0x" << std::hex << required
+                                    << " for buffer type bits 0x" << bits)
+            .str(),
+        static_cast<int>(VK_ERROR_OUT_OF_DEVICE_MEMORY));
   }
   return static_cast<uint32_t>(fallback);
 }
@@ -45,8 +47,8 @@ uint32_t MemoryArena::FindType(uint32_t bits, VkMemoryPropertyFlags required,
 Allocation MemoryArena::Allocate(const VkMemoryRequirements& req, VkMemoryPropertyFlags required,
                                  VkMemoryPropertyFlags preferred) {
   const uint32_t type = FindType(req.memoryTypeBits, required, preferred);
-  const bool host_visible =
-      (ctx_.memory_properties.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) != 0;
+  const bool host_visible = (ctx_.memory_properties.memoryTypes[type].propertyFlags &
+                             VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) != 0;
   // Offsets must honour both the buffer's alignment and nonCoherentAtomSize for mapped memory.
   const VkDeviceSize align = std::max<VkDeviceSize>(req.alignment, ctx_.limits.nonCoherentAtomSize);
   std::lock_guard<std::mutex> lock(mutex_);
@@ -57,7 +59,8 @@ Allocation MemoryArena::Allocate(const VkMemoryRequirements& req, VkMemoryProper
     ai.memoryTypeIndex = type;
     TN_VK_CHECK_CTX(&ctx_, vkAllocateMemory(ctx_.device, &ai, nullptr, memory));
     *mapped = nullptr;
-    if (host_visible) TN_VK_CHECK_CTX(&ctx_, vkMapMemory(ctx_.device, *memory, 0, VK_WHOLE_SIZE, 0, mapped));
+    if (host_visible)
+      TN_VK_CHECK_CTX(&ctx_, vkMapMemory(ctx_.device, *memory, 0, VK_WHOLE_SIZE, 0, mapped));
   };
   if (req.size > block_size_ / 2) {  // dedicated allocation
     Allocation a;
@@ -80,7 +83,8 @@ Allocation MemoryArena::Allocate(const VkMemoryRequirements& req, VkMemoryProper
       // Split the free range: [off, start) stays free, [start + req.size, off + size) stays free.
       std::vector<std::pair<VkDeviceSize, VkDeviceSize>> pieces;
       if (start > off) pieces.emplace_back(off, start - off);
-      if (start + req.size < off + size) pieces.emplace_back(start + req.size, off + size - start - req.size);
+      if (start + req.size < off + size)
+        pieces.emplace_back(start + req.size, off + size - start - req.size);
       b.free.erase(b.free.begin() + static_cast<std::ptrdiff_t>(fi));
       b.free.insert(b.free.begin() + static_cast<std::ptrdiff_t>(fi), pieces.begin(), pieces.end());
       Allocation a;
@@ -118,7 +122,8 @@ void MemoryArena::Free(const Allocation& a) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   Block& b = blocks_[static_cast<size_t>(a.block)];
-  auto it = std::lower_bound(b.free.begin(), b.free.end(), std::make_pair(a.offset, VkDeviceSize(0)));
+  auto it =
+      std::lower_bound(b.free.begin(), b.free.end(), std::make_pair(a.offset, VkDeviceSize(0)));
   it = b.free.insert(it, {a.offset, a.size});
   // Merge with the following and the preceding free ranges.
   if (it + 1 != b.free.end() && it->first + it->second == (it + 1)->first) {
@@ -131,7 +136,8 @@ void MemoryArena::Free(const Allocation& a) {
   }
 }
 
-Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usage) : ctx_(std::move(ctx)) {
+Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usage)
+    : ctx_(std::move(ctx)) {
   TN_CHECK(ctx_ != nullptr, InvalidArgument, "Buffer: null Vulkan context");
   TN_CHECK(size_bytes > 0, InvalidArgument, "Buffer.size_bytes=0: must be > 0");
   Context::Impl& impl = ContextAccess::Of(*ctx_);
@@ -139,8 +145,8 @@ Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usag
   if (usage == BufferUsage::kDevice) {
     TN_CHECK(size_bytes <= impl.info.max_storage_buffer_range, InvalidArgument,
              "Buffer.size_bytes=" << size_bytes << ": exceeds maxStorageBufferRange="
-                                  << impl.info.max_storage_buffer_range
-                                  << " of " << impl.info.name << "; split the work into strips");
+                                  << impl.info.max_storage_buffer_range << " of " << impl.info.name
+                                  << "; split the work into strips");
   }
   size_ = size_bytes;
   // Round up to 16 bytes: vkCmdFillBuffer and uint/uvec4 loads of the tail stay in bounds.
@@ -148,20 +154,24 @@ Buffer::Buffer(std::shared_ptr<Context> ctx, size_t size_bytes, BufferUsage usag
   VkBufferCreateInfo bci{};
   bci.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   bci.size = padded;
-  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  bci.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
+              VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   TN_VK_CHECK_CTX(&impl, vkCreateBuffer(impl.device, &bci, nullptr, &buffer_));
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(impl.device, buffer_, &req);
   try {
     if (usage == BufferUsage::kReadback) {
-      alloc_ = impl.arena->Allocate(req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
-                                    VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
+      alloc_ = impl.arena->Allocate(
+          req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+          VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
     } else {
       // Device-local; host-visible too where the device has such memory (lavapipe, unified memory).
-      alloc_ = impl.arena->Allocate(req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT,
-                                    VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-      const VkMemoryPropertyFlags f = impl.memory_properties.memoryTypes[alloc_.memory_type].propertyFlags;
+      alloc_ = impl.arena->Allocate(
+          req, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT,
+          VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+      const VkMemoryPropertyFlags f =
+          impl.memory_properties.memoryTypes[alloc_.memory_type].propertyFlags;
       if (!(f & VK_MEMORY_PROPERTY_HOST_COHERENT_BIT)) {
         // Mapped but not coherent: treat as device-only and stage, to avoid flush bookkeeping.
         alloc_.mapped = nullptr;

@@ -38,7 +38,8 @@ class MemoryArena {
     void* mapped;
     std::vector<std::pair<VkDeviceSize, VkDeviceSize>> free;  // sorted (offset, size)
   };
-  uint32_t FindType(uint32_t bits, VkMemoryPropertyFlags required, VkMemoryPropertyFlags preferred) const;
+  uint32_t FindType(uint32_t bits, VkMemoryPropertyFlags required,
+                    VkMemoryPropertyFlags preferred) const;
   Context::Impl& ctx_;
   VkDeviceSize block_size_;
   mutable std::mutex mutex_;

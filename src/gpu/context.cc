@@ -41,18 +41,20 @@ const char* VkResultName(VkResult r) {
 
 void ThrowVkError(VkResult r, const char* expr, const char* file, int line, Context::Impl* ctx) {
   std::ostringstream msg;
-  msg << expr << " failed with " << VkResultName(r) << " (" << static_cast<int>(r) << ") at " << file
-      << ":" << line;
+  msg << expr << " failed with " << VkResultName(r) << " (" << static_cast<int>(r) << ") at "
+      << file << ":" << line;
   if (r == VK_ERROR_DEVICE_LOST) {
     if (ctx != nullptr) ctx->lost = true;
-    throw DeviceLostError(msg.str() + "; the Vulkan context refuses further work", static_cast<int>(r));
+    throw DeviceLostError(msg.str() + "; the Vulkan context refuses further work",
+                          static_cast<int>(r));
   }
   throw VulkanError(msg.str(), static_cast<int>(r));
 }
 
 void Context::Impl::CheckUsable() const {
-  if (lost) throw DeviceLostError("Vulkan device was lost earlier; the context refuses further work",
-                                  static_cast<int>(VK_ERROR_DEVICE_LOST));
+  if (lost)
+    throw DeviceLostError("Vulkan device was lost earlier; the context refuses further work",
+                          static_cast<int>(VK_ERROR_DEVICE_LOST));
 }
 
 Context::Impl::~Impl() {
@@ -86,8 +88,9 @@ bool HasLayer(const char* name) {
   if (vkEnumerateInstanceLayerProperties(&n, nullptr) != VK_SUCCESS) return false;
   std::vector<VkLayerProperties> layers(n);
   vkEnumerateInstanceLayerProperties(&n, layers.data());
-  return std::any_of(layers.begin(), layers.end(),
-                     [&](const VkLayerProperties& l) { return std::strcmp(l.layerName, name) == 0; });
+  return std::any_of(layers.begin(), layers.end(), [&](const VkLayerProperties& l) {
+    return std::strcmp(l.layerName, name) == 0;
+  });
 }
 
 bool HasInstanceExtension(const char* name) {
@@ -95,8 +98,9 @@ bool HasInstanceExtension(const char* name) {
   if (vkEnumerateInstanceExtensionProperties(nullptr, &n, nullptr) != VK_SUCCESS) return false;
   std::vector<VkExtensionProperties> ext(n);
   vkEnumerateInstanceExtensionProperties(nullptr, &n, ext.data());
-  return std::any_of(ext.begin(), ext.end(),
-                     [&](const VkExtensionProperties& e) { return std::strcmp(e.extensionName, name) == 0; });
+  return std::any_of(ext.begin(), ext.end(), [&](const VkExtensionProperties& e) {
+    return std::strcmp(e.extensionName, name) == 0;
+  });
 }
 
 VKAPI_ATTR VkBool32 VKAPI_CALL OnValidationMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
@@ -104,7 +108,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL OnValidationMessage(VkDebugUtilsMessageSeverityFl
                                                    const VkDebugUtilsMessengerCallbackDataEXT* data,
                                                    void* user) {
   auto* impl = static_cast<Context::Impl*>(user);
-  const std::string text = data != nullptr && data->pMessage != nullptr ? data->pMessage : "(no message)";
+  const std::string text =
+      data != nullptr && data->pMessage != nullptr ? data->pMessage : "(no message)";
   if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
     impl->validation_errors++;
     {
@@ -121,21 +126,31 @@ VKAPI_ATTR VkBool32 VKAPI_CALL OnValidationMessage(VkDebugUtilsMessageSeverityFl
 
 std::string TypeName(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete-gpu";
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated-gpu";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual-gpu";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
-    default: return "other";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return "discrete-gpu";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return "integrated-gpu";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return "virtual-gpu";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return "cpu";
+    default:
+      return "other";
   }
 }
 
 int TypeRank(VkPhysicalDeviceType t) {
   switch (t) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 0;
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 1;
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 3;
-    default: return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return 1;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return 3;
+    default:
+      return 4;
   }
 }
 
@@ -148,7 +163,8 @@ int ComputeQueueFamily(VkPhysicalDevice pd) {
   for (uint32_t i = 0; i < n; ++i) {
     if (!(families[i].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
     // Prefer a compute queue with timestamps; a dedicated compute family next.
-    if (best < 0 || (families[i].timestampValidBits > 0 && families[best].timestampValidBits == 0)) {
+    if (best < 0 ||
+        (families[i].timestampValidBits > 0 && families[best].timestampValidBits == 0)) {
       best = static_cast<int>(i);
     }
   }
@@ -187,8 +203,10 @@ DeviceInfo Describe(VkPhysicalDevice pd) {
   info.subgroup_size = subgroup.subgroupSize;
   const bool compute_subgroups = (subgroup.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) != 0;
   const VkSubgroupFeatureFlags ops = compute_subgroups ? subgroup.supportedOperations : 0;
-  info.subgroup_arithmetic = (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
-  info.subgroup_shuffle = (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
+  info.subgroup_arithmetic =
+      (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_ARITHMETIC_BIT);
+  info.subgroup_shuffle =
+      (ops & VK_SUBGROUP_FEATURE_BASIC_BIT) && (ops & VK_SUBGROUP_FEATURE_SHUFFLE_BIT);
   const int family = ComputeQueueFamily(pd);
   if (family >= 0) {
     uint32_t n = 0;
@@ -197,12 +215,14 @@ DeviceInfo Describe(VkPhysicalDevice pd) {
     vkGetPhysicalDeviceQueueFamilyProperties(pd, &n, families.data());
     info.timestamp_valid_bits = families[family].timestampValidBits;
   }
-  info.timestamp_period_ns =
-      (info.timestamp_valid_bits > 0 && p.limits.timestampComputeAndGraphics) ? p.limits.timestampPeriod : 0.0;
+  info.timestamp_period_ns = (info.timestamp_valid_bits > 0 && p.limits.timestampComputeAndGraphics)
+                                 ? p.limits.timestampPeriod
+                                 : 0.0;
   VkPhysicalDeviceMemoryProperties mem;
   vkGetPhysicalDeviceMemoryProperties(pd, &mem);
   for (uint32_t h = 0; h < mem.memoryHeapCount; ++h) {
-    if (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) info.device_local_bytes += mem.memoryHeaps[h].size;
+    if (mem.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+      info.device_local_bytes += mem.memoryHeaps[h].size;
   }
   for (uint32_t t = 0; t < mem.memoryTypeCount; ++t) {
     const VkMemoryPropertyFlags f = mem.memoryTypes[t].propertyFlags;
@@ -274,10 +294,12 @@ Context::~Context() = default;
 
 std::shared_ptr<Context> Context::Create(const ContextOptions& options) {
   auto impl = std::make_unique<Impl>();
-  bool validation = options.validation < 0 ? EnvFlag("TERRANAV_VK_VALIDATION") : options.validation == 1;
+  bool validation =
+      options.validation < 0 ? EnvFlag("TERRANAV_VK_VALIDATION") : options.validation == 1;
   if (validation && !HasLayer(kValidationLayer)) {
-    TN_LOG(kWarning, "validation requested but " << kValidationLayer
-                                                 << " is not installed (Debian: vulkan-validationlayers); running without");
+    TN_LOG(kWarning, "validation requested but "
+                         << kValidationLayer
+                         << " is not installed (Debian: vulkan-validationlayers); running without");
     validation = false;
   }
   bool debug_utils = false;
@@ -286,8 +308,10 @@ std::shared_ptr<Context> Context::Create(const ContextOptions& options) {
   if (debug_utils) {
     VkDebugUtilsMessengerCreateInfoEXT mci{};
     mci.sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT;
-    mci.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
-    mci.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+    mci.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT |
+                          VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT;
+    mci.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                      VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                       VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
     mci.pfnUserCallback = &OnValidationMessage;
     mci.pUserData = impl.get();
@@ -321,8 +345,8 @@ std::shared_ptr<Context> Context::Create(const ContextOptions& options) {
     if (devices.empty()) {
       throw DeviceUnavailableError("no Vulkan device (install mesa-vulkan-drivers for lavapipe)");
     }
-    throw DeviceUnavailableError("no Vulkan 1.2 compute device matches TERRANAV_VK_DEVICE='" + filter +
-                                 "' (devices: " + names + ")");
+    throw DeviceUnavailableError("no Vulkan 1.2 compute device matches TERRANAV_VK_DEVICE='" +
+                                 filter + "' (devices: " + names + ")");
   }
   impl->physical = chosen;
   impl->info = Describe(chosen);
@@ -396,13 +420,15 @@ Backend ResolveBackend(Backend requested, std::shared_ptr<Context>* context) {
     std::call_once(logged, [] { TN_LOG(kInfo, "no Vulkan device: using the CPU backend"); });
     return Backend::kCpu;
   }
-  // Departure from the usual rule ("kAuto: Vulkan if a device exists"): a CPU-type device (lavapipe)
-  // runs the same kernels several times slower than the fast CPU path on the same cores, so
-  // kAuto takes the CPU path there. Backend::kVulkan still runs on it (parity tests, validation).
+  // Departure from the usual rule ("kAuto: Vulkan if a device exists"): a CPU-type device
+  // (lavapipe) runs the same kernels several times slower than the fast CPU path on the same cores,
+  // so kAuto takes the CPU path there. Backend::kVulkan still runs on it (parity tests,
+  // validation).
   if (requested == Backend::kAuto && ctx->info().type == "cpu") {
     static std::once_flag logged_cpu;
     std::call_once(logged_cpu, [&] {
-      TN_LOG(kInfo, "only a CPU Vulkan device (" << ctx->info().name << "): using the faster CPU backend");
+      TN_LOG(kInfo,
+             "only a CPU Vulkan device (" << ctx->info().name << "): using the faster CPU backend");
     });
     return Backend::kCpu;
   }

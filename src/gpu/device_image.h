@@ -30,7 +30,9 @@ class DeviceImage {
   size_t size_bytes() const { return buffer_.size(); }
   Buffer& buffer() { return buffer_; }
   const Buffer& buffer() const { return buffer_; }
-  operator BufferRange() const { return BufferRange(buffer_); }  // NOLINT(google-explicit-constructor)
+  operator BufferRange() const {
+    return BufferRange(buffer_);
+  }  // NOLINT(google-explicit-constructor)
 
  private:
   int width_ = 0, height_ = 0, channels_ = 1;

@@ -33,7 +33,8 @@ Kernel::Kernel(std::shared_ptr<Context> ctx, std::string name, const KernelSpec&
   TN_CHECK(spec.local_x >= 1 && spec.local_y >= 1 && spec.local_z >= 1, InvalidArgument,
            "Kernel " << name_ << ": workgroup size " << spec.local_x << "x" << spec.local_y << "x"
                      << spec.local_z << " must be >= 1 in each dimension");
-  TN_CHECK(spec.local_x <= info.max_workgroup_size[0] && spec.local_y <= info.max_workgroup_size[1] &&
+  TN_CHECK(spec.local_x <= info.max_workgroup_size[0] &&
+               spec.local_y <= info.max_workgroup_size[1] &&
                spec.local_z <= info.max_workgroup_size[2],
            InvalidArgument,
            "Kernel " << name_ << ": workgroup size " << spec.local_x << "x" << spec.local_y << "x"
@@ -102,7 +103,8 @@ Kernel::Kernel(std::shared_ptr<Context> ctx, std::string name, const KernelSpec&
   cpci.stage.pName = "main";
   cpci.stage.pSpecializationInfo = &si;
   cpci.layout = layout_;
-  TN_VK_CHECK_CTX(&impl, vkCreateComputePipelines(dev, impl.pipeline_cache, 1, &cpci, nullptr, &pipeline_));
+  TN_VK_CHECK_CTX(
+      &impl, vkCreateComputePipelines(dev, impl.pipeline_cache, 1, &cpci, nullptr, &pipeline_));
 }
 
 Kernel::~Kernel() {

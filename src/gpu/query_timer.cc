@@ -27,12 +27,14 @@ QueryTimer::Scope QueryTimer::Begin(const std::string& stage) {
   if (pool_ == VK_NULL_HANDLE || stages_.size() >= capacity_) return Scope(nullptr, -1);
   const int index = static_cast<int>(stages_.size());
   stages_.push_back(stage);
-  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, pool_, static_cast<uint32_t>(index) * 2);
+  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, pool_,
+                      static_cast<uint32_t>(index) * 2);
   return Scope(this, index);
 }
 
 void QueryTimer::End(int index) {
-  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, pool_, static_cast<uint32_t>(index) * 2 + 1);
+  vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, pool_,
+                      static_cast<uint32_t>(index) * 2 + 1);
 }
 
 QueryTimer::Scope::~Scope() {
@@ -43,8 +45,9 @@ void QueryTimer::Collect(TimingReport& report) {
   if (pool_ == VK_NULL_HANDLE || stages_.empty()) return;
   const uint32_t n = static_cast<uint32_t>(stages_.size()) * 2;
   std::vector<uint64_t> ticks(n, 0);
-  TN_VK_CHECK_CTX(&ctx_, vkGetQueryPoolResults(ctx_.device, pool_, 0, n, n * sizeof(uint64_t), ticks.data(),
-                                               sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  TN_VK_CHECK_CTX(&ctx_, vkGetQueryPoolResults(ctx_.device, pool_, 0, n, n * sizeof(uint64_t),
+                                               ticks.data(), sizeof(uint64_t),
+                                               VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
   const uint32_t bits = ctx_.info.timestamp_valid_bits;
   const uint64_t mask = bits >= 64 ? ~uint64_t(0) : ((uint64_t(1) << bits) - 1);
   for (size_t i = 0; i < stages_.size(); ++i) {

@@ -44,7 +44,8 @@ Recorder::~Recorder() {
 
 void Recorder::Begin() {
   if (recording_) return;
-  TN_CHECK(!submitted_, InvalidArgument, "Recorder: Wait() for the submitted work before recording more");
+  TN_CHECK(!submitted_, InvalidArgument,
+           "Recorder: Wait() for the submitted work before recording more");
   ContextAccess::Of(*ctx_).CheckUsable();
   VkCommandBufferBeginInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
@@ -60,16 +61,17 @@ void Recorder::Hazard(const std::vector<std::pair<const Buffer*, Access>>& uses)
   };
   bool barrier = false;
   for (const auto& [buf, access] : uses) {
-    if (contains(written_, buf)) barrier = true;                             // RAW, WAW
-    if (access == Access::kWrite && contains(read_, buf)) barrier = true;   // WAR
+    if (contains(written_, buf)) barrier = true;                           // RAW, WAW
+    if (access == Access::kWrite && contains(read_, buf)) barrier = true;  // WAR
   }
   if (barrier) {
     VkMemoryBarrier mb{};
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT |
-                       VK_ACCESS_TRANSFER_WRITE_BIT;
-    const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT |
+                       VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    const VkPipelineStageFlags stages =
+        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
     vkCmdPipelineBarrier(cmd_, stages, stages, 0, 1, &mb, 0, nullptr, 0, nullptr);
     written_.clear();
     read_.clear();
@@ -110,22 +112,25 @@ VkDescriptorSet Recorder::AllocateSet(VkDescriptorSetLayout layout) {
   }
 }
 
-void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads, std::vector<BufferRange> writes,
-                        Groups groups, const void* push, size_t push_size) {
+void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads,
+                        std::vector<BufferRange> writes, Groups groups, const void* push,
+                        size_t push_size) {
   Begin();
   Context::Impl& impl = ContextAccess::Of(*ctx_);
   const KernelSpec& spec = kernel.spec();
   TN_CHECK(reads.size() + writes.size() == spec.num_bindings, InvalidArgument,
-           "Recorder::Dispatch(" << kernel.name() << "): " << reads.size() << " reads + " << writes.size()
-                                 << " writes, but the kernel has " << spec.num_bindings << " bindings");
+           "Recorder::Dispatch(" << kernel.name() << "): " << reads.size() << " reads + "
+                                 << writes.size() << " writes, but the kernel has "
+                                 << spec.num_bindings << " bindings");
   TN_CHECK(push_size == spec.push_bytes, InvalidArgument,
            "Recorder::Dispatch(" << kernel.name() << "): push constants of " << push_size
                                  << " bytes, the kernel expects " << spec.push_bytes);
   for (int i = 0; i < 3; ++i) {
     const uint32_t g = i == 0 ? groups.x : i == 1 ? groups.y : groups.z;
     TN_CHECK(g <= impl.info.max_workgroup_count[i], InvalidArgument,
-             "Recorder::Dispatch(" << kernel.name() << "): " << g << " groups in dimension " << i
-                                   << " exceed maxComputeWorkGroupCount=" << impl.info.max_workgroup_count[i]);
+             "Recorder::Dispatch("
+                 << kernel.name() << "): " << g << " groups in dimension " << i
+                 << " exceed maxComputeWorkGroupCount=" << impl.info.max_workgroup_count[i]);
   }
   if (groups.x == 0 || groups.y == 0 || groups.z == 0) return;  // nothing to do
 
@@ -139,12 +144,13 @@ void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads, st
     TN_CHECK(r.buffer != nullptr && r.buffer->handle() != VK_NULL_HANDLE, InvalidArgument,
              "Recorder::Dispatch(" << kernel.name() << "): binding " << i << " is an empty buffer");
     TN_CHECK(r.offset % align == 0, InvalidArgument,
-             "Recorder::Dispatch(" << kernel.name() << "): binding " << i << " offset " << r.offset
-                                   << " is not a multiple of minStorageBufferOffsetAlignment=" << align);
+             "Recorder::Dispatch("
+                 << kernel.name() << "): binding " << i << " offset " << r.offset
+                 << " is not a multiple of minStorageBufferOffsetAlignment=" << align);
     TN_CHECK(r.offset + r.size <= r.buffer->size() && r.offset < r.buffer->size(), InvalidArgument,
-             "Recorder::Dispatch(" << kernel.name() << "): binding " << i << " range [" << r.offset << ", "
-                                   << r.offset + r.size << ") outside the buffer of " << r.buffer->size()
-                                   << " bytes");
+             "Recorder::Dispatch(" << kernel.name() << "): binding " << i << " range [" << r.offset
+                                   << ", " << r.offset + r.size << ") outside the buffer of "
+                                   << r.buffer->size() << " bytes");
     infos[i].buffer = r.buffer->handle();
     infos[i].offset = r.offset;
     infos[i].range = r.size == 0 ? VK_WHOLE_SIZE : r.size;
@@ -165,9 +171,11 @@ void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads, st
   }
   vkUpdateDescriptorSets(impl.device, static_cast<uint32_t>(w.size()), w.data(), 0, nullptr);
   vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline());
-  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout(), 0, 1, &set, 0, nullptr);
+  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout(), 0, 1, &set, 0,
+                          nullptr);
   if (push_size > 0) {
-    vkCmdPushConstants(cmd_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0, static_cast<uint32_t>(push_size), push);
+    vkCmdPushConstants(cmd_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                       static_cast<uint32_t>(push_size), push);
   }
   vkCmdDispatch(cmd_, groups.x, groups.y, groups.z);
 }
@@ -175,8 +183,8 @@ void Recorder::Dispatch(const Kernel& kernel, std::vector<BufferRange> reads, st
 void Recorder::UploadBytes(const Buffer& dst, const void* src, size_t bytes, size_t dst_offset) {
   Begin();
   TN_CHECK(dst_offset + bytes <= dst.size(), InvalidArgument,
-           "Recorder::UploadBytes: " << bytes << " bytes at offset " << dst_offset << " exceed the buffer of "
-                                     << dst.size() << " bytes");
+           "Recorder::UploadBytes: " << bytes << " bytes at offset " << dst_offset
+                                     << " exceed the buffer of " << dst.size() << " bytes");
   if (bytes == 0) return;
   const bool untouched = std::find(used_.begin(), used_.end(), &dst) == used_.end();
   if (dst.host_visible() && untouched) {
@@ -196,8 +204,8 @@ void Recorder::UploadBytes(const Buffer& dst, const void* src, size_t bytes, siz
 void Recorder::DownloadBytes(const Buffer& src, void* dst, size_t bytes, size_t src_offset) {
   Begin();
   TN_CHECK(src_offset + bytes <= src.size(), InvalidArgument,
-           "Recorder::DownloadBytes: " << bytes << " bytes at offset " << src_offset << " exceed the buffer of "
-                                       << src.size() << " bytes");
+           "Recorder::DownloadBytes: " << bytes << " bytes at offset " << src_offset
+                                       << " exceed the buffer of " << src.size() << " bytes");
   if (bytes == 0) return;
   // Always through a readback copy: the copy captures the contents at this point of the
   // recording even when later commands overwrite src.
@@ -206,9 +214,8 @@ void Recorder::DownloadBytes(const Buffer& src, void* dst, size_t bytes, size_t 
   VkBufferCopy region{src_offset, 0, bytes};
   vkCmdCopyBuffer(cmd_, src.handle(), staging.handle(), 1, &region);
   void* mapped = staging.mapped();
-  after_wait_.insert(after_wait_.begin() + static_cast<std::ptrdiff_t>(copies_), [mapped, dst, bytes]() {
-    std::memcpy(dst, mapped, bytes);
-  });
+  after_wait_.insert(after_wait_.begin() + static_cast<std::ptrdiff_t>(copies_),
+                     [mapped, dst, bytes]() { std::memcpy(dst, mapped, bytes); });
   ++copies_;
   staging_.push_back(std::move(staging));
 }
@@ -268,7 +275,8 @@ void Recorder::Wait() {
   used_.clear();
   TN_VK_CHECK_CTX(&impl, vkResetFences(impl.device, 1, &fence_));
   TN_VK_CHECK_CTX(&impl, vkResetCommandPool(impl.device, pool_, 0));
-  for (VkDescriptorPool p : descriptor_pools_) TN_VK_CHECK_CTX(&impl, vkResetDescriptorPool(impl.device, p, 0));
+  for (VkDescriptorPool p : descriptor_pools_)
+    TN_VK_CHECK_CTX(&impl, vkResetDescriptorPool(impl.device, p, 0));
   pool_cursor_ = 0;
 }
 

@@ -134,7 +134,8 @@ void Recorder::Download(const DeviceImage<T>& src, ImageView<T> dst) {
   after_wait_.push_back([packed, dst, src_stride]() {
     const size_t row = static_cast<size_t>(dst.width()) * dst.channels() * sizeof(T);
     for (int y = 0; y < dst.height(); ++y) {
-      std::memcpy(dst.row(y), packed->data() + static_cast<size_t>(y) * src_stride * sizeof(T), row);
+      std::memcpy(dst.row(y), packed->data() + static_cast<size_t>(y) * src_stride * sizeof(T),
+                  row);
     }
   });
 }

@@ -62,11 +62,11 @@ struct ContextAccess {
 
 }  // namespace terranav::gpu
 
-#define TN_VK_CHECK_CTX(ctx, expr)                                               \
-  do {                                                                           \
-    const VkResult tn_vk_result_ = (expr);                                       \
-    if (tn_vk_result_ != VK_SUCCESS) {                                           \
+#define TN_VK_CHECK_CTX(ctx, expr)                                                  \
+  do {                                                                              \
+    const VkResult tn_vk_result_ = (expr);                                          \
+    if (tn_vk_result_ != VK_SUCCESS) {                                              \
       ::terranav::gpu::ThrowVkError(tn_vk_result_, #expr, __FILE__, __LINE__, ctx); \
-    }                                                                            \
+    }                                                                               \
   } while (0)
 #define TN_VK_CHECK(expr) TN_VK_CHECK_CTX(nullptr, expr)

@@ -73,7 +73,8 @@ std::vector<int> OtsuBaselineHorizon(ImageView<const uint8_t> grey) {
   const bool sky_bright = 2 * bright_top >= w;
   std::vector<uint8_t> sky(static_cast<size_t>(w) * h);
   for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) sky[static_cast<size_t>(y) * w + x] = ((grey(x, y) > t) == sky_bright);
+    for (int x = 0; x < w; ++x)
+      sky[static_cast<size_t>(y) * w + x] = ((grey(x, y) > t) == sky_bright);
   }
   // Largest 4-connected sky region (iterative flood fill).
   std::vector<int> label(sky.size(), -1);

@@ -1,13 +1,12 @@
 // HorizonDetector: features -> class model re-estimated by MAP-EM against the curve (coarse
 // rounds) -> full-resolution column prefix sums -> banded Viterbi -> intensity refinement,
 // sub-pixel row, confidence and the image-level decision (detect.h).
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
-
-#include <Eigen/Dense>
 
 #include "horizon/internal/detect_dense.h"
 #include "horizon/internal/detect_stages.h"
@@ -28,12 +27,12 @@ void HorizonDetectorOptions::Validate() const {
            "HorizonDetectorOptions.coarse_step_px=" << coarse_step_px << ": must be in [0, 16]");
   TN_CHECK(std::isfinite(max_abs_llr) && max_abs_llr > 0, InvalidArgument,
            "HorizonDetectorOptions.max_abs_llr=" << max_abs_llr << ": must be finite and > 0");
-  TN_CHECK(std::isfinite(switch_penalty) && switch_penalty >= 0, InvalidArgument,
-           "HorizonDetectorOptions.switch_penalty=" << switch_penalty
-                                                    << ": must be finite and >= 0");
-  TN_CHECK(refine_radius_px >= 0 && refine_radius_px <= 32, InvalidArgument,
-           "HorizonDetectorOptions.refine_radius_px=" << refine_radius_px
-                                                      << ": must be in [0, 32]");
+  TN_CHECK(
+      std::isfinite(switch_penalty) && switch_penalty >= 0, InvalidArgument,
+      "HorizonDetectorOptions.switch_penalty=" << switch_penalty << ": must be finite and >= 0");
+  TN_CHECK(
+      refine_radius_px >= 0 && refine_radius_px <= 32, InvalidArgument,
+      "HorizonDetectorOptions.refine_radius_px=" << refine_radius_px << ": must be in [0, 32]");
   TN_CHECK(min_mean_confidence >= 0 && min_mean_confidence <= 1, InvalidArgument,
            "HorizonDetectorOptions.min_mean_confidence=" << min_mean_confidence
                                                          << ": must be in [0, 1]");
@@ -41,11 +40,16 @@ void HorizonDetectorOptions::Validate() const {
 
 const char* HorizonTerminationName(HorizonTermination t) {
   switch (t) {
-    case HorizonTermination::kConverged: return "converged";
-    case HorizonTermination::kNoHorizon: return "no-horizon";
-    case HorizonTermination::kAllSky: return "all-sky";
-    case HorizonTermination::kAllGround: return "all-ground";
-    case HorizonTermination::kImageTooSmall: return "image-too-small";
+    case HorizonTermination::kConverged:
+      return "converged";
+    case HorizonTermination::kNoHorizon:
+      return "no-horizon";
+    case HorizonTermination::kAllSky:
+      return "all-sky";
+    case HorizonTermination::kAllGround:
+      return "all-ground";
+    case HorizonTermination::kImageTooSmall:
+      return "image-too-small";
   }
   return "unknown";
 }
@@ -57,7 +61,7 @@ namespace {
 // confidence windows.
 constexpr int kEdgeReachPx = kEdgeWindow / 2 + 1;
 constexpr int kConfidenceWindowPx = 8;
-constexpr double kRefineMinGain = 1.0;  // [nats] a refinement must gain at least this
+constexpr double kRefineMinGain = 1.0;     // [nats] a refinement must gain at least this
 constexpr double kMinUnmixContrast = 6.0;  // [grey levels] sky/ground contrast for sub-pixel rows
 // [grey levels] the raw sky brightness at the horizon at or below which the sky is black: no
 // atmosphere (the Moon), or a sky composited as black (README "Horizon detection").
@@ -224,8 +228,8 @@ struct Coarse {
   }
 };
 
-SkyGroundModel SingleModel(const FeatureGaussian& sky, const FeatureGaussian& ground,
-                           double n_sky, double n_ground, const SkyTrend& trend) {
+SkyGroundModel SingleModel(const FeatureGaussian& sky, const FeatureGaussian& ground, double n_sky,
+                           double n_ground, const SkyTrend& trend) {
   SkyGroundModel m;
   SplitGaussian(sky, &m.clear_sky, &m.cloudy_sky);
   SplitGaussian(ground, &m.shadowed_ground, &m.lit_ground);
@@ -287,10 +291,12 @@ std::vector<int> SelectSplit(const Coarse& c, const HorizonDetectorOptions& o, i
     const SideHistograms& hist = raw;
     // Scored with one Gaussian for the (homogeneous) sky and two for the (heterogeneous) ground,
     // so that a smooth plain below the horizon is not handed to the sky to tighten the ground.
-    const double ll = HistogramLogLikelihood(hist.sky, gs) + TwoComponentLogLikelihood(hist.ground, gg);
-    TN_LOG(kDebug, "horizon: start row " << start[0] << " -> mean row "
-                                         << std::accumulate(rows.begin(), rows.end(), 0.0) / rows.size()
-                                         << ", log-likelihood " << ll);
+    const double ll =
+        HistogramLogLikelihood(hist.sky, gs) + TwoComponentLogLikelihood(hist.ground, gg);
+    TN_LOG(kDebug, "horizon: start row "
+                       << start[0] << " -> mean row "
+                       << std::accumulate(rows.begin(), rows.end(), 0.0) / rows.size()
+                       << ", log-likelihood " << ll);
     // The sky is smooth on every planet: a split whose upper side is as smooth as the skies
     // measured (tier 2) beats one that is merely plausible (tier 1), which beats a textured one;
     // the log-likelihood decides within a tier.
@@ -417,8 +423,8 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
   dense_->ComputeEdgeCount(grey, options_.edge_threshold, edges_.view(), timing_);
 
   // 1. The class model, on a decimated grid (samples of the full-resolution features).
-  const int step = options_.coarse_step_px > 0 ? options_.coarse_step_px
-                                               : std::max(1, (h + 60) / 120);
+  const int step =
+      options_.coarse_step_px > 0 ? options_.coarse_step_px : std::max(1, (h + 60) / 120);
   SkyGroundModel model;
   bool split_valid = false;
   double image_edge_density = 0;
@@ -443,8 +449,9 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
       model = ReestimateModel(init, model, hist, 4);
       model.sky_trend = trend;
       if (round + 1 < options_.em_iterations) curve = coarse.Curve(model, options_);
-      TN_LOG(kDebug, "horizon: round " << round << " mean row "
-                                       << std::accumulate(curve.begin(), curve.end(), 0.0) / curve.size());
+      TN_LOG(kDebug, "horizon: round "
+                         << round << " mean row "
+                         << std::accumulate(curve.begin(), curve.end(), 0.0) / curve.size());
     }
     {
       std::vector<int> sorted = curve;
@@ -471,7 +478,8 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
     SideHistograms all = coarse.Partition(std::vector<int>(coarse.w, 0), 0, SkyTrend{});
     {
       // Otsu threshold of the detrended intensity of the whole image (coarse samples).
-      const SideHistograms det = coarse.Partition(std::vector<int>(coarse.w, 0), 0, model.sky_trend);
+      const SideHistograms det =
+          coarse.Partition(std::vector<int>(coarse.w, 0), 0, model.sky_trend);
       std::array<double, 256> hi{};
       for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += det.ground[b];
       otsu_t_ = OtsuThreshold(hi) + 0.5;
@@ -488,7 +496,8 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
       for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += all.ground[b];
       const int thr = OtsuThreshold(hi);
       SideHistograms sides;
-      for (int b = 0; b < kLlrTableSize; ++b) (b / kEdgeLevels <= thr ? sides.sky : sides.ground)[b] = all.ground[b];
+      for (int b = 0; b < kLlrTableSize; ++b)
+        (b / kEdgeLevels <= thr ? sides.sky : sides.ground)[b] = all.ground[b];
       FeatureGaussian dark, lit;
       if (FitSingleGaussian(sides.sky, &dark) && FitSingleGaussian(sides.ground, &lit) &&
           dark.mean[0] * 255.0 <= kBlackSkyGrey &&
@@ -498,8 +507,9 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
         otsu_t_ = thr + 0.5;  // without a trend the detrended intensity is the raw one
         median_curve_row = h - 1;
         split_valid = true;
-        TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark " << dark.mean[0] * 255.0
-                                                                << ", lit " << lit.mean[0] * 255.0);
+        TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark "
+                                                               << dark.mean[0] * 255.0 << ", lit "
+                                                               << lit.mean[0] * 255.0);
       }
     }
   }
@@ -532,9 +542,12 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
                 static_cast<double>((int64_t{model.sky_trend.bx_q16} * (w / 2)) >> 16);
   const bool black_sky = !sky_brighter && raw_sky_level <= kBlackSkyGrey;
   // The sky classes' mixture variance of the (detrended) intensity: the sky's noise.
-  const double sky_var = model.clear_sky.weight * (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
-                         model.cloudy_sky.weight * (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
-                         sky_i * sky_i;
+  const double sky_var =
+      model.clear_sky.weight *
+          (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
+      model.cloudy_sky.weight *
+          (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
+      sky_i * sky_i;
   const double sky_sd = std::sqrt(std::max(sky_var, 0.0));
 
   // 2. Full resolution: prefix sums and the banded Viterbi.
@@ -616,7 +629,8 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
         if (i > 0) {
           const double lo = DetrendedIntensity(grey(x, i - 1), x, i - 1, trend);
           const double hi = DetrendedIntensity(grey(x, i), x, i, trend);
-          row = static_cast<float>(i - 0.5 + (hi > lo ? std::clamp((black_t - lo) / (hi - lo), 0.0, 0.999) : 0.5));
+          row = static_cast<float>(
+              i - 0.5 + (hi > lo ? std::clamp((black_t - lo) / (hi - lo), 0.0, 0.999) : 0.5));
         }
         fitted = true;
       }
@@ -679,7 +693,9 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
       to = std::min(to, h);
       if (from >= to) return empty;
       float s = 0;
-      for (int i = from; i < to; ++i) s += Sigmoid(table[DetrendedIntensity(grey(x, i), x, i, trend) * kEdgeLevels + edges_(x, i)]);
+      for (int i = from; i < to; ++i)
+        s += Sigmoid(
+            table[DetrendedIntensity(grey(x, i), x, i, trend) * kEdgeLevels + edges_(x, i)]);
       return s / static_cast<float>(to - from);
     };
     const float above = mean_sky(k - kEdgeReachPx - kConfidenceWindowPx, k - kEdgeReachPx, 1.0f);
@@ -690,7 +706,9 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
     // The edge row (rows [0, row) are sky) in pixel-centre rows; a column without sky (k = 0) or
     // without ground (k = h) holds its sentinel. A column with a transition keeps its sub-pixel
     // row even where that reaches the image's edge (-0.5 or h - 0.5).
-    result.curve.row_px[x] = k == 0 ? HorizonCurve::kNoSky : k == h ? HorizonCurve::kNoGround : CentreRowFromEdgeRow(row);
+    result.curve.row_px[x] = k == 0   ? HorizonCurve::kNoSky
+                             : k == h ? HorizonCurve::kNoGround
+                                      : CentreRowFromEdgeRow(row);
     n_sky += k > 0 ? 1 : 0;
     n_ground += k < h ? 1 : 0;
   }

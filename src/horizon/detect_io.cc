@@ -43,11 +43,10 @@ Image<uint8_t> ToGrey8(ImageView<const uint16_t> image) {
 }
 
 Image<uint8_t> DrawHorizonOverlay(ImageView<const uint8_t> grey, const HorizonDetectionResult& r) {
-  TN_CHECK(grey.channels() == 1 && grey.width() == r.width && grey.height() == r.height,
-           InvalidArgument,
-           "DrawHorizonOverlay: image " << grey.width() << "x" << grey.height() << "x"
-                                        << grey.channels() << " does not match the result "
-                                        << r.width << "x" << r.height);
+  TN_CHECK(
+      grey.channels() == 1 && grey.width() == r.width && grey.height() == r.height, InvalidArgument,
+      "DrawHorizonOverlay: image " << grey.width() << "x" << grey.height() << "x" << grey.channels()
+                                   << " does not match the result " << r.width << "x" << r.height);
   Image<uint8_t> out(grey.width(), grey.height(), 3);
   for (int y = 0; y < grey.height(); ++y) {
     for (int x = 0; x < grey.width(); ++x) {

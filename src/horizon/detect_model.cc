@@ -10,7 +10,8 @@ namespace terranav::horizon {
 
 namespace {
 
-FeatureGaussian MakeGaussian(double weight, double mean_i, double mean_d, double sd_i, double sd_d) {
+FeatureGaussian MakeGaussian(double weight, double mean_i, double mean_d, double sd_i,
+                             double sd_d) {
   FeatureGaussian g;
   g.weight = weight;
   g.mean[0] = mean_i;
@@ -48,7 +49,6 @@ struct GaussEval {
   }
 };
 
-
 double LogSumExp(double a, double b) {
   const double m = std::max(a, b);
   return m + std::log(std::exp(a - m) + std::exp(b - m));
@@ -62,8 +62,8 @@ double BinD(int bin) { return (bin % kEdgeLevels) / static_cast<double>(kEdgeWin
 // standard deviations, variance at most twice the prior's), so that a sky component cannot
 // stretch to a smooth plain below the horizon.
 void FitSide(const std::vector<double>& hist, const FeatureGaussian& prior_a,
-             const FeatureGaussian& prior_b, FeatureGaussian* a, FeatureGaussian* b,
-             int iterations, bool confine = false) {
+             const FeatureGaussian& prior_b, FeatureGaussian* a, FeatureGaussian* b, int iterations,
+             bool confine = false) {
   std::vector<int> bins;
   double total = 0;
   for (int i = 0; i < kLlrTableSize; ++i) {
@@ -121,7 +121,8 @@ void FitSide(const std::vector<double>& hist, const FeatureGaussian& prior_a,
       g.cov[1] = std::clamp(cid / (tau + s0), -lim, lim);
       if (confine) {
         const double psd = std::sqrt(prior[c]->cov[0]);
-        g.mean[0] = std::clamp(g.mean[0], prior[c]->mean[0] - 2.0 * psd, prior[c]->mean[0] + 2.0 * psd);
+        g.mean[0] =
+            std::clamp(g.mean[0], prior[c]->mean[0] - 2.0 * psd, prior[c]->mean[0] + 2.0 * psd);
         g.cov[0] = std::min(g.cov[0], 2.0 * prior[c]->cov[0]);
         const double lim2 = 0.95 * std::sqrt(g.cov[0] * g.cov[2]);
         g.cov[1] = std::clamp(g.cov[1], -lim2, lim2);
@@ -155,8 +156,8 @@ SkyGroundModel ReestimateModel(const SkyGroundModel& prior, const SkyGroundModel
   SkyGroundModel m = current;
   FitSide(hist.sky, prior.clear_sky, prior.cloudy_sky, &m.clear_sky, &m.cloudy_sky, iterations,
           /*confine=*/true);
-  FitSide(hist.ground, prior.lit_ground, prior.shadowed_ground, &m.lit_ground,
-          &m.shadowed_ground, iterations);
+  FitSide(hist.ground, prior.lit_ground, prior.shadowed_ground, &m.lit_ground, &m.shadowed_ground,
+          iterations);
   double ns = 0, ng = 0;
   for (int i = 0; i < kLlrTableSize; ++i) {
     ns += hist.sky[i];
@@ -213,7 +214,8 @@ double TwoComponentLogLikelihood(const std::vector<double>& hist, const FeatureG
   const GaussEval ea(a, true), eb(b, true);
   double s = 0;
   for (int bin = 0; bin < kLlrTableSize; ++bin) {
-    if (hist[bin] > 0) s += hist[bin] * LogSumExp(ea(BinI(bin), BinD(bin)), eb(BinI(bin), BinD(bin)));
+    if (hist[bin] > 0)
+      s += hist[bin] * LogSumExp(ea(BinI(bin), BinD(bin)), eb(BinI(bin), BinD(bin)));
   }
   return s;
 }
@@ -269,7 +271,8 @@ void FillLlrTable(const SkyGroundModel& m, double max_abs_llr, const std::vector
   const GaussEval g1(m.lit_ground, true), g2(m.shadowed_ground, true);
   auto one = [&](int bin) {
     const double xi = BinI(bin), xd = BinD(bin);
-    const double llr = LogSumExp(s1(xi, xd), s2(xi, xd)) - LogSumExp(g1(xi, xd), g2(xi, xd)) + prior;
+    const double llr =
+        LogSumExp(s1(xi, xd), s2(xi, xd)) - LogSumExp(g1(xi, xd), g2(xi, xd)) + prior;
     (*table)[bin] = static_cast<float>(std::clamp(llr, -max_abs_llr, max_abs_llr));
   };
   if (bins == nullptr) {

@@ -1,10 +1,9 @@
 // Vulkan dense stages of horizon detection (shaders/horizon/detect_*.comp), bit-exact with the
 // CPU reference (detect_stages.h contract).
-#include "horizon/internal/detect_stages_vk.h"
-
 #include "abi.h"
 #include "gpu/query_timer.h"
 #include "horizon/internal/detect_dense.h"
+#include "horizon/internal/detect_stages_vk.h"
 #include "terranav/gpu/context.h"
 
 namespace terranav::horizon::vk {
@@ -36,8 +35,8 @@ DetectStages::DetectStages(std::shared_ptr<gpu::Context> ctx, const VulkanTuning
   box_v_ = MakeKernel(ctx_, "horizon/detect_box_v.comp", 2, sizeof(abi::HorizonBoxPush), lx, ly);
   llr_ = MakeKernel(ctx_, "horizon/detect_llr.comp", 5, sizeof(abi::HorizonLlrPush), lx, ly);
   // One invocation per column: a 1-D workgroup of local_x * local_y invocations.
-  prefix_ = MakeKernel(ctx_, "horizon/detect_prefix.comp", 2, sizeof(abi::HorizonPrefixPush),
-                       lx * ly, 1);
+  prefix_ =
+      MakeKernel(ctx_, "horizon/detect_prefix.comp", 2, sizeof(abi::HorizonPrefixPush), lx * ly, 1);
 }
 
 void DetectStages::RecordEdgeCount(gpu::Recorder& rec, const gpu::DeviceImage<uint8_t>& grey,
@@ -51,8 +50,9 @@ void DetectStages::RecordEdgeCount(gpu::Recorder& rec, const gpu::DeviceImage<ui
   TN_CHECK(grey.stride() % 4 == 0 && counts.stride() % 4 == 0, InvalidArgument,
            "vk::DetectStages::RecordEdgeCount: 8-bit strides must be multiples of 4, got "
                << grey.stride() << " and " << counts.stride());
-  TN_CHECK(edge_threshold >= 1, InvalidArgument,
-           "vk::DetectStages::RecordEdgeCount.edge_threshold=" << edge_threshold << ": must be >= 1");
+  TN_CHECK(
+      edge_threshold >= 1, InvalidArgument,
+      "vk::DetectStages::RecordEdgeCount.edge_threshold=" << edge_threshold << ": must be >= 1");
   const uint32_t w = static_cast<uint32_t>(grey.width()), h = static_cast<uint32_t>(grey.height());
   abi::HorizonEdgePush ep{};
   ep.width = w;
@@ -83,10 +83,10 @@ void DetectStages::RecordPixelLlr(gpu::Recorder& rec, const gpu::DeviceImage<uin
            InvalidArgument, "vk::DetectStages::RecordPixelLlr: image sizes differ");
   TN_CHECK(table.size() >= kLlrTableSize * sizeof(float), InvalidArgument,
            "vk::DetectStages::RecordPixelLlr: table buffer of " << table.size()
-                                                               << " bytes is too small");
+                                                                << " bytes is too small");
   TN_CHECK(row_base.size() >= static_cast<size_t>(grey.height()) * sizeof(int32_t), InvalidArgument,
            "vk::DetectStages::RecordPixelLlr: row_base buffer of " << row_base.size()
-                                                                  << " bytes is too small");
+                                                                   << " bytes is too small");
   const uint32_t w = static_cast<uint32_t>(grey.width()), h = static_cast<uint32_t>(grey.height());
   abi::HorizonLlrPush p{};
   p.width = w;
@@ -102,9 +102,9 @@ void DetectStages::RecordPixelLlr(gpu::Recorder& rec, const gpu::DeviceImage<uin
 void DetectStages::RecordColumnPrefix(gpu::Recorder& rec, const gpu::DeviceImage<float>& llr,
                                       const gpu::DeviceImage<float>& prefix) const {
   TN_CHECK(prefix.width() == llr.width() && prefix.height() == llr.height() + 1, InvalidArgument,
-           "vk::DetectStages::RecordColumnPrefix: prefix " << prefix.width() << "x"
-                                                           << prefix.height() << " for llr "
-                                                           << llr.width() << "x" << llr.height());
+           "vk::DetectStages::RecordColumnPrefix: prefix "
+               << prefix.width() << "x" << prefix.height() << " for llr " << llr.width() << "x"
+               << llr.height());
   abi::HorizonPrefixPush p{};
   p.width = static_cast<uint32_t>(llr.width());
   p.height = static_cast<uint32_t>(llr.height());

@@ -99,7 +99,8 @@ void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint
     };
     e[0] = edge_at(0);
     for (int x = 1; x < w - 1; ++x) {
-      const int gx = (up[x + 1] + 2 * mid[x + 1] + dn[x + 1]) - (up[x - 1] + 2 * mid[x - 1] + dn[x - 1]);
+      const int gx =
+          (up[x + 1] + 2 * mid[x + 1] + dn[x + 1]) - (up[x - 1] + 2 * mid[x - 1] + dn[x - 1]);
       const int gy = (dn[x - 1] + 2 * dn[x] + dn[x + 1]) - (up[x - 1] + 2 * up[x] + up[x + 1]);
       e[x] = static_cast<uint8_t>(std::abs(gx) + std::abs(gy) >= edge_threshold ? 1 : 0);
     }
@@ -112,7 +113,8 @@ void EdgeCount(ImageView<const uint8_t> grey, int edge_threshold, ImageView<uint
     };
     for (int x = 0; x < r; ++x) o[x] = clamped_sum(x);
     for (int x = r; x < w - r; ++x) {
-      o[x] = static_cast<uint8_t>(e[x - 3] + e[x - 2] + e[x - 1] + e[x] + e[x + 1] + e[x + 2] + e[x + 3]);
+      o[x] = static_cast<uint8_t>(e[x - 3] + e[x - 2] + e[x - 1] + e[x] + e[x + 1] + e[x + 2] +
+                                  e[x + 3]);
     }
     for (int x = w - r; x < w; ++x) o[x] = clamped_sum(x);
   }

@@ -28,14 +28,17 @@ HorizonCurve HorizonCurveFromFirstGroundRows(const std::vector<int>& first_groun
   c.row_px.reserve(first_ground_row.size());
   for (int v0 : first_ground_row) {
     TN_CHECK(v0 >= 0 && v0 <= height, InvalidArgument,
-             "HorizonCurveFromFirstGroundRows: first ground row " << v0 << " outside [0, " << height << "]");
-    c.row_px.push_back(v0 == 0 ? HorizonCurve::kNoSky
-                               : v0 == height ? HorizonCurve::kNoGround : static_cast<float>(v0) - 0.5f);
+             "HorizonCurveFromFirstGroundRows: first ground row " << v0 << " outside [0, " << height
+                                                                  << "]");
+    c.row_px.push_back(v0 == 0        ? HorizonCurve::kNoSky
+                       : v0 == height ? HorizonCurve::kNoGround
+                                      : static_cast<float>(v0) - 0.5f);
   }
   return c;
 }
 
-void SetCurveAngles(HorizonCurve& curve, const PinholeCamera& camera, const Rigid3d& world_from_camera) {
+void SetCurveAngles(HorizonCurve& curve, const PinholeCamera& camera,
+                    const Rigid3d& world_from_camera) {
   camera.Validate("camera");
   TN_CHECK(camera.width == curve.width && camera.height == curve.height, InvalidArgument,
            "SetCurveAngles: camera is " << camera.width << "x" << camera.height << ", curve "
@@ -46,15 +49,17 @@ void SetCurveAngles(HorizonCurve& curve, const PinholeCamera& camera, const Rigi
   curve.elevation_rad.assign(n, std::numeric_limits<double>::quiet_NaN());
   for (size_t u = 0; u < n; ++u) {
     if (!curve.HasBoundary(u)) continue;
-    const Eigen::Vector3d ray = rot * camera.Unproject(Eigen::Vector2d(static_cast<double>(u), curve.row_px[u]));
+    const Eigen::Vector3d ray =
+        rot * camera.Unproject(Eigen::Vector2d(static_cast<double>(u), curve.row_px[u]));
     curve.azimuth_rad[u] = std::atan2(ray.x(), ray.y());
     curve.elevation_rad[u] = std::atan2(ray.z(), std::hypot(ray.x(), ray.y()));
   }
 }
 
 Image<uint8_t> SkyMaskFromCurve(const HorizonCurve& curve) {
-  TN_CHECK(static_cast<int>(curve.row_px.size()) == curve.width, InvalidArgument,
-           "SkyMaskFromCurve: curve has " << curve.row_px.size() << " rows for width " << curve.width);
+  TN_CHECK(
+      static_cast<int>(curve.row_px.size()) == curve.width, InvalidArgument,
+      "SkyMaskFromCurve: curve has " << curve.row_px.size() << " rows for width " << curve.width);
   Image<uint8_t> mask(curve.width, curve.height, 1, 0);
   for (int u = 0; u < curve.width; ++u) {
     const float b = curve.row_px[static_cast<size_t>(u)];
@@ -84,10 +89,13 @@ void WriteHorizonCurveCsv(const std::string& path, const std::vector<HorizonCurv
   for (size_t k = 0; k < curves.size(); ++k) {
     const HorizonCurve& c = curves[k];
     TN_CHECK(c.confidence.empty() || c.confidence.size() == c.row_px.size(), InvalidArgument,
-             "WriteHorizonCurveCsv: " << c.confidence.size() << " confidences for " << c.row_px.size() << " columns");
-    TN_CHECK(!c.HasAngles() || (c.azimuth_rad.size() == c.row_px.size() && c.elevation_rad.size() == c.row_px.size()),
-             InvalidArgument, "WriteHorizonCurveCsv: angles for " << c.azimuth_rad.size() << " of " << c.row_px.size()
-                                                                  << " columns");
+             "WriteHorizonCurveCsv: " << c.confidence.size() << " confidences for "
+                                      << c.row_px.size() << " columns");
+    TN_CHECK(!c.HasAngles() || (c.azimuth_rad.size() == c.row_px.size() &&
+                                c.elevation_rad.size() == c.row_px.size()),
+             InvalidArgument,
+             "WriteHorizonCurveCsv: angles for " << c.azimuth_rad.size() << " of "
+                                                 << c.row_px.size() << " columns");
     for (size_t u = 0; u < c.row_px.size(); ++u) {
       if (batch) out << k << ',';
       out << u << ',' << Number(c.row_px[u], "%.3f") << ','
@@ -107,7 +115,8 @@ std::vector<HorizonCurve> ReadHorizonCurveCsv(const std::string& path, int heigh
   std::ifstream in(path);
   TN_CHECK(in.good(), IoError, path << ": cannot open");
   std::string line;
-  TN_CHECK(static_cast<bool>(std::getline(in, line)), IoError, path << ": empty file (need a header line)");
+  TN_CHECK(static_cast<bool>(std::getline(in, line)), IoError,
+           path << ": empty file (need a header line)");
   std::vector<std::string> cols;
   {
     std::stringstream ss(line);
@@ -123,8 +132,9 @@ std::vector<HorizonCurve> ReadHorizonCurveCsv(const std::string& path, int heigh
   };
   const int ip = find("pose"), iu = find("column"), ir = find("row_px"), ic = find("confidence");
   const int ia = find("azimuth_deg"), ie = find("elevation_deg");
-  TN_CHECK(iu >= 0 && ir >= 0, IoError,
-           path << ": header '" << line << "' must name column,row_px (README.md \"Horizon CSVs\")");
+  TN_CHECK(
+      iu >= 0 && ir >= 0, IoError,
+      path << ": header '" << line << "' must name column,row_px (README.md \"Horizon CSVs\")");
   std::vector<HorizonCurve> curves;
   std::vector<std::vector<bool>> has_conf, has_angle;
   int lineno = 1;
@@ -142,8 +152,9 @@ std::vector<HorizonCurve> ReadHorizonCurveCsv(const std::string& path, int heigh
                path << ":" << lineno << ": '" << item << "' is not a number");
       v.push_back(x);
     }
-    TN_CHECK(v.size() == cols.size(), IoError,
-             path << ":" << lineno << ": " << v.size() << " values for " << cols.size() << " columns");
+    TN_CHECK(
+        v.size() == cols.size(), IoError,
+        path << ":" << lineno << ": " << v.size() << " values for " << cols.size() << " columns");
     const size_t k = ip >= 0 ? static_cast<size_t>(v[ip]) : 0;
     TN_CHECK(ip < 0 || (v[ip] >= 0 && v[ip] == std::floor(v[ip]) && k <= curves.size()), IoError,
              path << ":" << lineno << ": pose " << v[ip] << " out of order");
@@ -160,7 +171,8 @@ std::vector<HorizonCurve> ReadHorizonCurveCsv(const std::string& path, int heigh
     const double conf = ic >= 0 ? v[ic] : std::nan("");
     c.confidence.push_back(static_cast<float>(conf));
     has_conf[k].push_back(!std::isnan(conf));
-    const double az = ia >= 0 ? v[ia] * kDeg : std::nan(""), el = ie >= 0 ? v[ie] * kDeg : std::nan("");
+    const double az = ia >= 0 ? v[ia] * kDeg : std::nan(""),
+                 el = ie >= 0 ? v[ie] * kDeg : std::nan("");
     c.azimuth_rad.push_back(az);
     c.elevation_rad.push_back(el);
     has_angle[k].push_back(!std::isnan(az));
@@ -170,7 +182,8 @@ std::vector<HorizonCurve> ReadHorizonCurveCsv(const std::string& path, int heigh
     HorizonCurve& c = curves[k];
     c.width = static_cast<int>(c.row_px.size());
     // A curve without any confidence or any angle has none (the writer's "nan" columns).
-    if (std::none_of(has_conf[k].begin(), has_conf[k].end(), [](bool b) { return b; })) c.confidence.clear();
+    if (std::none_of(has_conf[k].begin(), has_conf[k].end(), [](bool b) { return b; }))
+      c.confidence.clear();
     if (std::none_of(has_angle[k].begin(), has_angle[k].end(), [](bool b) { return b; })) {
       c.azimuth_rad.clear();
       c.elevation_rad.clear();

@@ -20,9 +20,10 @@ double ParseBodyRadius(std::string_view text, std::string_view field) {
   if (text == "none" || text == "flat") return 0.0;
   double v = 0;
   const auto res = std::from_chars(text.data(), text.data() + text.size(), v);
-  TN_CHECK(res.ec == std::errc() && res.ptr == text.data() + text.size() && std::isfinite(v) && v > 0,
-           InvalidArgument,
-           field << "=" << text << ": must be mars, moon, earth, none or a radius in metres > 0");
+  TN_CHECK(
+      res.ec == std::errc() && res.ptr == text.data() + text.size() && std::isfinite(v) && v > 0,
+      InvalidArgument,
+      field << "=" << text << ": must be mars, moon, earth, none or a radius in metres > 0");
   return v;
 }
 
@@ -32,28 +33,37 @@ void HorizonRenderOptions::Validate() const {
   constexpr double kDeg = M_PI / 180.0, kSlack = 1e-12;
   TN_CHECK(std::isfinite(azimuth_step_rad) && azimuth_step_rad >= 0.001 * kDeg * (1 - kSlack) &&
                azimuth_step_rad <= 90 * kDeg * (1 + kSlack),
-           InvalidArgument, "HorizonRenderOptions.azimuth_step_rad=" << azimuth_step_rad
-                                << ": must be in [0.001, 90] degrees (1.745e-5 to 1.5708 rad)");
+           InvalidArgument,
+           "HorizonRenderOptions.azimuth_step_rad="
+               << azimuth_step_rad << ": must be in [0.001, 90] degrees (1.745e-5 to 1.5708 rad)");
   TN_CHECK(std::isfinite(max_range_m) && max_range_m > 0, InvalidArgument,
            "HorizonRenderOptions.max_range_m=" << max_range_m << ": must be > 0");
-  TN_CHECK(std::isfinite(body_radius_m) && body_radius_m >= 0 && (body_radius_m == 0 || body_radius_m > 1000),
-           InvalidArgument, "HorizonRenderOptions.body_radius_m=" << body_radius_m << ": must be 0 (flat) or > 1000 m");
+  TN_CHECK(
+      std::isfinite(body_radius_m) && body_radius_m >= 0 &&
+          (body_radius_m == 0 || body_radius_m > 1000),
+      InvalidArgument,
+      "HorizonRenderOptions.body_radius_m=" << body_radius_m << ": must be 0 (flat) or > 1000 m");
   TN_CHECK(std::isfinite(step_fraction) && step_fraction > 0 && step_fraction <= 1, InvalidArgument,
            "HorizonRenderOptions.step_fraction=" << step_fraction << ": must be in (0, 1]");
-  TN_CHECK(std::isfinite(fixed_step_m) && fixed_step_m >= 0, InvalidArgument,
-           "HorizonRenderOptions.fixed_step_m=" << fixed_step_m << ": must be >= 0 (0: step_fraction)");
-  TN_CHECK(std::isfinite(lod_error_rad) && lod_error_rad > 0 && lod_error_rad <= 10 * kDeg * (1 + kSlack),
-           InvalidArgument, "HorizonRenderOptions.lod_error_rad=" << lod_error_rad
-                                << ": must be in (0, 10] degrees (0 to 0.1745 rad)");
+  TN_CHECK(
+      std::isfinite(fixed_step_m) && fixed_step_m >= 0, InvalidArgument,
+      "HorizonRenderOptions.fixed_step_m=" << fixed_step_m << ": must be >= 0 (0: step_fraction)");
+  TN_CHECK(std::isfinite(lod_error_rad) && lod_error_rad > 0 &&
+               lod_error_rad <= 10 * kDeg * (1 + kSlack),
+           InvalidArgument,
+           "HorizonRenderOptions.lod_error_rad="
+               << lod_error_rad << ": must be in (0, 10] degrees (0 to 0.1745 rad)");
 }
 
 double HorizonRenderer::EyeHeight(const Observer& ob) const {
-  TN_CHECK(std::isfinite(ob.x_m) && std::isfinite(ob.y_m) && std::isfinite(ob.height_m), InvalidArgument,
+  TN_CHECK(std::isfinite(ob.x_m) && std::isfinite(ob.y_m) && std::isfinite(ob.height_m),
+           InvalidArgument,
            "Observer (" << ob.x_m << ", " << ob.y_m << ", " << ob.height_m << "): must be finite");
   const double ground = terrain_->HeightAt(ob.x_m, ob.y_m);
   TN_CHECK(!std::isnan(ground), InvalidArgument,
-           "Observer at local (" << ob.x_m << ", " << ob.y_m << ") m (map " << ob.x_m + terrain_->index().origin_e
-                                 << ", " << ob.y_m + terrain_->index().origin_n
+           "Observer at local (" << ob.x_m << ", " << ob.y_m << ") m (map "
+                                 << ob.x_m + terrain_->index().origin_e << ", "
+                                 << ob.y_m + terrain_->index().origin_n
                                  << "): outside the terrain or over no data");
   if (ob.height_above_ground) {
     TN_CHECK(ob.height_m >= 0, InvalidArgument,
@@ -78,12 +88,14 @@ std::vector<HorizonProfile> HorizonRenderer::Profiles(std::span<const Observer> 
 }
 
 std::vector<HorizonProfile> HorizonRenderer::ProfilesOver(std::span<const Observer> observers,
-                                                          std::span<const double> starts, double step_rad,
-                                                          int count) {
+                                                          std::span<const double> starts,
+                                                          double step_rad, int count) {
   TN_CHECK(starts.size() == observers.size(), InvalidArgument,
-           "HorizonRenderer::ProfilesOver: " << starts.size() << " start azimuths for " << observers.size() << " observers");
+           "HorizonRenderer::ProfilesOver: " << starts.size() << " start azimuths for "
+                                             << observers.size() << " observers");
   TN_CHECK(count >= 1 && std::isfinite(step_rad), InvalidArgument,
-           "HorizonRenderer::ProfilesOver: count=" << count << ", step_rad=" << step_rad << ": need count >= 1");
+           "HorizonRenderer::ProfilesOver: count=" << count << ", step_rad=" << step_rad
+                                                   << ": need count >= 1");
   std::vector<double> eye_z_m;
   eye_z_m.reserve(observers.size());
   for (const Observer& o : observers) eye_z_m.push_back(EyeHeight(o));  // throws for a bad observer
@@ -115,7 +127,8 @@ std::vector<HorizonCurve> HorizonRenderer::CameraCurves(const PinholeCamera& cam
   std::vector<HorizonProfile> profiles = ProfilesOver(obs, starts, max_step, count);
   std::vector<HorizonCurve> out(poses.size());
   ScopedStageTimer timer(timing_, "curve");
-  for (size_t i = 0; i < poses.size(); ++i) out[i] = internal::CurveFromProfile(camera, poses[i], profiles[i]);
+  for (size_t i = 0; i < poses.size(); ++i)
+    out[i] = internal::CurveFromProfile(camera, poses[i], profiles[i]);
   return out;
 }
 
@@ -123,15 +136,17 @@ namespace {
 
 class CpuHorizonRenderer final : public HorizonRenderer {
  public:
-  CpuHorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
-                     bool reference)
+  CpuHorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain,
+                     const HorizonRenderOptions& options, bool reference)
       : HorizonRenderer(std::move(terrain), options), reference_(reference) {
     table_ = internal::BuildMarchTable(terrain_->index(), options_);
   }
   Backend backend() const override { return reference_ ? Backend::kCpuReference : Backend::kCpu; }
 
-  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers, std::span<const double> eye_z_m,
-                                             std::span<const double> starts, double step_rad, int count) override {
+  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers,
+                                             std::span<const double> eye_z_m,
+                                             std::span<const double> starts, double step_rad,
+                                             int count) override {
     std::vector<double> xs, ys;
     const std::span<const double> zs = eye_z_m;
     for (const Observer& o : observers) {
@@ -169,16 +184,22 @@ class CpuHorizonRenderer final : public HorizonRenderer {
       } else {
         const size_t chunk = (rays.size() + nthreads - 1) / nthreads;
         const int64_t chunks = static_cast<int64_t>((rays.size() + chunk - 1) / chunk);
-        ParallelFor(0, chunks, [&](int64_t w, int) {
-          const size_t b = static_cast<size_t>(w) * chunk, e = std::min(rays.size(), b + chunk);
-          internal::fast::MarchRays(rt, table_, std::span<const internal::Ray>(rays.data() + b, e - b),
-                                    elev.data() + b, dist.data() + b);
-        }, nthreads);
+        ParallelFor(
+            0, chunks,
+            [&](int64_t w, int) {
+              const size_t b = static_cast<size_t>(w) * chunk, e = std::min(rays.size(), b + chunk);
+              internal::fast::MarchRays(rt, table_,
+                                        std::span<const internal::Ray>(rays.data() + b, e - b),
+                                        elev.data() + b, dist.data() + b);
+            },
+            nthreads);
       }
     }
     for (size_t k = 0; k < observers.size(); ++k) {
-      std::copy(elev.begin() + k * count, elev.begin() + (k + 1) * count, out[k].elevation_rad.begin());
-      std::copy(dist.begin() + k * count, dist.begin() + (k + 1) * count, out[k].distance_m.begin());
+      std::copy(elev.begin() + k * count, elev.begin() + (k + 1) * count,
+                out[k].elevation_rad.begin());
+      std::copy(dist.begin() + k * count, dist.begin() + (k + 1) * count,
+                out[k].distance_m.begin());
     }
     return out;
   }
@@ -192,21 +213,21 @@ class CpuHorizonRenderer final : public HorizonRenderer {
 
 namespace internal {
 // Defined in render_vk.cc.
-std::unique_ptr<HorizonRenderer> CreateVulkanRenderer(std::shared_ptr<const terrain::TilePyramid> terrain,
-                                                      const HorizonRenderOptions& options,
-                                                      std::shared_ptr<gpu::Context> context,
-                                                      const VulkanTuning& tuning);
+std::unique_ptr<HorizonRenderer> CreateVulkanRenderer(
+    std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
+    std::shared_ptr<gpu::Context> context, const VulkanTuning& tuning);
 }  // namespace internal
 
-std::unique_ptr<HorizonRenderer> HorizonRenderer::Create(std::shared_ptr<const terrain::TilePyramid> terrain,
-                                                         const HorizonRenderOptions& options, Backend backend,
-                                                         std::shared_ptr<gpu::Context> context,
-                                                         const VulkanTuning& tuning) {
+std::unique_ptr<HorizonRenderer> HorizonRenderer::Create(
+    std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
+    Backend backend, std::shared_ptr<gpu::Context> context, const VulkanTuning& tuning) {
   TN_CHECK(terrain != nullptr, InvalidArgument, "HorizonRenderer::Create: terrain is null");
   options.Validate();
   const Backend b = gpu::ResolveBackend(backend, &context);
-  if (b == Backend::kVulkan) return internal::CreateVulkanRenderer(std::move(terrain), options, std::move(context), tuning);
-  return std::make_unique<CpuHorizonRenderer>(std::move(terrain), options, b == Backend::kCpuReference);
+  if (b == Backend::kVulkan)
+    return internal::CreateVulkanRenderer(std::move(terrain), options, std::move(context), tuning);
+  return std::make_unique<CpuHorizonRenderer>(std::move(terrain), options,
+                                              b == Backend::kCpuReference);
 }
 
 }  // namespace terranav::horizon

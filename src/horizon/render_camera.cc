@@ -21,7 +21,8 @@ double WrapPi(double a) {
   return a > M_PI ? a - 2 * M_PI : a;
 }
 
-bool SeesDirection(const PinholeCamera& cam, const Eigen::Matrix3d& camera_from_world, const Eigen::Vector3d& dir) {
+bool SeesDirection(const PinholeCamera& cam, const Eigen::Matrix3d& camera_from_world,
+                   const Eigen::Vector3d& dir) {
   const Eigen::Vector3d c = camera_from_world * dir;
   if (c.z() <= 1e-9) return false;
   const Eigen::Vector2d p = cam.Project(c);
@@ -30,7 +31,8 @@ bool SeesDirection(const PinholeCamera& cam, const Eigen::Matrix3d& camera_from_
 
 }  // namespace
 
-CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, double max_step_rad) {
+CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose,
+                           double max_step_rad) {
   const Eigen::Matrix3d wfc = pose.WorldFromCameraRotation();
   CameraFan fan;
   fan.step_rad = max_step_rad;
@@ -73,7 +75,8 @@ CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, 
   return fan;
 }
 
-HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose, const HorizonProfile& profile) {
+HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose,
+                              const HorizonProfile& profile) {
   const Eigen::Matrix3d wfc = pose.WorldFromCameraRotation();
   const int n = static_cast<int>(profile.size());
   const bool full = profile.azimuth_step_rad * n >= 2 * M_PI - 1e-9;
@@ -89,7 +92,8 @@ HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pos
       i = j = n - 1;
       a = 0;
     }
-    const float ei = profile.elevation_rad[static_cast<size_t>(i)], ej = profile.elevation_rad[static_cast<size_t>(j)];
+    const float ei = profile.elevation_rad[static_cast<size_t>(i)],
+                ej = profile.elevation_rad[static_cast<size_t>(j)];
     const double hi = std::isnan(ei) ? -M_PI / 2 : ei, hj = std::isnan(ej) ? -M_PI / 2 : ej;
     return (1 - a) * hi + a * hj;
   };
@@ -130,7 +134,9 @@ HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pos
     }
     out.row_px[static_cast<size_t>(u)] = static_cast<float>(lo + flo / (flo - fhi));
   }
-  SetCurveAngles(out, camera, Rigid3d(wfc, Eigen::Vector3d(pose.position.x_m, pose.position.y_m, profile.eye_z_m)));
+  SetCurveAngles(
+      out, camera,
+      Rigid3d(wfc, Eigen::Vector3d(pose.position.x_m, pose.position.y_m, profile.eye_z_m)));
   return out;
 }
 

@@ -19,22 +19,28 @@ MarchTable BuildMarchTable(const terrain::PyramidIndex& index, const HorizonRend
   std::vector<double> start(static_cast<size_t>(nl), 0.0);
   for (int l = 1; l < nl; ++l) {
     const double e = index.levels[static_cast<size_t>(l)].max_height_error_m;
-    start[static_cast<size_t>(l)] = std::max(start[static_cast<size_t>(l - 1)],
-                                             std::isfinite(e) ? e / tan_lod : std::numeric_limits<double>::infinity());
+    start[static_cast<size_t>(l)] =
+        std::max(start[static_cast<size_t>(l - 1)],
+                 std::isfinite(e) ? e / tan_lod : std::numeric_limits<double>::infinity());
   }
   // A fixed step keeps every sample on one grid k * step whatever the bands.
   if (o.fixed_step_m > 0) {
-    for (double& d : start) d = std::isfinite(d) ? std::ceil(d / o.fixed_step_m) * o.fixed_step_m : d;
+    for (double& d : start)
+      d = std::isfinite(d) ? std::ceil(d / o.fixed_step_m) * o.fixed_step_m : d;
   }
   for (int l = 0; l < nl; ++l) {
     const double d0 = start[static_cast<size_t>(l)];
-    const double d1 = l + 1 < nl ? start[static_cast<size_t>(l + 1)] : std::numeric_limits<double>::infinity();
+    const double d1 =
+        l + 1 < nl ? start[static_cast<size_t>(l + 1)] : std::numeric_limits<double>::infinity();
     if (!(d0 < d1) || d0 > o.max_range_m) continue;  // empty band
     MarchBand band;
     band.level = l;
     band.start_m = d0;
-    band.end_m = std::min(d1, std::nextafter(o.max_range_m, std::numeric_limits<double>::infinity()));
-    band.step_m = o.fixed_step_m > 0 ? o.fixed_step_m : o.step_fraction * index.levels[static_cast<size_t>(l)].spacing_m;
+    band.end_m =
+        std::min(d1, std::nextafter(o.max_range_m, std::numeric_limits<double>::infinity()));
+    band.step_m = o.fixed_step_m > 0
+                      ? o.fixed_step_m
+                      : o.step_fraction * index.levels[static_cast<size_t>(l)].spacing_m;
     band.first = static_cast<int>(table.t_m.size());
     band.k0 = table.bands.empty() ? 1 : 0;
     for (int64_t k = band.k0;; ++k) {
@@ -42,8 +48,9 @@ MarchTable BuildMarchTable(const terrain::PyramidIndex& index, const HorizonRend
       if (!(t < band.end_m)) break;
       table.t_m.push_back(t);
       table.band_of.push_back(static_cast<int>(table.bands.size()));
-      TN_CHECK(table.t_m.size() < (size_t(1) << 26), InvalidArgument,
-               "HorizonRenderOptions: more than 2^26 ray samples; raise step_fraction or fixed_step_m");
+      TN_CHECK(
+          table.t_m.size() < (size_t(1) << 26), InvalidArgument,
+          "HorizonRenderOptions: more than 2^26 ray samples; raise step_fraction or fixed_step_m");
     }
     band.count = static_cast<int>(table.t_m.size()) - band.first;
     table.bands.push_back(band);
@@ -77,7 +84,8 @@ ResidentTerrain PinTiles(const terrain::TilePyramid& pyramid, const MarchTable& 
   // Level l serves the bands of levels <= l (as fallback): pin it out to the end of the last one.
   std::vector<double> reach(static_cast<size_t>(nl), -1.0);
   for (const MarchBand& b : table.bands) {
-    for (int l = b.level; l < nl; ++l) reach[static_cast<size_t>(l)] = std::max(reach[static_cast<size_t>(l)], b.end_m);
+    for (int l = b.level; l < nl; ++l)
+      reach[static_cast<size_t>(l)] = std::max(reach[static_cast<size_t>(l)], b.end_m);
   }
   for (int l = 0; l < nl; ++l) {
     const terrain::LevelInfo& li = ix.levels[static_cast<size_t>(l)];
@@ -93,10 +101,14 @@ ResidentTerrain PinTiles(const terrain::TilePyramid& pyramid, const MarchTable& 
     if (r >= 0) {
       const double tile_m = ix.tile_size * li.spacing_m;
       for (size_t k = 0; k < xs.size(); ++k) {
-        const int tx0 = std::max(0, static_cast<int>(std::floor((xs[k] - r - ix.x0_m) / tile_m)) - 1);
-        const int tx1 = std::min(li.tiles_x - 1, static_cast<int>(std::floor((xs[k] + r - ix.x0_m) / tile_m)) + 1);
-        const int ty0 = std::max(0, static_cast<int>(std::floor((ix.y0_m - ys[k] - r) / tile_m)) - 1);
-        const int ty1 = std::min(li.tiles_y - 1, static_cast<int>(std::floor((ix.y0_m - ys[k] + r) / tile_m)) + 1);
+        const int tx0 =
+            std::max(0, static_cast<int>(std::floor((xs[k] - r - ix.x0_m) / tile_m)) - 1);
+        const int tx1 = std::min(li.tiles_x - 1,
+                                 static_cast<int>(std::floor((xs[k] + r - ix.x0_m) / tile_m)) + 1);
+        const int ty0 =
+            std::max(0, static_cast<int>(std::floor((ix.y0_m - ys[k] - r) / tile_m)) - 1);
+        const int ty1 = std::min(li.tiles_y - 1,
+                                 static_cast<int>(std::floor((ix.y0_m - ys[k] + r) / tile_m)) + 1);
         for (int ty = ty0; ty <= ty1; ++ty) {
           for (int tx = tx0; tx <= tx1; ++tx) {
             const size_t q = static_cast<size_t>(ty) * li.tiles_x + tx;
@@ -125,8 +137,8 @@ struct SampleHit {
 };
 
 // Contract step 2. The bilinear arithmetic is written once here for both CPU marches.
-inline SampleStatus SampleHeight(const ResidentTerrain& rt, int level, double x, double y, double* h,
-                                 SampleHit* hit) {
+inline SampleStatus SampleHeight(const ResidentTerrain& rt, int level, double x, double y,
+                                 double* h, SampleHit* hit) {
   const int nl = static_cast<int>(rt.levels.size());
   const int n = rt.tile_size + 1, mask = rt.tile_size - 1;
   bool inside_any = false;
@@ -137,11 +149,13 @@ inline SampleStatus SampleHeight(const ResidentTerrain& rt, int level, double x,
     if (!(fx >= 0 && fy >= 0 && fx < lv.width - 1 && fy < lv.height - 1)) continue;
     inside_any = true;
     const int i = static_cast<int>(fx), j = static_cast<int>(fy);
-    const terrain::Tile* tile = lv.tiles[static_cast<size_t>(j >> rt.tile_shift) * lv.tiles_x + (i >> rt.tile_shift)];
+    const terrain::Tile* tile =
+        lv.tiles[static_cast<size_t>(j >> rt.tile_shift) * lv.tiles_x + (i >> rt.tile_shift)];
     if (tile == nullptr) continue;
     const float* p = tile->heights.data() + static_cast<size_t>(j & mask) * n + (i & mask);
     const double ax = fx - i, ay = fy - j;
-    const double v = (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
+    const double v =
+        (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
     if (std::isnan(v)) continue;
     *h = v;
     hit->level = l;
@@ -183,7 +197,8 @@ void MarchOneFast(const ResidentTerrain& rt, const MarchTable& table, const Ray&
   const double sa = std::sin(ray.azimuth_rad), ca = std::cos(ray.azimuth_rad);
   const double r = table.radius_m;
   const double z0 = ray.z0;
-  double best = -std::numeric_limits<double>::infinity(), best_t = std::numeric_limits<double>::quiet_NaN();
+  double best = -std::numeric_limits<double>::infinity(),
+         best_t = std::numeric_limits<double>::quiet_NaN();
   bool have = false;
   const int ns = static_cast<int>(table.size());
   const int top_mip = rt.tile_shift;
@@ -212,7 +227,8 @@ void MarchOneFast(const ResidentTerrain& rt, const MarchTable& table, const Ray&
         absent = false;
         break;
       }
-      const int ti = static_cast<int>(gx) >> rt.tile_shift, tj = static_cast<int>(gy) >> rt.tile_shift;
+      const int ti = static_cast<int>(gx) >> rt.tile_shift,
+                tj = static_cast<int>(gy) >> rt.tile_shift;
       if (lv.tiles[static_cast<size_t>(tj) * lv.tiles_x + ti] != nullptr) {
         absent = false;
         break;
@@ -246,14 +262,19 @@ void MarchOneFast(const ResidentTerrain& rt, const MarchTable& table, const Ray&
         for (int m = std::min(start_mip, top_mip); m >= 0; --m) {
           const int cells = rt.tile_size >> m;
           const int bi = ci >> m, bj = cj >> m;
-          const float mx = hit.tile->max_mips[static_cast<size_t>(m)][static_cast<size_t>(bj) * cells + bi];
+          const float mx =
+              hit.tile->max_mips[static_cast<size_t>(m)][static_cast<size_t>(bj) * cells + bi];
           const double bs = static_cast<double>(1 << m) * lv.spacing_m;
           const double blk_x0 = rt.x0_m + (ti0 + (bi << m)) * lv.spacing_m;
           const double blk_y1 = rt.y0_m - (tj0 + (bj << m)) * lv.spacing_m;
           const double bx0 = std::max(fx0, blk_x0), bx1 = std::min(fx1, blk_x0 + bs);
           const double by0 = std::max(fy0, blk_y1 - bs), by1 = std::min(fy1, blk_y1);
-          const double tx_exit = sa > 0 ? (bx1 - ray.ox) / sa : sa < 0 ? (bx0 - ray.ox) / sa : std::numeric_limits<double>::infinity();
-          const double ty_exit = ca > 0 ? (by1 - ray.oy) / ca : ca < 0 ? (by0 - ray.oy) / ca : std::numeric_limits<double>::infinity();
+          const double tx_exit = sa > 0   ? (bx1 - ray.ox) / sa
+                                 : sa < 0 ? (bx0 - ray.ox) / sa
+                                          : std::numeric_limits<double>::infinity();
+          const double ty_exit = ca > 0   ? (by1 - ray.oy) / ca
+                                 : ca < 0 ? (by0 - ray.oy) / ca
+                                          : std::numeric_limits<double>::infinity();
           // A ray along a block edge may compute an exit behind the sample: the sample alone.
           const double t_exit = std::max(t, std::min(std::min(tx_exit, ty_exit), band.end_m));
           if (static_cast<double>(mx) < RequiredHeight(best, z0, t, t_exit, r) - kSkipMarginM) {
@@ -297,7 +318,8 @@ inline bool OnlyCoarserDataAt(const ResidentTerrain& rt, int band_level, int sup
     const ResidentTerrain::Level& lv = rt.levels[static_cast<size_t>(l)];
     const double gx = (x - rt.x0_m) * lv.inv_spacing, gy = (rt.y0_m - y) * lv.inv_spacing;
     if (!(gx >= 0 && gy >= 0 && gx < lv.width - 1 && gy < lv.height - 1)) return false;
-    const int ti = static_cast<int>(gx) >> rt.tile_shift, tj = static_cast<int>(gy) >> rt.tile_shift;
+    const int ti = static_cast<int>(gx) >> rt.tile_shift,
+              tj = static_cast<int>(gy) >> rt.tile_shift;
     if (lv.tiles[static_cast<size_t>(tj) * lv.tiles_x + ti] != nullptr) return false;
   }
   return true;

@@ -14,8 +14,9 @@ namespace terranav::horizon {
 
 void RasterHorizonOptions::Validate() const {
   TN_CHECK(level >= 0, InvalidArgument, "RasterHorizonOptions.level=" << level << ": must be >= 0");
-  TN_CHECK(row_supersampling >= 1 && row_supersampling <= 16, InvalidArgument,
-           "RasterHorizonOptions.row_supersampling=" << row_supersampling << ": must be in [1, 16]");
+  TN_CHECK(
+      row_supersampling >= 1 && row_supersampling <= 16, InvalidArgument,
+      "RasterHorizonOptions.row_supersampling=" << row_supersampling << ": must be in [1, 16]");
   TN_CHECK(std::isfinite(lod_error_px) && lod_error_px > 0, InvalidArgument,
            "RasterHorizonOptions.lod_error_px=" << lod_error_px << ": must be > 0");
   TN_CHECK(max_window_posts >= 2, InvalidArgument,
@@ -29,15 +30,15 @@ std::unique_ptr<RasterHorizonRenderer> RasterHorizonRenderer::Create(
   options.Validate();
   raster.Validate();
   TN_CHECK(raster.level < terrain->num_levels(), InvalidArgument,
-           "RasterHorizonOptions.level=" << raster.level << ": the pyramid has " << terrain->num_levels()
-                                         << " level(s)");
+           "RasterHorizonOptions.level=" << raster.level << ": the pyramid has "
+                                         << terrain->num_levels() << " level(s)");
   if (!context) {
     try {
       context = render::EglContext::Create();
     } catch (const DeviceUnavailableError& e) {
       TN_THROW(DeviceUnavailableError,
-               "horizon raster method: no EGL/OpenGL 4.5 context on this machine (" << e.what()
-                                                                                   << "); use the ray-cast method");
+               "horizon raster method: no EGL/OpenGL 4.5 context on this machine ("
+                   << e.what() << "); use the ray-cast method");
     }
   }
   std::unique_ptr<RasterHorizonRenderer> r(new RasterHorizonRenderer());
@@ -52,11 +53,13 @@ std::unique_ptr<RasterHorizonRenderer> RasterHorizonRenderer::Create(
 RasterHorizonRenderer::~RasterHorizonRenderer() = default;
 
 double RasterHorizonRenderer::EyeHeight(const Observer& ob) const {
-  TN_CHECK(std::isfinite(ob.x_m) && std::isfinite(ob.y_m) && std::isfinite(ob.height_m), InvalidArgument,
+  TN_CHECK(std::isfinite(ob.x_m) && std::isfinite(ob.y_m) && std::isfinite(ob.height_m),
+           InvalidArgument,
            "Observer (" << ob.x_m << ", " << ob.y_m << ", " << ob.height_m << "): must be finite");
   const double ground = terrain_->HeightAt(ob.x_m, ob.y_m);
   TN_CHECK(!std::isnan(ground), InvalidArgument,
-           "Observer at local (" << ob.x_m << ", " << ob.y_m << ") m: outside the terrain or over no data");
+           "Observer at local (" << ob.x_m << ", " << ob.y_m
+                                 << ") m: outside the terrain or over no data");
   if (ob.height_above_ground) {
     TN_CHECK(ob.height_m >= 0, InvalidArgument,
              "Observer.height_m=" << ob.height_m << ": height above ground must be >= 0");
@@ -78,17 +81,20 @@ void RasterHorizonRenderer::UploadWindow(double x_m, double y_m) {
   const double s = lv.spacing_m, range = options_.max_range_m;
   const int T = terrain_->tile_size();
   const int i0 = std::max(0, static_cast<int>(std::floor((x_m - range - idx.x0_m) / s)) - 1);
-  const int i1 = std::min(lv.width - 1, static_cast<int>(std::ceil((x_m + range - idx.x0_m) / s)) + 1);
+  const int i1 =
+      std::min(lv.width - 1, static_cast<int>(std::ceil((x_m + range - idx.x0_m) / s)) + 1);
   const int j0 = std::max(0, static_cast<int>(std::floor((idx.y0_m - (y_m + range)) / s)) - 1);
-  const int j1 = std::min(lv.height - 1, static_cast<int>(std::ceil((idx.y0_m - (y_m - range)) / s)) + 1);
+  const int j1 =
+      std::min(lv.height - 1, static_cast<int>(std::ceil((idx.y0_m - (y_m - range)) / s)) + 1);
   TN_CHECK(i1 > i0 && j1 > j0, InvalidArgument,
-           "horizon raster: level " << raster_.level << " has fewer than 2x2 posts around (" << x_m << ", " << y_m
-                                    << ")");
+           "horizon raster: level " << raster_.level << " has fewer than 2x2 posts around (" << x_m
+                                    << ", " << y_m << ")");
   const int w = i1 - i0 + 1, h = j1 - j0 + 1;
   TN_CHECK(w <= raster_.max_window_posts && h <= raster_.max_window_posts, InvalidArgument,
-           "horizon raster: max_range_m=" << range << " at level " << raster_.level << " needs " << w << "x" << h
-                                          << " posts, more than RasterHorizonOptions.max_window_posts="
-                                          << raster_.max_window_posts << "; use a coarser level or a shorter range");
+           "horizon raster: max_range_m="
+               << range << " at level " << raster_.level << " needs " << w << "x" << h
+               << " posts, more than RasterHorizonOptions.max_window_posts="
+               << raster_.max_window_posts << "; use a coarser level or a shorter range");
   const double relief = std::max(1.0, static_cast<double>(idx.max_height_m) - idx.min_height_m);
   const float sink = static_cast<float>(idx.min_height_m - 10 * relief - 1000);
   Image<float> heights(w, h, 1, sink);
@@ -121,7 +127,8 @@ void RasterHorizonRenderer::UploadWindow(double x_m, double y_m) {
   window_y_m_ = y_m;
 }
 
-HorizonCurve RasterHorizonRenderer::CameraCurve(const PinholeCamera& camera, const CameraPose& pose) {
+HorizonCurve RasterHorizonRenderer::CameraCurve(const PinholeCamera& camera,
+                                                const CameraPose& pose) {
   return CameraCurves(camera, std::span<const CameraPose>(&pose, 1)).at(0);
 }
 
@@ -130,9 +137,11 @@ std::vector<HorizonCurve> RasterHorizonRenderer::CameraCurves(const PinholeCamer
   camera.Validate("camera");
   timing_.Clear();
   const int ss = raster_.row_supersampling;
-  TN_CHECK(static_cast<long long>(camera.height) * ss <= context_->max_texture_size(), InvalidArgument,
+  TN_CHECK(static_cast<long long>(camera.height) * ss <= context_->max_texture_size(),
+           InvalidArgument,
            "horizon raster: camera height " << camera.height << " x row_supersampling " << ss
-                                            << " exceeds the GL texture limit " << context_->max_texture_size());
+                                            << " exceeds the GL texture limit "
+                                            << context_->max_texture_size());
   // Rows scaled by ss: sample v' sees the direction of image row (v' - (ss - 1) / 2) / ss.
   PinholeCamera tall = camera;
   tall.height = camera.height * ss;
@@ -150,7 +159,8 @@ std::vector<HorizonCurve> RasterHorizonRenderer::CameraCurves(const PinholeCamer
     const double z = EyeHeight(pose.position);
     UploadWindow(pose.position.x_m, pose.position.y_m);
     ro.curvature_centre_xy_m = Eigen::Vector2d(pose.position.x_m, pose.position.y_m);
-    const Rigid3d world_from_camera(pose.WorldFromCameraRotation(), Eigen::Vector3d(pose.position.x_m, pose.position.y_m, z));
+    const Rigid3d world_from_camera(pose.WorldFromCameraRotation(),
+                                    Eigen::Vector3d(pose.position.x_m, pose.position.y_m, z));
     render::RenderedView view;
     {
       ScopedStageTimer timer(timing_, "render");
@@ -175,7 +185,9 @@ std::vector<HorizonCurve> RasterHorizonRenderer::CameraCurves(const PinholeCamer
       if (first_ground < tall.height) {
         // The boundary lies between samples first_ground - 1 and first_ground: take the middle.
         const double r = static_cast<double>(first_ground) / ss - 0.5;
-        row = r <= 0 ? HorizonCurve::kNoSky : r > H - 1 ? HorizonCurve::kNoGround : static_cast<float>(r);
+        row = r <= 0      ? HorizonCurve::kNoSky
+              : r > H - 1 ? HorizonCurve::kNoGround
+                          : static_cast<float>(r);
       }
       c.row_px[static_cast<size_t>(u)] = row;
     }

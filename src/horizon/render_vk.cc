@@ -23,8 +23,9 @@ using TileKey = std::tuple<int, int, int>;  // level, tx, ty
 
 class VulkanHorizonRenderer final : public HorizonRenderer {
  public:
-  VulkanHorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
-                        std::shared_ptr<gpu::Context> ctx, const VulkanTuning& tuning)
+  VulkanHorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain,
+                        const HorizonRenderOptions& options, std::shared_ptr<gpu::Context> ctx,
+                        const VulkanTuning& tuning)
       : HorizonRenderer(std::move(terrain), options), ctx_(std::move(ctx)) {
     const terrain::PyramidIndex& ix = terrain_->index();
     table_ = BuildMarchTable(ix, options_);
@@ -37,13 +38,14 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
     const size_t range = ctx_->info().max_storage_buffer_range;
     size_t cap = options_.gpu_tile_budget_bytes / slot_bytes;
     TN_CHECK(cap >= 1, InvalidArgument,
-             "HorizonRenderOptions.gpu_tile_budget_bytes=" << options_.gpu_tile_budget_bytes
-                                                           << ": smaller than one atlas slot (" << slot_bytes
-                                                           << " bytes for tile size " << tile_size_ << ")");
+             "HorizonRenderOptions.gpu_tile_budget_bytes="
+                 << options_.gpu_tile_budget_bytes << ": smaller than one atlas slot ("
+                 << slot_bytes << " bytes for tile size " << tile_size_ << ")");
     const size_t by_range = range / (slot_heights_ * sizeof(float));
     if (by_range < cap) {
       TN_LOG(kInfo, "horizon atlas: " << cap << " slots fit the budget, " << by_range
-                                      << " fit maxStorageBufferRange (" << range << " bytes): using " << by_range);
+                                      << " fit maxStorageBufferRange (" << range
+                                      << " bytes): using " << by_range);
       cap = by_range;
     }
     size_t present = 0;
@@ -90,7 +92,8 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
       samples[4 * k] = static_cast<float>(table_.t_m[k]);
       samples[4 * k + 1] = static_cast<float>(table_.cos_phi[k]);
       samples[4 * k + 2] = static_cast<float>(table_.one_minus_cos[k]);
-      samples[4 * k + 3] = static_cast<float>(table_.radius_m > 0 ? table_.radius_m * table_.sin_phi[k] : table_.t_m[k]);
+      samples[4 * k + 3] = static_cast<float>(
+          table_.radius_m > 0 ? table_.radius_m * table_.sin_phi[k] : table_.t_m[k]);
       band_of[k] = table_.band_of[k];
     }
     if (bands.empty()) bands.push_back({});
@@ -115,8 +118,10 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
 
   Backend backend() const override { return Backend::kVulkan; }
 
-  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers, std::span<const double> eye_z_m,
-                                             std::span<const double> starts, double step_rad, int count) override {
+  std::vector<HorizonProfile> DoProfilesOver(std::span<const Observer> observers,
+                                             std::span<const double> eye_z_m,
+                                             std::span<const double> starts, double step_rad,
+                                             int count) override {
     std::vector<HorizonProfile> out(observers.size());
     const std::span<const double> zs = eye_z_m;
     // Chunks of observers whose tiles fit the atlas.
@@ -136,8 +141,9 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
         }
         if (rt.keep.size() <= capacity_) break;
         TN_CHECK(j - i > 1, InvalidArgument,
-                 "HorizonRenderOptions.gpu_tile_budget_bytes=" << options_.gpu_tile_budget_bytes << ": one observer needs "
-                                                               << rt.keep.size() << " tiles, the atlas holds " << capacity_);
+                 "HorizonRenderOptions.gpu_tile_budget_bytes="
+                     << options_.gpu_tile_budget_bytes << ": one observer needs " << rt.keep.size()
+                     << " tiles, the atlas holds " << capacity_);
         j = i + (j - i) / 2;
       }
       RunChunk(observers.subspan(i, j - i), zs.subspan(i, j - i), starts.subspan(i, j - i),
@@ -150,8 +156,9 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
  private:
   static constexpr size_t kMaxObserversPerDispatch = 4096;
 
-  void RunChunk(std::span<const Observer> observers, std::span<const double> zs, std::span<const double> starts,
-                double step_rad, int count, const ResidentTerrain& rt, std::span<HorizonProfile> out) {
+  void RunChunk(std::span<const Observer> observers, std::span<const double> zs,
+                std::span<const double> starts, double step_rad, int count,
+                const ResidentTerrain& rt, std::span<HorizonProfile> out) {
     ++batch_;
     const terrain::PyramidIndex& ix = terrain_->index();
     std::vector<int32_t> table(table_entries_, -1);
@@ -192,7 +199,8 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
             slot = s;
           }
         }
-        TN_CHECK(slot < capacity_, InvalidArgument, "horizon atlas: no free slot (internal budget error)");
+        TN_CHECK(slot < capacity_, InvalidArgument,
+                 "horizon atlas: no free slot (internal budget error)");
         if (std::get<0>(slot_owner_[slot]) >= 0) {
           slot_of_.erase(slot_owner_[slot]);
           ++evictions_;
@@ -201,19 +209,24 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
         slot_last_use_[slot] = batch_;
         slot_of_[missing[m]] = slot;
         const terrain::Tile* tile = missing_tiles[m];
-        rec.UploadBytes(heights_, tile->heights.data(), slot_heights_ * sizeof(float), slot * slot_heights_ * sizeof(float));
+        rec.UploadBytes(heights_, tile->heights.data(), slot_heights_ * sizeof(float),
+                        slot * slot_heights_ * sizeof(float));
         std::vector<float> mips;
         mips.reserve(slot_mips_);
         for (const auto& mm : tile->max_mips) mips.insert(mips.end(), mm.begin(), mm.end());
-        rec.UploadBytes(mips_, mips.data(), slot_mips_ * sizeof(float), slot * slot_mips_ * sizeof(float));
+        rec.UploadBytes(mips_, mips.data(), slot_mips_ * sizeof(float),
+                        slot * slot_mips_ * sizeof(float));
         ++uploads_;
       }
       for (auto& [key, tile] : need) {
         const auto [l, tx, ty] = key;
         const terrain::LevelInfo& li = ix.levels[static_cast<size_t>(l)];
         int offset = 0;
-        for (int k = 0; k < l; ++k) offset += ix.levels[static_cast<size_t>(k)].tiles_x * ix.levels[static_cast<size_t>(k)].tiles_y;
-        table[static_cast<size_t>(offset + ty * li.tiles_x + tx)] = static_cast<int32_t>(slot_of_.at(key));
+        for (int k = 0; k < l; ++k)
+          offset +=
+              ix.levels[static_cast<size_t>(k)].tiles_x * ix.levels[static_cast<size_t>(k)].tiles_y;
+        table[static_cast<size_t>(offset + ty * li.tiles_x + tx)] =
+            static_cast<int32_t>(slot_of_.at(key));
       }
     }
     const size_t n_obs = observers.size();
@@ -260,8 +273,9 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
     kernel_->GroupsFor(push.rays_per_observer, push.num_observers, 1, groups);
     {
       auto scope = rec.Time("raycast");
-      rec.Dispatch(*kernel_, {heights_, mips_, d_table, levels_, bands_, samples_, band_of_, d_obs, d_dirs}, {d_out},
-                   gpu::Groups{groups[0], groups[1], 1}, push);
+      rec.Dispatch(*kernel_,
+                   {heights_, mips_, d_table, levels_, bands_, samples_, band_of_, d_obs, d_dirs},
+                   {d_out}, gpu::Groups{groups[0], groups[1], 1}, push);
     }
     rec.DownloadBytes(d_out, result.data(), result.size() * sizeof(float));
     {
@@ -299,12 +313,13 @@ class VulkanHorizonRenderer final : public HorizonRenderer {
 
 }  // namespace
 
-std::unique_ptr<HorizonRenderer> CreateVulkanRenderer(std::shared_ptr<const terrain::TilePyramid> terrain,
-                                                      const HorizonRenderOptions& options,
-                                                      std::shared_ptr<gpu::Context> context,
-                                                      const VulkanTuning& tuning) {
-  TN_CHECK(context != nullptr, DeviceUnavailableError, "HorizonRenderer: Vulkan requested without a device");
-  return std::make_unique<VulkanHorizonRenderer>(std::move(terrain), options, std::move(context), tuning);
+std::unique_ptr<HorizonRenderer> CreateVulkanRenderer(
+    std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
+    std::shared_ptr<gpu::Context> context, const VulkanTuning& tuning) {
+  TN_CHECK(context != nullptr, DeviceUnavailableError,
+           "HorizonRenderer: Vulkan requested without a device");
+  return std::make_unique<VulkanHorizonRenderer>(std::move(terrain), options, std::move(context),
+                                                 tuning);
 }
 
 }  // namespace terranav::horizon::internal

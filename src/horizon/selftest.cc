@@ -26,7 +26,8 @@ Image<uint8_t> SkylineImage(int w, int h) {
     for (int y = 0; y < h; ++y) {
       s = s * 1664525u + 1013904223u;
       const int noise = static_cast<int>(s >> 27) - 16;
-      img(x, y) = static_cast<uint8_t>(y < horizon ? 200 - y / 8 : std::clamp(90 + 2 * noise, 0, 255));
+      img(x, y) =
+          static_cast<uint8_t>(y < horizon ? 200 - y / 8 : std::clamp(90 + 2 * noise, 0, 255));
     }
   }
   return img;
@@ -49,8 +50,8 @@ SelftestOutcome DetectCase(Backend backend, const std::shared_ptr<gpu::Context>&
   int diff = 0;
   for (size_t i = 0; i < want.size() && i < got.size(); ++i) diff += want[i] != got[i];
   out.pass = expected.success && actual.success && want.size() == got.size() && diff == 0;
-  out.detail = std::to_string(diff) + " of " + std::to_string(want.size()) + " horizon rows differ (" +
-               horizon::HorizonTerminationName(actual.termination) + ")";
+  out.detail = std::to_string(diff) + " of " + std::to_string(want.size()) +
+               " horizon rows differ (" + horizon::HorizonTerminationName(actual.termination) + ")";
   return out;
 }
 
@@ -62,10 +63,12 @@ SelftestOutcome RenderCase(Backend backend, const std::shared_ptr<gpu::Context>&
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double x = (i - n / 2) * spacing, y = (n / 2 - j) * spacing;
-      heights(i, j) = static_cast<float>(60 * std::sin(x / 300.0) * std::cos(y / 410.0) + 0.02 * std::hypot(x, y));
+      heights(i, j) = static_cast<float>(60 * std::sin(x / 300.0) * std::cos(y / 410.0) +
+                                         0.02 * std::hypot(x, y));
     }
   }
-  auto pyramid = terrain::TilePyramid::FromImage(heights, spacing, -(n / 2) * spacing, (n / 2) * spacing, 64);
+  auto pyramid =
+      terrain::TilePyramid::FromImage(heights, spacing, -(n / 2) * spacing, (n / 2) * spacing, 64);
   horizon::HorizonRenderOptions options;
   options.azimuth_step_rad = 0.5 * M_PI / 180.0;
   options.max_range_m = 1200;
@@ -98,8 +101,8 @@ SelftestOutcome RenderCase(Backend backend, const std::shared_ptr<gpu::Context>&
   }
   out.pass = expected.size() == actual.size() && expected.size() > 0 && bad == 0;
   char detail[160];
-  std::snprintf(detail, sizeof(detail), "%d of %zu azimuths beyond %.0e rad (largest %.2e rad)", bad, expected.size(),
-                bound, worst);
+  std::snprintf(detail, sizeof(detail), "%d of %zu azimuths beyond %.0e rad (largest %.2e rad)",
+                bad, expected.size(), bound, worst);
   out.detail = detail;
   return out;
 }

@@ -25,7 +25,8 @@ inline void MaxOf(const double* __restrict a, const double* __restrict b, double
 
 }  // namespace
 
-ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px, double switch_penalty) {
+ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px,
+                             double switch_penalty) {
   TN_CHECK(!prefix.empty() && prefix.channels() == 1, InvalidArgument,
            "ViterbiHorizon: prefix must be a non-empty one-channel image, got "
                << prefix.width() << "x" << prefix.height());

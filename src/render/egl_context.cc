@@ -42,7 +42,8 @@ EGLDisplay OpenDisplay(std::string* why) {
     return EGL_NO_DISPLAY;
   }
   if (HasExtension(client, "EGL_MESA_platform_surfaceless")) {
-    EGLDisplay d = get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLDisplay d =
+        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     EGLint major = 0, minor = 0;
     if (d != EGL_NO_DISPLAY && eglInitialize(d, &major, &minor)) return d;
     *why = "surfaceless platform: eglInitialize failed";
@@ -71,16 +72,18 @@ EGLDisplay OpenDisplay(std::string* why) {
 std::shared_ptr<EglContext> EglContext::Create() {
   std::string why;
   EGLDisplay display = OpenDisplay(&why);
-  if (display == EGL_NO_DISPLAY) TN_THROW(DeviceUnavailableError, "EGL: no display (" << why << ")");
+  if (display == EGL_NO_DISPLAY)
+    TN_THROW(DeviceUnavailableError, "EGL: no display (" << why << ")");
   if (!eglBindAPI(EGL_OPENGL_API)) {
     eglTerminate(display);
-    TN_THROW(DeviceUnavailableError, "EGL: eglBindAPI(EGL_OPENGL_API) failed, error 0x"
-                                         << std::hex << eglGetError());
+    TN_THROW(DeviceUnavailableError,
+             "EGL: eglBindAPI(EGL_OPENGL_API) failed, error 0x" << std::hex << eglGetError());
   }
   const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
   EGLConfig config = nullptr;
   EGLint num_configs = 0;
-  const bool no_config = HasExtension(eglQueryString(display, EGL_EXTENSIONS), "EGL_KHR_no_config_context");
+  const bool no_config =
+      HasExtension(eglQueryString(display, EGL_EXTENSIONS), "EGL_KHR_no_config_context");
   if (!eglChooseConfig(display, config_attribs, &config, 1, &num_configs) || num_configs < 1) {
     if (!no_config) {
       eglTerminate(display);
@@ -88,15 +91,19 @@ std::shared_ptr<EglContext> EglContext::Create() {
     }
     config = nullptr;  // EGL_NO_CONFIG_KHR
   }
-  const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+  const EGLint context_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                    4,
+                                    EGL_CONTEXT_MINOR_VERSION,
+                                    5,
                                     EGL_CONTEXT_OPENGL_PROFILE_MASK,
-                                    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+                                    EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                    EGL_NONE};
   EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, context_attribs);
   if (context == EGL_NO_CONTEXT) {
     const EGLint err = eglGetError();
     eglTerminate(display);
-    TN_THROW(DeviceUnavailableError, "EGL: eglCreateContext(OpenGL 4.5 core) failed, error 0x"
-                                         << std::hex << err);
+    TN_THROW(DeviceUnavailableError,
+             "EGL: eglCreateContext(OpenGL 4.5 core) failed, error 0x" << std::hex << err);
   }
   if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) {
     const EGLint err = eglGetError();
@@ -138,7 +145,8 @@ EglContext::~EglContext() {
 
 void EglContext::MakeCurrent() {
   if (!eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl_->context)) {
-    TN_THROW(DeviceUnavailableError, "EGL: eglMakeCurrent failed, error 0x" << std::hex << eglGetError());
+    TN_THROW(DeviceUnavailableError,
+             "EGL: eglMakeCurrent failed, error 0x" << std::hex << eglGetError());
   }
 }
 

@@ -53,11 +53,14 @@ uint64_t SplitMix64(uint64_t& state) {
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
 }
-double Uniform01(uint64_t& state) { return (static_cast<double>(SplitMix64(state) >> 11) + 0.5) * 0x1.0p-53; }
+double Uniform01(uint64_t& state) {
+  return (static_cast<double>(SplitMix64(state) >> 11) + 0.5) * 0x1.0p-53;
+}
 
 }  // namespace
 
-Image<uint8_t> ApplySensorModel(ImageView<const float> radiance, const SensorOptions& o, uint64_t seed) {
+Image<uint8_t> ApplySensorModel(ImageView<const float> radiance, const SensorOptions& o,
+                                uint64_t seed) {
   o.Validate();
   const int w = radiance.width(), h = radiance.height();
   Image<uint8_t> out(w, h);
@@ -83,7 +86,8 @@ Image<uint8_t> ApplySensorModel(ImageView<const float> radiance, const SensorOpt
 MeshObject MakeBox(const Eigen::Vector3f& a, const Eigen::Vector3f& b, double albedo) {
   MeshObject m;
   for (int i = 0; i < 8; ++i) {
-    m.vertices_m.emplace_back((i & 1) ? b.x() : a.x(), (i & 2) ? b.y() : a.y(), (i & 4) ? b.z() : a.z());
+    m.vertices_m.emplace_back((i & 1) ? b.x() : a.x(), (i & 2) ? b.y() : a.y(),
+                              (i & 4) ? b.z() : a.z());
   }
   const uint32_t faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
                                 {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
@@ -217,13 +221,15 @@ double LevelHeight(ImageView<const float> hgt, int col0, int row0, int s, int c,
 
 class GlHeightfieldRenderer final : public HeightfieldRenderer {
  public:
-  explicit GlHeightfieldRenderer(std::shared_ptr<EglContext> context) : context_(std::move(context)) {
+  explicit GlHeightfieldRenderer(std::shared_ptr<EglContext> context)
+      : context_(std::move(context)) {
     TN_CHECK(context_ != nullptr, InvalidArgument, "HeightfieldRenderer::Create: context is null");
     context_->MakeCurrent();
     terrain_ = Program(internal::kTerrainVertex, internal::kTerrainFragment, "terrain shader");
     mesh_ = Program(internal::kMeshVertex, internal::kMeshFragment, "mesh shader");
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
-    // Fixed texture units: height 0, albedo 1, shadow map 2 (two sampler types on one unit is an error).
+    // Fixed texture units: height 0, albedo 1, shadow map 2 (two sampler types on one unit is an
+    // error).
     glUseProgram(terrain_.id());
     glUniform1i(terrain_.Loc("u_height"), 0);
     glUniform1i(terrain_.Loc("u_albedo"), 1);
@@ -271,14 +277,17 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
                name << ".posting_m=" << l.posting_m << ": must be > 0");
       TN_CHECK(std::isfinite(l.origin_x_m) && std::isfinite(l.origin_y_m), InvalidArgument,
                name << ".origin: must be finite");
-      TN_CHECK(l.chunk_cells >= 2 && l.chunk_cells <= 256 && (l.chunk_cells & (l.chunk_cells - 1)) == 0,
-               InvalidArgument, name << ".chunk_cells=" << l.chunk_cells << ": must be a power of two in [2, 256]");
+      TN_CHECK(
+          l.chunk_cells >= 2 && l.chunk_cells <= 256 && (l.chunk_cells & (l.chunk_cells - 1)) == 0,
+          InvalidArgument,
+          name << ".chunk_cells=" << l.chunk_cells << ": must be a power of two in [2, 256]");
       TN_CHECK(l.albedo >= 0 && l.albedo <= 1, InvalidArgument,
                name << ".albedo=" << l.albedo << ": must be in [0, 1]");
       for (int y = 0; y < l.height_m.height(); ++y) {
         for (int x = 0; x < l.height_m.width(); ++x) {
           TN_CHECK(std::isfinite(l.height_m(x, y)), InvalidArgument,
-                   name << ".height_m(" << x << "," << y << ")=" << l.height_m(x, y) << ": must be finite");
+                   name << ".height_m(" << x << "," << y << ")=" << l.height_m(x, y)
+                        << ": must be finite");
         }
       }
     }
@@ -296,24 +305,26 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     for (size_t k = 0; k < objects.size(); ++k) {
       const MeshObject& o = objects[k];
       TN_CHECK(o.triangles.size() % 3 == 0, InvalidArgument,
-               "MeshObject[" << k << "].triangles: size " << o.triangles.size() << " is not a multiple of 3");
+               "MeshObject[" << k << "].triangles: size " << o.triangles.size()
+                             << " is not a multiple of 3");
       for (uint32_t i : o.triangles) {
         TN_CHECK(i < o.vertices_m.size(), InvalidArgument,
-                 "MeshObject[" << k << "].triangles: index " << i << " >= " << o.vertices_m.size() << " vertices");
+                 "MeshObject[" << k << "].triangles: index " << i << " >= " << o.vertices_m.size()
+                               << " vertices");
       }
       MeshGpu g;
       glGenVertexArrays(1, &g.vao);
       glBindVertexArray(g.vao);
       glGenBuffers(1, &g.vbo);
       glBindBuffer(GL_ARRAY_BUFFER, g.vbo);
-      glBufferData(GL_ARRAY_BUFFER, o.vertices_m.size() * sizeof(Eigen::Vector3f), o.vertices_m.data(),
-                   GL_STATIC_DRAW);
+      glBufferData(GL_ARRAY_BUFFER, o.vertices_m.size() * sizeof(Eigen::Vector3f),
+                   o.vertices_m.data(), GL_STATIC_DRAW);
       glEnableVertexAttribArray(0);
       glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Eigen::Vector3f), nullptr);
       glGenBuffers(1, &g.ibo);
       glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ibo);
-      glBufferData(GL_ELEMENT_ARRAY_BUFFER, o.triangles.size() * sizeof(uint32_t), o.triangles.data(),
-                   GL_STATIC_DRAW);
+      glBufferData(GL_ELEMENT_ARRAY_BUFFER, o.triangles.size() * sizeof(uint32_t),
+                   o.triangles.data(), GL_STATIC_DRAW);
       glBindVertexArray(0);
       g.index_count = static_cast<GLsizei>(o.triangles.size());
       g.world_from_object = o.world_from_object;
@@ -335,22 +346,29 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
       const Eigen::Vector3d ray = camera.Unproject({x, y});
       const double u = camera.fx * ray.x() / ray.z() + camera.cx;
       const double v = camera.fy * ray.y() / ray.z() + camera.cy;
-      umin = std::min(umin, u); umax = std::max(umax, u);
-      vmin = std::min(vmin, v); vmax = std::max(vmax, v);
+      umin = std::min(umin, u);
+      umax = std::max(umax, u);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
     };
     const int steps = 64;
     for (int i = 0; i <= steps; ++i) {
-      const double fx = (camera.width - 1) * double(i) / steps, fy = (camera.height - 1) * double(i) / steps;
-      extend(fx, 0); extend(fx, camera.height - 1); extend(0, fy); extend(camera.width - 1, fy);
+      const double fx = (camera.width - 1) * double(i) / steps,
+                   fy = (camera.height - 1) * double(i) / steps;
+      extend(fx, 0);
+      extend(fx, camera.height - 1);
+      extend(0, fy);
+      extend(camera.width - 1, fy);
     }
     PinholeCamera canvas = camera;
     canvas.distortion = Distortion{};
     const double u0 = std::floor(umin) - 2, v0 = std::floor(vmin) - 2;
     canvas.width = static_cast<int>(std::ceil(umax - u0)) + 3;
     canvas.height = static_cast<int>(std::ceil(vmax - v0)) + 3;
-    TN_CHECK(canvas.width <= 3 * camera.width && canvas.height <= 3 * camera.height, InvalidArgument,
-             "HeightfieldRenderer::Render: the distortion of the camera needs an undistorted canvas of "
-                 << canvas.width << "x" << canvas.height << ", more than 3x the image");
+    TN_CHECK(
+        canvas.width <= 3 * camera.width && canvas.height <= 3 * camera.height, InvalidArgument,
+        "HeightfieldRenderer::Render: the distortion of the camera needs an undistorted canvas of "
+            << canvas.width << "x" << canvas.height << ", more than 3x the image");
     canvas.cx = camera.cx - u0;
     canvas.cy = camera.cy - v0;
     RenderedView full = RenderPinhole(canvas, world_from_camera, options);
@@ -369,8 +387,9 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
         const int iv = std::clamp(static_cast<int>(std::floor(v)), 0, canvas.height - 2);
         const double a = std::clamp(u - iu, 0.0, 1.0), b = std::clamp(v - iv, 0.0, 1.0);
         const auto& r = full.radiance;
-        out.radiance(x, y) = static_cast<float>((1 - b) * ((1 - a) * r(iu, iv) + a * r(iu + 1, iv)) +
-                                                b * ((1 - a) * r(iu, iv + 1) + a * r(iu + 1, iv + 1)));
+        out.radiance(x, y) =
+            static_cast<float>((1 - b) * ((1 - a) * r(iu, iv) + a * r(iu + 1, iv)) +
+                               b * ((1 - a) * r(iu, iv + 1) + a * r(iu + 1, iv + 1)));
         const int nu = std::clamp(static_cast<int>(std::lround(u)), 0, canvas.width - 1);
         const int nv = std::clamp(static_cast<int>(std::lround(v)), 0, canvas.height - 1);
         out.depth_m(x, y) = full.depth_m(nu, nv);
@@ -409,10 +428,12 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     if (!l.albedo_texture.empty()) {
       TN_CHECK(l.albedo_texture.channels() == 1, InvalidArgument,
-               "HeightfieldLayer.albedo_texture: must be grey (1 channel), has " << l.albedo_texture.channels());
+               "HeightfieldLayer.albedo_texture: must be grey (1 channel), has "
+                   << l.albedo_texture.channels());
       g.albedo_w = l.albedo_texture.width();
       g.albedo_h = l.albedo_texture.height();
-      const int levels = 1 + static_cast<int>(std::floor(std::log2(std::max(g.albedo_w, g.albedo_h))));
+      const int levels =
+          1 + static_cast<int>(std::floor(std::log2(std::max(g.albedo_w, g.albedo_h))));
       glGenTextures(1, &g.albedo_tex);
       glBindTexture(GL_TEXTURE_2D, g.albedo_tex);
       glTexStorage2D(GL_TEXTURE_2D, levels, GL_R8, g.albedo_w, g.albedo_h);
@@ -461,7 +482,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
           if (s > 1) {
             for (int r = row0; r <= row1; ++r) {
               for (int q = col0; q <= col1; ++q) {
-                err = std::max(err, std::abs(LevelHeight(l.height_m, col0, row0, s, q, r) - l.height_m(q, r)));
+                err = std::max(
+                    err, std::abs(LevelHeight(l.height_m, col0, row0, s, q, r) - l.height_m(q, r)));
               }
             }
           }
@@ -489,7 +511,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     auto id = [n](int i, int j) { return static_cast<uint32_t>(j * (n + 1) + i); };
     for (int j = 0; j < n; ++j) {
       for (int i = 0; i < n; ++i) {
-        idx.insert(idx.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        idx.insert(idx.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1),
+                               id(i, j + 1)});
       }
     }
     // Skirts: a vertical strip below each of the four edges.
@@ -519,7 +542,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     glVertexAttribPointer(1, 1, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(8));
     glGenBuffers(1, &m.ibo);
     glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, m.ibo);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(), GL_STATIC_DRAW);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, idx.size() * sizeof(uint32_t), idx.data(),
+                 GL_STATIC_DRAW);
     glBindVertexArray(0);
     m.index_count = static_cast<GLsizei>(idx.size());
     m.triangles = static_cast<long long>(idx.size() / 3);
@@ -560,15 +584,17 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     for (int k = 0; k < 2; ++k) {
       glBindTexture(GL_TEXTURE_2D, color_tex_[k]);
       glTexStorage2D(GL_TEXTURE_2D, 1, GL_R32F, w, h);
-      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D, color_tex_[k], 0);
+      glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + k, GL_TEXTURE_2D, color_tex_[k],
+                             0);
     }
     glGenRenderbuffers(1, &depth_rb_);
     glBindRenderbuffer(GL_RENDERBUFFER, depth_rb_);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
     const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    TN_CHECK(status == GL_FRAMEBUFFER_COMPLETE, Error,
-             "OpenGL: framebuffer " << w << "x" << h << " incomplete, status 0x" << std::hex << status);
+    TN_CHECK(
+        status == GL_FRAMEBUFFER_COMPLETE, Error,
+        "OpenGL: framebuffer " << w << "x" << h << " incomplete, status 0x" << std::hex << status);
     fbo_w_ = w;
     fbo_h_ = h;
   }
@@ -606,7 +632,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     glBindTexture(GL_TEXTURE_2D, g.height_tex);
     glUniform2i(p.Loc("u_size"), g.w, g.h);
     glUniform1f(p.Loc("u_posting"), static_cast<float>(g.posting));
-    glUniform1f(p.Loc("u_inv_2r"), o.body_radius_m > 0 ? static_cast<float>(0.5 / o.body_radius_m) : 0.f);
+    glUniform1f(p.Loc("u_inv_2r"),
+                o.body_radius_m > 0 ? static_cast<float>(0.5 / o.body_radius_m) : 0.f);
     glUniform2f(p.Loc("u_curv_rel"), static_cast<float>(o.curvature_centre_xy_m.x() - cam.x()),
                 static_cast<float>(o.curvature_centre_xy_m.y() - cam.y()));
     glActiveTexture(GL_TEXTURE1);
@@ -618,22 +645,26 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
       const double sx = (g.albedo_w - 1.0) / (g.w - 1.0) / g.albedo_w;
       const double sy = (g.albedo_h - 1.0) / (g.h - 1.0) / g.albedo_h;
       glUniform2f(p.Loc("u_albedo_scale"), static_cast<float>(sx), static_cast<float>(sy));
-      glUniform2f(p.Loc("u_albedo_offset"), static_cast<float>(0.5 / g.albedo_w), static_cast<float>(0.5 / g.albedo_h));
+      glUniform2f(p.Loc("u_albedo_offset"), static_cast<float>(0.5 / g.albedo_w),
+                  static_cast<float>(0.5 / g.albedo_h));
     }
     const bool hole = k + 1 < layers_.size();
     glUniform1i(p.Loc("u_has_hole"), hole ? 1 : 0);
     if (hole) {
       const LayerGpu& f = layers_[k + 1];
       glUniform4f(p.Loc("u_hole_rel"), static_cast<float>(f.xmin + f.posting - cam.x()),
-                  static_cast<float>(f.ymin + f.posting - cam.y()), static_cast<float>(f.xmax - f.posting - cam.x()),
+                  static_cast<float>(f.ymin + f.posting - cam.y()),
+                  static_cast<float>(f.xmax - f.posting - cam.x()),
                   static_cast<float>(f.ymax - f.posting - cam.y()));
     }
   }
 
   double CurvatureDrop(const Chunk& ch, const RenderOptions& o) const {
     if (o.body_radius_m <= 0) return 0;
-    const double dx = std::max(std::abs(ch.xmin - o.curvature_centre_xy_m.x()), std::abs(ch.xmax - o.curvature_centre_xy_m.x()));
-    const double dy = std::max(std::abs(ch.ymin - o.curvature_centre_xy_m.y()), std::abs(ch.ymax - o.curvature_centre_xy_m.y()));
+    const double dx = std::max(std::abs(ch.xmin - o.curvature_centre_xy_m.x()),
+                               std::abs(ch.xmax - o.curvature_centre_xy_m.x()));
+    const double dy = std::max(std::abs(ch.ymin - o.curvature_centre_xy_m.y()),
+                               std::abs(ch.ymax - o.curvature_centre_xy_m.y()));
     return (dx * dx + dy * dy) / (2 * o.body_radius_m);
   }
 
@@ -642,8 +673,9 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     const int s = 1 << lev;
     const LevelMesh& m = level_meshes_.at(g.chunk_cells / s);
     glUniform2i(terrain_.Loc("u_chunk0"), ch.col0, ch.row0);
-    glUniform3f(terrain_.Loc("u_chunk_rel"), static_cast<float>(g.ox + ch.col0 * g.posting - cam.x()),
-                static_cast<float>(g.oy - ch.row0 * g.posting - cam.y()), static_cast<float>(-cam.z()));
+    glUniform3f(
+        terrain_.Loc("u_chunk_rel"), static_cast<float>(g.ox + ch.col0 * g.posting - cam.x()),
+        static_cast<float>(g.oy - ch.row0 * g.posting - cam.y()), static_cast<float>(-cam.z()));
     glUniform1i(terrain_.Loc("u_step"), s);
     // Skirts reach below the largest crack a neighbour of any level can leave.
     glUniform1f(terrain_.Loc("u_skirt_m"), static_cast<float>(ch.error_m.back() + 2 * g.posting));
@@ -652,7 +684,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     return m.triangles;
   }
 
-  RenderedView RenderPinhole(const PinholeCamera& cam, const Rigid3d& world_from_camera, const RenderOptions& o) {
+  RenderedView RenderPinhole(const PinholeCamera& cam, const Rigid3d& world_from_camera,
+                             const RenderOptions& o) {
     TN_CHECK(!layers_.empty() || !objects_.empty(), InvalidArgument,
              "HeightfieldRenderer::Render: no layers or objects set");
     context_->MakeCurrent();
@@ -680,7 +713,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     auto visible = [&](const Chunk& ch, double zlo) {
       int out_l = 0, out_r = 0, out_t = 0, out_b = 0, behind = 0;
       for (int k = 0; k < 8; ++k) {
-        const Eigen::Vector3d p(k & 1 ? ch.xmax : ch.xmin, k & 2 ? ch.ymax : ch.ymin, k & 4 ? ch.zmax : zlo);
+        const Eigen::Vector3d p(k & 1 ? ch.xmax : ch.xmin, k & 2 ? ch.ymax : ch.ymin,
+                                k & 4 ? ch.zmax : zlo);
         const Eigen::Vector3d q = r_cw * (p - c);
         behind += q.z() < o.near_m;
         out_l += q.x() < xl * q.z();
@@ -703,9 +737,10 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
       const double snap = 0.25 * r;
       const Eigen::Vector3d anchor(std::round(c.x() / snap) * snap, std::round(c.y() / snap) * snap,
                                    std::round(c.z() / 10.0) * 10.0);
-      const bool reuse = shadow_valid_ && shadow_version_ == scene_version_ && shadow_anchor_ == anchor &&
-                         shadow_radius_ == r && shadow_sun_ == sun && shadow_size_ == o.shadow_map_size &&
-                         shadow_body_radius_ == o.body_radius_m && shadow_curv_ == o.curvature_centre_xy_m;
+      const bool reuse =
+          shadow_valid_ && shadow_version_ == scene_version_ && shadow_anchor_ == anchor &&
+          shadow_radius_ == r && shadow_sun_ == sun && shadow_size_ == o.shadow_map_size &&
+          shadow_body_radius_ == o.body_radius_m && shadow_curv_ == o.curvature_centre_xy_m;
       if (!reuse) {
         RenderShadowMap(anchor, sun, o);
         shadow_valid_ = true;
@@ -741,20 +776,22 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
 
       auto set_light = [&](Program& p) {
         glUniform1i(p.Loc("u_radiance"), o.compute_radiance ? 1 : 0);
-        glUniform3f(p.Loc("u_sun"), static_cast<float>(sun.x()), static_cast<float>(sun.y()), static_cast<float>(sun.z()));
+        glUniform3f(p.Loc("u_sun"), static_cast<float>(sun.x()), static_cast<float>(sun.y()),
+                    static_cast<float>(sun.z()));
         glUniform1f(p.Loc("u_irradiance"), static_cast<float>(o.sun_irradiance));
         glUniform1f(p.Loc("u_ambient"), static_cast<float>(o.ambient));
         glUniform1f(p.Loc("u_haze_inv_visibility"),
                     o.haze_visibility_m > 0 ? static_cast<float>(1.0 / o.haze_visibility_m) : 0.0f);
-        glUniform1f(p.Loc("u_haze_radiance"), static_cast<float>(o.sky_radiance * (1 + o.sky_horizon_gain)));
+        glUniform1f(p.Loc("u_haze_radiance"),
+                    static_cast<float>(o.sky_radiance * (1 + o.sky_horizon_gain)));
         glUniform1i(p.Loc("u_shadows"), shadows ? 1 : 0);
         SetMat4(p.Loc("u_light_from_rel"), light_from_rel);
         glUniform1f(p.Loc("u_shadow_offset_m"), static_cast<float>(1.5 * shadow_texel_m));
         glActiveTexture(GL_TEXTURE2);
         glBindTexture(GL_TEXTURE_2D, shadows ? shadow_tex_ : 0);
         SetMat4(p.Loc("u_clip_from_rel"), clip_from_rel);
-        glUniform3f(p.Loc("u_cam_z_axis"), static_cast<float>(cam_z.x()), static_cast<float>(cam_z.y()),
-                    static_cast<float>(cam_z.z()));
+        glUniform3f(p.Loc("u_cam_z_axis"), static_cast<float>(cam_z.x()),
+                    static_cast<float>(cam_z.y()), static_cast<float>(cam_z.z()));
       };
       glUseProgram(terrain_.id());
       set_light(terrain_);
@@ -770,7 +807,9 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
           const double dz = std::max({zlo - c.z(), 0.0, c.z() - ch.zmax});
           const double dist = std::max(std::sqrt(dx * dx + dy * dy + dz * dz), o.near_m);
           int lev = 0;
-          while (lev + 1 < static_cast<int>(ch.error_m.size()) && ch.error_m[lev + 1] * fmax / dist <= o.lod_error_px) ++lev;
+          while (lev + 1 < static_cast<int>(ch.error_m.size()) &&
+                 ch.error_m[lev + 1] * fmax / dist <= o.lod_error_px)
+            ++lev;
           out.triangles += DrawChunk(g, ch, lev, c);
         }
       }
@@ -790,7 +829,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
       glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, buf.data());
       const float inf = std::numeric_limits<float>::infinity();
       for (int y = 0; y < h; ++y) {
-        const float* src = buf.data() + static_cast<size_t>(h - 1 - y) * w;  // GL rows run bottom-up
+        const float* src =
+            buf.data() + static_cast<size_t>(h - 1 - y) * w;  // GL rows run bottom-up
         for (int x = 0; x < w; ++x) {
           const bool sky = !(src[x] > 0);
           out.depth_m(x, y) = sky ? inf : src[x];
@@ -804,9 +844,12 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
         for (int x = 0; x < w; ++x) {
           if (out.sky_mask(x, y)) {
             // Sky: brighter towards the horizon.
-            const Eigen::Vector3d ray = r_wc * Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1).normalized();
+            const Eigen::Vector3d ray =
+                r_wc *
+                Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1).normalized();
             const double sin_el = std::clamp(ray.z(), 0.0, 1.0);
-            out.radiance(x, y) = static_cast<float>(o.sky_radiance * (1 + o.sky_horizon_gain * (1 - sin_el)));
+            out.radiance(x, y) =
+                static_cast<float>(o.sky_radiance * (1 + o.sky_horizon_gain * (1 - sin_el)));
           } else {
             out.radiance(x, y) = src[x];
           }
@@ -818,7 +861,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
   }
 
   // Orthographic depth map along -sun of the square of half-size shadow_radius_m around anchor.
-  void RenderShadowMap(const Eigen::Vector3d& anchor, const Eigen::Vector3d& sun, const RenderOptions& o) {
+  void RenderShadowMap(const Eigen::Vector3d& anchor, const Eigen::Vector3d& sun,
+                       const RenderOptions& o) {
     EnsureShadowMap(o.shadow_map_size);
     const double r = o.shadow_radius_m;
     const Eigen::Vector3d& c = anchor;
@@ -834,7 +878,9 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     if (o.body_radius_m > 0) zlo -= 2 * r * r / o.body_radius_m;
     const Eigen::Vector3d lz = -sun;
     const Eigen::Vector3d lx =
-        (std::abs(lz.z()) < 0.99 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX()).cross(lz).normalized();
+        (std::abs(lz.z()) < 0.99 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX())
+            .cross(lz)
+            .normalized();
     const Eigen::Vector3d ly = lz.cross(lx);
     Eigen::Matrix3d r_lw;
     r_lw.row(0) = lx;
@@ -877,9 +923,13 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
       SetLayerUniforms(k, c, o);
       const LayerGpu& g = layers_[k];
       for (const Chunk& ch : g.chunks) {
-        if (ch.xmax < c.x() - r || ch.xmin > c.x() + r || ch.ymax < c.y() - r || ch.ymin > c.y() + r) continue;
+        if (ch.xmax < c.x() - r || ch.xmin > c.x() + r || ch.ymax < c.y() - r ||
+            ch.ymin > c.y() + r)
+          continue;
         int lev = 0;
-        while (lev + 1 < static_cast<int>(ch.error_m.size()) && ch.error_m[lev + 1] <= 0.5 * shadow_texel_m_) ++lev;
+        while (lev + 1 < static_cast<int>(ch.error_m.size()) &&
+               ch.error_m[lev + 1] <= 0.5 * shadow_texel_m_)
+          ++lev;
         DrawChunk(g, ch, lev, c);
       }
     }
@@ -924,7 +974,8 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
 
 }  // namespace
 
-std::unique_ptr<HeightfieldRenderer> HeightfieldRenderer::Create(std::shared_ptr<EglContext> context) {
+std::unique_ptr<HeightfieldRenderer> HeightfieldRenderer::Create(
+    std::shared_ptr<EglContext> context) {
   return std::make_unique<GlHeightfieldRenderer>(std::move(context));
 }
 

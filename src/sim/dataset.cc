@@ -1,9 +1,10 @@
 // The dataset writer: manifest.json (observations), truth.json and truth/ (README "Simulated
 // datasets"). Every file is written to a temporary name and renamed into place.
+#include "sim/internal/dataset.h"
+
 #include <cmath>
 #include <filesystem>
 
-#include "sim/internal/dataset.h"
 #include "terranav/core/dataset.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
@@ -19,7 +20,9 @@ nlohmann::json PoseJson(const Rigid3d& p) {
           {"translation_m", {p.translation().x(), p.translation().y(), p.translation().z()}}};
 }
 nlohmann::json Vec3Json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-nlohmann::json CameraJson(const PinholeCamera& c) { return nlohmann::json::parse(CameraToJsonText(c)); }
+nlohmann::json CameraJson(const PinholeCamera& c) {
+  return nlohmann::json::parse(CameraToJsonText(c));
+}
 nlohmann::json RigJson(const StereoRig& r) { return nlohmann::json::parse(RigToJsonText(r)); }
 
 double HeadingDeg(double east, double north) {
@@ -31,7 +34,8 @@ double HeadingDeg(double east, double north) {
 Eigen::Vector3d HeadingPitchRollDeg(const Rigid3d& site_from_rover) {
   const Eigen::Matrix3d r = site_from_rover.RotationMatrix();
   const Eigen::Vector3d forward = r.col(0), left = r.col(1), up = r.col(2);
-  return {HeadingDeg(forward.x(), forward.y()), std::asin(std::clamp(forward.z(), -1.0, 1.0)) * 180 / M_PI,
+  return {HeadingDeg(forward.x(), forward.y()),
+          std::asin(std::clamp(forward.z(), -1.0, 1.0)) * 180 / M_PI,
           std::atan2(left.z(), up.z()) * 180 / M_PI};
 }
 
@@ -46,18 +50,23 @@ nlohmann::json RenderJson(const render::RenderOptions& r, const render::SensorOp
           {"shadows", r.shadows},
           {"body_radius_m", r.body_radius_m},
           {"lod_error_px", r.lod_error_px},
-          {"sensor", {{"gain_dn", s.gain_dn}, {"vignetting", s.vignetting}, {"gradient_x", s.gradient_x},
-                      {"noise_sigma_dn", s.noise_sigma_dn}}}};
+          {"sensor",
+           {{"gain_dn", s.gain_dn},
+            {"vignetting", s.vignetting},
+            {"gradient_x", s.gradient_x},
+            {"noise_sigma_dn", s.noise_sigma_dn}}}};
 }
 
 void MakeDirs(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  TN_CHECK(!ec && std::filesystem::is_directory(dir), IoError, dir << ": cannot create the directory (" << ec.message() << ")");
+  TN_CHECK(!ec && std::filesystem::is_directory(dir), IoError,
+           dir << ": cannot create the directory (" << ec.message() << ")");
 }
 
-DatasetWriter::DatasetWriter(std::string out_dir, const std::string& scenario, const Terrain& terrain,
-                             const std::string& site_definition, uint64_t seed)
+DatasetWriter::DatasetWriter(std::string out_dir, const std::string& scenario,
+                             const Terrain& terrain, const std::string& site_definition,
+                             uint64_t seed)
     : out_dir_(std::move(out_dir)) {
   MakeDirs(out_dir_);
   manifest_ = {{"format", "terranav-sim-dataset"},
@@ -81,14 +90,15 @@ std::string DatasetWriter::Full(const std::string& relative) const {
 
 void DatasetWriter::WriteTerrain(const Terrain& t) {
   WriteTerrainGeoTiff(Full("truth/terrain.tif"), t);
-  nlohmann::json j = {{"file", "truth/terrain.tif"},
-                      {"width", t.width()},
-                      {"height", t.height()},
-                      {"posting_m", t.posting_m},
-                      {"origin_x_m", t.origin_x_m},
-                      {"origin_y_m", t.origin_y_m},
-                      {"body_radius_m", t.body_radius_m},
-                      {"surface", "triangulated grid, cells split from the north-west to the south-east post"}};
+  nlohmann::json j = {
+      {"file", "truth/terrain.tif"},
+      {"width", t.width()},
+      {"height", t.height()},
+      {"posting_m", t.posting_m},
+      {"origin_x_m", t.origin_x_m},
+      {"origin_y_m", t.origin_y_m},
+      {"body_radius_m", t.body_radius_m},
+      {"surface", "triangulated grid, cells split from the north-west to the south-east post"}};
   if (!t.albedo.empty()) {
     WriteImage(Full("truth/albedo.png"), t.albedo);
     j["albedo"] = "truth/albedo.png";
@@ -96,7 +106,8 @@ void DatasetWriter::WriteTerrain(const Terrain& t) {
   truth_["terrain"] = j;
 }
 
-std::string DatasetWriter::WriteTruthMask(const std::string& name, const Terrain& terrain, ImageView<const uint8_t> mask) {
+std::string DatasetWriter::WriteTruthMask(const std::string& name, const Terrain& terrain,
+                                          ImageView<const uint8_t> mask) {
   const std::string rel = "truth/" + name;
   WriteMaskGeoTiff(Full(rel), terrain, mask);
   return rel;
@@ -106,14 +117,16 @@ void DatasetWriter::WriteObservedImage(const std::string& name, ImageView<const 
   WriteImage(Full(name), image);
 }
 
-std::string DatasetWriter::WriteText(const std::string& name, const std::string& text, bool is_truth) {
+std::string DatasetWriter::WriteText(const std::string& name, const std::string& text,
+                                     bool is_truth) {
   const std::string rel = is_truth ? "truth/" + name : name;
   WriteFileAtomic(Full(rel), text);
   return rel;
 }
 
-void DatasetWriter::WriteStereoFrame(const std::string& stem, const StereoFrame& f, bool rectified_images,
-                                     nlohmann::json& observed, nlohmann::json& truth) {
+void DatasetWriter::WriteStereoFrame(const std::string& stem, const StereoFrame& f,
+                                     bool rectified_images, nlohmann::json& observed,
+                                     nlohmann::json& truth) {
   WriteImage(Full(stem + "left.png"), f.left_image);
   WriteImage(Full(stem + "right.png"), f.right_image);
   observed["left"] = {{"image", stem + "left.png"}};
@@ -147,9 +160,11 @@ void DatasetWriter::Finish() {
 
 }  // namespace internal
 
-void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uint64_t seed, const std::string& source) {
+void WriteTerrainDataset(const Terrain& terrain, const std::string& out_dir, uint64_t seed,
+                         const std::string& source) {
   terrain.Validate("WriteTerrainDataset terrain");
-  internal::DatasetWriter w(out_dir, "terrain", terrain, "x east, y north, z up, metres; origin on the ground at the centre",
+  internal::DatasetWriter w(out_dir, "terrain", terrain,
+                            "x east, y north, z up, metres; origin on the ground at the centre",
                             seed);
   w.WriteTerrain(terrain);
   w.truth()["source"] = source;

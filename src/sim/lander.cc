@@ -42,7 +42,8 @@ Eigen::Vector3d TiltDirection(const Eigen::Vector3d& d, double angle, internal::
 }  // namespace
 
 Rigid3d PanTiltModel::SiteFromHead(double pan_rad, double tilt_rad) const {
-  const Rigid3d site_from_mast(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, mast_height_m));
+  const Rigid3d site_from_mast(Eigen::Quaterniond::Identity(),
+                               Eigen::Vector3d(0, 0, mast_height_m));
   return site_from_mast * RotationAbout(pan_axis, pan_rad) * RotationAbout(tilt_axis, tilt_rad);
 }
 
@@ -57,18 +58,23 @@ LanderOptions::LanderOptions() {
 void LanderOptions::Validate() const {
   TN_CHECK(image_size_px >= 16 && image_size_px <= 8192, InvalidArgument,
            "LanderOptions.image_size_px=" << image_size_px << ": must be in [16, 8192]");
-  TN_CHECK(fov_rad > 0.01 && fov_rad < 2.5, InvalidArgument, "LanderOptions.fov_rad=" << fov_rad << ": must be in (0.01, 2.5)");
-  TN_CHECK(baseline_m > 0, InvalidArgument, "LanderOptions.baseline_m=" << baseline_m << ": must be > 0");
-  TN_CHECK(std::abs(vergence_rad) < 0.5, InvalidArgument, "LanderOptions.vergence_rad=" << vergence_rad << ": must be below 0.5");
-  TN_CHECK(mast_height_m > 0, InvalidArgument, "LanderOptions.mast_height_m=" << mast_height_m << ": must be > 0");
+  TN_CHECK(fov_rad > 0.01 && fov_rad < 2.5, InvalidArgument,
+           "LanderOptions.fov_rad=" << fov_rad << ": must be in (0.01, 2.5)");
+  TN_CHECK(baseline_m > 0, InvalidArgument,
+           "LanderOptions.baseline_m=" << baseline_m << ": must be > 0");
+  TN_CHECK(std::abs(vergence_rad) < 0.5, InvalidArgument,
+           "LanderOptions.vergence_rad=" << vergence_rad << ": must be below 0.5");
+  TN_CHECK(mast_height_m > 0, InvalidArgument,
+           "LanderOptions.mast_height_m=" << mast_height_m << ": must be > 0");
   TN_CHECK(inner_range_m > 0 && max_range_m > inner_range_m, InvalidArgument,
            "LanderOptions: inner_range_m=" << inner_range_m << ", max_range_m=" << max_range_m
-                                          << ": need 0 < inner_range_m < max_range_m");
+                                           << ": need 0 < inner_range_m < max_range_m");
   TN_CHECK(ring_overlap_rad >= 0 && ring_overlap_rad < fov_rad, InvalidArgument,
            "LanderOptions.ring_overlap_rad=" << ring_overlap_rad << ": must be in [0, fov)");
   TN_CHECK(segment_overlap_rad >= 0 && segment_overlap_rad < fov_rad, InvalidArgument,
            "LanderOptions.segment_overlap_rad=" << segment_overlap_rad << ": must be in [0, fov)");
-  TN_CHECK(max_rings >= 0, InvalidArgument, "LanderOptions.max_rings=" << max_rings << ": must be >= 0");
+  TN_CHECK(max_rings >= 0, InvalidArgument,
+           "LanderOptions.max_rings=" << max_rings << ": must be >= 0");
   TN_CHECK(axis_perturbation_rad >= 0 && axis_offset_m >= 0 && rig_rotation_perturbation_rad >= 0 &&
                rig_translation_perturbation_m >= 0 && encoder_noise_rad >= 0,
            InvalidArgument, "LanderOptions: perturbations and noise must be >= 0");
@@ -81,7 +87,8 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   o.Validate();
   const Terrain& terrain = scene.terrain();
   const double ground = terrain.HeightAt(0, 0);
-  TN_CHECK(std::isfinite(ground), InvalidArgument, "RunLanderScenario: the site origin (0, 0) is outside the terrain");
+  TN_CHECK(std::isfinite(ground), InvalidArgument,
+           "RunLanderScenario: the site origin (0, 0) is outside the terrain");
   internal::Rng rng(o.seed ^ 0x1A4D3E11ull);
 
   LanderResult res;
@@ -94,11 +101,16 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   res.nominal_rig.right_from_left = nominal.head_from_right.Inverse() * nominal.head_from_left;
 
   PanTiltModel truth = nominal;
-  truth.pan_axis.direction = TiltDirection(nominal.pan_axis.direction, o.axis_perturbation_rad * rng.Uniform(), rng);
-  truth.pan_axis.point_m = nominal.pan_axis.point_m + o.axis_offset_m * rng.Uniform() * RandomUnit(rng);
-  truth.tilt_axis.direction = TiltDirection(nominal.tilt_axis.direction, o.axis_perturbation_rad * rng.Uniform(), rng);
-  truth.tilt_axis.point_m = nominal.tilt_axis.point_m + o.axis_offset_m * rng.Uniform() * RandomUnit(rng);
-  const Eigen::Matrix3d dr = Eigen::AngleAxisd(o.rig_rotation_perturbation_rad, RandomUnit(rng)).toRotationMatrix();
+  truth.pan_axis.direction =
+      TiltDirection(nominal.pan_axis.direction, o.axis_perturbation_rad * rng.Uniform(), rng);
+  truth.pan_axis.point_m =
+      nominal.pan_axis.point_m + o.axis_offset_m * rng.Uniform() * RandomUnit(rng);
+  truth.tilt_axis.direction =
+      TiltDirection(nominal.tilt_axis.direction, o.axis_perturbation_rad * rng.Uniform(), rng);
+  truth.tilt_axis.point_m =
+      nominal.tilt_axis.point_m + o.axis_offset_m * rng.Uniform() * RandomUnit(rng);
+  const Eigen::Matrix3d dr =
+      Eigen::AngleAxisd(o.rig_rotation_perturbation_rad, RandomUnit(rng)).toRotationMatrix();
   const Eigen::Vector3d dt = o.rig_translation_perturbation_m * RandomUnit(rng);
   res.true_rig = res.nominal_rig;
   res.true_rig.right_from_left = Rigid3d(dr * res.nominal_rig.right_from_left.RotationMatrix(),
@@ -119,8 +131,9 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   }
   const int segments = static_cast<int>(std::ceil(2 * M_PI / (o.fov_rad - o.segment_overlap_rad)));
   const int total = static_cast<int>(tilts.size()) * segments;
-  internal::DatasetWriter writer(out_dir, "lander", terrain,
-                                 "x east, y north, z up, metres; origin on the ground below the pan-tilt unit", o.seed);
+  internal::DatasetWriter writer(
+      out_dir, "lander", terrain,
+      "x east, y north, z up, metres; origin on the ground below the pan-tilt unit", o.seed);
   writer.WriteTerrain(terrain);
 
   Image<uint8_t> visibility(terrain.width(), terrain.height(), 1, 0);
@@ -139,22 +152,29 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
       const Rigid3d site_from_head = truth.SiteFromHead(p.pan_rad, p.tilt_rad);
       p.site_from_left = site_from_head * truth.head_from_left;
       p.site_from_right = site_from_head * truth.head_from_right;
-      const StereoFrame f = RenderStereo(scene, res.true_rig, p.site_from_left, o.stereo, o.seed * 100003 + done);
+      const StereoFrame f =
+          RenderStereo(scene, res.true_rig, p.site_from_left, o.stereo, o.seed * 100003 + done);
 
       char stem[64];
       std::snprintf(stem, sizeof(stem), "pairs/r%d_s%02d_", p.ring, p.segment);
       nlohmann::json observed = {{"ring", p.ring},
                                  {"segment", p.segment},
-                                 {"encoder", {{"pan_deg", p.pan_encoder_rad * 180 / M_PI}, {"tilt_deg", p.tilt_encoder_rad * 180 / M_PI}}}};
-      nlohmann::json true_pair = {{"ring", p.ring},
-                                  {"segment", p.segment},
-                                  {"encoder", {{"pan_deg", p.pan_rad * 180 / M_PI}, {"tilt_deg", p.tilt_rad * 180 / M_PI}}}};
+                                 {"encoder",
+                                  {{"pan_deg", p.pan_encoder_rad * 180 / M_PI},
+                                   {"tilt_deg", p.tilt_encoder_rad * 180 / M_PI}}}};
+      nlohmann::json true_pair = {
+          {"ring", p.ring},
+          {"segment", p.segment},
+          {"encoder",
+           {{"pan_deg", p.pan_rad * 180 / M_PI}, {"tilt_deg", p.tilt_rad * 180 / M_PI}}}};
       writer.WriteStereoFrame(stem, f, /*rectified_images=*/true, observed, true_pair);
 
       // Visibility: a cell is seen by a camera when its surface point projects inside the image
       // and agrees with the rendered depth there (not occluded).
-      const Rigid3d left_from_site = p.site_from_left.Inverse(), right_from_site = p.site_from_right.Inverse();
-      auto seen = [&](const Rigid3d& cam_from_site, const render::RenderedView& v, const Eigen::Vector3d& pt) {
+      const Rigid3d left_from_site = p.site_from_left.Inverse(),
+                    right_from_site = p.site_from_right.Inverse();
+      auto seen = [&](const Rigid3d& cam_from_site, const render::RenderedView& v,
+                      const Eigen::Vector3d& pt) {
         const Eigen::Vector3d q = cam_from_site * pt;
         if (q.z() <= 0.05) return false;
         const double u = cam.fx * q.x() / q.z() + cam.cx, w = cam.fy * q.y() / q.z() + cam.cy;
@@ -172,12 +192,14 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
           const double x = terrain.origin_x_m + c * terrain.posting_m;
           if (std::abs(x) > reach) continue;
           const Eigen::Vector3d pt(x, y, terrain.height_m(c, r));
-          if (seen(left_from_site, f.left, pt) && seen(right_from_site, f.right, pt)) visibility(c, r) = 1;
+          if (seen(left_from_site, f.left, pt) && seen(right_from_site, f.right, pt))
+            visibility(c, r) = 1;
         }
       }
 
       const Rigid3d site_from_rect_left = p.site_from_left * f.rectification.left_from_rect_left;
-      const Rigid3d site_from_rect_right = p.site_from_right * f.rectification.right_from_rect_right;
+      const Rigid3d site_from_rect_right =
+          p.site_from_right * f.rectification.right_from_rect_right;
       true_pair["poses"] = {{"site_from_left_camera", internal::PoseJson(p.site_from_left)},
                             {"site_from_right_camera", internal::PoseJson(p.site_from_right)},
                             {"site_from_rect_left", internal::PoseJson(site_from_rect_left)},
@@ -189,10 +211,11 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
       ++done;
       if (progress) progress(done, total);
       if (done == 1) {  // the rectification is the same for every pair
-        rect = {{"camera", internal::CameraJson(f.rectification.camera)},
-                {"baseline_m", f.rectification.baseline_m},
-                {"left_from_rect_left", internal::PoseJson(f.rectification.left_from_rect_left)},
-                {"right_from_rect_right", internal::PoseJson(f.rectification.right_from_rect_right)}};
+        rect = {
+            {"camera", internal::CameraJson(f.rectification.camera)},
+            {"baseline_m", f.rectification.baseline_m},
+            {"left_from_rect_left", internal::PoseJson(f.rectification.left_from_rect_left)},
+            {"right_from_rect_right", internal::PoseJson(f.rectification.right_from_rect_right)}};
       }
     }
   }
@@ -202,7 +225,8 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   const std::string visibility_file = writer.WriteTruthMask("visibility.tif", terrain, visibility);
 
   auto axis_json = [](const Axis& a) {
-    return nlohmann::json{{"direction", internal::Vec3Json(a.direction.normalized())}, {"point_m", internal::Vec3Json(a.point_m)}};
+    return nlohmann::json{{"direction", internal::Vec3Json(a.direction.normalized())},
+                          {"point_m", internal::Vec3Json(a.point_m)}};
   };
   auto head_json = [&](const PanTiltModel& m, const StereoRig& rig) {
     return nlohmann::json{{"mast_height_m", m.mast_height_m},
@@ -215,8 +239,11 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   const nlohmann::json frame_definitions = {
       {"mast", "the site frame raised by mast_height_m"},
       {"head", "pan-tilt head: x east, y north, z up at pan = tilt = 0"},
-      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
-      {"pan_tilt_model", "site_from_head = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt), rotations about axes through point_m; pan clockwise from north, tilt the elevation of the optical axes"}};
+      {"camera",
+       "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
+      {"pan_tilt_model",
+       "site_from_head = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt), rotations about "
+       "axes through point_m; pan clockwise from north, tilt the elevation of the optical axes"}};
   nlohmann::json& m = writer.manifest();
   m["frame_definitions"] = frame_definitions;
   m["head"] = head_json(nominal, res.nominal_rig);
@@ -225,14 +252,16 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
   m["segments_per_ring"] = segments;
   m["pairs"] = pairs;
   nlohmann::json& t = writer.truth();
-  t["visibility"] = {{"file", visibility_file}, {"meaning", "1: cell seen by both cameras of at least one pair"},
+  t["visibility"] = {{"file", visibility_file},
+                     {"meaning", "1: cell seen by both cameras of at least one pair"},
                      {"cells", res.visible_cells}};
   t["render"] = internal::RenderJson(o.stereo.render, o.stereo.sensor);
   t["head"] = head_json(truth, res.true_rig);
   t["rectified"] = rect;
-  t["formats"] = {{"depth", "PFM, metres along the optical axis, +inf on sky"},
-                  {"disparity", "PFM, rectified views, x_right = x_left - d, d = f * B / Z, 0 on sky"},
-                  {"sky_mask", "PNG, 255 sky, 0 ground"}};
+  t["formats"] = {
+      {"depth", "PFM, metres along the optical axis, +inf on sky"},
+      {"disparity", "PFM, rectified views, x_right = x_left - d, d = f * B / Z, 0 on sky"},
+      {"sky_mask", "PNG, 255 sky, 0 ground"}};
   t["pairs"] = true_pairs;
   writer.Finish();
   return res;

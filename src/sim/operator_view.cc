@@ -26,22 +26,28 @@ void Blit(Image<uint8_t>& dst, const Image<uint8_t>& src, int x0, int y0, const 
     for (int x = 0; x < src.width(); ++x) dst(x0 + x, y0 + y) = src(x, y);
   }
   cv::Mat m(dst.height(), dst.width(), CV_8UC1, dst.data(), dst.stride());
-  cv::putText(m, label, cv::Point(x0 + 10, y0 + 28), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0), 4, cv::LINE_AA);
-  cv::putText(m, label, cv::Point(x0 + 10, y0 + 28), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(255), 1, cv::LINE_AA);
+  cv::putText(m, label, cv::Point(x0 + 10, y0 + 28), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(0),
+              4, cv::LINE_AA);
+  cv::putText(m, label, cv::Point(x0 + 10, y0 + 28), cv::FONT_HERSHEY_SIMPLEX, 0.8, cv::Scalar(255),
+              1, cv::LINE_AA);
 }
 
 }  // namespace
 
 Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& o) {
   TN_CHECK(o.panel_width_px >= 64 && o.panel_height_px >= 64, InvalidArgument,
-           "OperatorViewOptions: panel " << o.panel_width_px << "x" << o.panel_height_px << " must be at least 64x64");
+           "OperatorViewOptions: panel " << o.panel_width_px << "x" << o.panel_height_px
+                                         << " must be at least 64x64");
   const Terrain& t = scene.terrain();
-  const Rigid3d site_from_rover = SettleRover(t, o.rover_pose.x(), o.rover_pose.y(), o.rover_pose.z(), o.rover);
+  const Rigid3d site_from_rover =
+      SettleRover(t, o.rover_pose.x(), o.rover_pose.y(), o.rover_pose.z(), o.rover);
   const double ground0 = t.HeightAt(0, 0);
-  TN_CHECK(std::isfinite(ground0), InvalidArgument, "RenderOperatorView: the lander site (0, 0) is outside the terrain");
+  TN_CHECK(std::isfinite(ground0), InvalidArgument,
+           "RenderOperatorView: the lander site (0, 0) is outside the terrain");
 
   std::vector<render::MeshObject> objects;
-  auto add = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b, double albedo, const Rigid3d& pose) {
+  auto add = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b, double albedo,
+                 const Rigid3d& pose) {
     render::MeshObject m = render::MakeBox(a, b, albedo);
     m.world_from_object = pose;
     objects.push_back(std::move(m));
@@ -52,7 +58,8 @@ Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& o) {
   add({-0.3f, -0.05f, 1.45f}, {0.3f, 0.1f, 1.6f}, 0.4, lander);
   for (int k = 0; k < 4; ++k) {
     const float sx = k & 1 ? 1.f : -1.f, sy = k & 2 ? 1.f : -1.f;
-    add({sx * 1.2f - 0.08f, sy * 1.2f - 0.08f, 0.f}, {sx * 1.2f + 0.08f, sy * 1.2f + 0.08f, 0.4f}, 0.6, lander);
+    add({sx * 1.2f - 0.08f, sy * 1.2f - 0.08f, 0.f}, {sx * 1.2f + 0.08f, sy * 1.2f + 0.08f, 0.4f},
+        0.6, lander);
   }
   const float mast = static_cast<float>(o.rover.mast_height_m);
   add({-0.5f, -0.4f, 0.25f}, {0.5f, 0.4f, 0.55f}, 0.75, site_from_rover);
@@ -108,12 +115,13 @@ Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& o) {
   return mosaic;
 }
 
-Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& o, const std::string& out_dir,
-                                      uint64_t seed) {
+Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& o,
+                                       const std::string& out_dir, uint64_t seed) {
   const Image<uint8_t> mosaic = RenderOperatorView(scene, o);
   const Terrain& t = scene.terrain();
-  internal::DatasetWriter writer(out_dir, "view", t, "x east, y north, z up, metres; origin on the ground below the lander",
-                                 seed);
+  internal::DatasetWriter writer(
+      out_dir, "view", t, "x east, y north, z up, metres; origin on the ground below the lander",
+      seed);
   writer.WriteTerrain(t);
   writer.WriteObservedImage("operator_view.png", mosaic);
   RoverOptions ro = o.rover;  // the panels' rig, as RenderOperatorView scales it
@@ -125,15 +133,18 @@ Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& 
   const Rigid3d site_from_rover = SettleRover(t, o.rover_pose.x(), o.rover_pose.y(), yaw, o.rover);
   nlohmann::json& m = writer.manifest();
   m["frame_definitions"] = {
-      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
-      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"}};
+      {"rover",
+       "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
+      {"camera",
+       "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"}};
   m["rig"] = internal::RigJson(RoverRig(ro));
   m["rover_from_left_camera"] = internal::PoseJson(RoverFromLeftCamera(ro));
   m["rover"] = {{"x_m", o.rover_pose.x()}, {"y_m", o.rover_pose.y()}, {"heading_deg", heading_deg}};
-  m["operator_view"] = {{"image", "operator_view.png"},
-                        {"panels", {"rover left camera", "rover right camera", "free 3D view", "rover cab view"}},
-                        {"panel_width_px", o.panel_width_px},
-                        {"panel_height_px", o.panel_height_px}};
+  m["operator_view"] = {
+      {"image", "operator_view.png"},
+      {"panels", {"rover left camera", "rover right camera", "free 3D view", "rover cab view"}},
+      {"panel_width_px", o.panel_width_px},
+      {"panel_height_px", o.panel_height_px}};
   nlohmann::json& tr = writer.truth();
   tr["render"] = internal::RenderJson(o.render, render::SensorOptions{});
   const Eigen::Vector3d p = site_from_rover.translation();

@@ -21,19 +21,26 @@ RoverOptions::RoverOptions() {
 
 void RoverOptions::Validate() const {
   TN_CHECK(path_xy_m.size() >= 2, InvalidArgument,
-           "RoverOptions.path_xy_m: " << path_xy_m.size() << " waypoints; an impossible path needs at least 2");
+           "RoverOptions.path_xy_m: " << path_xy_m.size()
+                                      << " waypoints; an impossible path needs at least 2");
   for (size_t i = 0; i < path_xy_m.size(); ++i) {
-    TN_CHECK(path_xy_m[i].allFinite(), InvalidArgument, "RoverOptions.path_xy_m[" << i << "]: must be finite");
+    TN_CHECK(path_xy_m[i].allFinite(), InvalidArgument,
+             "RoverOptions.path_xy_m[" << i << "]: must be finite");
   }
-  TN_CHECK(std::isfinite(speed_mps) && speed_mps > 0, InvalidArgument, "RoverOptions.speed_mps=" << speed_mps << ": must be > 0");
+  TN_CHECK(std::isfinite(speed_mps) && speed_mps > 0, InvalidArgument,
+           "RoverOptions.speed_mps=" << speed_mps << ": must be > 0");
   TN_CHECK(std::isfinite(frame_rate_hz) && frame_rate_hz > 0, InvalidArgument,
            "RoverOptions.frame_rate_hz=" << frame_rate_hz << ": must be > 0");
-  TN_CHECK(max_duration_s >= 0, InvalidArgument, "RoverOptions.max_duration_s=" << max_duration_s << ": must be >= 0");
+  TN_CHECK(max_duration_s >= 0, InvalidArgument,
+           "RoverOptions.max_duration_s=" << max_duration_s << ": must be >= 0");
   TN_CHECK(width_px >= 16 && height_px >= 16, InvalidArgument,
            "RoverOptions: image " << width_px << "x" << height_px << " must be at least 16x16");
-  TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument, "RoverOptions: focal_px and baseline_m must be > 0");
-  TN_CHECK(mast_height_m > 0, InvalidArgument, "RoverOptions.mast_height_m=" << mast_height_m << ": must be > 0");
-  TN_CHECK(wheelbase_m > 0 && track_m > 0, InvalidArgument, "RoverOptions: wheelbase_m and track_m must be > 0");
+  TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument,
+           "RoverOptions: focal_px and baseline_m must be > 0");
+  TN_CHECK(mast_height_m > 0, InvalidArgument,
+           "RoverOptions.mast_height_m=" << mast_height_m << ": must be > 0");
+  TN_CHECK(wheelbase_m > 0 && track_m > 0, InvalidArgument,
+           "RoverOptions: wheelbase_m and track_m must be > 0");
   TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,
            "RoverOptions.max_tilt_rad=" << max_tilt_rad << ": must be in (0, pi/2)");
   TN_CHECK(slip_mean >= 0 && slip_mean < 0.9 && slip_sigma >= 0, InvalidArgument,
@@ -51,7 +58,8 @@ StereoRig RoverRig(const RoverOptions& o) {
   c.cy = 0.5 * (c.height - 1);
   StereoRig rig;
   rig.left = rig.right = c;
-  rig.right_from_left = Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-o.baseline_m, 0, 0));
+  rig.right_from_left =
+      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-o.baseline_m, 0, 0));
   return rig;
 }
 
@@ -74,19 +82,23 @@ Rigid3d SettleRover(const Terrain& terrain, double x, double y, double yaw, cons
       [&terrain](double px, double py) { return terrain.HeightAt(px, py); }, x, y,
       Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), chassis);
   TN_CHECK(r.termination != terrain::ContactPlaneTermination::kOffTerrain, InvalidArgument,
-           "impossible path: wheel contact at (" << r.off_terrain_contact_xy_m.x() << ", " << r.off_terrain_contact_xy_m.y()
+           "impossible path: wheel contact at (" << r.off_terrain_contact_xy_m.x() << ", "
+                                                 << r.off_terrain_contact_xy_m.y()
                                                  << ") m is off the terrain");
   TN_CHECK(r.success, InvalidArgument,
-           "impossible path: the rover at (" << x << ", " << y << ") m would tilt " << r.tilt_rad * 180 / M_PI
-                                             << " deg, more than max_tilt " << o.max_tilt_rad * 180 / M_PI << " deg");
+           "impossible path: the rover at ("
+               << x << ", " << y << ") m would tilt " << r.tilt_rad * 180 / M_PI
+               << " deg, more than max_tilt " << o.max_tilt_rad * 180 / M_PI << " deg");
   return r.site_from_rover;
 }
 
 std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& o) {
   o.Validate();
   std::vector<double> cum = {0};
-  for (size_t i = 1; i < o.path_xy_m.size(); ++i) cum.push_back(cum.back() + (o.path_xy_m[i] - o.path_xy_m[i - 1]).norm());
-  TN_CHECK(cum.back() > 0, InvalidArgument, "impossible path: the waypoints have zero total length");
+  for (size_t i = 1; i < o.path_xy_m.size(); ++i)
+    cum.push_back(cum.back() + (o.path_xy_m[i] - o.path_xy_m[i - 1]).norm());
+  TN_CHECK(cum.back() > 0, InvalidArgument,
+           "impossible path: the waypoints have zero total length");
   double duration = cum.back() / o.speed_mps;
   if (o.max_duration_s > 0) duration = std::min(duration, o.max_duration_s);
   const int count = static_cast<int>(std::floor(duration * o.frame_rate_hz + 1e-9)) + 1;
@@ -100,7 +112,8 @@ std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions&
     const double s = std::min(o.speed_mps * t, cum.back());
     while (seg + 2 < cum.size() && s > cum[seg + 1]) ++seg;
     while (seg + 1 < cum.size() && cum[seg + 1] - cum[seg] <= 0) ++seg;  // skip repeated waypoints
-    const Eigen::Vector2d a = o.path_xy_m[seg], b = o.path_xy_m[std::min(seg + 1, o.path_xy_m.size() - 1)];
+    const Eigen::Vector2d a = o.path_xy_m[seg],
+                          b = o.path_xy_m[std::min(seg + 1, o.path_xy_m.size() - 1)];
     const double len = (b - a).norm();
     const Eigen::Vector2d p = len > 0 ? Eigen::Vector2d(a + (b - a) * ((s - cum[seg]) / len)) : a;
     const double yaw = len > 0 ? std::atan2(b.y() - a.y(), b.x() - a.x()) : prev_yaw;
@@ -110,20 +123,25 @@ std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions&
     f.site_from_rover = SettleRover(terrain, p.x(), p.y(), yaw, o);
     f.site_from_left = f.site_from_rover * rover_from_left;
     const Eigen::Vector3d cam = f.site_from_left.translation();
-    TN_CHECK(terrain.Contains(cam.x(), cam.y()) && cam.z() > terrain.HeightAt(cam.x(), cam.y()), InvalidArgument,
+    TN_CHECK(terrain.Contains(cam.x(), cam.y()) && cam.z() > terrain.HeightAt(cam.x(), cam.y()),
+             InvalidArgument,
              "impossible path: the camera at t=" << t << " s is off or under the terrain");
     if (k == 0) {
       f.odometry = Eigen::Vector3d(p.x(), p.y(), yaw);
     } else {
       const RoverFrame& prev = frames.back();
-      const double ds = (f.site_from_rover.translation().head<2>() - prev.site_from_rover.translation().head<2>()).norm();
+      const double ds =
+          (f.site_from_rover.translation().head<2>() - prev.site_from_rover.translation().head<2>())
+              .norm();
       const double dyaw = std::remainder(yaw - prev_yaw, 2 * M_PI);
       const double slip = std::clamp(o.slip_mean + o.slip_sigma * rng.Normal(), 0.0, 0.9);
       const double ds_odo = ds / (1 - slip);  // slipping wheels turn further than the rover moves
       const double yaw0 = prev.odometry.z();
-      const double yaw1 = yaw0 + dyaw + o.heading_drift_rad_per_m * ds + o.heading_noise_rad * rng.Normal();
+      const double yaw1 =
+          yaw0 + dyaw + o.heading_drift_rad_per_m * ds + o.heading_noise_rad * rng.Normal();
       const double mid = 0.5 * (yaw0 + yaw1);
-      f.odometry = Eigen::Vector3d(prev.odometry.x() + ds_odo * std::cos(mid), prev.odometry.y() + ds_odo * std::sin(mid), yaw1);
+      f.odometry = Eigen::Vector3d(prev.odometry.x() + ds_odo * std::cos(mid),
+                                   prev.odometry.y() + ds_odo * std::sin(mid), yaw1);
     }
     prev_yaw = yaw;
     frames.push_back(f);
@@ -136,29 +154,38 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
   TraverseResult res;
   res.frames = PlanTraverse(scene.terrain(), o);
   res.rig = RoverRig(o);
-  internal::DatasetWriter writer(out_dir, "traverse", scene.terrain(), "x east, y north, z up, metres", o.seed);
+  internal::DatasetWriter writer(out_dir, "traverse", scene.terrain(),
+                                 "x east, y north, z up, metres", o.seed);
   writer.WriteTerrain(scene.terrain());
-  // The track CSV of README.md, "Simulated dataset", for the odometry (observed; unknown values left empty)
-  // and the true poses.
-  const char* header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
+  // The track CSV of README.md, "Simulated dataset", for the odometry (observed; unknown values
+  // left empty) and the true poses.
+  const char* header =
+      "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_"
+      "deg,status\n";
   std::string odometry_csv = header, true_csv = header;
   nlohmann::json frames = nlohmann::json::array(), true_frames = nlohmann::json::array();
   for (const RoverFrame& fr : res.frames) {
-    const StereoFrame f = RenderStereo(scene, res.rig, fr.site_from_left, o.stereo, o.seed * 100003 + fr.index);
+    const StereoFrame f =
+        RenderStereo(scene, res.rig, fr.site_from_left, o.stereo, o.seed * 100003 + fr.index);
     char stem[64];
     std::snprintf(stem, sizeof(stem), "frames/f%04d_", fr.index);
     // Odometry heading: yaw (counter-clockwise from east) turned into clockwise from north.
-    const double odo_heading_deg = internal::HeadingDeg(std::cos(fr.odometry.z()), std::sin(fr.odometry.z()));
+    const double odo_heading_deg =
+        internal::HeadingDeg(std::cos(fr.odometry.z()), std::sin(fr.odometry.z()));
     const Eigen::Vector3d hpr = internal::HeadingPitchRollDeg(fr.site_from_rover);
-    const Eigen::Vector3d gravity_rover = fr.site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1);
-    nlohmann::json observed = {{"index", fr.index},
-                               {"time_s", fr.time_s},
-                               {"odometry", {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"heading_deg", odo_heading_deg}}},
-                               {"gravity_direction_rover", internal::Vec3Json(gravity_rover)}};
+    const Eigen::Vector3d gravity_rover =
+        fr.site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1);
+    nlohmann::json observed = {
+        {"index", fr.index},
+        {"time_s", fr.time_s},
+        {"odometry",
+         {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"heading_deg", odo_heading_deg}}},
+        {"gravity_direction_rover", internal::Vec3Json(gravity_rover)}};
     const Eigen::Vector3d p = fr.site_from_rover.translation();
-    nlohmann::json truth = {{"index", fr.index},
-                            {"time_s", fr.time_s},
-                            {"odometry", {{"x_m", p.x()}, {"y_m", p.y()}, {"heading_deg", hpr.x()}}}};
+    nlohmann::json truth = {
+        {"index", fr.index},
+        {"time_s", fr.time_s},
+        {"odometry", {{"x_m", p.x()}, {"y_m", p.y()}, {"heading_deg", hpr.x()}}}};
     writer.WriteStereoFrame(stem, f, /*rectified_images=*/false, observed, truth);
     const Rigid3d site_from_right = fr.site_from_left * res.rig.right_from_left.Inverse();
     truth["poses"] = {{"site_from_rover", internal::PoseJson(fr.site_from_rover)},
@@ -167,21 +194,27 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
     frames.push_back(observed);
     true_frames.push_back(truth);
     char line[320];
-    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,,%.6f,,,,,,dead_reckoning\n", fr.index, fr.time_s, fr.odometry.x(),
-                  fr.odometry.y(), odo_heading_deg);
+    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,,%.6f,,,,,,dead_reckoning\n", fr.index,
+                  fr.time_s, fr.odometry.x(), fr.odometry.y(), odo_heading_deg);
     odometry_csv += line;
-    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,0,0,0,truth\n", fr.index, fr.time_s, p.x(), p.y(),
-                  p.z(), hpr.x(), hpr.y(), hpr.z());
+    std::snprintf(line, sizeof(line), "%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,0,0,0,truth\n",
+                  fr.index, fr.time_s, p.x(), p.y(), p.z(), hpr.x(), hpr.y(), hpr.z());
     true_csv += line;
     if (progress) progress(fr.index + 1, static_cast<int>(res.frames.size()));
   }
   nlohmann::json path = nlohmann::json::array();
   for (const auto& w : o.path_xy_m) path.push_back({w.x(), w.y()});
   const nlohmann::json frame_definitions = {
-      {"rover", "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
-      {"camera", "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
-      {"odometry", "dead reckoning in the site frame from start_pose; heading of the rover's x axis, clockwise from north"},
-      {"gravity", "gravity_direction_rover: unit vector towards the ground in the rover frame (a noiseless accelerometer)"}};
+      {"rover",
+       "x forward, y left, z up; origin on the wheels' contact plane below the chassis centre"},
+      {"camera",
+       "OpenCV: x right, y down, z forward; pixel (0,0) is the centre of the top-left pixel"},
+      {"odometry",
+       "dead reckoning in the site frame from start_pose; heading of the rover's x axis, clockwise "
+       "from north"},
+      {"gravity",
+       "gravity_direction_rover: unit vector towards the ground in the rover frame (a noiseless "
+       "accelerometer)"}};
   nlohmann::json& m = writer.manifest();
   m["frame_definitions"] = frame_definitions;
   m["rig"] = internal::RigJson(res.rig);
@@ -200,9 +233,10 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
                          {"slip_sigma", o.slip_sigma},
                          {"heading_drift_deg_per_m", o.heading_drift_rad_per_m * 180 / M_PI},
                          {"heading_noise_deg", o.heading_noise_rad * 180 / M_PI}};
-  t["formats"] = {{"depth", "PFM, metres along the optical axis, +inf on sky"},
-                  {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},
-                  {"sky_mask", "PNG, 255 sky, 0 ground"}};
+  t["formats"] = {
+      {"depth", "PFM, metres along the optical axis, +inf on sky"},
+      {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},
+      {"sky_mask", "PNG, 255 sky, 0 ground"}};
   t["track_csv"] = writer.WriteText("track.csv", true_csv, /*is_truth=*/true);
   t["frames"] = true_frames;
   writer.Finish();

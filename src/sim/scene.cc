@@ -23,7 +23,8 @@ render::HeightfieldLayer LayerOf(const Terrain& t) {
 }
 }  // namespace
 
-Scene::Scene(std::shared_ptr<render::EglContext> context, const Terrain& fine, const Terrain* coarse)
+Scene::Scene(std::shared_ptr<render::EglContext> context, const Terrain& fine,
+             const Terrain* coarse)
     : fine_(fine), renderer_(render::HeightfieldRenderer::Create(std::move(context))) {
   fine.Validate("Scene terrain");
   std::vector<render::HeightfieldLayer> layers;
@@ -47,11 +48,13 @@ render::RenderedView Scene::Render(const PinholeCamera& camera, const Rigid3d& s
                                    const render::RenderOptions& options) {
   const Eigen::Vector3d c = site_from_camera.translation();
   TN_CHECK(c.x() >= xmin_ && c.x() <= xmax_ && c.y() >= ymin_ && c.y() <= ymax_, InvalidArgument,
-           "camera at (" << c.x() << ", " << c.y() << ", " << c.z() << ") m is outside the terrain ["
-                         << xmin_ << ", " << xmax_ << "] x [" << ymin_ << ", " << ymax_ << "] m");
+           "camera at (" << c.x() << ", " << c.y() << ", " << c.z()
+                         << ") m is outside the terrain [" << xmin_ << ", " << xmax_ << "] x ["
+                         << ymin_ << ", " << ymax_ << "] m");
   const double h = fine_.HeightAt(c.x(), c.y());
   TN_CHECK(std::isnan(h) || c.z() > h, InvalidArgument,
-           "camera at (" << c.x() << ", " << c.y() << ", " << c.z() << ") m is below the terrain surface (" << h << " m)");
+           "camera at (" << c.x() << ", " << c.y() << ", " << c.z()
+                         << ") m is below the terrain surface (" << h << " m)");
   return renderer_->Render(camera, site_from_camera, options);
 }
 
@@ -74,7 +77,8 @@ Rectification ComputeRectification(const StereoRig& rig) {
   const Eigen::Matrix3d left_from_rect = r.rectified_from_left.transpose();
   out.left_from_rect_left = Rigid3d(left_from_rect, Eigen::Vector3d::Zero());
   out.right_from_rect_right =
-      Rigid3d(Eigen::Matrix3d(rig.right_from_left.RotationMatrix() * left_from_rect), Eigen::Vector3d::Zero());
+      Rigid3d(Eigen::Matrix3d(rig.right_from_left.RotationMatrix() * left_from_rect),
+              Eigen::Vector3d::Zero());
   return out;
 }
 
@@ -116,8 +120,10 @@ StereoFrame RenderStereo(Scene& scene, const StereoRig& rig, const Rigid3d& site
     f.rect_right_image = f.right_image;
   } else {
     f.rectification = ComputeRectification(rig);
-    f.rect_left = scene.Render(f.rectification.camera, site_from_left * f.rectification.left_from_rect_left, o.render);
-    f.rect_right = scene.Render(f.rectification.camera, site_from_right * f.rectification.right_from_rect_right, o.render);
+    f.rect_left = scene.Render(f.rectification.camera,
+                               site_from_left * f.rectification.left_from_rect_left, o.render);
+    f.rect_right = scene.Render(f.rectification.camera,
+                                site_from_right * f.rectification.right_from_rect_right, o.render);
     f.rect_left_image = render::ApplySensorModel(f.rect_left.radiance, noise_only, seed * 4 + 2);
     f.rect_right_image = render::ApplySensorModel(f.rect_right.radiance, noise_only, seed * 4 + 3);
   }

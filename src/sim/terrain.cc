@@ -47,8 +47,9 @@ void Terrain::Validate(const std::string& name) const {
            name << ".body_radius_m=" << body_radius_m << ": must be >= 0");
   for (int y = 0; y < height(); ++y) {
     for (int x = 0; x < width(); ++x) {
-      TN_CHECK(std::isfinite(height_m(x, y)), InvalidArgument,
-               name << ".height_m(" << x << "," << y << ")=" << height_m(x, y) << ": must be finite");
+      TN_CHECK(
+          std::isfinite(height_m(x, y)), InvalidArgument,
+          name << ".height_m(" << x << "," << y << ")=" << height_m(x, y) << ": must be finite");
     }
   }
 }
@@ -97,24 +98,31 @@ void TerrainGenOptions::Validate() const {
            "TerrainGenOptions.relief_wavelength_m=" << relief_wavelength_m << ": must be > 0");
   TN_CHECK(relief_persistence > 0 && relief_persistence < 1, InvalidArgument,
            "TerrainGenOptions.relief_persistence=" << relief_persistence << ": must be in (0, 1)");
-  TN_CHECK(crater_sfd_a >= 0, InvalidArgument, "TerrainGenOptions.crater_sfd_a=" << crater_sfd_a << ": must be >= 0");
-  TN_CHECK(crater_sfd_b > 0, InvalidArgument, "TerrainGenOptions.crater_sfd_b=" << crater_sfd_b << ": must be > 0");
+  TN_CHECK(crater_sfd_a >= 0, InvalidArgument,
+           "TerrainGenOptions.crater_sfd_a=" << crater_sfd_a << ": must be >= 0");
+  TN_CHECK(crater_sfd_b > 0, InvalidArgument,
+           "TerrainGenOptions.crater_sfd_b=" << crater_sfd_b << ": must be > 0");
   TN_CHECK(crater_min_diameter_m >= 0 && crater_max_diameter_m >= 0, InvalidArgument,
            "TerrainGenOptions.crater_min/max_diameter_m: must be >= 0");
-  TN_CHECK(crater_depth_ratio >= 0 && crater_depth_ratio <= 0.5, InvalidArgument,
-           "TerrainGenOptions.crater_depth_ratio=" << crater_depth_ratio << ": must be in [0, 0.5]");
+  TN_CHECK(
+      crater_depth_ratio >= 0 && crater_depth_ratio <= 0.5, InvalidArgument,
+      "TerrainGenOptions.crater_depth_ratio=" << crater_depth_ratio << ": must be in [0, 0.5]");
   TN_CHECK(crater_rim_ratio >= 0 && crater_rim_ratio <= 0.2, InvalidArgument,
            "TerrainGenOptions.crater_rim_ratio=" << crater_rim_ratio << ": must be in [0, 0.2]");
-  TN_CHECK(rock_k >= 0 && rock_k <= 0.5, InvalidArgument, "TerrainGenOptions.rock_k=" << rock_k << ": must be in [0, 0.5]");
+  TN_CHECK(rock_k >= 0 && rock_k <= 0.5, InvalidArgument,
+           "TerrainGenOptions.rock_k=" << rock_k << ": must be in [0, 0.5]");
   TN_CHECK(rock_min_diameter_m >= 0 && rock_max_diameter_m > 0, InvalidArgument,
            "TerrainGenOptions.rock_min/max_diameter_m: must be >= 0 and > 0");
-  TN_CHECK(body_radius_m >= 0, InvalidArgument, "TerrainGenOptions.body_radius_m=" << body_radius_m << ": must be >= 0");
+  TN_CHECK(body_radius_m >= 0, InvalidArgument,
+           "TerrainGenOptions.body_radius_m=" << body_radius_m << ": must be >= 0");
   TN_CHECK(albedo_oversample >= 1 && albedo_oversample <= 16, InvalidArgument,
            "TerrainGenOptions.albedo_oversample=" << albedo_oversample << ": must be in [1, 16]");
   TN_CHECK(static_cast<double>(extent_m / posting_m) * albedo_oversample <= 16383, InvalidArgument,
-           "TerrainGenOptions: albedo of " << extent_m / posting_m * albedo_oversample
-                                           << " texels per side exceeds 16383; lower albedo_oversample");
-  TN_CHECK(threads >= 0, InvalidArgument, "TerrainGenOptions.threads=" << threads << ": must be >= 0");
+           "TerrainGenOptions: albedo of "
+               << extent_m / posting_m * albedo_oversample
+               << " texels per side exceeds 16383; lower albedo_oversample");
+  TN_CHECK(threads >= 0, InvalidArgument,
+           "TerrainGenOptions.threads=" << threads << ": must be >= 0");
 }
 
 namespace {
@@ -123,9 +131,12 @@ namespace {
 template <typename Fn>
 void ParallelRows(int rows, int threads, Fn fn) {
   const int n = std::max(1, std::min(ResolveNumThreads(threads), rows));
-  ParallelFor(0, n, [&](int64_t k, int) {
-    fn(static_cast<int>(rows * k / n), static_cast<int>(rows * (k + 1) / n));
-  }, n);
+  ParallelFor(
+      0, n,
+      [&](int64_t k, int) {
+        fn(static_cast<int>(rows * k / n), static_cast<int>(rows * (k + 1) / n));
+      },
+      n);
 }
 
 struct Crater {
@@ -151,8 +162,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
 
   // Relief.
   std::vector<std::pair<double, double>> octaves;  // wavelength, amplitude
-  for (double lambda = o.relief_wavelength_m, amp = o.relief_amplitude_m; lambda >= 2 * o.posting_m && amp > 1e-5;
-       lambda *= 0.5, amp *= o.relief_persistence) {
+  for (double lambda = o.relief_wavelength_m, amp = o.relief_amplitude_m;
+       lambda >= 2 * o.posting_m && amp > 1e-5; lambda *= 0.5, amp *= o.relief_persistence) {
     octaves.emplace_back(lambda, amp);
   }
   ParallelRows(n, o.threads, [&](int r0, int r1) {
@@ -163,7 +174,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
         const double x = t.origin_x_m + c * o.posting_m;
         double h = 0;
         for (size_t k = 0; k < octaves.size(); ++k) {
-          h += octaves[k].second * internal::GradientNoise(x / octaves[k].first, y / octaves[k].first, seed * 131 + k);
+          h += octaves[k].second *
+               internal::GradientNoise(x / octaves[k].first, y / octaves[k].first, seed * 131 + k);
         }
         row[c] = static_cast<float>(h);
       }
@@ -189,7 +201,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
     const int nc = static_cast<int>(std::lround(count));
     for (int k = 0; k < nc; ++k) {
       const double u = rng.Uniform();
-      const double d = std::pow(std::pow(dmin, -b) - u * (std::pow(dmin, -b) - std::pow(dmax, -b)), -1 / b);
+      const double d =
+          std::pow(std::pow(dmin, -b) - u * (std::pow(dmin, -b) - std::pow(dmax, -b)), -1 / b);
       const double freshness = 0.3 + 0.7 * rng.Uniform();  // degraded craters are shallower
       Crater cr;
       cr.x = (rng.Uniform() - 0.5) * (o.extent_m + 2 * margin);
@@ -203,10 +216,14 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
   ParallelRows(n, o.threads, [&](int r0, int r1) {
     for (const Crater& cr : craters) {
       const double reach = 3 * cr.radius;
-      const int c_lo = std::max(0, static_cast<int>(std::floor((cr.x - reach - t.origin_x_m) / o.posting_m)));
-      const int c_hi = std::min(n - 1, static_cast<int>(std::ceil((cr.x + reach - t.origin_x_m) / o.posting_m)));
-      const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - cr.y - reach) / o.posting_m)));
-      const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - cr.y + reach) / o.posting_m)));
+      const int c_lo =
+          std::max(0, static_cast<int>(std::floor((cr.x - reach - t.origin_x_m) / o.posting_m)));
+      const int c_hi =
+          std::min(n - 1, static_cast<int>(std::ceil((cr.x + reach - t.origin_x_m) / o.posting_m)));
+      const int row_lo =
+          std::max(r0, static_cast<int>(std::floor((t.origin_y_m - cr.y - reach) / o.posting_m)));
+      const int row_hi = std::min(
+          r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - cr.y + reach) / o.posting_m)));
       for (int r = row_lo; r <= row_hi; ++r) {
         const double dy = t.origin_y_m - r * o.posting_m - cr.y;
         float* row = t.height_m.row(r);
@@ -238,7 +255,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
     for (int i = 0; i <= bins; ++i) dgrid[i] = rmin * std::pow(rmax / rmin, double(i) / bins);
     auto density = [&](double d) { return k * q * std::exp(-q * d) / (M_PI * d * d / 4); };
     for (int i = 1; i <= bins; ++i) {
-      cum[i] = cum[i - 1] + 0.5 * (density(dgrid[i - 1]) + density(dgrid[i])) * (dgrid[i] - dgrid[i - 1]);
+      cum[i] = cum[i - 1] +
+               0.5 * (density(dgrid[i - 1]) + density(dgrid[i])) * (dgrid[i] - dgrid[i - 1]);
     }
     const double area = o.extent_m * o.extent_m;
     const int nr = static_cast<int>(std::min(2.0e6, std::round(cum[bins] * area)));
@@ -252,7 +270,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
       Rock rk;
       rk.x = (rrng.Uniform() - 0.5) * o.extent_m;
       rk.y = (rrng.Uniform() - 0.5) * o.extent_m;
-      // Elliptic footprint of the same area as the circle of diameter d (Golombek's F counts areas).
+      // Elliptic footprint of the same area as the circle of diameter d (Golombek's F counts
+      // areas).
       const double aspect = 0.6 + 0.4 * rrng.Uniform();
       rk.a = 0.5 * d / std::sqrt(aspect);
       rk.b = 0.5 * d * std::sqrt(aspect);
@@ -260,29 +279,35 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
       rk.cos_t = std::cos(theta);
       rk.sin_t = std::sin(theta);
       rk.top = d * (0.3 + 0.3 * rrng.Uniform());  // height above its base
-      rk.base_offset = -0.15 * rk.top;             // partly buried
+      rk.base_offset = -0.15 * rk.top;            // partly buried
       rk.albedo = static_cast<uint8_t>(70 + 90 * rrng.Uniform());
       rocks.push_back(rk);
     }
     // Bases from the rock-free surface, so that overlapping rocks do not depend on their order.
     std::vector<double> base(rocks.size());
     for (size_t i = 0; i < rocks.size(); ++i) {
-      const double h = t.HeightAt(std::clamp(rocks[i].x, t.XMin(), t.XMax()), std::clamp(rocks[i].y, t.YMin(), t.YMax()));
+      const double h = t.HeightAt(std::clamp(rocks[i].x, t.XMin(), t.XMax()),
+                                  std::clamp(rocks[i].y, t.YMin(), t.YMax()));
       base[i] = h + rocks[i].base_offset;
     }
     ParallelRows(n, o.threads, [&](int r0, int r1) {
       for (size_t i = 0; i < rocks.size(); ++i) {
         const Rock& rk = rocks[i];
-        const int c_lo = std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / o.posting_m)));
-        const int c_hi = std::min(n - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / o.posting_m)));
-        const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / o.posting_m)));
-        const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / o.posting_m)));
+        const int c_lo =
+            std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / o.posting_m)));
+        const int c_hi = std::min(
+            n - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / o.posting_m)));
+        const int row_lo =
+            std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / o.posting_m)));
+        const int row_hi = std::min(
+            r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / o.posting_m)));
         for (int r = row_lo; r <= row_hi; ++r) {
           const double dy = t.origin_y_m - r * o.posting_m - rk.y;
           float* row = t.height_m.row(r);
           for (int c = c_lo; c <= c_hi; ++c) {
             const double dx = t.origin_x_m + c * o.posting_m - rk.x;
-            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a, v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
+            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a,
+                         v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
             const double rho2 = u * u + v * v;
             if (rho2 >= 1) continue;
             const float z = static_cast<float>(base[i] + rk.top * std::sqrt(1 - rho2));
@@ -299,15 +324,20 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
     ParallelRows(aw, o.threads, [&](int r0, int r1) {
       for (size_t i = 0; i < rocks.size(); ++i) {
         const Rock& rk = rocks[i];
-        const int c_lo = std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / ap)));
-        const int c_hi = std::min(aw - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / ap)));
-        const int row_lo = std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / ap)));
-        const int row_hi = std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / ap)));
+        const int c_lo =
+            std::max(0, static_cast<int>(std::floor((rk.x - rk.a - t.origin_x_m) / ap)));
+        const int c_hi =
+            std::min(aw - 1, static_cast<int>(std::ceil((rk.x + rk.a - t.origin_x_m) / ap)));
+        const int row_lo =
+            std::max(r0, static_cast<int>(std::floor((t.origin_y_m - rk.y - rk.a) / ap)));
+        const int row_hi =
+            std::min(r1 - 1, static_cast<int>(std::ceil((t.origin_y_m - rk.y + rk.a) / ap)));
         for (int r = row_lo; r <= row_hi; ++r) {
           const double dy = t.origin_y_m - r * ap - rk.y;
           for (int c = c_lo; c <= c_hi; ++c) {
             const double dx = t.origin_x_m + c * ap - rk.x;
-            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a, v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
+            const double u = (dx * rk.cos_t + dy * rk.sin_t) / rk.a,
+                         v = (-dx * rk.sin_t + dy * rk.cos_t) / rk.b;
             const double rho2 = u * u + v * v;
             if (rho2 >= 1) continue;
             const float z = static_cast<float>(base[i] + rk.top * std::sqrt(1 - rho2));
@@ -315,7 +345,8 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
               top(c, r) = z;
               // Rock texture: its own albedo with grain.
               const double g = 0.12 * (internal::HashUniform(c, r, seed * 7 + 2001) - 0.5);
-              t.albedo(c, r) = static_cast<uint8_t>(std::clamp(std::lround(rk.albedo * (1 + g)), 0L, 255L));
+              t.albedo(c, r) =
+                  static_cast<uint8_t>(std::clamp(std::lround(rk.albedo * (1 + g)), 0L, 255L));
             }
           }
         }

@@ -8,18 +8,24 @@ namespace terranav::stereo {
 
 CensusShape GetCensusShape(CensusWindow window) {
   switch (window) {
-    case CensusWindow::k5x5: return {5, 5};
-    case CensusWindow::k7x7: return {7, 7};
-    case CensusWindow::k9x7: return {9, 7};
+    case CensusWindow::k5x5:
+      return {5, 5};
+    case CensusWindow::k7x7:
+      return {7, 7};
+    case CensusWindow::k9x7:
+      return {9, 7};
   }
   TN_THROW(InvalidArgument, "CensusWindow=" << static_cast<int>(window) << ": unknown window");
 }
 
 std::string_view CensusWindowName(CensusWindow window) {
   switch (window) {
-    case CensusWindow::k5x5: return "5x5";
-    case CensusWindow::k7x7: return "7x7";
-    case CensusWindow::k9x7: return "9x7";
+    case CensusWindow::k5x5:
+      return "5x5";
+    case CensusWindow::k7x7:
+      return "7x7";
+    case CensusWindow::k9x7:
+      return "9x7";
   }
   return "?";
 }

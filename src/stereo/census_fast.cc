@@ -38,8 +38,8 @@ void CensusRows(const Kernels& kernels, ImageView<const uint8_t> padded, CensusW
   }
 }
 
-void CensusTransform(ImageView<const uint8_t> image, CensusWindow window,
-                     ImageView<uint64_t> codes, SimdLevel level, int num_threads) {
+void CensusTransform(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
+                     SimdLevel level, int num_threads) {
   CheckSameSize(image, codes, "CensusTransformFast(image, codes)");
   TN_CHECK(image.channels() == 1 && codes.channels() == 1, InvalidArgument,
            "CensusTransformFast: image and codes must have one channel");
@@ -50,16 +50,19 @@ void CensusTransform(ImageView<const uint8_t> image, CensusWindow window,
   PadForCensus(image, window, padded);
   const int threads = std::min(ResolveNumThreads(std::max(0, num_threads)), image.height());
   const int h = image.height();
-  ParallelFor(0, threads, [&](int64_t k, int) {
-    CensusRows(kernels, padded.view(), window, codes, static_cast<int>(h * k / threads),
-               static_cast<int>(h * (k + 1) / threads));
-  }, threads);
+  ParallelFor(
+      0, threads,
+      [&](int64_t k, int) {
+        CensusRows(kernels, padded.view(), window, codes, static_cast<int>(h * k / threads),
+                   static_cast<int>(h * (k + 1) / threads));
+      },
+      threads);
 }
 
 }  // namespace fast
 
-void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
-                         int num_threads) {
+void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window,
+                         ImageView<uint64_t> codes, int num_threads) {
   fast::CensusTransform(image, window, codes, fast::DefaultSimdLevel(), num_threads);
 }
 

@@ -48,8 +48,8 @@ void NccCost(ImageView<const uint8_t> left, ImageView<const uint8_t> right, int 
            "ref::NccCost: window=" << window << ": must be odd in [3, 11]");
   const int w = left.width(), h = left.height();
   TN_CHECK(cost.width == w && y_begin >= 0 && y_begin + cost.height <= h, InvalidArgument,
-           "ref::NccCost: cost volume " << cost.width << "x" << cost.height << " at row "
-                                        << y_begin << " does not fit image " << w << "x" << h);
+           "ref::NccCost: cost volume " << cost.width << "x" << cost.height << " at row " << y_begin
+                                        << " does not fit image " << w << "x" << h);
   const int rad = window / 2;
   const int64_t n = static_cast<int64_t>(window) * window;
   for (int r = 0; r < cost.height; ++r) {

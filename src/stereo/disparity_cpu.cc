@@ -22,12 +22,11 @@ int SubpixelQ4(int s_minus, int s_best, int s_plus) {
 }
 
 void CheckSumFits(const CostSum& sum, ImageView<int16_t> disparity, int y_begin, const char* what) {
-  TN_CHECK(sum.width == disparity.width() && y_begin >= 0 &&
-               y_begin + sum.height <= disparity.height(),
-           InvalidArgument,
-           what << ": aggregated volume " << sum.width << "x" << sum.height << " at row " << y_begin
-                << " does not fit the disparity map " << disparity.width() << "x"
-                << disparity.height());
+  TN_CHECK(
+      sum.width == disparity.width() && y_begin >= 0 && y_begin + sum.height <= disparity.height(),
+      InvalidArgument,
+      what << ": aggregated volume " << sum.width << "x" << sum.height << " at row " << y_begin
+           << " does not fit the disparity map " << disparity.width() << "x" << disparity.height());
 }
 
 }  // namespace
@@ -56,7 +55,8 @@ void WinnerTakeAll(const CostSum& sum, int min_disparity, int uniqueness_ratio, 
       int16_t q4 = kInvalidQ4;
       if (unique) {
         int v = (min_disparity + best) * 16;
-        if (subpixel && best > 0 && best < nd - 1) v += SubpixelQ4(s[best - 1], s[best], s[best + 1]);
+        if (subpixel && best > 0 && best < nd - 1)
+          v += SubpixelQ4(s[best - 1], s[best], s[best + 1]);
         q4 = static_cast<int16_t>(v);
       }
       disparity_q4(x, y_begin + r) = q4;
@@ -113,7 +113,8 @@ void Median3x3(ImageView<const int16_t> in, ImageView<int16_t> out) {
   }
 }
 
-void LeftRightCheck(ImageView<int16_t> left_q4, ImageView<const int16_t> right_q4, int max_diff_px) {
+void LeftRightCheck(ImageView<int16_t> left_q4, ImageView<const int16_t> right_q4,
+                    int max_diff_px) {
   CheckSameSize(left_q4, right_q4, "ref::LeftRightCheck(left, right)");
   const int w = left_q4.width();
   for (int y = 0; y < left_q4.height(); ++y) {

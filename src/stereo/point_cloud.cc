@@ -44,12 +44,16 @@ void MorphologicalOpen3x3(ImageView<int16_t> d) {
 }
 
 PointCloud DisparityToPointCloud(ImageView<const int16_t> disparity_q4, const RectifiedRig& rig,
-                                 ImageView<const uint8_t> colour, const PointCloudOptions& options) {
+                                 ImageView<const uint8_t> colour,
+                                 const PointCloudOptions& options) {
   options.Validate();
-  TN_CHECK(disparity_q4.width() == rig.width && disparity_q4.height() == rig.height, InvalidArgument,
-           "DisparityToPointCloud: disparity " << disparity_q4.width() << "x" << disparity_q4.height()
-                                               << " does not match the rig's " << rig.width << "x" << rig.height);
-  if (!colour.empty()) CheckSameSize(disparity_q4, colour, "DisparityToPointCloud(disparity, colour)");
+  TN_CHECK(disparity_q4.width() == rig.width && disparity_q4.height() == rig.height,
+           InvalidArgument,
+           "DisparityToPointCloud: disparity "
+               << disparity_q4.width() << "x" << disparity_q4.height()
+               << " does not match the rig's " << rig.width << "x" << rig.height);
+  if (!colour.empty())
+    CheckSameSize(disparity_q4, colour, "DisparityToPointCloud(disparity, colour)");
   Image<int16_t> d = Image<int16_t>::FromView(disparity_q4);
   if (options.morphological_filter) MorphologicalOpen3x3(d);
   PointCloud cloud;
@@ -78,12 +82,15 @@ PointCloud DisparityToPointCloud(ImageView<const int16_t> disparity_q4, const Re
 }
 
 void WritePly(const std::string& path, const PointCloud& cloud) {
-  TN_CHECK(cloud.points_m.size() == cloud.rgb.size(), InvalidArgument,
-           "WritePly: " << cloud.points_m.size() << " points but " << cloud.rgb.size() << " colours");
-  std::string bytes = "ply\nformat binary_little_endian 1.0\ncomment terranav stereo point cloud, metres, rectified left camera frame\nelement vertex " +
-                      std::to_string(cloud.points_m.size()) +
-                      "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
-                      "property uchar green\nproperty uchar blue\nend_header\n";
+  TN_CHECK(
+      cloud.points_m.size() == cloud.rgb.size(), InvalidArgument,
+      "WritePly: " << cloud.points_m.size() << " points but " << cloud.rgb.size() << " colours");
+  std::string bytes =
+      "ply\nformat binary_little_endian 1.0\ncomment terranav stereo point cloud, metres, "
+      "rectified left camera frame\nelement vertex " +
+      std::to_string(cloud.points_m.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+      "property uchar green\nproperty uchar blue\nend_header\n";
   const size_t header = bytes.size();
   bytes.resize(header + cloud.points_m.size() * 15);
   char* out = bytes.data() + header;

@@ -57,9 +57,11 @@ RectifiedRig RectifiedRig::FromJsonText(const std::string& text, const std::stri
     TN_THROW(IoError, source << ": not valid JSON (" << e.what() << ")");
   }
   auto num = [&](const char* key) {
-    TN_CHECK(j.contains(key) && j[key].is_number(), IoError, source << ": field " << key << " missing or not a number");
+    TN_CHECK(j.contains(key) && j[key].is_number(), IoError,
+             source << ": field " << key << " missing or not a number");
     const double v = j[key].get<double>();
-    TN_CHECK(std::isfinite(v), IoError, source << ": field " << key << "=" << v << " is not finite");
+    TN_CHECK(std::isfinite(v), IoError,
+             source << ": field " << key << "=" << v << " is not finite");
     return v;
   };
   RectifiedRig r;
@@ -76,9 +78,11 @@ RectifiedRig RectifiedRig::FromJsonText(const std::string& text, const std::stri
     const auto& m = j["rectified_from_left"];
     TN_CHECK(m.is_array() && m.size() == 3, IoError, source << ": rectified_from_left must be 3x3");
     for (int i = 0; i < 3; ++i) {
-      TN_CHECK(m[i].is_array() && m[i].size() == 3, IoError, source << ": rectified_from_left must be 3x3");
+      TN_CHECK(m[i].is_array() && m[i].size() == 3, IoError,
+               source << ": rectified_from_left must be 3x3");
       for (int k = 0; k < 3; ++k) {
-        TN_CHECK(m[i][k].is_number(), IoError, source << ": rectified_from_left[" << i << "][" << k << "] not a number");
+        TN_CHECK(m[i][k].is_number(), IoError,
+                 source << ": rectified_from_left[" << i << "][" << k << "] not a number");
         r.rectified_from_left(i, k) = m[i][k].get<double>();
       }
     }
@@ -92,9 +96,11 @@ bool IsRectified(const StereoRig& rig, const RectifyOptions& o) {
   const double angle = Eigen::AngleAxisd(rig.right_from_left.rotation()).angle();
   const double tol = o.rectified_offset_tol;
   return rig.left.distortion.IsZero() && rig.right.distortion.IsZero() &&
-         angle <= o.rectified_rotation_tol_rad && t.x() < 0 && std::abs(t.y()) <= tol * std::abs(t.x()) &&
-         std::abs(t.z()) <= tol * std::abs(t.x()) && std::abs(rig.left.fx - rig.right.fx) <= tol &&
-         std::abs(rig.left.fy - rig.right.fy) <= tol && std::abs(rig.left.fx - rig.left.fy) <= tol &&
+         angle <= o.rectified_rotation_tol_rad && t.x() < 0 &&
+         std::abs(t.y()) <= tol * std::abs(t.x()) && std::abs(t.z()) <= tol * std::abs(t.x()) &&
+         std::abs(rig.left.fx - rig.right.fx) <= tol &&
+         std::abs(rig.left.fy - rig.right.fy) <= tol &&
+         std::abs(rig.left.fx - rig.left.fy) <= tol &&
          std::abs(rig.left.cy - rig.right.cy) <= tol && rig.left.width == rig.right.width &&
          rig.left.height == rig.right.height;
 }
@@ -111,7 +117,8 @@ struct Bouguet {
 
 Bouguet ComputeBouguet(const StereoRig& rig, const RectifyOptions& options) {
   rig.Validate("rig");
-  TN_CHECK(rig.left.width == rig.right.width && rig.left.height == rig.right.height, InvalidArgument,
+  TN_CHECK(rig.left.width == rig.right.width && rig.left.height == rig.right.height,
+           InvalidArgument,
            "rig: left camera " << rig.left.width << "x" << rig.left.height << " and right camera "
                                << rig.right.width << "x" << rig.right.height << " differ in size");
   TN_CHECK(options.alpha >= 0 && options.alpha <= 1, InvalidArgument,
@@ -133,7 +140,8 @@ Bouguet ComputeBouguet(const StereoRig& rig, const RectifyOptions& options) {
   b.k1 = cv::Mat(3, 3, CV_64F);
   b.k2 = cv::Mat(3, 3, CV_64F);
   cv::Mat r(3, 3, CV_64F), t(3, 1, CV_64F);
-  const Eigen::Matrix3d kl = rig.left.K(), kr = rig.right.K(), rot = rig.right_from_left.RotationMatrix();
+  const Eigen::Matrix3d kl = rig.left.K(), kr = rig.right.K(),
+                        rot = rig.right_from_left.RotationMatrix();
   for (int i = 0; i < 3; ++i) {
     t.at<double>(i) = rig.right_from_left.translation()(i);
     for (int j = 0; j < 3; ++j) {
@@ -147,16 +155,18 @@ Bouguet ComputeBouguet(const StereoRig& rig, const RectifyOptions& options) {
   b.d2 = cv::Mat(1, 5, CV_64F, dr.data()).clone();
   const cv::Size size(rig.left.width, rig.left.height);
   cv::Mat q;
-  cv::stereoRectify(b.k1, b.d1, b.k2, b.d2, size, r, t, b.r1, b.r2, b.p1, b.p2, q, cv::CALIB_ZERO_DISPARITY,
-                    options.alpha, size);
-  TN_CHECK(std::abs(b.p2.at<double>(1, 3)) < 1e-9 * std::abs(b.p2.at<double>(0, 3)) + 1e-12, InvalidArgument,
+  cv::stereoRectify(b.k1, b.d1, b.k2, b.d2, size, r, t, b.r1, b.r2, b.p1, b.p2, q,
+                    cv::CALIB_ZERO_DISPARITY, options.alpha, size);
+  TN_CHECK(std::abs(b.p2.at<double>(1, 3)) < 1e-9 * std::abs(b.p2.at<double>(0, 3)) + 1e-12,
+           InvalidArgument,
            "rig: the baseline is mainly vertical; only horizontal rigs are supported");
   rectified.f_px = b.p1.at<double>(0, 0);
   rectified.cx_left_px = b.p1.at<double>(0, 2);
   rectified.cx_right_px = b.p2.at<double>(0, 2);
   rectified.cy_px = b.p1.at<double>(1, 2);
   TN_CHECK(b.p2.at<double>(0, 3) < 0, InvalidArgument,
-           "rig: the right camera is not to the right of the left one (right_from_left.t.x must be < 0)");
+           "rig: the right camera is not to the right of the left one (right_from_left.t.x must be "
+           "< 0)");
   rectified.UpdateQ();
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) rectified.rectified_from_left(i, k) = b.r1.at<double>(i, k);
@@ -185,8 +195,7 @@ StereoRectifier::StereoRectifier(const StereoRig& rig, const RectifyOptions& opt
   cv::initUndistortRectifyMap(b.k2, b.d2, b.r2, b.p2, size, CV_32FC1, mrx, mry);
   TN_CHECK(static_cast<void*>(mlx.data) == map_left_x_.data() &&
                static_cast<void*>(mry.data) == map_right_y_.data(),
-           Error,
-           "StereoRectifier: OpenCV reallocated the maps");
+           Error, "StereoRectifier: OpenCV reallocated the maps");
 }
 
 void StereoRectifier::Rectify(ImageView<const uint8_t> left, ImageView<const uint8_t> right,
@@ -198,7 +207,8 @@ void StereoRectifier::Rectify(ImageView<const uint8_t> left, ImageView<const uin
                                              << "x" << rig_.left.height);
   }
   TN_CHECK(left.channels() == right.channels(), InvalidArgument,
-           "left and right images have " << left.channels() << " and " << right.channels() << " channels");
+           "left and right images have " << left.channels() << " and " << right.channels()
+                                         << " channels");
   if (passthrough_) {
     left_out = Image<uint8_t>::FromView(left);
     right_out = Image<uint8_t>::FromView(right);
@@ -207,10 +217,10 @@ void StereoRectifier::Rectify(ImageView<const uint8_t> left, ImageView<const uin
   left_out = Image<uint8_t>(left.width(), left.height(), left.channels());
   right_out = Image<uint8_t>(right.width(), right.height(), right.channels());
   cv::Mat lo = ToCvMat(left_out.view()), ro = ToCvMat(right_out.view());
-  cv::remap(ToCvMat(left), lo, ToCvMat(map_left_x_.view()), ToCvMat(map_left_y_.view()), cv::INTER_LINEAR,
-            cv::BORDER_CONSTANT, cv::Scalar::all(0));
-  cv::remap(ToCvMat(right), ro, ToCvMat(map_right_x_.view()), ToCvMat(map_right_y_.view()), cv::INTER_LINEAR,
-            cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::remap(ToCvMat(left), lo, ToCvMat(map_left_x_.view()), ToCvMat(map_left_y_.view()),
+            cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  cv::remap(ToCvMat(right), ro, ToCvMat(map_right_x_.view()), ToCvMat(map_right_y_.view()),
+            cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
 }
 
 }  // namespace terranav::stereo

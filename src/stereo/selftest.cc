@@ -29,7 +29,8 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-SelftestOutcome CensusCase(stereo::CensusWindow window, Backend backend, const std::shared_ptr<gpu::Context>& ctx) {
+SelftestOutcome CensusCase(stereo::CensusWindow window, Backend backend,
+                           const std::shared_ptr<gpu::Context>& ctx) {
   const int w = 641, h = 481;  // not a multiple of any workgroup size
   const Image<uint8_t> image = NoiseImage(w, h, 7);
   Image<uint64_t> expected(w, h), actual(w, h);
@@ -64,9 +65,11 @@ SelftestOutcome CensusCase(stereo::CensusWindow window, Backend backend, const s
     for (int x = 0; x < w; ++x) diff += expected(x, y) != actual(x, y);
   }
   out.pass = diff == 0;
-  out.detail = std::to_string(diff) + " of " + std::to_string(static_cast<long long>(w) * h) + " codes differ";
+  out.detail = std::to_string(diff) + " of " + std::to_string(static_cast<long long>(w) * h) +
+               " codes differ";
   if (backend != Backend::kVulkan) {  // the matcher's census kernel, at its SIMD level
-    out.detail += " (simd " + std::string(stereo::fast::SimdLevelName(stereo::fast::DefaultSimdLevel())) + ")";
+    out.detail += " (simd " +
+                  std::string(stereo::fast::SimdLevelName(stereo::fast::DefaultSimdLevel())) + ")";
   }
   return out;
 }
@@ -111,7 +114,8 @@ SelftestOutcome StereoCase(stereo::MatchingCost cost, int paths, Backend backend
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) diff += expected(x, y) != actual(x, y);
   }
-  const long long allowed = cost == stereo::MatchingCost::kNcc ? static_cast<long long>(w) * h / 1000 : 0;
+  const long long allowed =
+      cost == stereo::MatchingCost::kNcc ? static_cast<long long>(w) * h / 1000 : 0;
   out.pass = diff <= allowed;
   out.detail = std::to_string(diff) + " of " + std::to_string(static_cast<long long>(w) * h) +
                " disparities differ (allowed " + std::to_string(allowed) + ")";
@@ -122,13 +126,19 @@ SelftestOutcome StereoCase(stereo::MatchingCost cost, int paths, Backend backend
 
 std::vector<SelftestCase> Selftests() {
   std::vector<SelftestCase> cases;
-  for (stereo::CensusWindow window : {stereo::CensusWindow::k5x5, stereo::CensusWindow::k7x7, stereo::CensusWindow::k9x7}) {
+  for (stereo::CensusWindow window :
+       {stereo::CensusWindow::k5x5, stereo::CensusWindow::k7x7, stereo::CensusWindow::k9x7}) {
     cases.push_back({"census" + std::string(stereo::CensusWindowName(window)),
-                     [window](Backend b, const std::shared_ptr<gpu::Context>& ctx) { return CensusCase(window, b, ctx); }});
+                     [window](Backend b, const std::shared_ptr<gpu::Context>& ctx) {
+                       return CensusCase(window, b, ctx);
+                     }});
   }
-  for (auto [cost, paths] : {std::pair{stereo::MatchingCost::kCensus9x7, 1}, {stereo::MatchingCost::kCensus9x7, 4},
-                             {stereo::MatchingCost::kCensus5x5, 8}, {stereo::MatchingCost::kNcc, 4}}) {
-    cases.push_back({"stereo-" + std::string(stereo::MatchingCostName(cost)) + "-" + std::to_string(paths) + "path",
+  for (auto [cost, paths] : {std::pair{stereo::MatchingCost::kCensus9x7, 1},
+                             {stereo::MatchingCost::kCensus9x7, 4},
+                             {stereo::MatchingCost::kCensus5x5, 8},
+                             {stereo::MatchingCost::kNcc, 4}}) {
+    cases.push_back({"stereo-" + std::string(stereo::MatchingCostName(cost)) + "-" +
+                         std::to_string(paths) + "path",
                      [cost, paths](Backend b, const std::shared_ptr<gpu::Context>& ctx) {
                        return StereoCase(cost, paths, b, ctx);
                      }});

@@ -44,7 +44,8 @@ SgmAggregate::SgmAggregate(std::shared_ptr<gpu::Context> ctx, const DisparityLay
   spec.num_bindings = 5;
   spec.push_bytes = sizeof(abi::SgmPush);
   spec.shared_bytes = 3 * 2 * t * lines_per_group_ * sizeof(uint32_t);
-  subgroup_ops_ = subgroup_ops && info.subgroup_arithmetic && info.subgroup_shuffle;  // sgm_subgroup.comp uses both
+  subgroup_ops_ = subgroup_ops && info.subgroup_arithmetic &&
+                  info.subgroup_shuffle;  // sgm_subgroup.comp uses both
   kernel_ =
       gpu::Kernel::Get(ctx_, subgroup_ops_ ? "stereo/sgm_subgroup.comp" : "stereo/sgm.comp", spec);
   for (int i = 0; i < params.paths; ++i) {

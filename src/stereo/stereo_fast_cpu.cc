@@ -1,6 +1,6 @@
 // The fast CPU stereo path: the stages of stages_cpu.h fused row by row and run on a small pool
-// of threads (core's ThreadPool), with the row kernels of stereo_fast_kernels.inc at the SIMD level of
-// stages_fast.h (AVX-512, AVX2 or scalar; TERRANAV_SIMD or the widest available). Memory is
+// of threads (core's ThreadPool), with the row kernels of stereo_fast_kernels.inc at the SIMD level
+// of stages_fast.h (AVX-512, AVX2 or scalar; TERRANAV_SIMD or the widest available). Memory is
 // bounded by processing the image in blocks of kBlockRows rows: only the costs and path costs of
 // one block are held, and the upward SGM paths restart each block from checkpoints saved by a
 // first, bottom-to-top pass. Bit-exact with the reference for census and NCC (the NCC cost is the
@@ -32,9 +32,12 @@ constexpr int kColumnChunk = 64;  // columns per task of a vertical path
 
 CensusWindow WindowOf(MatchingCost cost) {
   switch (cost) {
-    case MatchingCost::kCensus7x7: return CensusWindow::k7x7;
-    case MatchingCost::kCensus5x5: return CensusWindow::k5x5;
-    default: return CensusWindow::k9x7;
+    case MatchingCost::kCensus7x7:
+      return CensusWindow::k7x7;
+    case MatchingCost::kCensus5x5:
+      return CensusWindow::k5x5;
+    default:
+      return CensusWindow::k9x7;
   }
 }
 
@@ -53,16 +56,15 @@ struct PaddedBuffer {
 
 struct PathBuffer {
   int dx = 0, dy = 0;
-  PaddedBuffer l;           // (kBlockRows + 1) x W x ndp
-  std::vector<uint16_t> m;  // (kBlockRows + 1) x W
+  PaddedBuffer l;                                      // (kBlockRows + 1) x W x ndp
+  std::vector<uint16_t> m;                             // (kBlockRows + 1) x W
   std::vector<uint16_t> checkpoints_l, checkpoints_m;  // upward paths: per block, its top row
 };
 
 class StereoMatcherCpuFast final : public StereoMatcher {
  public:
   StereoMatcherCpuFast(const StereoMatcherOptions& options, fast::SimdLevel level)
-      : StereoMatcher(options, Backend::kCpu),
-        k_(fast::KernelsFor(level)) {}
+      : StereoMatcher(options, Backend::kCpu), k_(fast::KernelsFor(level)) {}
 
   std::string device_name() const override { return std::string("cpu (") + k_.name + ")"; }
 
@@ -75,7 +77,7 @@ class StereoMatcherCpuFast final : public StereoMatcher {
   void BeginFrame(ImageView<const uint8_t> left, ImageView<const uint8_t> right);
   void ComputeCensus();  // codes of both images, and the right codes reversed along each row
   void PrepareBuffers();
-  void SaveUpwardCheckpoints();  // pass 1, bottom to top
+  void SaveUpwardCheckpoints();              // pass 1, bottom to top
   void AggregateAndSelect(bool need_right);  // pass 2, top to bottom: raw_left_, raw_right_
   void FilterMedian(bool need_right);        // raw_* -> out_*
   void CheckLeftRight();
@@ -148,7 +150,8 @@ void StereoMatcherCpuFast::RunPaths(int y0, int rows, bool down, bool up, bool l
   }
   for (PathBuffer& p : paths_) {
     if (!wanted(p) || p.dx != 0) continue;
-    for (int x0 = 0; x0 < w_; x0 += kColumnChunk) tasks.push_back(Task{&p, x0, std::min(w_, x0 + kColumnChunk)});
+    for (int x0 = 0; x0 < w_; x0 += kColumnChunk)
+      tasks.push_back(Task{&p, x0, std::min(w_, x0 + kColumnChunk)});
   }
   Run(static_cast<int>(tasks.size()), [&](int t, int worker) {
     const Task& task = tasks[t];
@@ -208,7 +211,8 @@ void StereoMatcherCpuFast::DoCompute(ImageView<const uint8_t> left, ImageView<co
   CopyOut(disparity_q4, right_disparity_q4);
 }
 
-void StereoMatcherCpuFast::BeginFrame(ImageView<const uint8_t> left, ImageView<const uint8_t> right) {
+void StereoMatcherCpuFast::BeginFrame(ImageView<const uint8_t> left,
+                                      ImageView<const uint8_t> right) {
   if (pool_ == nullptr || pool_threads_ != NumThreads()) {
     pool_.reset();  // its threads end before the new ones start
     pool_threads_ = NumThreads();
@@ -223,7 +227,8 @@ void StereoMatcherCpuFast::BeginFrame(ImageView<const uint8_t> left, ImageView<c
   num_blocks_ = (h_ + kBlockRows - 1) / kBlockRows;
   ncc_ = o.cost == MatchingCost::kNcc;
   const SgmParams sgm{o.paths, o.p1, o.p2, o.p2_edge_adaptive};
-  for (int diff = 0; diff < 256; ++diff) p2_table_[diff] = static_cast<uint16_t>(EffectiveP2(sgm, diff, 0));
+  for (int diff = 0; diff < 256; ++diff)
+    p2_table_[diff] = static_cast<uint16_t>(EffectiveP2(sgm, diff, 0));
   left_ = left;
   right_ = right;
 }
@@ -308,10 +313,12 @@ void StereoMatcherCpuFast::SaveUpwardCheckpoints() {
     for (PathBuffer& p : paths_) {
       if (p.dy >= 0) continue;
       std::memcpy(p.checkpoints_l.data() + b * row_l, p.l.data(), row_l * sizeof(uint16_t));
-      std::memcpy(p.checkpoints_m.data() + static_cast<size_t>(b) * w_, p.m.data(), w_ * sizeof(uint16_t));
+      std::memcpy(p.checkpoints_m.data() + static_cast<size_t>(b) * w_, p.m.data(),
+                  w_ * sizeof(uint16_t));
       // The next block up continues from this row.
       std::memcpy(p.l.data() + kBlockRows * row_l, p.l.data(), row_l * sizeof(uint16_t));
-      std::memcpy(p.m.data() + static_cast<size_t>(kBlockRows) * w_, p.m.data(), w_ * sizeof(uint16_t));
+      std::memcpy(p.m.data() + static_cast<size_t>(kBlockRows) * w_, p.m.data(),
+                  w_ * sizeof(uint16_t));
     }
   }
 }
@@ -321,7 +328,8 @@ void StereoMatcherCpuFast::CarryPathRows(int b, int rows, int num_blocks) {
   for (PathBuffer& p : paths_) {
     if (p.dy > 0 && b > 0) {  // previous block's last row -> row 0
       std::memcpy(p.l.data(), p.l.data() + kBlockRows * row_l, row_l * sizeof(uint16_t));
-      std::memcpy(p.m.data(), p.m.data() + static_cast<size_t>(kBlockRows) * w_, w_ * sizeof(uint16_t));
+      std::memcpy(p.m.data(), p.m.data() + static_cast<size_t>(kBlockRows) * w_,
+                  w_ * sizeof(uint16_t));
     }
     if (p.dy < 0 && b + 1 < num_blocks) {  // checkpoint of the block below -> row `rows`
       std::memcpy(p.l.data() + rows * row_l, p.checkpoints_l.data() + (b + 1) * row_l,
@@ -383,8 +391,8 @@ void StereoMatcherCpuFast::Median(const Image<int16_t>& in, Image<int16_t>& out)
         std::memcpy(dst + 1, src, w_ * sizeof(int16_t));
         dst[w_ + 1] = src[w_ - 1];
       }
-      k_.median_row(pad.data() + 1, pad.data() + (w_ + 2) + 1, pad.data() + 2 * (w_ + 2) + 1,
-                    w_, out.row(y));
+      k_.median_row(pad.data() + 1, pad.data() + (w_ + 2) + 1, pad.data() + 2 * (w_ + 2) + 1, w_,
+                    out.row(y));
     }
   });
 }

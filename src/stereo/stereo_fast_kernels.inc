@@ -1,9 +1,10 @@
 // Row kernels of the fast CPU stereo path (stereo_fast_cpu.cc), included once per instruction set
 // by its own source (fast_kernels_scalar.cc, x86/fast_kernels_avx2.cc, x86/fast_kernels_avx512.cc,
 // each compiled with the -m flags of its level) with TN_KERNEL_NS and TN_KERNEL_TARGET defined:
-// plain loops over d or x that the compiler vectorises for that target. Only raw pointers and local helpers here, so that no inline function
-// of a shared header is ever compiled for a wider instruction set than the default one.
-// Every kernel reproduces the reference (stages_cpu.h, stages.h) bit for bit.
+// plain loops over d or x that the compiler vectorises for that target. Only raw pointers and local
+// helpers here, so that no inline function of a shared header is ever compiled for a wider
+// instruction set than the default one. Every kernel reproduces the reference (stages_cpu.h,
+// stages.h) bit for bit.
 
 namespace TN_KERNEL_NS {
 
@@ -62,7 +63,8 @@ TN_KERNEL_TARGET void CensusRow(const uint8_t* top, ptrdiff_t pstride, int w, in
 // Pixel stride ndp (a multiple of 32 >= nd); the padding lanes [nd, ndp) are set to 0.
 // Only the pixels [x0, x1) are written.
 TN_KERNEL_TARGET void CensusCostRow(const uint64_t* cl, const uint64_t* cr_rev, int w, int x0,
-                                    int x1, int nd, int ndp, int min_d, int max_cost, uint8_t* out) {
+                                    int x1, int nd, int ndp, int min_d, int max_cost,
+                                    uint8_t* out) {
   for (int x = x0; x < x1; ++x) {
     uint8_t* c = out + static_cast<size_t>(x) * ndp;
     // x - min_d - d in [0, w)  <=>  d in [x - min_d - w + 1, x - min_d].
@@ -79,7 +81,8 @@ TN_KERNEL_TARGET void CensusCostRow(const uint64_t* cl, const uint64_t* cr_rev, 
       }
     } else {
       for (int d = 0; d < d_lo; ++d) c[d] = static_cast<uint8_t>(max_cost);
-      for (int d = d_lo; d < d_hi; ++d) c[d] = static_cast<uint8_t>(__builtin_popcountll(code ^ r[d]));
+      for (int d = d_lo; d < d_hi; ++d)
+        c[d] = static_cast<uint8_t>(__builtin_popcountll(code ^ r[d]));
       for (int d = d_hi; d < nd; ++d) c[d] = static_cast<uint8_t>(max_cost);
     }
     for (int d = nd; d < ndp; ++d) c[d] = 0;
@@ -123,8 +126,10 @@ TN_INLINE uint16_t Step(const uint16_t* lq, uint16_t mq, const uint8_t* c, int n
     __builtin_memcpy(&c8, c + d0, sizeof(c8));
     const V16u16 cv = __builtin_convertvector(c8, V16u16);
     const V16u16 next = Load16(lq + d0 + 16);  // padded beyond ndp; those lanes are masked
-    const V16u16 lm = d > zero ? static_cast<V16u16>(__builtin_shuffle(prev, l0, shift_down) + p1v) : big;
-    const V16u16 lpl = d < last ? static_cast<V16u16>(__builtin_shuffle(l0, next, shift_up) + p1v) : big;
+    const V16u16 lm =
+        d > zero ? static_cast<V16u16>(__builtin_shuffle(prev, l0, shift_down) + p1v) : big;
+    const V16u16 lpl =
+        d < last ? static_cast<V16u16>(__builtin_shuffle(l0, next, shift_up) + p1v) : big;
     const V16u16 v = cv + VMin(VMin(l0, lm), VMin(lpl, jump)) - mqv;
     __builtin_memcpy(lp + d0, &v, sizeof(v));
     acc = VMin(acc, d < nd_v ? v : big);
@@ -183,8 +188,8 @@ TN_KERNEL_TARGET void PathRow(const uint16_t* prev_l, const uint16_t* prev_m, in
     const uint16_t* lq = has_q ? prev_l + static_cast<size_t>(qx) * ndp : nullptr;
     const uint16_t mq = has_q ? prev_m[qx] : 0;
     const uint16_t p2e = has_q ? P2For(p2_table, grey[x], grey_prev[qx]) : 0;
-    out_m[x] = Step(lq, mq, cost + static_cast<size_t>(x) * ndp, nd, ndp,
-                    static_cast<uint16_t>(p1), p2e, out_l + static_cast<size_t>(x) * ndp);
+    out_m[x] = Step(lq, mq, cost + static_cast<size_t>(x) * ndp, nd, ndp, static_cast<uint16_t>(p1),
+                    p2e, out_l + static_cast<size_t>(x) * ndp);
   }
 }
 
@@ -206,14 +211,16 @@ TN_INLINE int16_t WtaPixel(const uint16_t* s, int nd, int min_d, int uniqueness,
   const V16i16 lane16 = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   V16u32 acc = V16u32{} + 0xffffffffu;
   for (int d0 = 0; d0 < nd; d0 += 16) {
-    const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) | (lane32 + static_cast<uint32_t>(d0));
+    const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) |
+                     (lane32 + static_cast<uint32_t>(d0));
     acc = VMin(acc, v);
   }
   const uint32_t key = HMin(acc);
   const int best = static_cast<int>(key & 0xffu);
   const int sbest = static_cast<int>(key >> 8);
   V16u16 oth = V16u16{} + static_cast<uint16_t>(0xffff);
-  const V16i16 lo = V16i16{} + static_cast<int16_t>(best - 1), hi = V16i16{} + static_cast<int16_t>(best + 1);
+  const V16i16 lo = V16i16{} + static_cast<int16_t>(best - 1),
+               hi = V16i16{} + static_cast<int16_t>(best + 1);
   for (int d0 = 0; d0 < nd; d0 += 16) {
     const V16i16 d = lane16 + static_cast<int16_t>(d0);
     const V16u16 v = Load16(s + d0);
@@ -263,7 +270,8 @@ TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, in
     if (d_lo == 0 && d_hi == nd) {
       const V16u32 lane32 = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
       for (int d0 = 0; d0 < nd; d0 += 16) {
-        const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) | (lane32 + static_cast<uint32_t>(d0));
+        const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) |
+                         (lane32 + static_cast<uint32_t>(d0));
         V16u32 kv;
         __builtin_memcpy(&kv, k + d0, sizeof(kv));
         kv = VMin(kv, v);
@@ -294,12 +302,12 @@ TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, in
   }
 }
 
-#define TN_SORT2(a, b)                   \
-  do {                                   \
-    const int16_t lo_ = a < b ? a : b;   \
-    const int16_t hi_ = a < b ? b : a;   \
-    a = lo_;                             \
-    b = hi_;                             \
+#define TN_SORT2(a, b)                 \
+  do {                                 \
+    const int16_t lo_ = a < b ? a : b; \
+    const int16_t hi_ = a < b ? b : a; \
+    a = lo_;                           \
+    b = hi_;                           \
   } while (0)
 
 // 3x3 median of one row (stage 7): r0, r1, r2 are the rows above, at and below (clamped), each
@@ -312,12 +320,24 @@ TN_KERNEL_TARGET void MedianRow(const int16_t* r0, const int16_t* r1, const int1
     int16_t p6 = r2[x - 1], p7 = r2[x], p8 = r2[x + 1];
     const int16_t centre = p4;
     // Median-of-9 exchange network (Paeth 1990, as in Devillard's opt_med9).
-    TN_SORT2(p1, p2); TN_SORT2(p4, p5); TN_SORT2(p7, p8);
-    TN_SORT2(p0, p1); TN_SORT2(p3, p4); TN_SORT2(p6, p7);
-    TN_SORT2(p1, p2); TN_SORT2(p4, p5); TN_SORT2(p7, p8);
-    TN_SORT2(p0, p3); TN_SORT2(p5, p8); TN_SORT2(p4, p7);
-    TN_SORT2(p3, p6); TN_SORT2(p1, p4); TN_SORT2(p2, p5);
-    TN_SORT2(p4, p7); TN_SORT2(p4, p2); TN_SORT2(p6, p4);
+    TN_SORT2(p1, p2);
+    TN_SORT2(p4, p5);
+    TN_SORT2(p7, p8);
+    TN_SORT2(p0, p1);
+    TN_SORT2(p3, p4);
+    TN_SORT2(p6, p7);
+    TN_SORT2(p1, p2);
+    TN_SORT2(p4, p5);
+    TN_SORT2(p7, p8);
+    TN_SORT2(p0, p3);
+    TN_SORT2(p5, p8);
+    TN_SORT2(p4, p7);
+    TN_SORT2(p3, p6);
+    TN_SORT2(p1, p4);
+    TN_SORT2(p2, p5);
+    TN_SORT2(p4, p7);
+    TN_SORT2(p4, p2);
+    TN_SORT2(p6, p4);
     TN_SORT2(p4, p2);
     out[x] = centre == static_cast<int16_t>(-32768) ? centre : p4;
   }

@@ -11,9 +11,12 @@ namespace terranav::stereo::fast {
 
 std::string_view SimdLevelName(SimdLevel level) {
   switch (level) {
-    case SimdLevel::kScalar: return "scalar";
-    case SimdLevel::kAvx2: return "avx2";
-    case SimdLevel::kAvx512: return "avx512";
+    case SimdLevel::kScalar:
+      return "scalar";
+    case SimdLevel::kAvx2:
+      return "avx2";
+    case SimdLevel::kAvx512:
+      return "avx512";
   }
   return "?";
 }
@@ -27,7 +30,8 @@ SimdLevel ParseSimdLevel(std::string_view text, std::string_view field) {
 
 bool SimdLevelAvailable(SimdLevel level) {
   switch (level) {
-    case SimdLevel::kScalar: return true;
+    case SimdLevel::kScalar:
+      return true;
 #if defined(TERRANAV_STEREO_X86_KERNELS)
     case SimdLevel::kAvx2:
       __builtin_cpu_init();
@@ -40,7 +44,8 @@ bool SimdLevelAvailable(SimdLevel level) {
              __builtin_cpu_supports("popcnt");
 #else
     case SimdLevel::kAvx2:
-    case SimdLevel::kAvx512: return false;  // not built (not x86-64, or TERRANAV_SIMD_SCALAR_ONLY)
+    case SimdLevel::kAvx512:
+      return false;  // not built (not x86-64, or TERRANAV_SIMD_SCALAR_ONLY)
 #endif
   }
   return false;
@@ -57,7 +62,8 @@ std::vector<SimdLevel> AvailableSimdLevels() {
 namespace {
 std::string AvailableList() {
   std::string list;
-  for (SimdLevel l : AvailableSimdLevels()) list += (list.empty() ? "" : ", ") + std::string(SimdLevelName(l));
+  for (SimdLevel l : AvailableSimdLevels())
+    list += (list.empty() ? "" : ", ") + std::string(SimdLevelName(l));
   return list;
 }
 }  // namespace
@@ -68,10 +74,13 @@ const Kernels& KernelsFor(SimdLevel level) {
                          << AvailableList() << ")");
   switch (level) {
 #if defined(TERRANAV_STEREO_X86_KERNELS)
-    case SimdLevel::kAvx2: return Avx2Kernels();
-    case SimdLevel::kAvx512: return Avx512Kernels();
+    case SimdLevel::kAvx2:
+      return Avx2Kernels();
+    case SimdLevel::kAvx512:
+      return Avx512Kernels();
 #endif
-    default: return ScalarKernels();
+    default:
+      return ScalarKernels();
   }
 }
 

@@ -13,10 +13,14 @@ namespace terranav::stereo {
 
 std::string_view MatchingCostName(MatchingCost cost) {
   switch (cost) {
-    case MatchingCost::kCensus9x7: return "census9x7";
-    case MatchingCost::kCensus7x7: return "census7x7";
-    case MatchingCost::kCensus5x5: return "census5x5";
-    case MatchingCost::kNcc: return "ncc";
+    case MatchingCost::kCensus9x7:
+      return "census9x7";
+    case MatchingCost::kCensus7x7:
+      return "census7x7";
+    case MatchingCost::kCensus5x5:
+      return "census5x5";
+    case MatchingCost::kNcc:
+      return "ncc";
   }
   return "?";
 }
@@ -35,10 +39,12 @@ void StereoMatcherOptions::Validate() const {
   TN_CHECK_OPTION(num_disparities >= 16 && num_disparities <= 256 && num_disparities % 16 == 0,
                   num_disparities, "must be a multiple of 16 in [16, 256]");
   TN_CHECK_OPTION_IN(min_disparity, -4096, 4096);
-  TN_CHECK_OPTION(std::abs(min_disparity) * 16 + num_disparities * 16 < 32768, min_disparity,
-                  "with num_disparities=" << num_disparities << " the x16 disparities must fit int16");
-  TN_CHECK_OPTION(cost != MatchingCost::kNcc || (ncc_window >= 3 && ncc_window <= 11 && ncc_window % 2 == 1),
-                  ncc_window, "must be odd in [3, 11]");
+  TN_CHECK_OPTION(
+      std::abs(min_disparity) * 16 + num_disparities * 16 < 32768, min_disparity,
+      "with num_disparities=" << num_disparities << " the x16 disparities must fit int16");
+  TN_CHECK_OPTION(
+      cost != MatchingCost::kNcc || (ncc_window >= 3 && ncc_window <= 11 && ncc_window % 2 == 1),
+      ncc_window, "must be odd in [3, 11]");
   TN_CHECK_OPTION(paths == 1 || paths == 4 || paths == 8, paths, "must be 1, 4 or 8");
   TN_CHECK_OPTION_IN(p1, 0, 1000);
   TN_CHECK_OPTION(p2 > p1 && p2 <= 1000, p2, "must be in (p1=" << p1 << ", 1000]");
@@ -50,10 +56,14 @@ void StereoMatcherOptions::Validate() const {
 
 int StereoMatcherOptions::census_bits() const {
   switch (cost) {
-    case MatchingCost::kCensus9x7: return GetCensusShape(CensusWindow::k9x7).bits();
-    case MatchingCost::kCensus7x7: return GetCensusShape(CensusWindow::k7x7).bits();
-    case MatchingCost::kCensus5x5: return GetCensusShape(CensusWindow::k5x5).bits();
-    case MatchingCost::kNcc: return 0;
+    case MatchingCost::kCensus9x7:
+      return GetCensusShape(CensusWindow::k9x7).bits();
+    case MatchingCost::kCensus7x7:
+      return GetCensusShape(CensusWindow::k7x7).bits();
+    case MatchingCost::kCensus5x5:
+      return GetCensusShape(CensusWindow::k5x5).bits();
+    case MatchingCost::kNcc:
+      return 0;
   }
   return 0;
 }
@@ -75,8 +85,9 @@ void CheckStereoInputs(const StereoMatcherOptions& options, ImageView<const uint
   const int max_disparity = options.min_disparity + options.num_disparities - 1;
   TN_CHECK(max_disparity < left.width() && std::abs(options.min_disparity) < left.width(),
            InvalidArgument,
-           "StereoMatcherOptions: disparity range [" << options.min_disparity << ", "
-               << max_disparity << "] is wider than the image (width " << left.width() << ")");
+           "StereoMatcherOptions: disparity range ["
+               << options.min_disparity << ", " << max_disparity
+               << "] is wider than the image (width " << left.width() << ")");
 }
 
 StereoMatcher::StereoMatcher(const StereoMatcherOptions& options, Backend backend)
@@ -85,7 +96,8 @@ StereoMatcher::StereoMatcher(const StereoMatcherOptions& options, Backend backen
 }
 
 void StereoMatcher::Compute(ImageView<const uint8_t> left, ImageView<const uint8_t> right,
-                            ImageView<int16_t> disparity_q4, ImageView<int16_t> right_disparity_q4) {
+                            ImageView<int16_t> disparity_q4,
+                            ImageView<int16_t> right_disparity_q4) {
   CheckStereoInputs(options_, left, right, disparity_q4, right_disparity_q4);
   timing_.Clear();
   DoCompute(left, right, disparity_q4, right_disparity_q4);
@@ -121,18 +133,23 @@ double DisparityDensity(ImageView<const int16_t> disparity_q4) {
   if (disparity_q4.empty()) return 0.0;
   long long valid = 0;
   for (int y = 0; y < disparity_q4.height(); ++y) {
-    for (int x = 0; x < disparity_q4.width(); ++x) valid += disparity_q4(x, y) != kInvalidDisparityQ4;
+    for (int x = 0; x < disparity_q4.width(); ++x)
+      valid += disparity_q4(x, y) != kInvalidDisparityQ4;
   }
-  return static_cast<double>(valid) / (static_cast<double>(disparity_q4.width()) * disparity_q4.height());
+  return static_cast<double>(valid) /
+         (static_cast<double>(disparity_q4.width()) * disparity_q4.height());
 }
 
 namespace {
 
 CensusWindow CensusWindowOf(MatchingCost cost) {
   switch (cost) {
-    case MatchingCost::kCensus7x7: return CensusWindow::k7x7;
-    case MatchingCost::kCensus5x5: return CensusWindow::k5x5;
-    default: return CensusWindow::k9x7;
+    case MatchingCost::kCensus7x7:
+      return CensusWindow::k7x7;
+    case MatchingCost::kCensus5x5:
+      return CensusWindow::k5x5;
+    default:
+      return CensusWindow::k9x7;
   }
 }
 
@@ -201,7 +218,8 @@ class StereoMatcherCpuReference final : public StereoMatcher {
 
 }  // namespace
 
-std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatcherOptions& options) {
+std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(
+    const StereoMatcherOptions& options) {
   return std::unique_ptr<StereoMatcher>(new StereoMatcherCpuReference(options));
 }
 

@@ -12,18 +12,21 @@ namespace terranav::terrain {
 void ChassisGeometry::Validate() const {
   TN_CHECK(std::isfinite(wheelbase_m) && wheelbase_m > 0, InvalidArgument,
            "ChassisGeometry.wheelbase_m=" << wheelbase_m << ": must be > 0");
-  TN_CHECK(std::isfinite(track_m) && track_m > 0, InvalidArgument, "ChassisGeometry.track_m=" << track_m << ": must be > 0");
+  TN_CHECK(std::isfinite(track_m) && track_m > 0, InvalidArgument,
+           "ChassisGeometry.track_m=" << track_m << ": must be > 0");
   TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,
            "ChassisGeometry.max_tilt_rad=" << max_tilt_rad << ": must be in (0, pi/2)");
 }
 
 ContactPlaneResult SettleOnContactPlane(const HeightFunction& height_at, double x, double y,
-                                        const Eigen::Vector2d& forward_xy, const ChassisGeometry& chassis) {
+                                        const Eigen::Vector2d& forward_xy,
+                                        const ChassisGeometry& chassis) {
   chassis.Validate();
   TN_CHECK(std::isfinite(x) && std::isfinite(y), InvalidArgument,
            "SettleOnContactPlane: position (" << x << ", " << y << ") must be finite");
   TN_CHECK(forward_xy.allFinite() && forward_xy.norm() > 0, InvalidArgument,
-           "SettleOnContactPlane: forward_xy (" << forward_xy.x() << ", " << forward_xy.y() << ") must be a non-zero direction");
+           "SettleOnContactPlane: forward_xy (" << forward_xy.x() << ", " << forward_xy.y()
+                                                << ") must be a non-zero direction");
   const Eigen::Vector2d f = forward_xy / forward_xy.norm();
   ContactPlaneResult res;
   Eigen::Matrix3d rot;
@@ -33,7 +36,8 @@ ContactPlaneResult SettleOnContactPlane(const HeightFunction& height_at, double 
     Eigen::Matrix<double, 4, 3> design;
     Eigen::Vector4d z;
     for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector3d wheel((k & 1 ? 0.5 : -0.5) * chassis.wheelbase_m, (k & 2 ? 0.5 : -0.5) * chassis.track_m, 0);
+      const Eigen::Vector3d wheel((k & 1 ? 0.5 : -0.5) * chassis.wheelbase_m,
+                                  (k & 2 ? 0.5 : -0.5) * chassis.track_m, 0);
       const Eigen::Vector3d d = rot * wheel;
       const double h = height_at(x + d.x(), y + d.y());
       if (!std::isfinite(h)) {

@@ -48,8 +48,8 @@ DemReader::DemReader(const std::string& path) : impl_(std::make_unique<Impl>()) 
   const double r = info.datum_radius_m;
   if (r > 0 && info.band_offset_m != 0 && std::abs(info.band_offset_m - r) < 1e-3 * r) {
     info.offset_m = info.band_offset_m - r;
-    TN_LOG(kInfo, path << ": band 1 offset=" << info.band_offset_m << " m is the datum radius (" << r
-                       << " m): values are radii; reading heights above the datum");
+    TN_LOG(kInfo, path << ": band 1 offset=" << info.band_offset_m << " m is the datum radius ("
+                       << r << " m): values are radii; reading heights above the datum");
   }
 }
 
@@ -73,7 +73,8 @@ double DemReader::Height(double raw) const {
 
 Image<double> DemReader::ReadHeights(int x0, int y0, int w, int h) const {
   const DemInfo& i = impl_->info;
-  TN_CHECK(w >= 1 && h >= 1 && x0 >= 0 && y0 >= 0 && x0 <= i.width - w && y0 <= i.height - h, IoError,
+  TN_CHECK(w >= 1 && h >= 1 && x0 >= 0 && y0 >= 0 && x0 <= i.width - w && y0 <= i.height - h,
+           IoError,
            impl_->path << ": window " << w << "x" << h << " at pixel (" << x0 << ", " << y0
                        << ") is outside the raster (" << i.width << "x" << i.height << ")");
   Image<double> out(w, h);
@@ -81,7 +82,8 @@ Image<double> DemReader::ReadHeights(int x0, int y0, int w, int h) const {
   const CPLErr err = impl_->ds->GetRasterBand(1)->RasterIO(
       GF_Read, x0, y0, w, h, out.data(), w, h, GDT_Float64, 0,
       static_cast<GSpacing>(out.stride()) * static_cast<GSpacing>(sizeof(double)), nullptr);
-  TN_CHECK(err == CE_None, IoError, impl_->path << ": reading band 1 failed (" << LastGdalError() << ")");
+  TN_CHECK(err == CE_None, IoError,
+           impl_->path << ": reading band 1 failed (" << LastGdalError() << ")");
   for (int y = 0; y < h; ++y) {
     double* row = out.row(y);
     for (int x = 0; x < w; ++x) row[x] = Height(row[x]);
@@ -89,6 +91,8 @@ Image<double> DemReader::ReadHeights(int x0, int y0, int w, int h) const {
   return out;
 }
 
-Image<double> DemReader::ReadHeights() const { return ReadHeights(0, 0, impl_->info.width, impl_->info.height); }
+Image<double> DemReader::ReadHeights() const {
+  return ReadHeights(0, 0, impl_->info.width, impl_->info.height);
+}
 
 }  // namespace terranav::terrain

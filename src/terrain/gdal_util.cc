@@ -38,10 +38,12 @@ std::unique_ptr<GDALDataset> OpenRaster(const std::string& path) {
   InitGdal();
   std::error_code ec;
   // GDAL's virtual file systems (/vsizip/, /vsicurl/, ...) are not on the local disk.
-  TN_CHECK(path.rfind("/vsi", 0) == 0 || std::filesystem::exists(path, ec), IoError, path << ": no such file");
+  TN_CHECK(path.rfind("/vsi", 0) == 0 || std::filesystem::exists(path, ec), IoError,
+           path << ": no such file");
   CPLErrorReset();
   GDALDataset* ds = GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY);
-  TN_CHECK(ds != nullptr, IoError, path << ": not a raster GDAL can read (" << LastGdalError() << ")");
+  TN_CHECK(ds != nullptr, IoError,
+           path << ": not a raster GDAL can read (" << LastGdalError() << ")");
   std::unique_ptr<GDALDataset> out(ds);
   TN_CHECK(out->GetRasterCount() >= 1, IoError, path << ": has no raster band");
   return out;

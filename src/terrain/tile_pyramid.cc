@@ -1,4 +1,6 @@
 // Tile pyramid reading: index.json, lazy tile loads through GDAL, LRU host cache, max mips.
+#include "terranav/terrain/tile_pyramid.h"
+
 #include <gdal_priv.h>
 
 #include <cmath>
@@ -14,7 +16,6 @@
 #include "terranav/core/image_io.h"
 #include "terranav/core/log.h"
 #include "terranav/terrain/dem_reader.h"
-#include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav::terrain {
 
@@ -141,9 +142,9 @@ std::shared_ptr<Tile> TilePyramid::Impl::Load(const PyramidIndex& index, int lev
                      << li.height);
       TN_CHECK(fds->GetRasterXSize() == li.width && fds->GetRasterYSize() == li.height, IoError,
                fpath << ": size differs from index.json levels[" << level << "]");
-      CPLErr e1 = hds->GetRasterBand(1)->RasterIO(GF_Read, i0, j0, w, h, tile->heights.data(), w, h,
-                                                  GDT_Float32, sizeof(float),
-                                                  static_cast<GSpacing>(n) * sizeof(float), nullptr);
+      CPLErr e1 = hds->GetRasterBand(1)->RasterIO(
+          GF_Read, i0, j0, w, h, tile->heights.data(), w, h, GDT_Float32, sizeof(float),
+          static_cast<GSpacing>(n) * sizeof(float), nullptr);
       CPLErr e2 = fds->GetRasterBand(1)->RasterIO(GF_Read, i0, j0, w, h, tile->fill.data(), w, h,
                                                   GDT_Byte, 1, n, nullptr);
       TN_CHECK(e1 == CE_None && e2 == CE_None, IoError,
@@ -151,7 +152,8 @@ std::shared_ptr<Tile> TilePyramid::Impl::Load(const PyramidIndex& index, int lev
                      << CPLGetLastErrorMsg());
       // Sparse GeoTIFFs return the nodata value for absent neighbour tiles in the apron.
       for (float& v : tile->heights) {
-        if (!std::isfinite(v) || v < -1e30f || v > 1e30f) v = std::numeric_limits<float>::quiet_NaN();
+        if (!std::isfinite(v) || v < -1e30f || v > 1e30f)
+          v = std::numeric_limits<float>::quiet_NaN();
       }
       for (size_t k = 0; k < tile->heights.size(); ++k) {
         if (std::isnan(tile->heights[k])) tile->fill[k] = kFillNoData;
@@ -166,9 +168,9 @@ TilePyramid::TilePyramid(PyramidIndex index, std::unique_ptr<Impl> impl)
     : index_(std::move(index)), impl_(std::move(impl)) {
   const size_t one = TileBytesFor(index_.tile_size);
   TN_CHECK(impl_->cache_options.host_budget_bytes >= one, InvalidArgument,
-           "TileCacheOptions.host_budget_bytes=" << impl_->cache_options.host_budget_bytes
-                                                 << ": smaller than one tile of " << index_.tile_size
-                                                 << " posts (" << one << " bytes)");
+           "TileCacheOptions.host_budget_bytes="
+               << impl_->cache_options.host_budget_bytes << ": smaller than one tile of "
+               << index_.tile_size << " posts (" << one << " bytes)");
   impl_->height_ds.resize(index_.levels.size());
   impl_->fill_ds.resize(index_.levels.size());
 }
@@ -228,7 +230,8 @@ double TilePyramid::HeightAt(double x_m, double y_m, int* out_level) const {
     const int n = t + 1;
     const float* p = tile->heights.data() + static_cast<size_t>(cj) * n + ci;
     const double ax = fx - i, ay = fy - j;
-    const double h = (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
+    const double h =
+        (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
     if (std::isnan(h)) continue;
     if (out_level) *out_level = l;
     return h;
@@ -257,7 +260,8 @@ Image<float> TilePyramid::ReadLevel(int level) const {
   return out;
 }
 
-std::shared_ptr<TilePyramid> TilePyramid::Open(const std::string& dir, const TileCacheOptions& cache) {
+std::shared_ptr<TilePyramid> TilePyramid::Open(const std::string& dir,
+                                               const TileCacheOptions& cache) {
   const std::string index_path = (std::filesystem::path(dir) / "index.json").string();
   PyramidIndex index = ReadPyramidIndex(index_path);
   auto impl = std::make_unique<Impl>();
@@ -274,9 +278,9 @@ std::shared_ptr<TilePyramid> TilePyramid::Open(const std::string& dir, const Til
   return std::shared_ptr<TilePyramid>(new TilePyramid(std::move(index), std::move(impl)));
 }
 
-std::shared_ptr<TilePyramid> TilePyramid::FromImage(ImageView<const float> heights, double spacing_m,
-                                                    double x0_m, double y0_m, int tile_size,
-                                                    const TileCacheOptions& cache,
+std::shared_ptr<TilePyramid> TilePyramid::FromImage(ImageView<const float> heights,
+                                                    double spacing_m, double x0_m, double y0_m,
+                                                    int tile_size, const TileCacheOptions& cache,
                                                     const std::string& crs_wkt, double origin_e,
                                                     double origin_n) {
   TN_CHECK(heights.width() >= 2 && heights.height() >= 2, InvalidArgument,
@@ -285,8 +289,9 @@ std::shared_ptr<TilePyramid> TilePyramid::FromImage(ImageView<const float> heigh
   TN_CHECK(spacing_m > 0 && std::isfinite(spacing_m), InvalidArgument,
            "TilePyramid::FromImage: spacing_m=" << spacing_m << ": must be > 0");
   TN_CHECK(tile_size >= 16 && tile_size <= 4096 && (tile_size & (tile_size - 1)) == 0,
-           InvalidArgument, "TilePyramid::FromImage: tile_size=" << tile_size
-                                                                 << ": must be a power of two in [16, 4096]");
+           InvalidArgument,
+           "TilePyramid::FromImage: tile_size=" << tile_size
+                                                << ": must be a power of two in [16, 4096]");
   PyramidIndex index;
   index.crs_wkt = crs_wkt;
   index.origin_e = origin_e;
@@ -319,7 +324,8 @@ std::shared_ptr<TilePyramid> TilePyramid::FromImage(ImageView<const float> heigh
       }
       mn = std::min(mn, v);
       mx = std::max(mx, v);
-      const int tx = std::min(i / tile_size, li.tiles_x - 1), ty = std::min(j / tile_size, li.tiles_y - 1);
+      const int tx = std::min(i / tile_size, li.tiles_x - 1),
+                ty = std::min(j / tile_size, li.tiles_y - 1);
       const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
       li.present[k] = 1;
       li.tile_max_m[k] = std::isnan(li.tile_max_m[k]) ? v : std::max(li.tile_max_m[k], v);
@@ -342,20 +348,23 @@ std::shared_ptr<TilePyramid> TilePyramid::FromDem(const std::string& path, int t
   TN_CHECK(ds->GetGeoTransform(gt) == CE_None, IoError, path << ": no geotransform");
   TN_CHECK(gt[2] == 0 && gt[4] == 0 && gt[1] > 0 && gt[5] < 0, IoError,
            path << ": pixels are rotated or not north-up (geotransform " << gt[1] << ", " << gt[2]
-                << ", " << gt[4] << ", " << gt[5] << "); build a pyramid with `terranav tiles build`");
+                << ", " << gt[4] << ", " << gt[5]
+                << "); build a pyramid with `terranav tiles build`");
   TN_CHECK(std::abs(gt[1] + gt[5]) <= 1e-6 * gt[1], IoError,
            path << ": pixels are not square (" << gt[1] << " x " << -gt[5]
                 << "); build a pyramid with `terranav tiles build`");
   const OGRSpatialReference* srs = ds->GetSpatialRef();
-  TN_CHECK(srs == nullptr || !srs->IsGeographic(), IoError,
-           path << ": geographic CRS (degrees); build a metric pyramid with `terranav tiles build`");
+  TN_CHECK(
+      srs == nullptr || !srs->IsGeographic(), IoError,
+      path << ": geographic CRS (degrees); build a metric pyramid with `terranav tiles build`");
   TN_CHECK(reader.info().width >= 2 && reader.info().height >= 2, IoError,
            path << ": raster " << reader.info().width << "x" << reader.info().height
                 << " is too small (need 2x2)");
   const Image<double> heights = reader.ReadHeights();
   Image<float> h(heights.width(), heights.height());
   for (int y = 0; y < h.height(); ++y) {
-    for (int x = 0; x < h.width(); ++x) h(x, y) = static_cast<float>(heights(x, y));  // NaN stays NaN
+    for (int x = 0; x < h.width(); ++x)
+      h(x, y) = static_cast<float>(heights(x, y));  // NaN stays NaN
   }
   std::string wkt;
   if (srs) {
@@ -369,7 +378,8 @@ std::shared_ptr<TilePyramid> TilePyramid::FromDem(const std::string& path, int t
   const int ci = h.width() / 2, cj = h.height() / 2;
   const double origin_e = gt[0] + (ci + 0.5) * gt[1];
   const double origin_n = gt[3] + (cj + 0.5) * gt[5];
-  return FromImage(h, spacing, -ci * spacing, cj * spacing, tile_size, cache, wkt, origin_e, origin_n);
+  return FromImage(h, spacing, -ci * spacing, cj * spacing, tile_size, cache, wkt, origin_e,
+                   origin_n);
 }
 
 // --- index.json ---
@@ -382,8 +392,10 @@ PyramidIndex ReadPyramidIndex(const std::string& path) {
     TN_THROW(IoError, path << ": not valid JSON (" << e.what() << ")");
   }
   PyramidIndex ix;
-  auto field = [&](const nlohmann::json& o, const char* name, const std::string& where) -> const nlohmann::json& {
-    TN_CHECK(o.is_object() && o.contains(name), IoError, path << ": missing field " << where << name);
+  auto field = [&](const nlohmann::json& o, const char* name,
+                   const std::string& where) -> const nlohmann::json& {
+    TN_CHECK(o.is_object() && o.contains(name), IoError,
+             path << ": missing field " << where << name);
     return o.at(name);
   };
   try {
@@ -395,14 +407,16 @@ PyramidIndex ReadPyramidIndex(const std::string& path) {
     ix.origin_n = field(j, "origin", "")[1].get<double>();
     ix.tile_size = field(j, "tile_size", "").get<int>();
     TN_CHECK(ix.tile_size >= 16 && ix.tile_size <= 4096 && (ix.tile_size & (ix.tile_size - 1)) == 0,
-             IoError, path << ": tile_size=" << ix.tile_size << ": must be a power of two in [16, 4096]");
+             IoError,
+             path << ": tile_size=" << ix.tile_size << ": must be a power of two in [16, 4096]");
     ix.x0_m = field(j, "post0_local_m", "")[0].get<double>();
     ix.y0_m = field(j, "post0_local_m", "")[1].get<double>();
     ix.min_height_m = field(j, "height_range_m", "")[0].get<float>();
     ix.max_height_m = field(j, "height_range_m", "")[1].get<float>();
     for (const auto& s : field(j, "sources", "")) ix.sources.push_back(s.get<std::string>());
     const auto& levels = field(j, "levels", "");
-    TN_CHECK(levels.is_array() && !levels.empty(), IoError, path << ": levels must be a non-empty array");
+    TN_CHECK(levels.is_array() && !levels.empty(), IoError,
+             path << ": levels must be a non-empty array");
     for (size_t l = 0; l < levels.size(); ++l) {
       const std::string where = "levels[" + std::to_string(l) + "].";
       const auto& o = levels[l];
@@ -415,18 +429,20 @@ PyramidIndex ReadPyramidIndex(const std::string& path) {
       li.max_height_error_m = field(o, "max_height_error_m", where).get<double>();
       li.file = field(o, "heights", where).get<std::string>();
       li.fill_file = field(o, "fill", where).get<std::string>();
-      TN_CHECK(li.spacing_m > 0 && li.width >= 2 && li.height >= 2 && li.tiles_x >= 1 && li.tiles_y >= 1,
-               IoError, path << ": " << where << " spacing/size/tiles out of range");
+      TN_CHECK(
+          li.spacing_m > 0 && li.width >= 2 && li.height >= 2 && li.tiles_x >= 1 && li.tiles_y >= 1,
+          IoError, path << ": " << where << " spacing/size/tiles out of range");
       li.present.assign(static_cast<size_t>(li.tiles_x) * li.tiles_y, 0);
       li.tile_max_m.assign(li.present.size(), std::numeric_limits<float>::quiet_NaN());
       for (const auto& t : field(o, "present_tiles", where)) {
         const int tx = t[0].get<int>(), ty = t[1].get<int>();
         TN_CHECK(tx >= 0 && ty >= 0 && tx < li.tiles_x && ty < li.tiles_y, IoError,
-                 path << ": " << where << "present_tiles entry (" << tx << ", " << ty << ") outside "
-                      << li.tiles_x << "x" << li.tiles_y);
+                 path << ": " << where << "present_tiles entry (" << tx << ", " << ty
+                      << ") outside " << li.tiles_x << "x" << li.tiles_y);
         const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
         li.present[k] = 1;
-        li.tile_max_m[k] = t[2].is_null() ? std::numeric_limits<float>::quiet_NaN() : t[2].get<float>();
+        li.tile_max_m[k] =
+            t[2].is_null() ? std::numeric_limits<float>::quiet_NaN() : t[2].get<float>();
       }
       ix.levels.push_back(std::move(li));
     }
@@ -460,7 +476,8 @@ void WritePyramidIndex(const std::string& path, const PyramidIndex& ix) {
         const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
         if (!li.present[k]) continue;
         const float m = li.tile_max_m[k];
-        o["present_tiles"].push_back({tx, ty, std::isnan(m) ? nlohmann::json() : nlohmann::json(m)});
+        o["present_tiles"].push_back(
+            {tx, ty, std::isnan(m) ? nlohmann::json() : nlohmann::json(m)});
       }
     }
     j["levels"].push_back(o);

@@ -1,8 +1,8 @@
 // Tile pyramid construction: GDAL warping of every source DEM into one local metric frame, tile
 // by tile and level by level (coarsest first), the finest source winning, nodata filled by
 // bilinear interpolation of the next coarser level, plus the per-level height-error bound.
-#include <gdal_utils.h>
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <ogr_spatialref.h>
 #include <unistd.h>
 
@@ -24,9 +24,10 @@ namespace terranav::terrain {
 
 void TilePyramidBuildOptions::Validate() const {
   TN_OPTIONS_SCOPE("TilePyramidBuildOptions");
-  TN_CHECK(!dem_paths.empty(), InvalidArgument, "TilePyramidBuildOptions.dem_paths: at least one DEM is needed");
-  TN_CHECK_OPTION(tile_size >= 16 && tile_size <= 4096 && (tile_size & (tile_size - 1)) == 0, tile_size,
-                  "must be a power of two in [16, 4096]");
+  TN_CHECK(!dem_paths.empty(), InvalidArgument,
+           "TilePyramidBuildOptions.dem_paths: at least one DEM is needed");
+  TN_CHECK_OPTION(tile_size >= 16 && tile_size <= 4096 && (tile_size & (tile_size - 1)) == 0,
+                  tile_size, "must be a power of two in [16, 4096]");
   TN_CHECK_OPTION(resolution_m >= 0, resolution_m, "must be >= 0 (0: finest source)");
   TN_CHECK_OPTION_IN(max_levels, 1, 24);
   TN_CHECK(!has_origin || (std::isfinite(origin_e) && std::isfinite(origin_n)), InvalidArgument,
@@ -41,8 +42,8 @@ struct Source {
   std::string path;
   std::unique_ptr<DemReader> dem;
   GDALDataset* ds = nullptr;  // dem->dataset()
-  double bbox[4];       // min x, min y, max x, max y in the target CRS (map coordinates)
-  double resolution_m;  // approximate post spacing in the target CRS
+  double bbox[4];             // min x, min y, max x, max y in the target CRS (map coordinates)
+  double resolution_m;        // approximate post spacing in the target CRS
   double scale = 1, offset = 0;
 };
 
@@ -61,9 +62,11 @@ std::string Wkt(const OGRSpatialReference& srs) {
 
 // Bounding box of a raster in the target CRS, from a 41x41 grid of points over it (edges alone
 // miss the interior of global rasters, whose edges map to the far side of the body).
-void TransformedBox(Source& s, const OGRSpatialReference* src_srs, const OGRSpatialReference* dst_srs) {
+void TransformedBox(Source& s, const OGRSpatialReference* src_srs,
+                    const OGRSpatialReference* dst_srs) {
   double gt[6];
-  TN_CHECK(s.ds->GetGeoTransform(gt) == CE_None, IoError, s.path << ": no geotransform (not georeferenced)");
+  TN_CHECK(s.ds->GetGeoTransform(gt) == CE_None, IoError,
+           s.path << ": no geotransform (not georeferenced)");
   const int w = s.ds->GetRasterXSize(), h = s.ds->GetRasterYSize();
   std::vector<double> xs, ys;
   for (int kj = 0; kj <= 40; ++kj) {
@@ -75,7 +78,8 @@ void TransformedBox(Source& s, const OGRSpatialReference* src_srs, const OGRSpat
   }
   if (src_srs && dst_srs && !src_srs->IsSame(dst_srs)) {
     CPLErrorReset();
-    std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(src_srs, dst_srs));
+    std::unique_ptr<OGRCoordinateTransformation> ct(
+        OGRCreateCoordinateTransformation(src_srs, dst_srs));
     TN_CHECK(ct != nullptr, InvalidArgument,
              s.path << ": no coordinate transformation from its CRS to the pyramid's ("
                     << CPLGetLastErrorMsg() << ")");
@@ -105,16 +109,18 @@ void TransformedBox(Source& s, const OGRSpatialReference* src_srs, const OGRSpat
 }
 
 // Bilinear sample of a built level at fractional post coordinates; NaN if a corner is missing.
-float SampleLevel(const std::map<std::pair<int, int>, BuiltTile>& tiles, int t, int width, int height,
-                  double fx, double fy) {
+float SampleLevel(const std::map<std::pair<int, int>, BuiltTile>& tiles, int t, int width,
+                  int height, double fx, double fy) {
   if (!(fx >= 0 && fy >= 0 && fx <= width - 1 && fy <= height - 1)) return kNaN;
-  const int i = std::min(static_cast<int>(fx), width - 2), j = std::min(static_cast<int>(fy), height - 2);
+  const int i = std::min(static_cast<int>(fx), width - 2),
+            j = std::min(static_cast<int>(fy), height - 2);
   auto it = tiles.find({i / t, j / t});
   if (it == tiles.end()) return kNaN;
   const int n = t + 1, ci = i % t, cj = j % t;
   const float* p = it->second.h.data() + static_cast<size_t>(cj) * n + ci;
   const double ax = fx - i, ay = fy - j;
-  return static_cast<float>((1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]));
+  return static_cast<float>((1 - ay) * ((1 - ax) * p[0] + ax * p[1]) +
+                            ay * ((1 - ax) * p[n] + ax * p[n + 1]));
 }
 
 GDALDataset* CreateTiff(const std::string& path, int w, int h, GDALDataType type, int t,
@@ -122,14 +128,21 @@ GDALDataset* CreateTiff(const std::string& path, int w, int h, GDALDataType type
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
   TN_CHECK(drv != nullptr, IoError, "GDAL has no GTiff driver");
   const std::string bs = std::to_string(t);
-  const char* opts[] = {"TILED=YES", nullptr, nullptr, "SPARSE_OK=TRUE", "COMPRESS=DEFLATE",
-                        type == GDT_Float32 ? "PREDICTOR=3" : "PREDICTOR=1", "BIGTIFF=IF_SAFER", nullptr};
+  const char* opts[] = {"TILED=YES",
+                        nullptr,
+                        nullptr,
+                        "SPARSE_OK=TRUE",
+                        "COMPRESS=DEFLATE",
+                        type == GDT_Float32 ? "PREDICTOR=3" : "PREDICTOR=1",
+                        "BIGTIFF=IF_SAFER",
+                        nullptr};
   const std::string bx = "BLOCKXSIZE=" + bs, by = "BLOCKYSIZE=" + bs;
   opts[1] = bx.c_str();
   opts[2] = by.c_str();
   CPLErrorReset();
   GDALDataset* ds = drv->Create(path.c_str(), w, h, 1, type, const_cast<char**>(opts));
-  TN_CHECK(ds != nullptr, IoError, path << ": cannot create GeoTIFF (" << CPLGetLastErrorMsg() << ")");
+  TN_CHECK(ds != nullptr, IoError,
+           path << ": cannot create GeoTIFF (" << CPLGetLastErrorMsg() << ")");
   ds->SetGeoTransform(const_cast<double*>(gt));
   if (!wkt.empty()) ds->SetProjection(wkt.c_str());
   if (type == GDT_Float32) ds->GetRasterBand(1)->SetNoDataValue(std::nan(""));
@@ -184,16 +197,19 @@ TargetFrame ChooseTargetFrame(const Source& first, const TilePyramidBuildOptions
     // Plate carree maps are not metric away from the equator: use a local AEQD for them too.
     const char* method = first_srs->GetAttrValue("PROJECTION");
     const std::string m = method ? method : "";
-    const bool equirect = m.find("Equirectangular") != std::string::npos || m.find("Plate_Carree") != std::string::npos ||
+    const bool equirect = m.find("Equirectangular") != std::string::npos ||
+                          m.find("Plate_Carree") != std::string::npos ||
                           m.find("Equidistant_Cylindrical") != std::string::npos;
     if (first_srs->IsProjected() && equirect) {
       OGRSpatialReference geog, proj(*first_srs);
       geog.CopyGeogCSFrom(first_srs);
       geog.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
       proj.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-      std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&proj, &geog));
-      TN_CHECK(ct && ct->Transform(1, &origin_e, &origin_n), InvalidArgument,
-               first.path << ": origin " << origin_e << "," << origin_n << " has no longitude/latitude");
+      std::unique_ptr<OGRCoordinateTransformation> ct(
+          OGRCreateCoordinateTransformation(&proj, &geog));
+      TN_CHECK(
+          ct && ct->Transform(1, &origin_e, &origin_n), InvalidArgument,
+          first.path << ": origin " << origin_e << "," << origin_n << " has no longitude/latitude");
     }
     if (first_srs->IsGeographic() || equirect) {
       OGRSpatialReference geog;
@@ -232,7 +248,8 @@ std::array<double, 4> UnionBox(std::vector<Source>& sources, const OGRSpatialRef
     if (k == 0) {
       std::copy(s.bbox, s.bbox + 4, ubox.begin());
     } else {
-      const bool overlap = s.bbox[0] < ubox[2] && s.bbox[2] > ubox[0] && s.bbox[1] < ubox[3] && s.bbox[3] > ubox[1];
+      const bool overlap =
+          s.bbox[0] < ubox[2] && s.bbox[2] > ubox[0] && s.bbox[1] < ubox[3] && s.bbox[3] > ubox[1];
       TN_CHECK(overlap, InvalidArgument,
                s.path << ": does not overlap the DEMs before it (its extent in the pyramid CRS ["
                       << s.bbox[0] << ", " << s.bbox[2] << "] x [" << s.bbox[1] << ", " << s.bbox[3]
@@ -248,13 +265,15 @@ std::array<double, 4> UnionBox(std::vector<Source>& sources, const OGRSpatialRef
 }
 
 // Level-0 post spacing: the option, or the finest source's.
-double LevelZeroSpacing(const TilePyramidBuildOptions& options, const std::vector<Source>& sources) {
+double LevelZeroSpacing(const TilePyramidBuildOptions& options,
+                        const std::vector<Source>& sources) {
   double r0 = options.resolution_m;
   if (r0 == 0) {
     r0 = sources[0].resolution_m;
     for (const Source& s : sources) r0 = std::min(r0, s.resolution_m);
   }
-  TN_CHECK(r0 > 0 && std::isfinite(r0), InvalidArgument, "tiles build: level-0 post spacing " << r0 << " m is not positive");
+  TN_CHECK(r0 > 0 && std::isfinite(r0), InvalidArgument,
+           "tiles build: level-0 post spacing " << r0 << " m is not positive");
   return r0;
 }
 
@@ -297,30 +316,37 @@ PyramidIndex PlanLevels(const TilePyramidBuildOptions& options, const std::vecto
 }
 
 // Sources used at level l of nl, finest first: not upsampled by more than 1.5x; all at the top.
-std::vector<int> SourcesForLevel(const std::vector<Source>& sources, int l, int nl, double spacing_m) {
+std::vector<int> SourcesForLevel(const std::vector<Source>& sources, int l, int nl,
+                                 double spacing_m) {
   std::vector<int> used;
   for (size_t k = 0; k < sources.size(); ++k) {
-    if (l == nl - 1 || spacing_m >= sources[k].resolution_m / 1.5) used.push_back(static_cast<int>(k));
+    if (l == nl - 1 || spacing_m >= sources[k].resolution_m / 1.5)
+      used.push_back(static_cast<int>(k));
   }
-  std::sort(used.begin(), used.end(), [&](int a, int b) { return sources[a].resolution_m < sources[b].resolution_m; });
+  std::sort(used.begin(), used.end(),
+            [&](int a, int b) { return sources[a].resolution_m < sources[b].resolution_m; });
   return used;
 }
 
 // Core posts of tile (tx, ty) of level l from the sources, finest first (a post keeps the first
 // valid value), warped by GDAL into a t x t float MEM raster whose pixel centres are the posts.
 // Returns whether any post got source data.
-bool WarpSourcesIntoTile(std::vector<Source>& sources, const std::vector<int>& used, const PyramidIndex& ix,
-                         const TargetFrame& frame, int l, int tx, int ty, BuiltTile& bt) {
+bool WarpSourcesIntoTile(std::vector<Source>& sources, const std::vector<int>& used,
+                         const PyramidIndex& ix, const TargetFrame& frame, int l, int tx, int ty,
+                         BuiltTile& bt) {
   const int t = ix.tile_size, n = t + 1;
   const double s = ix.levels[static_cast<size_t>(l)].spacing_m;
   const std::string& wkt = frame.wkt;
   // Tile core: posts [tx*t, tx*t + t) x [ty*t, ty*t + t) in map coordinates.
-  const double e0 = frame.origin_e + ix.x0_m + tx * t * s, n0 = frame.origin_n + ix.y0_m - ty * t * s;
+  const double e0 = frame.origin_e + ix.x0_m + tx * t * s,
+               n0 = frame.origin_n + ix.y0_m - ty * t * s;
   const double e1 = e0 + (t - 1) * s, n1 = n0 - (t - 1) * s;
   bool any = false;
   for (int k : used) {
     Source& src = sources[static_cast<size_t>(k)];
-    if (!(src.bbox[0] <= e1 + s && src.bbox[2] >= e0 - s && src.bbox[1] <= n0 + s && src.bbox[3] >= n1 - s)) continue;
+    if (!(src.bbox[0] <= e1 + s && src.bbox[2] >= e0 - s && src.bbox[1] <= n0 + s &&
+          src.bbox[3] >= n1 - s))
+      continue;
     GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
     internal::GdalDatasetPtr dst(mem->Create("", t, t, 1, GDT_Float32, nullptr));
     double gt[6] = {e0 - s / 2, s, 0, n0 + s / 2, 0, -s};
@@ -329,19 +355,21 @@ bool WarpSourcesIntoTile(std::vector<Source>& sources, const std::vector<int>& u
     dst->GetRasterBand(1)->SetNoDataValue(std::nan(""));
     dst->GetRasterBand(1)->Fill(std::nan(""));
     const char* resampling = s > 1.5 * src.resolution_m ? "average" : "bilinear";
-    const char* argv[] = {"-r", resampling, "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
+    const char* argv[] = {"-r",  resampling,          "-dstnodata", "nan",
+                          "-wo", "INIT_DEST=NO_DATA", "-q",         nullptr};
     GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
     GDALDatasetH src_h = GDALDataset::ToHandle(src.ds);
     int usage_error = 0;
     CPLErrorReset();
-    GDALDatasetH res = GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error);
+    GDALDatasetH res =
+        GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error);
     GDALWarpAppOptionsFree(wo);
     TN_CHECK(res != nullptr && !usage_error, IoError,
              src.path << ": GDAL warp into tile (" << tx << ", " << ty << ") of level " << l
                       << " failed (" << CPLGetLastErrorMsg() << ")");
     std::vector<float> buf(static_cast<size_t>(t) * t);
-    TN_CHECK(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, t, t, buf.data(), t, t, GDT_Float32, 0, 0,
-                                             nullptr) == CE_None,
+    TN_CHECK(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, t, t, buf.data(), t, t, GDT_Float32, 0,
+                                             0, nullptr) == CE_None,
              IoError, "tiles build: cannot read back a warped tile");
     // Warped raw values: GDAL has mapped the source's nodata to NaN; scale and offset follow.
     for (int j = 0; j < t; ++j) {
@@ -373,15 +401,16 @@ void ClearBeyondLevel(const LevelInfo& li, int t, int tx, int ty, BuiltTile& bt)
 
 // Fills the gaps of a tile of level li from the next coarser level `up` (bilinear); returns this
 // tile's largest deviation from it over posts that have source data.
-double FillFromCoarser(const TileMap& coarser, const LevelInfo& li, const LevelInfo& up, int t, int tx, int ty,
-                       BuiltTile& bt) {
+double FillFromCoarser(const TileMap& coarser, const LevelInfo& li, const LevelInfo& up, int t,
+                       int tx, int ty, BuiltTile& bt) {
   const int n = t + 1;
   double dev = 0;
   for (int j = 0; j < t; ++j) {
     for (int i = 0; i < t; ++i) {
       if (tx * t + i >= li.width || ty * t + j >= li.height) continue;
       const size_t q = static_cast<size_t>(j) * n + i;
-      const float c = SampleLevel(coarser, t, up.width, up.height, (tx * t + i) / 2.0, (ty * t + j) / 2.0);
+      const float c =
+          SampleLevel(coarser, t, up.width, up.height, (tx * t + i) / 2.0, (ty * t + j) / 2.0);
       if (std::isnan(bt.h[q])) {
         if (!std::isnan(c)) {
           bt.h[q] = c;
@@ -400,7 +429,8 @@ void FillAprons(TileMap& current, int t) {
   const int n = t + 1;
   for (auto& [key, bt] : current) {
     const auto [tx, ty] = key;
-    auto right = current.find({tx + 1, ty}), below = current.find({tx, ty + 1}), diag = current.find({tx + 1, ty + 1});
+    auto right = current.find({tx + 1, ty}), below = current.find({tx, ty + 1}),
+         diag = current.find({tx + 1, ty + 1});
     for (int j = 0; j <= t; ++j) {
       for (int i = 0; i <= t; ++i) {
         if (i < t && j < t) continue;
@@ -421,16 +451,20 @@ void FillAprons(TileMap& current, int t) {
 
 // Writes level l's tiles into its two GeoTIFFs (to temporary names, then renamed), records which
 // tiles are present and their maxima in li, and widens [gmin, gmax] by their core posts.
-void WriteLevel(TileMap& current, const PyramidIndex& ix, const TargetFrame& frame, int l, LevelInfo& li,
-                const std::string& out_dir, const std::string& tmp_suffix, float& gmin, float& gmax) {
+void WriteLevel(TileMap& current, const PyramidIndex& ix, const TargetFrame& frame, int l,
+                LevelInfo& li, const std::string& out_dir, const std::string& tmp_suffix,
+                float& gmin, float& gmax) {
   const int t = ix.tile_size, n = t + 1;
   const double s = li.spacing_m;
-  const double gt[6] = {frame.origin_e + ix.x0_m - s / 2, s, 0, frame.origin_n + ix.y0_m + s / 2, 0, -s};
+  const double gt[6] = {frame.origin_e + ix.x0_m - s / 2, s, 0,
+                        frame.origin_n + ix.y0_m + s / 2, 0, -s};
   const std::string hpath = (std::filesystem::path(out_dir) / li.file).string();
   const std::string fpath = (std::filesystem::path(out_dir) / li.fill_file).string();
   {
-    internal::GdalDatasetPtr hds(CreateTiff(hpath + tmp_suffix, li.width, li.height, GDT_Float32, t, gt, frame.wkt));
-    internal::GdalDatasetPtr fds(CreateTiff(fpath + tmp_suffix, li.width, li.height, GDT_Byte, t, gt, frame.wkt));
+    internal::GdalDatasetPtr hds(
+        CreateTiff(hpath + tmp_suffix, li.width, li.height, GDT_Float32, t, gt, frame.wkt));
+    internal::GdalDatasetPtr fds(
+        CreateTiff(fpath + tmp_suffix, li.width, li.height, GDT_Byte, t, gt, frame.wkt));
     for (auto& [key, bt] : current) {
       const auto [tx, ty] = key;
       const int cw = std::min(t, li.width - tx * t), ch = std::min(t, li.height - ty * t);
@@ -448,12 +482,13 @@ void WriteLevel(TileMap& current, const PyramidIndex& ix, const TargetFrame& fra
       const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
       li.present[k] = 1;
       li.tile_max_m[k] = std::isfinite(tmax) ? tmax : kNaN;
-      CPLErr e1 = hds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.h.data(),
-                                                  cw, ch, GDT_Float32, sizeof(float),
-                                                  static_cast<GSpacing>(n) * sizeof(float), nullptr);
-      CPLErr e2 = fds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.f.data(),
-                                                  cw, ch, GDT_Byte, 1, n, nullptr);
-      TN_CHECK(e1 == CE_None && e2 == CE_None, IoError, hpath << ": cannot write tile (" << CPLGetLastErrorMsg() << ")");
+      CPLErr e1 = hds->GetRasterBand(1)->RasterIO(
+          GF_Write, tx * t, ty * t, cw, ch, bt.h.data(), cw, ch, GDT_Float32, sizeof(float),
+          static_cast<GSpacing>(n) * sizeof(float), nullptr);
+      CPLErr e2 = fds->GetRasterBand(1)->RasterIO(GF_Write, tx * t, ty * t, cw, ch, bt.f.data(), cw,
+                                                  ch, GDT_Byte, 1, n, nullptr);
+      TN_CHECK(e1 == CE_None && e2 == CE_None, IoError,
+               hpath << ": cannot write tile (" << CPLGetLastErrorMsg() << ")");
     }
   }
   std::error_code ec;
@@ -461,8 +496,9 @@ void WriteLevel(TileMap& current, const PyramidIndex& ix, const TargetFrame& fra
   TN_CHECK(!ec, IoError, hpath << ": cannot rename into place (" << ec.message() << ")");
   std::filesystem::rename(fpath + tmp_suffix, fpath, ec);
   TN_CHECK(!ec, IoError, fpath << ": cannot rename into place (" << ec.message() << ")");
-  TN_LOG(kInfo, "tiles build: level " << l << " (" << s << " m, " << li.width << "x" << li.height << " posts): "
-                                      << current.size() << " of " << li.tiles_x * li.tiles_y << " tiles");
+  TN_LOG(kInfo, "tiles build: level " << l << " (" << s << " m, " << li.width << "x" << li.height
+                                      << " posts): " << current.size() << " of "
+                                      << li.tiles_x * li.tiles_y << " tiles");
 }
 
 }  // namespace
@@ -480,7 +516,8 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  TN_CHECK(std::filesystem::is_directory(out_dir), IoError, out_dir << ": cannot create directory (" << ec.message() << ")");
+  TN_CHECK(std::filesystem::is_directory(out_dir), IoError,
+           out_dir << ": cannot create directory (" << ec.message() << ")");
   const std::string tmp_suffix = ".tmp" + std::to_string(::getpid());
 
   // Coarsest level first: each finer level fills its gaps from the one above.
@@ -500,8 +537,10 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
         ClearBeyondLevel(li, t, tx, ty, bt);
         if (!any) continue;
         if (l + 1 < nl) {
-          const double dev = FillFromCoarser(coarser, li, ix.levels[static_cast<size_t>(l + 1)], t, tx, ty, bt);
-          level_error[static_cast<size_t>(l + 1)] = std::max(level_error[static_cast<size_t>(l + 1)], dev);
+          const double dev =
+              FillFromCoarser(coarser, li, ix.levels[static_cast<size_t>(l + 1)], t, tx, ty, bt);
+          level_error[static_cast<size_t>(l + 1)] =
+              std::max(level_error[static_cast<size_t>(l + 1)], dev);
         }
         current[{tx, ty}] = std::move(bt);
       }
@@ -512,8 +551,8 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
     current.clear();
   }
   TN_CHECK(gmin <= gmax, InvalidArgument,
-           "tiles build: no valid height in any of the DEMs (nodata everywhere?): " << options.dem_paths[0]
-                                                                                  << (sources.size() > 1 ? " ..." : ""));
+           "tiles build: no valid height in any of the DEMs (nodata everywhere?): "
+               << options.dem_paths[0] << (sources.size() > 1 ? " ..." : ""));
   // The per-level bound accumulates: level l may deviate from level 0 by the sum of the steps.
   double acc = 0;
   for (int l = 0; l < nl; ++l) {

@@ -1,9 +1,10 @@
+#include "terranav/core/camera.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/calib3d.hpp>
 #include <random>
 
-#include "terranav/core/camera.h"
 #include "testing/tolerances.h"
 
 namespace terranav {
@@ -80,10 +81,12 @@ TEST(PinholeCamera, ValidateNamesField) {
 }
 
 TEST(Rigid3d, ComposeAndInverse) {
-  const Rigid3d world_from_rover(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized())),
-                                 Eigen::Vector3d(10, -4, 2));
-  const Rigid3d rover_from_camera(Eigen::Quaterniond(Eigen::AngleAxisd(-1.1, Eigen::Vector3d::UnitZ())),
-                                  Eigen::Vector3d(0.2, 0, 1.5));
+  const Rigid3d world_from_rover(
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized())),
+      Eigen::Vector3d(10, -4, 2));
+  const Rigid3d rover_from_camera(
+      Eigen::Quaterniond(Eigen::AngleAxisd(-1.1, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d(0.2, 0, 1.5));
   const Rigid3d world_from_camera = world_from_rover * rover_from_camera;
   const Eigen::Vector3d p_camera(1, 2, 3);
   const Eigen::Vector3d expected = world_from_rover * (rover_from_camera * p_camera);

@@ -1,5 +1,7 @@
 // The dataset manifest reader (README "Simulated datasets"): a hand-written traverse manifest
 // reads back; each kind of fault names the file, the field and the value.
+#include "terranav/core/dataset.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <fstream>
 #include <string>
 
-#include "terranav/core/dataset.h"
 #include "terranav/core/error.h"
 #include "testing/data.h"
 
@@ -20,22 +21,29 @@ const char* kRig =
         "right_from_left": {"rotation_wxyz": [1, 0, 0, 0], "translation_m": [-0.3, 0, 0]}})";
 const char* kPose = R"({"rotation_wxyz": [1, 0, 0, 0], "translation_m": [1, 2, 0]})";
 
-std::string Traverse(const std::string& heading = "90", const std::string& image = "frames/f0000_left.png") {
-  return std::string(R"({"format": "terranav-sim-dataset", "schema_version": 2, "scenario": "traverse",
+std::string Traverse(const std::string& heading = "90",
+                     const std::string& image = "frames/f0000_left.png") {
+  return std::string(
+             R"({"format": "terranav-sim-dataset", "schema_version": 2, "scenario": "traverse",
     "site_frame": {"definition": "x east, y north, z up, metres", "crs_wkt": "", "body_radius_m": 3389500},
-    "rig": )") + kRig + R"(, "rover_from_left_camera": )" + kPose + R"(,
+    "rig": )") +
+         kRig + R"(, "rover_from_left_camera": )" + kPose + R"(,
     "chassis": {"wheelbase_m": 0.8, "track_m": 0.7}, "frame_rate_hz": 2,
-    "start_pose": {"site_from_rover": )" + kPose + R"(},
-    "frames": [{"index": 0, "time_s": 0, "left": {"image": ")" + image + R"("},
+    "start_pose": {"site_from_rover": )" +
+         kPose + R"(},
+    "frames": [{"index": 0, "time_s": 0, "left": {"image": ")" +
+         image + R"("},
                 "right": {"image": "frames/f0000_right.png"},
-                "odometry": {"x_m": 1, "y_m": 2, "heading_deg": )" + heading + R"(},
+                "odometry": {"x_m": 1, "y_m": 2, "heading_deg": )" +
+         heading + R"(},
                 "gravity_direction_rover": [0, 0, -1]}]})";
 }
 
 std::string MakeDataset(const std::string& manifest) {
   const std::string dir = testing::TempDir();
   std::filesystem::create_directories(dir + "/frames");
-  for (const char* f : {"frames/f0000_left.png", "frames/f0000_right.png"}) std::ofstream(dir + "/" + f) << "x";
+  for (const char* f : {"frames/f0000_left.png", "frames/f0000_right.png"})
+    std::ofstream(dir + "/" + f) << "x";
   std::ofstream(dir + "/manifest.json") << manifest;
   return dir;
 }
@@ -64,16 +72,24 @@ TEST(DatasetManifest, ReadsATraverse) {
 
 TEST(DatasetManifest, ErrorsNameFileFieldAndValue) {
   std::string e = ErrorOf(Traverse("\"east\""));
-  EXPECT_NE(e.find("manifest.json: field 'frames[0].odometry.heading_deg' = \"east\": expected a number"),
-            std::string::npos) << e;
+  EXPECT_NE(
+      e.find("manifest.json: field 'frames[0].odometry.heading_deg' = \"east\": expected a number"),
+      std::string::npos)
+      << e;
   e = ErrorOf(Traverse("400"));
-  EXPECT_NE(e.find("'frames[0].odometry.heading_deg' = 400: must be in [0, 360)"), std::string::npos) << e;
+  EXPECT_NE(e.find("'frames[0].odometry.heading_deg' = 400: must be in [0, 360)"),
+            std::string::npos)
+      << e;
   e = ErrorOf(Traverse("90", "frames/missing.png"));
-  EXPECT_NE(e.find("'frames[0].left.image' = \"frames/missing.png\": no such file"), std::string::npos) << e;
+  EXPECT_NE(e.find("'frames[0].left.image' = \"frames/missing.png\": no such file"),
+            std::string::npos)
+      << e;
   std::string m = Traverse();
   m.replace(m.find("\"schema_version\": 2"), 19, "\"schema_version\": 1");
   e = ErrorOf(m);
-  EXPECT_NE(e.find("field 'schema_version' = 1: this reader reads schema_version 2"), std::string::npos) << e;
+  EXPECT_NE(e.find("field 'schema_version' = 1: this reader reads schema_version 2"),
+            std::string::npos)
+      << e;
   m = Traverse();
   m.replace(m.find("\"frame_rate_hz\": 2"), 18, "\"frame_rate_hz\": 0");
   e = ErrorOf(m);
@@ -85,7 +101,9 @@ TEST(DatasetManifest, ErrorsNameFileFieldAndValue) {
   e = ErrorOf("{\"format\": ");
   EXPECT_NE(e.find("malformed JSON"), std::string::npos) << e;
   e = ErrorOf(Traverse().replace(Traverse().find("[1, 0, 0, 0]"), 12, "[2, 0, 0, 0]"));
-  EXPECT_NE(e.find("manifest.json (field 'rig'): field 'right_from_left.rotation_wxyz' has norm 2"), std::string::npos) << e;
+  EXPECT_NE(e.find("manifest.json (field 'rig'): field 'right_from_left.rotation_wxyz' has norm 2"),
+            std::string::npos)
+      << e;
   EXPECT_THROW(ReadDatasetManifest(testing::TempDir()), IoError);  // no manifest.json
 }
 

@@ -1,10 +1,11 @@
+#include "terranav/core/image_io.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "terranav/core/image_io.h"
 #include "terranav/core/opencv.h"
 #include "testing/data.h"
 #include "testing/images.h"
@@ -45,7 +46,8 @@ TEST(ImageIo, ColourAnd16BitConvertToGrey) {
   EXPECT_EQ(ReadGray8(dir + "/b.png")(0, 0), 29);  // 0.114 * 255, OpenCV's weights
 }
 
-// PFM as Middlebury defines it: "Pf", width height, negative scale = little-endian, bottom row first.
+// PFM as Middlebury defines it: "Pf", width height, negative scale = little-endian, bottom row
+// first.
 TEST(ImageIo, PfmLayoutIsMiddleburys) {
   const std::string dir = testing::TempDir();
   Image<float> img(3, 2);
@@ -77,7 +79,8 @@ TEST(ImageIo, PfmRejectsBadFiles) {
     ReadPfm(dir + "/short.pfm");
     FAIL();
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("short.pfm: truncated PFM"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("short.pfm: truncated PFM"), std::string::npos)
+        << e.what();
   }
   WriteFileAtomic(dir + "/neg.pfm", "Pf\n-4 4\n-1\n");
   EXPECT_THROW(ReadPfm(dir + "/neg.pfm"), IoError);

@@ -1,8 +1,9 @@
+#include "terranav/core/image.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
 
-#include "terranav/core/image.h"
 #include "terranav/core/opencv.h"
 
 namespace terranav {

@@ -1,9 +1,10 @@
+#include "terranav/core/json_io.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
 #include "terranav/core/image_io.h"
-#include "terranav/core/json_io.h"
 #include "testing/data.h"
 
 namespace terranav {
@@ -36,8 +37,9 @@ TEST(JsonIo, ReadsRig) {
 
 TEST(JsonIo, RigRoundTripThroughFile) {
   StereoRig rig = RigFromJsonText(kRig, "rig.json");
-  rig.right_from_left = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
-                                Eigen::Vector3d(-0.5, 0.001, 0.002));
+  rig.right_from_left =
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
+              Eigen::Vector3d(-0.5, 0.001, 0.002));
   const std::string path = testing::TempDir() + "/rig.json";
   WriteRigJson(path, rig);
   const StereoRig back = ReadRigJson(path);
@@ -57,12 +59,14 @@ TEST(JsonIo, ErrorsNameFileFieldAndValue) {
   EXPECT_NE(e.find("field 'left.fx' = \"abc\": expected a number"), std::string::npos) << e;
   e = ErrorOf(std::string(kRig).replace(std::string(kRig).find("640"), 3, "-640"));
   EXPECT_NE(e.find("field 'left.width' = -640"), std::string::npos) << e;
-  e = ErrorOf(std::string(kRig).replace(std::string(kRig).find("[1, 0, 0, 0]"), 12, "[2, 0, 0, 0]"));
+  e = ErrorOf(
+      std::string(kRig).replace(std::string(kRig).find("[1, 0, 0, 0]"), 12, "[2, 0, 0, 0]"));
   EXPECT_NE(e.find("rotation_wxyz' has norm 2"), std::string::npos) << e;
   e = ErrorOf(std::string(kRig).replace(std::string(kRig).find("[-0.3, 0, 0]"), 12, "[-0.3, 0]"));
   EXPECT_NE(e.find("translation_m' = [-0.3,0]: expected an array of 3"), std::string::npos) << e;
   // JSON has no NaN literal; a NaN in a file is a syntax error that names the file.
-  EXPECT_NE(ErrorOf(std::string(kRig).replace(std::string(kRig).find("319.5"), 5, "NaN")).find("malformed JSON"),
+  EXPECT_NE(ErrorOf(std::string(kRig).replace(std::string(kRig).find("319.5"), 5, "NaN"))
+                .find("malformed JSON"),
             std::string::npos);
 }
 
@@ -80,7 +84,8 @@ TEST(JsonIo, CameraRoundTrip) {
   const PinholeCamera back = CameraFromJsonText(CameraToJsonText(rig.left), "cam.json");
   EXPECT_DOUBLE_EQ(back.fy, rig.left.fy);
   EXPECT_DOUBLE_EQ(back.distortion.k2, rig.left.distortion.k2);
-  EXPECT_THROW(CameraFromJsonText(R"({"width": 1, "height": 1, "fx": 0, "fy": 1, "cx": 0, "cy": 0})", "c.json"),
+  EXPECT_THROW(CameraFromJsonText(
+                   R"({"width": 1, "height": 1, "fx": 0, "fy": 1, "cx": 0, "cy": 0})", "c.json"),
                IoError);
 }
 

@@ -95,7 +95,8 @@ TEST(Errors, OptionChecksNameStructFieldValueAndRule) {
   EXPECT_EQ(ValidateMessage({.step_m = 0}), "ToyOptions.step_m=0: must be > 0");
   EXPECT_EQ(ValidateMessage({.gain = -1}), "ToyOptions.gain=-1: must be >= 0 (0: off)");
   // Not finite: refused even where the comparison alone would pass.
-  EXPECT_EQ(ValidateMessage({.step_m = std::numeric_limits<double>::infinity()}), "ToyOptions.step_m=inf: must be > 0");
+  EXPECT_EQ(ValidateMessage({.step_m = std::numeric_limits<double>::infinity()}),
+            "ToyOptions.step_m=inf: must be > 0");
   EXPECT_EQ(ValidateMessage({.step_m = std::nan("")}), "ToyOptions.step_m=nan: must be > 0");
 }
 

@@ -34,7 +34,8 @@ TEST(ThreadPool, EveryIndexRunsOnceAtAnyThreadCount) {
         ASSERT_LT(worker, threads);
         workers[static_cast<size_t>(worker)].fetch_add(1);
       });
-      for (size_t k = 0; k < hits.size(); ++k) ASSERT_EQ(hits[k].load(), 1) << "index " << begin + int64_t(k);
+      for (size_t k = 0; k < hits.size(); ++k)
+        ASSERT_EQ(hits[k].load(), 1) << "index " << begin + int64_t(k);
       int total = 0;
       for (auto& w : workers) total += w.load();
       EXPECT_EQ(total, 1000);
@@ -54,7 +55,8 @@ TEST(ThreadPool, EmptyAndSingleRanges) {
     ++calls;
   });
   EXPECT_EQ(calls, 1);
-  ParallelFor(0, 0, [&](int64_t, int) { ++calls; }, 4);
+  ParallelFor(
+      0, 0, [&](int64_t, int) { ++calls; }, 4);
   EXPECT_EQ(calls, 1);
 }
 
@@ -79,7 +81,12 @@ TEST(ThreadPool, ExceptionReachesTheCallerNotTerminate) {
     EXPECT_EQ(n.load(), 100);
   }
   // Not only terranav errors: any exception type is carried.
-  EXPECT_THROW(ParallelFor(0, 64, [](int64_t i, int) { if (i == 63) throw std::out_of_range("x"); }, 3),
+  EXPECT_THROW(ParallelFor(
+                   0, 64,
+                   [](int64_t i, int) {
+                     if (i == 63) throw std::out_of_range("x");
+                   },
+                   3),
                std::out_of_range);
 }
 
@@ -91,24 +98,31 @@ TEST(ThreadPool, NestedParallelForRunsInlineWithoutDeadlock) {
       EXPECT_EQ(inner_worker, outer_worker);  // same thread, same scratch
       hits[static_cast<size_t>(i * 30 + j)].fetch_add(1);
     });
-    ParallelFor(0, 3, [&](int64_t, int) {}, 4);  // the free function nests too
+    ParallelFor(
+        0, 3, [&](int64_t, int) {}, 4);  // the free function nests too
   });
   for (auto& h : hits) ASSERT_EQ(h.load(), 1);
   // An exception from a nested loop reaches the outermost caller.
-  EXPECT_THROW(pool.ParallelFor(0, 8, [&](int64_t, int) {
-                 pool.ParallelFor(0, 8, [](int64_t j, int) { if (j == 5) throw std::runtime_error("inner"); });
-               }),
+  EXPECT_THROW(pool.ParallelFor(0, 8,
+                                [&](int64_t, int) {
+                                  pool.ParallelFor(0, 8, [](int64_t j, int) {
+                                    if (j == 5) throw std::runtime_error("inner");
+                                  });
+                                }),
                std::runtime_error);
 }
 
 TEST(ThreadPool, ResultsIndependentOfThreadCount) {
   auto run = [](int threads) {
     std::vector<double> out(10007);
-    ParallelFor(0, static_cast<int64_t>(out.size()), [&](int64_t i, int) {
-      double v = 0;
-      for (int k = 1; k <= 50; ++k) v += 1.0 / (static_cast<double>(i) + k);
-      out[static_cast<size_t>(i)] = v;
-    }, threads);
+    ParallelFor(
+        0, static_cast<int64_t>(out.size()),
+        [&](int64_t i, int) {
+          double v = 0;
+          for (int k = 1; k <= 50; ++k) v += 1.0 / (static_cast<double>(i) + k);
+          out[static_cast<size_t>(i)] = v;
+        },
+        threads);
     return out;
   };
   const std::vector<double> one = run(1);

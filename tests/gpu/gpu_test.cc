@@ -34,7 +34,8 @@ TEST(ShaderRegistry, EveryBlobPassesSpirvVal) {
       out.write(reinterpret_cast<const char*>(blob.code.data()),
                 static_cast<std::streamsize>(blob.code.size_bytes()));
     }
-    const std::string cmd = std::string(TERRANAV_SPIRV_VAL) + " --target-env vulkan1.2 " + path + " 2>&1";
+    const std::string cmd =
+        std::string(TERRANAV_SPIRV_VAL) + " --target-env vulkan1.2 " + path + " 2>&1";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << blob.name << " fails spirv-val";
   }
   EXPECT_THROW(FindShader("no/such.comp"), InvalidArgument);
@@ -82,12 +83,14 @@ TEST_F(GpuRuntime, ResolveBackend) {
 TEST_F(GpuRuntime, BuffersSubAllocateFromArenas) {
   std::vector<Buffer> buffers;
   for (int i = 0; i < 300; ++i) buffers.emplace_back(ctx_, 1000 + i * 17);
-  EXPECT_LE(gpu::ContextAccess::Of(*ctx_).arena->block_count(), 2u) << "300 small buffers should share one or two blocks";
+  EXPECT_LE(gpu::ContextAccess::Of(*ctx_).arena->block_count(), 2u)
+      << "300 small buffers should share one or two blocks";
   buffers.erase(buffers.begin() + 10, buffers.begin() + 200);  // free a run, then reuse it
   for (int i = 0; i < 100; ++i) buffers.emplace_back(ctx_, 4096);
   EXPECT_LE(gpu::ContextAccess::Of(*ctx_).arena->block_count(), 2u);
   EXPECT_THROW(Buffer(ctx_, 0), InvalidArgument);
-  EXPECT_THROW(Buffer(ctx_, static_cast<size_t>(ctx_->info().max_storage_buffer_range) + 1), InvalidArgument);
+  EXPECT_THROW(Buffer(ctx_, static_cast<size_t>(ctx_->info().max_storage_buffer_range) + 1),
+               InvalidArgument);
   Buffer a(ctx_, 64);
   Buffer b = std::move(a);
   EXPECT_EQ(a.handle(), VK_NULL_HANDLE);
@@ -95,7 +98,8 @@ TEST_F(GpuRuntime, BuffersSubAllocateFromArenas) {
 }
 
 TEST_F(GpuRuntime, UploadDownloadWithPaddedStrides) {
-  for (auto [w, h, host_stride, dev_stride] : {std::tuple{1, 1, -1, -1}, {7, 5, 9, -1}, {631, 479, 640, 700}}) {
+  for (auto [w, h, host_stride, dev_stride] :
+       {std::tuple{1, 1, -1, -1}, {7, 5, 9, -1}, {631, 479, 640, 700}}) {
     const Image<uint8_t> src = testing::RandomImage<uint8_t>(w, h, 11, 0, 255, host_stride);
     DeviceImage<uint8_t> d(ctx_, w, h, 1, dev_stride);
     Image<uint8_t> back(w, h, 1, 0, host_stride < 0 ? -1 : host_stride + 3);
@@ -179,10 +183,12 @@ TEST_F(GpuRuntime, KernelLimitsAreCheckedWithNumbers) {
   Buffer a(ctx_, 16);
   Recorder rec(ctx_);
   EXPECT_THROW(rec.Dispatch(*k, {a}, {}, Groups{1, 1, 1}, abi::AddU32Push{}), InvalidArgument);
-  EXPECT_THROW(rec.Dispatch(*k, {a}, {a}, Groups{ctx_->info().max_workgroup_count[0] + 1, 1, 1}, abi::AddU32Push{}),
+  EXPECT_THROW(rec.Dispatch(*k, {a}, {a}, Groups{ctx_->info().max_workgroup_count[0] + 1, 1, 1},
+                            abi::AddU32Push{}),
                InvalidArgument);
   uint32_t groups[3];
-  EXPECT_THROW(k->GroupsFor(64u * (ctx_->info().max_workgroup_count[0] + 1), 1, 1, groups), InvalidArgument);
+  EXPECT_THROW(k->GroupsFor(64u * (ctx_->info().max_workgroup_count[0] + 1), 1, 1, groups),
+               InvalidArgument);
 }
 
 TEST_F(GpuRuntime, QueryTimerReportsStages) {

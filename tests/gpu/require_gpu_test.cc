@@ -15,7 +15,8 @@ struct Result {
 };
 
 Result RunParity(const std::string& env) {
-  const std::string cmd = env + " TERRANAV_VK_DEVICE=no-such-device " + std::string(TERRANAV_PARITY_BINARY) + " 2>&1";
+  const std::string cmd =
+      env + " TERRANAV_VK_DEVICE=no-such-device " + std::string(TERRANAV_PARITY_BINARY) + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;

@@ -63,8 +63,8 @@ void DenseStagesParity(const DenseCase& c, const std::shared_ptr<gpu::Context>& 
         << "fast:: edge counts, " << size;
     Image<float> fast_prefix(c.w, c.h + 1, 1, 0.0f, c.w + 5);
     fast::LlrPrefix(grey.view(), counts.view(), table, trend, fast_prefix.view());
-    ASSERT_TRUE(testing::ImagesNear<float>(prefix.view(), fast_prefix.view(),
-                                           testing::kHorizonPrefixExact))
+    ASSERT_TRUE(
+        testing::ImagesNear<float>(prefix.view(), fast_prefix.view(), testing::kHorizonPrefixExact))
         << "fast:: llr + prefix, " << size;
     SkyTrend flat;  // no row bases: the 128 default of DetrendedIntensity
     flat.bx_q16 = 3000;
@@ -102,15 +102,15 @@ void DenseStagesParity(const DenseCase& c, const std::shared_ptr<gpu::Context>& 
     rec.Download(d_llr, got_llr.view());
     rec.Download(d_prefix, got_prefix.view());
     rec.SubmitAndWait();
-    const std::string where = size + " tuning " + std::to_string(t.local_x) + "x" +
-                              std::to_string(t.local_y);
+    const std::string where =
+        size + " tuning " + std::to_string(t.local_x) + "x" + std::to_string(t.local_y);
     ASSERT_TRUE(testing::ImagesNear<uint8_t>(counts.view(), got_counts.view(),
                                              testing::kHorizonFeaturesExact))
         << "vk:: edge counts, " << where;
     ASSERT_TRUE(testing::ImagesNear<float>(llr.view(), got_llr.view(), testing::kHorizonLlrExact))
         << "vk:: llr, " << where;
-    ASSERT_TRUE(testing::ImagesNear<float>(prefix.view(), got_prefix.view(),
-                                           testing::kHorizonPrefixExact))
+    ASSERT_TRUE(
+        testing::ImagesNear<float>(prefix.view(), got_prefix.view(), testing::kHorizonPrefixExact))
         << "vk:: prefix, " << where;
   }
 }
@@ -136,7 +136,8 @@ Image<uint8_t> SkyOverGround() {
   Image<uint8_t> img = testing::TexturedImage(w, h, 5);
   for (int x = 0; x < w; ++x) {
     const int row = static_cast<int>(60 + 0.1 * x + 9 * std::sin(x / 13.0));
-    for (int y = 0; y < row; ++y) img(x, y) = static_cast<uint8_t>(200 - y / 4 + (x * 7 + y * 3) % 3);
+    for (int y = 0; y < row; ++y)
+      img(x, y) = static_cast<uint8_t>(200 - y / 4 + (x * 7 + y * 3) % 3);
   }
   return img;
 }

@@ -49,12 +49,14 @@ void CheckSet(const PanoSet& set, uint32_t seed) {
   PrintSet(set.label, m);
   EXPECT_LT(m.viterbi.Mean(), m.gradient.Mean()) << set.label;
   EXPECT_LT(m.viterbi.Mean(), m.otsu.Mean()) << set.label;
-  EXPECT_GE(m.viterbi.ShareWithin(2), m.gradient.ShareWithin(2)) << set.label;  // ties at 100 % happen
+  EXPECT_GE(m.viterbi.ShareWithin(2), m.gradient.ShareWithin(2))
+      << set.label;  // ties at 100 % happen
   EXPECT_GE(m.viterbi.ShareWithin(2), m.otsu.ShareWithin(2)) << set.label;
 }
 
 TEST(HorizonDetectRealdata, MarsFileSky) {
-  CheckSet({"stellarium-mars-spirit-husband-hill", SkyStyle::kFile, "mars, file sky", -12, 12}, 200);
+  CheckSet({"stellarium-mars-spirit-husband-hill", SkyStyle::kFile, "mars, file sky", -12, 12},
+           200);
 }
 TEST(HorizonDetectRealdata, MarsBrightSky) {
   CheckSet({"stellarium-mars-spirit-husband-hill", SkyStyle::kBrightGradient, "mars, bright sky",
@@ -62,11 +64,13 @@ TEST(HorizonDetectRealdata, MarsBrightSky) {
            300);
 }
 TEST(HorizonDetectRealdata, GrossmuglFileSkyBlack) {
-  CheckSet({"stellarium-earth-grossmugl", SkyStyle::kFile, "grossmugl, file sky (black)", -8, 14}, 400);
+  CheckSet({"stellarium-earth-grossmugl", SkyStyle::kFile, "grossmugl, file sky (black)", -8, 14},
+           400);
 }
 TEST(HorizonDetectRealdata, GrossmuglBrightSky) {
-  CheckSet({"stellarium-earth-grossmugl", SkyStyle::kBrightGradient, "grossmugl, bright sky", -8, 14},
-           500);
+  CheckSet(
+      {"stellarium-earth-grossmugl", SkyStyle::kBrightGradient, "grossmugl, bright sky", -8, 14},
+      500);
 }
 
 }  // namespace

@@ -8,8 +8,9 @@
 // the median sky, checked). Truth: the renderer's sky mask. Columns whose horizon the image does
 // not show (no pixel of the first 10 ground rows 8 DN or more from the sky: terrain in full shadow
 // under a black sky, or hazed into the sky) are not scored, for any method, nor are views where
-// that is most columns; their number is printed and bounded. One test per (terrain, sky) so that a failure names its data set. TERRANAV_SIMHZ_VIEWS=<dir> writes the
-// views as PNGs (grey, and the sky mask) for a visual check.
+// that is most columns; their number is printed and bounded. One test per (terrain, sky) so that a
+// failure names its data set. TERRANAV_SIMHZ_VIEWS=<dir> writes the views as PNGs (grey, and the
+// sky mask) for a visual check.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,8 +31,8 @@
 #include "terranav/render/heightfield_renderer.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
-#include "testing/egl_test.h"
 #include "testing/data.h"
+#include "testing/egl_test.h"
 
 namespace terranav::horizon::testing {
 namespace {
@@ -109,8 +110,11 @@ SimTerrain* GeneratedTerrain() {
     sim::TerrainGenStats stats;
     s->fine = std::make_unique<sim::Terrain>(sim::GenerateTerrain(local, &stats));
     s->scene = std::make_unique<sim::Scene>(Context(), *s->fine, s->coarse.get());
-    s->views = {{0, 0, 1.5, 20, -2, 3},      {25, -30, 1.3, 135, 4, -4}, {-40, 20, 1.4, 250, -6, 2},
-                {10, 45, 1.2, 320, -10, -2}, {-20, -50, 1.5, 75, 0, 5}};
+    s->views = {{0, 0, 1.5, 20, -2, 3},
+                {25, -30, 1.3, 135, 4, -4},
+                {-40, 20, 1.4, 250, -6, 2},
+                {10, 45, 1.2, 320, -10, -2},
+                {-20, -50, 1.5, 75, 0, 5}};
     s->shadow_radius_m = 400;
     std::printf("[ setup    ] generated terrain: %d craters, %d rocks in the fine model, %.1f s\n",
                 stats.craters, stats.rocks,
@@ -131,8 +135,8 @@ SimTerrain* StHelensTerrain() {
     sim::DemLoadOptions o;
     o.extent_m = 9000;
     o.posting_m = 30;
-    s->coarse = std::make_unique<sim::Terrain>(
-        sim::LoadDem(::terranav::testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o));
+    s->coarse = std::make_unique<sim::Terrain>(sim::LoadDem(
+        ::terranav::testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o));
     sim::MakeRegolithAlbedo(*s->coarse, 3, 1);
     const sim::Terrain& c = *s->coarse;
     // The rover's site: 3.8 km south of the DEM centre, on the southern foot of the volcano, with
@@ -148,17 +152,22 @@ SimTerrain* StHelensTerrain() {
     f.body_radius_m = c.body_radius_m;
     for (int r = 0; r < n; ++r) {
       for (int col = 0; col < n; ++col) {
-        f.height_m(col, r) = static_cast<float>(c.HeightAt(f.origin_x_m + col * posting, f.origin_y_m - r * posting));
+        f.height_m(col, r) = static_cast<float>(
+            c.HeightAt(f.origin_x_m + col * posting, f.origin_y_m - r * posting));
       }
     }
     sim::MakeRegolithAlbedo(f, 4, 4);
     s->scene = std::make_unique<sim::Scene>(Context(), f, &c);
-    s->views = {{0, -3800, 1.5, 20, 5, 3},      {150, -3750, 1.3, 60, 0, -4}, {-100, -3850, 1.4, 120, -10, 2},
-                {50, -3700, 1.2, 260, 2, -2}, {-150, -3800, 1.5, 340, 4, 4}};
+    s->views = {{0, -3800, 1.5, 20, 5, 3},
+                {150, -3750, 1.3, 60, 0, -4},
+                {-100, -3850, 1.4, 120, -10, 2},
+                {50, -3700, 1.2, 260, 2, -2},
+                {-150, -3800, 1.5, 340, 4, 4}};
     s->shadow_radius_m = 4500;
-    std::printf("[ setup    ] Mt St Helens terrain: coarse %dx%d at %.0f m, fine %dx%d at %.0f m, %.1f s\n",
-                c.width(), c.height(), c.posting_m, f.width(), f.height(), f.posting_m,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::printf(
+        "[ setup    ] Mt St Helens terrain: coarse %dx%d at %.0f m, fine %dx%d at %.0f m, %.1f s\n",
+        c.width(), c.height(), c.posting_m, f.width(), f.height(), f.posting_m,
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     return s;
   }();
   return t.get();
@@ -185,13 +194,16 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
     for (size_t i = 0; i < terrain.views.size(); ++i) {
       const ViewPose& p = terrain.views[i];
       const double ground = terrain.fine->HeightAt(p.x_m, p.y_m);
-      ASSERT_TRUE(std::isfinite(ground)) << terrain.name << " view " << i << " is off the fine terrain";
+      ASSERT_TRUE(std::isfinite(ground))
+          << terrain.name << " view " << i << " is off the fine terrain";
       const Eigen::Vector3d eye(p.x_m, p.y_m, ground + p.mast_m);
-      const Rigid3d rot = WorldFromCamera(p.azimuth_deg * kDeg, p.pitch_deg * kDeg, p.roll_deg * kDeg);
+      const Rigid3d rot =
+          WorldFromCamera(p.azimuth_deg * kDeg, p.pitch_deg * kDeg, p.roll_deg * kDeg);
       const Rigid3d site_from_camera(rot.rotation(), eye);
       render::RenderOptions o;
       // The sun from several sides of the view: behind, to the side, in front.
-      o.sun_direction_world = sim::SunDirection((p.azimuth_deg + 150 + 47 * views) * kDeg, sun_el * kDeg);
+      o.sun_direction_world =
+          sim::SunDirection((p.azimuth_deg + 150 + 47 * views) * kDeg, sun_el * kDeg);
       o.sun_irradiance = sky.sun_irradiance;
       o.ambient = sky.ambient;
       o.sky_radiance = sky.sky_radiance;
@@ -286,19 +298,20 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
           }
         }
       }
-      std::printf("[ view     ] %s %s sun %2.0f view %zu: truth rows %3d..%3d, mean error viterbi %6.2f "
-                  "gradient %6.2f otsu %6.2f (%s)%s\n",
-                  terrain.name.c_str(), sky.name, sun_el, i, lo, hi, ev.Mean(), eg.Mean(), eo.Mean(),
-                  HorizonTerminationName(r.termination),
-                  observable ? "" : " [horizon invisible in most columns: not scored]");
+      std::printf(
+          "[ view     ] %s %s sun %2.0f view %zu: truth rows %3d..%3d, mean error viterbi %6.2f "
+          "gradient %6.2f otsu %6.2f (%s)%s\n",
+          terrain.name.c_str(), sky.name, sun_el, i, lo, hi, ev.Mean(), eg.Mean(), eo.Mean(),
+          HorizonTerminationName(r.termination),
+          observable ? "" : " [horizon invisible in most columns: not scored]");
       if (observable) {
-        EXPECT_TRUE(r.success) << terrain.name << " " << sky.name << " sun " << sun_el << " view " << i
-                               << ": " << HorizonTerminationName(r.termination);
+        EXPECT_TRUE(r.success) << terrain.name << " " << sky.name << " sun " << sun_el << " view "
+                               << i << ": " << HorizonTerminationName(r.termination);
       }
       if (dump != nullptr) {
         char name[256];
-        std::snprintf(name, sizeof(name), "%s/%s_%s_sun%02.0f_v%zu", dump,
-                      terrain.id.c_str(), sky.name, sun_el, i);
+        std::snprintf(name, sizeof(name), "%s/%s_%s_sun%02.0f_v%zu", dump, terrain.id.c_str(),
+                      sky.name, sun_el, i);
         WriteImage(std::string(name) + ".png", grey.view());
         WriteImage(std::string(name) + "_sky.png", v.sky_mask.view());
       }
@@ -308,20 +321,23 @@ void CheckSet(SimTerrain& terrain, const SkySpec& sky) {
   // The scene must hold a horizon: sky above ground in nearly every column of every view.
   EXPECT_GE(horizon_columns, columns * 9 / 10) << "columns with both sky and ground";
   EXPECT_GT(set_hi - set_lo, camera.height / 4) << "the true horizon rows must vary over the set";
-  const double overlap = ground_pixels ? static_cast<double>(ground_above_sky_median) / ground_pixels : 0.0;
+  const double overlap =
+      ground_pixels ? static_cast<double>(ground_above_sky_median) / ground_pixels : 0.0;
   EXPECT_GE(overlap, sky.min_overlap) << "ground pixels as bright as the median sky";
   EXPECT_LE(overlap, sky.max_overlap) << "ground pixels as bright as the median sky";
-  std::printf("[ measured ] %s, %s sky: true horizon rows %d..%d; %.1f %% of ground pixels at least as "
-              "bright as the median sky\n",
-              terrain.name.c_str(), sky.name, set_lo, set_hi,
-              100.0 * overlap);
-  std::printf("[ measured ] %s, %s sky: %d views, render %.2f s (shadow maps %.2f s, draw %.2f s, read "
-              "back %.2f s), detection + baselines %.2f s\n",
-              terrain.name.c_str(), sky.name, views, render_s, 1e-3 * shadow_ms, 1e-3 * draw_ms, 1e-3 * read_ms,
-              detect_s);
-  std::printf("[ measured ] %s, %s sky: %d of %d columns with the horizon invisible in the image, "
-              "not scored\n",
-              terrain.name.c_str(), sky.name, invisible_columns, columns);
+  std::printf(
+      "[ measured ] %s, %s sky: true horizon rows %d..%d; %.1f %% of ground pixels at least as "
+      "bright as the median sky\n",
+      terrain.name.c_str(), sky.name, set_lo, set_hi, 100.0 * overlap);
+  std::printf(
+      "[ measured ] %s, %s sky: %d views, render %.2f s (shadow maps %.2f s, draw %.2f s, read "
+      "back %.2f s), detection + baselines %.2f s\n",
+      terrain.name.c_str(), sky.name, views, render_s, 1e-3 * shadow_ms, 1e-3 * draw_ms,
+      1e-3 * read_ms, detect_s);
+  std::printf(
+      "[ measured ] %s, %s sky: %d of %d columns with the horizon invisible in the image, "
+      "not scored\n",
+      terrain.name.c_str(), sky.name, invisible_columns, columns);
   // Most columns must be scored: the exclusion is for the dark corner of the sun sweep (the sun
   // at 5 degrees behind the terrain under a black sky; distant ridges hazed into the sky).
   EXPECT_LE(invisible_columns, columns / 5) << "columns whose horizon the image does not show";

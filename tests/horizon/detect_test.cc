@@ -1,6 +1,8 @@
 // Unit tests of horizon detection: the edge-count feature against an OpenCV oracle, Viterbi
 // against a brute-force O(W H^2) dynamic programme, the detector on analytic scenes, bad input,
 // conversions, angles and file output.
+#include "terranav/horizon/detect.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,7 +16,6 @@
 #include "horizon/internal/detect_stages.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/opencv.h"
-#include "terranav/horizon/detect.h"
 #include "terranav/horizon/detect_baselines.h"
 #include "terranav/horizon/features.h"
 #include "terranav/horizon/viterbi.h"
@@ -34,20 +35,26 @@ Image<uint8_t> EdgeCountOracle(ImageView<const uint8_t> grey, int threshold) {
   cv::Mat edge(g.size(), CV_32F);
   for (int y = 0; y < g.rows; ++y) {
     for (int x = 0; x < g.cols; ++x) {
-      edge.at<float>(y, x) = std::abs(gx.at<int16_t>(y, x)) + std::abs(gy.at<int16_t>(y, x)) >= threshold;
+      edge.at<float>(y, x) =
+          std::abs(gx.at<int16_t>(y, x)) + std::abs(gy.at<int16_t>(y, x)) >= threshold;
     }
   }
   cv::Mat count;
-  cv::boxFilter(edge, count, CV_32F, cv::Size(7, 7), cv::Point(-1, -1), false, cv::BORDER_REPLICATE);
+  cv::boxFilter(edge, count, CV_32F, cv::Size(7, 7), cv::Point(-1, -1), false,
+                cv::BORDER_REPLICATE);
   Image<uint8_t> out(grey.width(), grey.height());
   for (int y = 0; y < g.rows; ++y) {
-    for (int x = 0; x < g.cols; ++x) out(x, y) = static_cast<uint8_t>(std::lround(count.at<float>(y, x)));
+    for (int x = 0; x < g.cols; ++x)
+      out(x, y) = static_cast<uint8_t>(std::lround(count.at<float>(y, x)));
   }
   return out;
 }
 
 TEST(HorizonFeatures, EdgeCountMatchesOpenCvOracle) {
-  struct Case { int w, h; std::ptrdiff_t stride; };
+  struct Case {
+    int w, h;
+    std::ptrdiff_t stride;
+  };
   // OpenCV's replicate border needs images of at least 4 pixels a side for the 7x7 box to
   // replicate the same way as the clamp; smaller ones are checked by the brute-force test below.
   for (const Case& c : {Case{4, 4, -1}, Case{9, 7, 12}, Case{64, 33, -1}, Case{631, 479, 640}}) {
@@ -96,7 +103,10 @@ TEST(HorizonFeatures, EdgeCountMatchesBruteForceOnTinyImages) {
 // The fast CPU path (branch-free interior loops) against the reference, to the bit: sizes around
 // the 7-wide interior limit, padded strides, thresholds at both ends, random and textured input.
 TEST(HorizonFeatures, FastEdgeCountMatchesReference) {
-  struct Case { int w, h; std::ptrdiff_t stride; };
+  struct Case {
+    int w, h;
+    std::ptrdiff_t stride;
+  };
   for (const Case& c : {Case{1, 1, -1}, Case{7, 3, -1}, Case{8, 1, 16}, Case{9, 9, -1},
                         Case{15, 4, 20}, Case{37, 23, 40}, Case{1388, 61, 1400}}) {
     for (int thr : {1, 30, 48, 200, 2040}) {
@@ -160,7 +170,8 @@ double PathScore(ImageView<const float> prefix, const std::vector<int>& rows, in
   for (int j = 1; j < prefix.width(); ++j) {
     const int k = rows[j], l = rows[j - 1];
     if (std::abs(k - l) > n) {
-      if (!(k == 0 || k == top || l == 0 || l == top)) return -std::numeric_limits<double>::infinity();
+      if (!(k == 0 || k == top || l == 0 || l == top))
+        return -std::numeric_limits<double>::infinity();
       s -= pen;
     }
     s += prefix(j, k);
@@ -220,7 +231,8 @@ TEST(HorizonStages, PrefixIsTheRunningSumOfTheLookup) {
     double s = 0;
     EXPECT_EQ(prefix(x, 0), 0.0f);
     for (int y = 0; y < 11; ++y) {
-      const int trend_y = trend.row_base[y] + static_cast<int>(std::floor(trend.bx_q16 * x / 65536.0));
+      const int trend_y =
+          trend.row_base[y] + static_cast<int>(std::floor(trend.bx_q16 * x / 65536.0));
       const int v = std::clamp(grey(x, y) - trend_y + 128, 0, 255);
       EXPECT_EQ(llr(x, y), table[v * kEdgeLevels + edges(x, y)]);
       s += llr(x, y);
@@ -295,7 +307,8 @@ TEST(HorizonDetector, BadAndDegenerateInput) {
   Image<uint8_t> colour(8, 8, 3);
   EXPECT_THROW(det->Detect(colour.view()), InvalidArgument);
   // One row: nothing to separate.
-  const HorizonDetectionResult one_row = det->Detect(testing::RandomImage<uint8_t>(50, 1, 1).view());
+  const HorizonDetectionResult one_row =
+      det->Detect(testing::RandomImage<uint8_t>(50, 1, 1).view());
   EXPECT_FALSE(one_row.success);
   EXPECT_EQ(one_row.termination, HorizonTermination::kImageTooSmall);
   // One column of the analytic scene: still a horizon.
@@ -318,7 +331,8 @@ TEST(HorizonDetector, BadAndDegenerateInput) {
         << HorizonTerminationName(r.termination);
   }
   // Texture everywhere: all ground.
-  const HorizonDetectionResult ground = det->Detect(testing::RandomImage<uint8_t>(160, 120, 4, 30, 140).view());
+  const HorizonDetectionResult ground =
+      det->Detect(testing::RandomImage<uint8_t>(160, 120, 4, 30, 140).view());
   EXPECT_FALSE(ground.success);
   EXPECT_EQ(ground.termination, HorizonTermination::kAllGround);
   EXPECT_EQ(ground.rows_int, std::vector<int>(160, 0));

@@ -49,7 +49,8 @@ inline void PrintHeader() {
   std::printf("| %-34s | %-16s | %8s | %8s | %8s |\n", "data set", "method", "mean px", "p95 px",
               "<=2 px");
   std::printf("|%s|%s|%s|%s|%s|\n", std::string(36, '-').c_str(), std::string(18, '-').c_str(),
-              std::string(10, '-').c_str(), std::string(10, '-').c_str(), std::string(10, '-').c_str());
+              std::string(10, '-').c_str(), std::string(10, '-').c_str(),
+              std::string(10, '-').c_str());
 }
 inline void PrintSet(const std::string& set, const MethodStats& m) {
   PrintRow(set, "viterbi (ours)", m.viterbi);

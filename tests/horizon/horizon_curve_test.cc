@@ -1,6 +1,8 @@
 // The shared horizon curve (horizon_curve.h): its row convention (pixel-centre rows) and
 // sentinels, conversions, sky masks, the horizon CSV, and a rendered and a detected curve of the
 // same synthetic image agreeing in that convention.
+#include "terranav/horizon/horizon_curve.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,7 +11,6 @@
 #include <random>
 
 #include "terranav/horizon/detect.h"
-#include "terranav/horizon/horizon_curve.h"
 #include "terranav/horizon/render.h"
 #include "testing/data.h"
 #include "testing/tolerances.h"
@@ -21,10 +22,11 @@ constexpr double kDeg = M_PI / 180.0;
 
 TEST(HorizonCurve, EdgeAndCentreRowsRoundTripAndKeepTheSentinels) {
   // Pixel v covers [v, v + 1) in edge rows and [v - 0.5, v + 0.5) in centre rows.
-  EXPECT_EQ(CentreRowFromEdgeRow(0.0f), -0.5f);     // the top edge of the image
-  EXPECT_EQ(CentreRowFromEdgeRow(12.5f), 12.0f);    // the middle of pixel 12
+  EXPECT_EQ(CentreRowFromEdgeRow(0.0f), -0.5f);   // the top edge of the image
+  EXPECT_EQ(CentreRowFromEdgeRow(12.5f), 12.0f);  // the middle of pixel 12
   EXPECT_EQ(EdgeRowFromCentreRow(-0.5f), 0.0f);
-  for (float b : {0.25f, 3.0f, 41.75f, 239.5f}) EXPECT_EQ(EdgeRowFromCentreRow(CentreRowFromEdgeRow(b)), b);
+  for (float b : {0.25f, 3.0f, 41.75f, 239.5f})
+    EXPECT_EQ(EdgeRowFromCentreRow(CentreRowFromEdgeRow(b)), b);
   EXPECT_EQ(CentreRowFromEdgeRow(HorizonCurve::kNoSky), HorizonCurve::kNoSky);
   EXPECT_EQ(CentreRowFromEdgeRow(HorizonCurve::kNoGround), HorizonCurve::kNoGround);
   EXPECT_EQ(EdgeRowFromCentreRow(HorizonCurve::kNoSky), HorizonCurve::kNoSky);
@@ -47,7 +49,8 @@ TEST(HorizonCurve, EdgeAndCentreRowsRoundTripAndKeepTheSentinels) {
   EXPECT_EQ(c.FirstGroundRow(4), 10);
   const Image<uint8_t> mask = SkyMaskFromCurve(c);
   for (int u = 0; u < 5; ++u) {
-    for (int v = 0; v < 10; ++v) EXPECT_EQ(mask(u, v), v < c.FirstGroundRow(u) ? 255 : 0) << u << "," << v;
+    for (int v = 0; v < 10; ++v)
+      EXPECT_EQ(mask(u, v), v < c.FirstGroundRow(u) ? 255 : 0) << u << "," << v;
   }
 }
 
@@ -126,10 +129,12 @@ std::shared_ptr<terrain::TilePyramid> Hills() {
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double x = (i - n / 2) * spacing, y = (n / 2 - j) * spacing;
-      heights(i, j) = static_cast<float>(60 * std::sin(x / 300.0) * std::cos(y / 410.0) + 0.02 * std::hypot(x, y));
+      heights(i, j) = static_cast<float>(60 * std::sin(x / 300.0) * std::cos(y / 410.0) +
+                                         0.02 * std::hypot(x, y));
     }
   }
-  return terrain::TilePyramid::FromImage(heights, spacing, -(n / 2) * spacing, (n / 2) * spacing, 64);
+  return terrain::TilePyramid::FromImage(heights, spacing, -(n / 2) * spacing, (n / 2) * spacing,
+                                         64);
 }
 
 TEST(HorizonCurve, RenderedAndDetectedCurvesOfOneImageAgree) {
@@ -175,7 +180,8 @@ TEST(HorizonCurve, RenderedAndDetectedCurvesOfOneImageAgree) {
       const float b = rendered.row_px[u];
       // Columns with a boundary well inside the image and no occlusion step beside them.
       if (!rendered.HasBoundary(u) || b < 8 || b > cam.height - 8) continue;
-      if (std::abs(rendered.row_px[u - 1] - b) > 2 || std::abs(rendered.row_px[u + 1] - b) > 2) continue;
+      if (std::abs(rendered.row_px[u - 1] - b) > 2 || std::abs(rendered.row_px[u + 1] - b) > 2)
+        continue;
       ASSERT_TRUE(r.curve.HasBoundary(u)) << "column " << u;
       const double d = r.curve.row_px[u] - b;
       sum += d;
@@ -184,9 +190,10 @@ TEST(HorizonCurve, RenderedAndDetectedCurvesOfOneImageAgree) {
       ++n;
     }
     ASSERT_GT(n, 200) << "heading " << heading_deg;
-    std::printf("[ curve ] heading %.0f: %d columns, mean detected - rendered %+.3f px, mean |d| %.3f px, "
-                "%.1f %% within 1 px\n",
-                heading_deg, n, sum / n, sum_abs / n, 100.0 * within / n);
+    std::printf(
+        "[ curve ] heading %.0f: %d columns, mean detected - rendered %+.3f px, mean |d| %.3f px, "
+        "%.1f %% within 1 px\n",
+        heading_deg, n, sum / n, sum_abs / n, 100.0 * within / n);
     EXPECT_LT(std::abs(sum / n), testing::kHorizonConventionBiasPx) << "heading " << heading_deg;
     EXPECT_GE(within, 0.95 * n) << "heading " << heading_deg;
     ++checked_views;

@@ -75,8 +75,7 @@ TEST(Panorama, PitchMovesTheHorizonByFocalTimesTangent) {
   const EquirectPanorama pano = MakePanorama(90);
   const PinholeCamera cam = PinholeCamera::FromFov(320, 240, 60 * kDeg);
   for (double pitch : {7.0, -5.3, 20.0}) {
-    const PanoramaView v =
-        CutPanoramaView(pano, cam, WorldFromCamera(200 * kDeg, pitch * kDeg, 0));
+    const PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(200 * kDeg, pitch * kDeg, 0));
     // Pitching up by p moves the horizon's vanishing line down to y = cy + fy tan(p), every column.
     const int truth = FirstRowAtOrBelow(cam.cy + cam.fy * std::tan(pitch * kDeg));
     for (int x = 0; x < 320; ++x) ASSERT_EQ(v.first_ground_row[x], truth) << pitch << " " << x;

@@ -8,9 +8,9 @@
 #include <cstdio>
 
 #include "terrain/synthetic_dem.h"
+#include "terranav/horizon/render.h"
 #include "testing/data.h"
 #include "testing/tolerances.h"
-#include "terranav/horizon/render.h"
 
 namespace terranav::horizon {
 namespace {
@@ -25,7 +25,8 @@ constexpr double kDeg = M_PI / 180.0;
 struct Truth {
   double elevation_rad, distance_m;
 };
-Truth ExactHorizon(const HeightFunction& h, double ox, double oy, double z0, double az, double t_max) {
+Truth ExactHorizon(const HeightFunction& h, double ox, double oy, double z0, double az,
+                   double t_max) {
   const double sa = std::sin(az), ca = std::cos(az);
   auto g = [&](double t) { return (h(ox + t * sa, oy + t * ca) - z0) / t; };
   double best = -INFINITY, bt = 0;
@@ -40,7 +41,10 @@ Truth ExactHorizon(const HeightFunction& h, double ox, double oy, double z0, dou
   const double phi = (std::sqrt(5.0) - 1) / 2;
   for (int it = 0; it < 60; ++it) {
     const double c = b - phi * (b - a), d = a + phi * (b - a);
-    if (g(c) > g(d)) b = d; else a = c;
+    if (g(c) > g(d))
+      b = d;
+    else
+      a = c;
   }
   const double t = 0.5 * (a + b);
   if (g(t) > best) {
@@ -68,8 +72,8 @@ struct Stats {
 };
 
 // Compares the profile at every `every`-th azimuth in [az0, az1] (degrees) with ExactHorizon.
-Stats CompareProfile(const HorizonProfile& p, const HeightFunction& h, const PostGrid& g, double ox, double oy,
-                     double max_range, double az0_deg, double az1_deg, int every) {
+Stats CompareProfile(const HorizonProfile& p, const HeightFunction& h, const PostGrid& g, double ox,
+                     double oy, double max_range, double az0_deg, double az1_deg, int every) {
   Stats s;
   for (size_t k = 0; k < p.size(); k += every) {
     const double az = p.start_azimuth_rad + k * p.azimuth_step_rad;
@@ -81,8 +85,9 @@ Stats CompareProfile(const HorizonProfile& p, const HeightFunction& h, const Pos
     const double err = std::abs(p.elevation_rad[k] - t.elevation_rad) / kDeg;
     s.max_err_deg = std::max(s.max_err_deg, err);
     ++s.n;
-    EXPECT_LT(err, testing::kHorizonAnalyticDeg) << "azimuth " << az_deg << " deg: " << p.elevation_rad[k] / kDeg
-                                                 << " vs exact " << t.elevation_rad / kDeg;
+    EXPECT_LT(err, testing::kHorizonAnalyticDeg)
+        << "azimuth " << az_deg << " deg: " << p.elevation_rad[k] / kDeg << " vs exact "
+        << t.elevation_rad / kDeg;
   }
   return s;
 }
@@ -110,14 +115,16 @@ TEST(HorizonRenderAccuracyTest, Cone) {
     EXPECT_NEAR(p.distance_m[0], 600.0, 1.0);
     const Stats s = CompareProfile(p, cone, g, 0, 0, 2000, 0, 360, 1);
     EXPECT_GT(s.n, 300);
-    std::printf("[ accuracy ] cone (%s): max error %.5f deg over %d azimuths\n", std::string(BackendName(b)).c_str(),
-                s.max_err_deg, s.n);
+    std::printf("[ accuracy ] cone (%s): max error %.5f deg over %d azimuths\n",
+                std::string(BackendName(b)).c_str(), s.max_err_deg, s.n);
   }
 }
 
 TEST(HorizonRenderAccuracyTest, Ridge) {
   // North-south Gaussian ridge 80 m high, sigma 40 m, 500 m east of the observer.
-  const HeightFunction ridge = [](double x, double) { return 80.0 * std::exp(-(x - 500) * (x - 500) / (2 * 1600.0)); };
+  const HeightFunction ridge = [](double x, double) {
+    return 80.0 * std::exp(-(x - 500) * (x - 500) / (2 * 1600.0));
+  };
   PostGrid g = CentredGrid(800, 1);
   auto pyr = testing::MemoryPyramid(g, ridge);
   auto r = HorizonRenderer::Create(pyr, FlatOptions(5000), Backend::kCpu);
@@ -141,10 +148,12 @@ TEST(HorizonRenderAccuracyTest, CraterRimAroundObserver) {
   const HorizonProfile p = r->Profile({0, 0, 1.5});
   const Truth t = ExactHorizon(rim, 0, 0, 1.5, 0, 550);
   double worst = 0;
-  for (size_t k = 0; k < p.size(); ++k) worst = std::max(worst, std::abs(p.elevation_rad[k] - t.elevation_rad) / kDeg);
+  for (size_t k = 0; k < p.size(); ++k)
+    worst = std::max(worst, std::abs(p.elevation_rad[k] - t.elevation_rad) / kDeg);
   std::printf("[ accuracy ] crater rim: max error %.5f deg over %zu azimuths\n", worst, p.size());
   for (size_t k = 0; k < p.size(); ++k) {
-    ASSERT_NEAR(p.elevation_rad[k], t.elevation_rad, testing::kHorizonAnalyticDeg * kDeg) << "azimuth " << k * 0.5;
+    ASSERT_NEAR(p.elevation_rad[k], t.elevation_rad, testing::kHorizonAnalyticDeg * kDeg)
+        << "azimuth " << k * 0.5;
     ASSERT_NEAR(p.distance_m[k], t.distance_m, 2.0);
   }
 }
@@ -162,9 +171,11 @@ TEST(HorizonRenderAccuracyTest, FlatPlainOnSphereDips) {
       const HorizonProfile p = r->Profile({0, 0, h});
       const double dip = std::acos(radius / (radius + h));
       double worst = 0;
-      for (size_t k = 0; k < p.size(); ++k) worst = std::max(worst, std::abs(p.elevation_rad[k] + dip) / kDeg);
-      std::printf("[ accuracy ] plain on sphere R=%.0f m, h=%.1f m: dip %.5f deg, max error %.6f deg\n", radius, h,
-                  dip / kDeg, worst);
+      for (size_t k = 0; k < p.size(); ++k)
+        worst = std::max(worst, std::abs(p.elevation_rad[k] + dip) / kDeg);
+      std::printf(
+          "[ accuracy ] plain on sphere R=%.0f m, h=%.1f m: dip %.5f deg, max error %.6f deg\n",
+          radius, h, dip / kDeg, worst);
       for (size_t k = 0; k < p.size(); ++k) {
         EXPECT_NEAR(p.elevation_rad[k], -dip, testing::kHorizonAnalyticDeg * kDeg)
             << "R " << radius << " h " << h << " azimuth " << k * 5;
@@ -189,8 +200,10 @@ TEST(HorizonRenderAccuracyTest, TwoSourcePyramidThroughGdal) {
   };
   const std::string dir = testing::TempDir();
   PostGrid gf = CentredGrid(600, 1), gc = CentredGrid(3000, 8);
-  testing::WriteDemTiff(dir + "/fine.tif", gf, testing::SampleHeights(gf, terrain), 32633, 400000, 6000000);
-  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, terrain), 32633, 400000, 6000000);
+  testing::WriteDemTiff(dir + "/fine.tif", gf, testing::SampleHeights(gf, terrain), 32633, 400000,
+                        6000000);
+  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, terrain), 32633, 400000,
+                        6000000);
   terrain::TilePyramidBuildOptions bo;
   bo.dem_paths = {dir + "/fine.tif", dir + "/coarse.tif"};
   bo.has_origin = true;
@@ -212,9 +225,11 @@ TEST(HorizonRenderAccuracyTest, TwoSourcePyramidThroughGdal) {
       const Truth t = ExactHorizon(terrain, ox, oy, p.eye_z_m, az, 2900);
       const double err = std::abs(p.elevation_rad[k] - t.elevation_rad) / kDeg;
       s.max_err_deg = std::max(s.max_err_deg, err);
-      EXPECT_LT(err, testing::kHorizonAnalyticDeg) << "observer " << ox << "," << oy << " azimuth " << az / kDeg;
+      EXPECT_LT(err, testing::kHorizonAnalyticDeg)
+          << "observer " << ox << "," << oy << " azimuth " << az / kDeg;
     }
-    std::printf("[ accuracy ] two-source pyramid, observer (%.0f, %.0f): max error %.5f deg\n", ox, oy, s.max_err_deg);
+    std::printf("[ accuracy ] two-source pyramid, observer (%.0f, %.0f): max error %.5f deg\n", ox,
+                oy, s.max_err_deg);
   }
 }
 

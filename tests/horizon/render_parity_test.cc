@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "terrain/synthetic_dem.h"
+#include "terranav/core/error.h"
+#include "terranav/horizon/render.h"
 #include "testing/data.h"
 #include "testing/tolerances.h"
 #include "testing/vulkan_test.h"
-#include "terranav/core/error.h"
-#include "terranav/horizon/render.h"
 
 namespace terranav::horizon {
 namespace {
@@ -39,7 +39,8 @@ std::shared_ptr<terrain::TilePyramid> HillsPyramid() {
   for (int j = 40; j < 60; ++j)
     for (int i = 200; i < 230; ++i) hf(i, j) = std::nanf("");
   testing::WriteDemTiff(dir + "/fine.tif", gf, hf, 32610, 560000, 5120000);
-  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, Hills), 32610, 560000, 5120000);
+  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, Hills), 32610, 560000,
+                        5120000);
   terrain::TilePyramidBuildOptions o;
   o.dem_paths = {dir + "/fine.tif", dir + "/coarse.tif"};
   o.has_origin = true;
@@ -58,7 +59,8 @@ struct ParityStats {
   std::string detail;
 };
 
-ParityStats CompareProfiles(const std::vector<HorizonProfile>& ref, const std::vector<HorizonProfile>& gpu) {
+ParityStats CompareProfiles(const std::vector<HorizonProfile>& ref,
+                            const std::vector<HorizonProfile>& gpu) {
   ParityStats s;
   for (size_t o = 0; o < ref.size(); ++o) {
     EXPECT_EQ(ref[o].size(), gpu[o].size());
@@ -73,10 +75,12 @@ ParityStats CompareProfiles(const std::vector<HorizonProfile>& ref, const std::v
       if (d > s.max_diff_rad) {
         s.max_diff_rad = d;
         s.worst = k;
-        s.detail = "observer " + std::to_string(o) + ": " + std::to_string(a) + " at " + std::to_string(ref[o].distance_m[k]) +
-                   " m vs " + std::to_string(b) + " at " + std::to_string(gpu[o].distance_m[k]) + " m";
+        s.detail = "observer " + std::to_string(o) + ": " + std::to_string(a) + " at " +
+                   std::to_string(ref[o].distance_m[k]) + " m vs " + std::to_string(b) + " at " +
+                   std::to_string(gpu[o].distance_m[k]) + " m";
       }
-      if (std::abs(ref[o].distance_m[k] - gpu[o].distance_m[k]) > 1e-3 * (1 + ref[o].distance_m[k])) ++s.distance_mismatch;
+      if (std::abs(ref[o].distance_m[k] - gpu[o].distance_m[k]) > 1e-3 * (1 + ref[o].distance_m[k]))
+        ++s.distance_mismatch;
     }
   }
   return s;
@@ -88,9 +92,10 @@ class HorizonRenderParity : public testing::VulkanTest {};
 // plain reference march (ref::), the fast CPU march (fast::, bit-exact: kHorizonFastExact) and,
 // with a context, the Vulkan march over every tuning (kHorizonParityRad, distances within
 // kHorizonParityDistanceMismatchFraction), and compares each with the reference.
-void RenderParity(const std::shared_ptr<terrain::TilePyramid>& pyr, const std::vector<Observer>& obs,
-                  const HorizonRenderOptions& o, const std::shared_ptr<gpu::Context>& ctx,
-                  std::span<const VulkanTuning> tunings, const std::string& what) {
+void RenderParity(const std::shared_ptr<terrain::TilePyramid>& pyr,
+                  const std::vector<Observer>& obs, const HorizonRenderOptions& o,
+                  const std::shared_ptr<gpu::Context>& ctx, std::span<const VulkanTuning> tunings,
+                  const std::string& what) {
   auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
   ASSERT_EQ(ref->backend(), Backend::kCpuReference);
   const std::vector<HorizonProfile> expected = ref->Profiles(obs);
@@ -101,15 +106,17 @@ void RenderParity(const std::shared_ptr<terrain::TilePyramid>& pyr, const std::v
     for (size_t i = 0; i < obs.size(); ++i) {
       ASSERT_EQ(actual[i].size(), expected[i].size());
       for (size_t k = 0; k < expected[i].size(); ++k) {
-        const auto same = [](float a, float b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+        const auto same = [](float a, float b) {
+          return a == b || (std::isnan(a) && std::isnan(b));
+        };
         ASSERT_TRUE(std::abs(double(expected[i].elevation_rad[k]) - actual[i].elevation_rad[k]) <=
                         testing::kHorizonFastExact ||
                     same(expected[i].elevation_rad[k], actual[i].elevation_rad[k]))
-            << what << ": fast:: observer " << i << " azimuth " << k << ": " << expected[i].elevation_rad[k]
-            << " vs " << actual[i].elevation_rad[k];
+            << what << ": fast:: observer " << i << " azimuth " << k << ": "
+            << expected[i].elevation_rad[k] << " vs " << actual[i].elevation_rad[k];
         ASSERT_TRUE(same(expected[i].distance_m[k], actual[i].distance_m[k]))
-            << what << ": fast:: observer " << i << " azimuth " << k << ": " << expected[i].distance_m[k]
-            << " m vs " << actual[i].distance_m[k] << " m";
+            << what << ": fast:: observer " << i << " azimuth " << k << ": "
+            << expected[i].distance_m[k] << " m vs " << actual[i].distance_m[k] << " m";
       }
     }
   }
@@ -121,15 +128,18 @@ void RenderParity(const std::shared_ptr<terrain::TilePyramid>& pyr, const std::v
     const ParityStats s = CompareProfiles(expected, actual);
     EXPECT_GT(s.compared, 100);
     EXPECT_LE(s.max_diff_rad, testing::kHorizonParityRad)
-        << what << " tuning " << t.local_x << "x" << t.local_y << ": worst azimuth " << s.worst << ", "
-        << s.detail;
+        << what << " tuning " << t.local_x << "x" << t.local_y << ": worst azimuth " << s.worst
+        << ", " << s.detail;
     EXPECT_LE(s.distance_mismatch, testing::kHorizonParityDistanceMismatchFraction * s.compared);
   }
 }
 
 TEST_F(HorizonRenderParity, RaycastMatchesCpuReference) {
   auto pyr = HillsPyramid();
-  const std::vector<Observer> obs = {{0, 0, 1.5}, {-211.3, 150.7, 2.0}, {250.5, -270.1, 0.0}, {-1500, 1100, 10.0},
+  const std::vector<Observer> obs = {{0, 0, 1.5},
+                                     {-211.3, 150.7, 2.0},
+                                     {250.5, -270.1, 0.0},
+                                     {-1500, 1100, 10.0},
                                      {117, 214, 1.5}};
   const VulkanTuning tunings[] = {{16, 8}, {64, 1}, {7, 3}};
   for (double radius : {0.0, kMarsRadiusM}) {
@@ -139,8 +149,9 @@ TEST_F(HorizonRenderParity, RaycastMatchesCpuReference) {
       o.azimuth_step_rad = step * M_PI / 180.0;
       o.max_range_m = 2500;
       o.lod_error_rad = 0.5 * M_PI / 180.0;  // several bands
-      ASSERT_NO_FATAL_FAILURE(RenderParity(pyr, obs, o, ctx_, tunings,
-                                           "R " + std::to_string(radius) + " step " + std::to_string(step)));
+      ASSERT_NO_FATAL_FAILURE(
+          RenderParity(pyr, obs, o, ctx_, tunings,
+                       "R " + std::to_string(radius) + " step " + std::to_string(step)));
     }
   }
 }
@@ -153,7 +164,8 @@ TEST_F(HorizonRenderParity, SmallAtlasEvictsAndSplitsBatches) {
   o.max_range_m = 600;
   const size_t slot = (33 * 33 + 32 * 32 + 16 * 16 + 8 * 8 + 4 * 4 + 2 * 2 + 1) * sizeof(float);
   o.gpu_tile_budget_bytes = 230 * slot;  // one observer needs about 220 tiles here, all four more
-  const std::vector<Observer> obs = {{-250, -250, 1.5}, {250, 250, 1.5}, {-250, 250, 1.5}, {250, -250, 1.5}};
+  const std::vector<Observer> obs = {
+      {-250, -250, 1.5}, {250, 250, 1.5}, {-250, 250, 1.5}, {250, -250, 1.5}};
   auto ref = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
   auto vk = HorizonRenderer::Create(pyr, o, Backend::kVulkan, ctx_);
   const std::vector<HorizonProfile> expected = ref->Profiles(obs);

@@ -3,6 +3,8 @@
 // kHorizonRasterPx per column: a synthetic hilly DEM (curvature on and off, yaw, pitch, roll, a
 // batch at one position and at several) and the Mt St Helens DEM. Bad input. Skips visibly
 // without an EGL/OpenGL 4.5 context.
+#include "terranav/horizon/render_raster.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,13 +12,12 @@
 #include <cstdio>
 
 #include "terrain/synthetic_dem.h"
-#include "testing/egl_test.h"
-#include "testing/data.h"
-#include "testing/tolerances.h"
 #include "terranav/core/error.h"
 #include "terranav/horizon/render.h"
-#include "terranav/horizon/render_raster.h"
 #include "terranav/render/egl_context.h"
+#include "testing/data.h"
+#include "testing/egl_test.h"
+#include "testing/tolerances.h"
 
 namespace terranav::horizon {
 namespace {
@@ -65,7 +66,8 @@ Diff CompareCurves(const char* what, const std::vector<HorizonCurve>& ray,
     if (ras[k].row_px.size() != static_cast<size_t>(cam.width)) continue;
     EXPECT_DOUBLE_EQ(ray[k].eye_z_m, ras[k].eye_z_m);
     for (int u = 0; u < cam.width; ++u) {
-      const float a = ray[k].row_px[static_cast<size_t>(u)], b = ras[k].row_px[static_cast<size_t>(u)];
+      const float a = ray[k].row_px[static_cast<size_t>(u)],
+                  b = ras[k].row_px[static_cast<size_t>(u)];
       if (a > 0 && a < cam.height) ++interior;
       const double e = std::abs(Clamp(a, cam.height) - Clamp(b, cam.height));
       d.Add(e);
@@ -76,8 +78,8 @@ Diff CompareCurves(const char* what, const std::vector<HorizonCurve>& ray,
   // The scenes are chosen so that the horizon crosses most columns (the test would be vacuous
   // on all-sky or all-ground views).
   EXPECT_GT(interior, static_cast<long>(ray.size()) * cam.width / 2) << what;
-  std::printf("[ raster ] %-28s %zu curves x %d columns: max %.3f px, mean %.3f px\n", what, ray.size(), cam.width,
-              d.max_px, d.n ? d.sum_px / d.n : 0.0);
+  std::printf("[ raster ] %-28s %zu curves x %d columns: max %.3f px, mean %.3f px\n", what,
+              ray.size(), cam.width, d.max_px, d.n ? d.sum_px / d.n : 0.0);
   return d;
 }
 
@@ -126,13 +128,16 @@ TEST(HorizonRaster, HillsMatchRayCastCurvedDistortedBatch) {
   }
   auto ray = HorizonRenderer::Create(HillsPyramid(), o, Backend::kCpuReference);
   auto ras = RasterHorizonRenderer::Create(HillsPyramid(), o, {}, Context());
-  CompareCurves("hills, curved, distorted", ray->CameraCurves(cam, poses), ras->CameraCurves(cam, poses), cam);
+  CompareCurves("hills, curved, distorted", ray->CameraCurves(cam, poses),
+                ras->CameraCurves(cam, poses), cam);
 }
 
 TEST(HorizonRaster, MtStHelensMatchesRayCast) {
   TN_REQUIRE_EGL();
-  if (testing::DataDir().empty()) GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
-  auto pyr = terrain::TilePyramid::FromDem(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem");
+  if (testing::DataDir().empty())
+    GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
+  auto pyr = terrain::TilePyramid::FromDem(testing::DataDir() +
+                                           "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem");
   HorizonRenderOptions o;
   o.max_range_m = 5000;
   // The reference marches at 0.1 post (3 m) here: at its default half-post step (15 m) it misses

@@ -8,11 +8,13 @@
 // direction within float32 rounding. Our reference ray march (bilinear heights at half a post)
 // against r.horizon is printed for every DEM and asserted on the smooth ridges only, where the two
 // samplers must agree (the bound at the assertion).
+#include <gdal_priv.h>
 #include <gtest/gtest.h>
+#include <ogr_spatialref.h>
 
 #include <algorithm>
-#include <chrono>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,13 +23,10 @@
 #include <memory>
 #include <sstream>
 
-#include <gdal_priv.h>
-#include <ogr_spatialref.h>
-
-#include "testing/data.h"
-#include "testing/tolerances.h"
 #include "terranav/horizon/render.h"
 #include "terranav/terrain/tile_pyramid.h"
+#include "testing/data.h"
+#include "testing/tolerances.h"
 
 namespace terranav::horizon {
 namespace {
@@ -60,11 +59,13 @@ struct MapPoint {
 // (r.mapcalc), which moves r.horizon's eye (the cell's elevation) and nothing else it samples.
 struct GrassResult {
   std::vector<std::pair<double, double>> az_el;
-  std::vector<int> direction;  // per az_el entry: r.horizon's direction index (counter-clockwise from east)
+  std::vector<int>
+      direction;  // per az_el entry: r.horizon's direction index (counter-clockwise from east)
   double seconds = 0;
 };
-std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapPoint>& pts, double res,
-                                  double eye_height_m, double step_deg, double max_dist_m, double buffer_m) {
+std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapPoint>& pts,
+                                  double res, double eye_height_m, double step_deg,
+                                  double max_dist_m, double buffer_m) {
   const std::string dir = testing::TempDir();
   std::ostringstream script;
   script << "#!/bin/sh\nset -e\nr.in.gdal -o --quiet input='" << dem << "' output=dem\n";
@@ -73,22 +74,26 @@ std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapP
     const double e = pts[k].e, n = pts[k].n, h = res / 2;
     std::snprintf(c, sizeof(c),
                   "g.region raster=dem\n"
-                  "r.mapcalc --quiet --overwrite expression='obs = if(abs(x() - %.6f) < %.6f && abs(y() - %.6f) < %.6f, dem + %g, dem)'\n"
+                  "r.mapcalc --quiet --overwrite expression='obs = if(abs(x() - %.6f) < %.6f && "
+                  "abs(y() - %.6f) < %.6f, dem + %g, dem)'\n"
                   "g.region n=%.6f s=%.6f e=%.6f w=%.6f\n"
                   "t0=$(date +%%s.%%N)\n"
-                  "r.horizon -d --quiet --overwrite elevation=obs step=%g bufferzone=%.6f maxdistance=%.6f output=hz\n"
+                  "r.horizon -d --quiet --overwrite elevation=obs step=%g bufferzone=%.6f "
+                  "maxdistance=%.6f output=hz\n"
                   "t1=$(date +%%s.%%N)\n"
                   "echo \"@@ %zu $t0 $t1\"\n"
                   "r.what map=$(g.list raster pattern='hz_*' sep=,) coordinates=%.6f,%.6f\n"
                   "g.remove -f --quiet type=raster pattern='hz_*'\n",
-                  e, h, n, h, eye_height_m, n + h, n - h, e + h, e - h, step_deg, buffer_m, max_dist_m, k, e, n);
+                  e, h, n, h, eye_height_m, n + h, n - h, e + h, e - h, step_deg, buffer_m,
+                  max_dist_m, k, e, n);
     script << c;
   }
   const std::string sp = dir + "/run.sh";
   std::ofstream(sp) << script.str();
   std::filesystem::permissions(sp, std::filesystem::perms::owner_all);
-  const std::string cmd = "cd '" + dir + "' && grass -c '" + dem + "' -e '" + dir + "/loc' > /dev/null 2>&1 && grass '" +
-                          dir + "/loc/PERMANENT' --exec '" + sp + "' 2>/dev/null";
+  const std::string cmd = "cd '" + dir + "' && grass -c '" + dem + "' -e '" + dir +
+                          "/loc' > /dev/null 2>&1 && grass '" + dir + "/loc/PERMANENT' --exec '" +
+                          sp + "' 2>/dev/null";
   const std::string out = RunCapture(cmd);
   std::vector<GrassResult> res_out(pts.size());
   std::istringstream in(out);
@@ -123,19 +128,20 @@ std::vector<GrassResult> RHorizon(const std::string& dem, const std::vector<MapP
   return res_out;
 }
 
-void WriteFloatTiffWithGeo(const std::string& path, const Image<float>& img, double west, double north, double res,
-                           int epsg) {
+void WriteFloatTiffWithGeo(const std::string& path, const Image<float>& img, double west,
+                           double north, double res, int epsg) {
   GDALAllRegister();
-  GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(path.c_str(), img.width(), img.height(), 1,
-                                                                           GDT_Float32, nullptr);
+  GDALDataset* ds = GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+      path.c_str(), img.width(), img.height(), 1, GDT_Float32, nullptr);
   ASSERT_NE(ds, nullptr);
   double gt[6] = {west, res, 0, north, 0, -res};
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;
   srs.importFromEPSG(epsg);
   ds->SetSpatialRef(&srs);
-  ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, img.width(), img.height(), const_cast<float*>(img.data()),
-                                           img.width(), img.height(), GDT_Float32, 0, 0, nullptr),
+  ASSERT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Write, 0, 0, img.width(), img.height(),
+                                           const_cast<float*>(img.data()), img.width(),
+                                           img.height(), GDT_Float32, 0, 0, nullptr),
             CE_None);
   GDALClose(ds);
 }
@@ -153,7 +159,9 @@ struct Diffs {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   }
-  double Max() const { return abs_deg.empty() ? NAN : *std::max_element(abs_deg.begin(), abs_deg.end()); }
+  double Max() const {
+    return abs_deg.empty() ? NAN : *std::max_element(abs_deg.begin(), abs_deg.end());
+  }
 };
 
 // r.horizon's own method, re-implemented on the pyramid's level-0 posts (GRASS GIS r.horizon,
@@ -172,10 +180,10 @@ struct Diffs {
 // moving 1e-4 rad in latitude and longitude from the observer cell's south-west corner and
 // projecting back (so in polar stereographic, grid and true north differ by the longitude).
 struct RHorizonRegion {
-  int cells = 0;                // (2 * buffer + 1) on each side
+  int cells = 0;  // (2 * buffer + 1) on each side
   double cell_m = 0;
-  double west = 0, south = 0;   // map coordinates of the region's corner
-  std::vector<float> z;         // row-major from the south, as r.horizon holds it
+  double west = 0, south = 0;  // map coordinates of the region's corner
+  std::vector<float> z;        // row-major from the south, as r.horizon holds it
   float zmax = 0;
   float At(int ci, int cj) const { return z[static_cast<size_t>(cj) * cells + ci]; }
 };
@@ -189,7 +197,8 @@ float PostHeight(const terrain::TilePyramid& pyr, int i, int j) {
   return tile->heights[static_cast<size_t>(j % t) * (t + 1) + i % t];
 }
 
-RHorizonRegion ReadRegion(const terrain::TilePyramid& pyr, const MapPoint& obs, int buffer_cells, double eye_height_m) {
+RHorizonRegion ReadRegion(const terrain::TilePyramid& pyr, const MapPoint& obs, int buffer_cells,
+                          double eye_height_m) {
   const terrain::PyramidIndex& ix = pyr.index();
   const double s = pyr.level(0).spacing_m;
   const int io = static_cast<int>(std::lround((pyr.LocalX(obs.e) - ix.x0_m) / s));
@@ -204,7 +213,8 @@ RHorizonRegion ReadRegion(const terrain::TilePyramid& pyr, const MapPoint& obs, 
   for (int cj = 0; cj < r.cells; ++cj) {
     for (int ci = 0; ci < r.cells; ++ci) {
       float h = PostHeight(pyr, io - buffer_cells + ci, jo + buffer_cells - cj);
-      if (ci == buffer_cells && cj == buffer_cells) h = static_cast<float>(double(h) + eye_height_m);  // r.mapcalc
+      if (ci == buffer_cells && cj == buffer_cells)
+        h = static_cast<float>(double(h) + eye_height_m);  // r.mapcalc
       if (std::isnan(h)) h = -9999.0f;
       r.z[static_cast<size_t>(cj) * r.cells + ci] = h;
       r.zmax = std::max(r.zmax, h);
@@ -215,8 +225,9 @@ RHorizonRegion ReadRegion(const terrain::TilePyramid& pyr, const MapPoint& obs, 
 
 // Grid direction (sin, cos) of true direction `ccw_rad` (counter-clockwise from east) at map
 // point (xp, yp), r.horizon's way.
-std::pair<double, double> GridDirection(OGRCoordinateTransformation& to_geo, OGRCoordinateTransformation& to_map,
-                                        double xp, double yp, double ccw_rad) {
+std::pair<double, double> GridDirection(OGRCoordinateTransformation& to_geo,
+                                        OGRCoordinateTransformation& to_map, double xp, double yp,
+                                        double ccw_rad) {
   double lon = xp, lat = yp;
   to_geo.Transform(1, &lon, &lat);
   lat *= kDeg;
@@ -251,7 +262,8 @@ double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double 
     }
   const double s = r.cell_m, inv = 1.0 / s;
   const double step_x = s * cs, step_y = s * sn;
-  const double steps_per_block_x = cs != 0 ? kBlock / cs : 32000, steps_per_block_y = sn != 0 ? kBlock / sn : 32000;
+  const double steps_per_block_x = cs != 0 ? kBlock / cs : 32000,
+               steps_per_block_y = sn != 0 ? kBlock / sn : 32000;
   const double xg = c0 * s, yg = c0 * s;
   const double z0 = r.At(c0, c0);
   const double max_len = std::min((r.zmax - z0) / kTanHalfDegree, max_dist_m);
@@ -271,12 +283,21 @@ double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double 
     const int obi = bi, obj = bj;
     bi = static_cast<int>(std::floor(ci / kBlock));
     bj = static_cast<int>(std::floor(cj / kBlock));
-    if ((bi != obi || bj != obj) && block[static_cast<size_t>(bj) * nb + bi] <= z0 + curv + len * tan_h) {
+    if ((bi != obi || bj != obj) &&
+        block[static_cast<size_t>(bj) * nb + bi] <= z0 + curv + len * tan_h) {
       int skip_x = 32000, skip_y = 32000;
-      if (cs > 0) skip_x = static_cast<int>(std::floor(std::abs((std::ceil(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
-      if (cs < 0) skip_x = static_cast<int>(std::floor(std::abs((std::floor(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
-      if (sn > 0) skip_y = static_cast<int>(std::floor(std::abs((std::ceil(sy / kBlock) - sy / kBlock) * steps_per_block_y)));
-      if (sn < 0) skip_y = static_cast<int>(std::floor(std::abs((std::floor(cj / kBlock) - sy / kBlock) * steps_per_block_y)));
+      if (cs > 0)
+        skip_x = static_cast<int>(
+            std::floor(std::abs((std::ceil(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
+      if (cs < 0)
+        skip_x = static_cast<int>(
+            std::floor(std::abs((std::floor(sx / kBlock) - sx / kBlock) * steps_per_block_x)));
+      if (sn > 0)
+        skip_y = static_cast<int>(
+            std::floor(std::abs((std::ceil(sy / kBlock) - sy / kBlock) * steps_per_block_y)));
+      if (sn < 0)
+        skip_y = static_cast<int>(
+            std::floor(std::abs((std::floor(cj / kBlock) - sy / kBlock) * steps_per_block_y)));
       const int skip = std::min(skip_x, skip_y);
       y += skip * step_y;
       x += skip * step_x;
@@ -293,7 +314,8 @@ double RHorizonReplicaDeg(const RHorizonRegion& r, double sn, double cs, double 
 }
 
 // Observers at grid fractions, snapped to post centres with data.
-std::vector<MapPoint> Observers(const terrain::TilePyramid& pyr, std::initializer_list<std::pair<double, double>> fr) {
+std::vector<MapPoint> Observers(const terrain::TilePyramid& pyr,
+                                std::initializer_list<std::pair<double, double>> fr) {
   const terrain::PyramidIndex& ix = pyr.index();
   const terrain::LevelInfo& l0 = ix.levels[0];
   std::vector<MapPoint> pts;
@@ -309,8 +331,9 @@ std::vector<MapPoint> Observers(const terrain::TilePyramid& pyr, std::initialize
 // Per DEM: r.horizon against the replica of its own method on our level-0 posts (asserted), and
 // against our reference ray march (bilinear heights at half a post; printed, and asserted on
 // smooth terrain only, where `bilinear_median_bound_deg` is finite).
-void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr, const std::string& grass_dem,
-             double max_range_m, std::initializer_list<std::pair<double, double>> fractions,
+void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
+             const std::string& grass_dem, double max_range_m,
+             std::initializer_list<std::pair<double, double>> fractions,
              double bilinear_median_bound_deg = NAN) {
   const std::vector<MapPoint> pts = Observers(*pyr, fractions);
   ASSERT_GE(pts.size(), 2u) << name;
@@ -336,19 +359,22 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
   }
   map_srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
   geo_srs->SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-  std::unique_ptr<OGRCoordinateTransformation> to_geo(OGRCreateCoordinateTransformation(&map_srs, geo_srs.get()));
-  std::unique_ptr<OGRCoordinateTransformation> to_map(OGRCreateCoordinateTransformation(geo_srs.get(), &map_srs));
+  std::unique_ptr<OGRCoordinateTransformation> to_geo(
+      OGRCreateCoordinateTransformation(&map_srs, geo_srs.get()));
+  std::unique_ptr<OGRCoordinateTransformation> to_map(
+      OGRCreateCoordinateTransformation(geo_srs.get(), &map_srs));
   ASSERT_TRUE(to_geo && to_map) << name;
 
   HorizonRenderOptions o;
-  o.body_radius_m = kEarthRadiusM;  // r.horizon's curvature (its radius is the Earth's, whatever the body)
+  o.body_radius_m =
+      kEarthRadiusM;  // r.horizon's curvature (its radius is the Earth's, whatever the body)
   o.max_range_m = max_range_m;
   auto renderer = HorizonRenderer::Create(pyr, o, Backend::kCpuReference);
   Diffs all, far, replica;
   const double far_m = 10 * cell;
   for (size_t k = 0; k < pts.size(); ++k) {
-    ASSERT_EQ(grass[k].az_el.size(), 360u) << name << " observer " << k << ": r.horizon gave " << grass[k].az_el.size()
-                                           << " directions";
+    ASSERT_EQ(grass[k].az_el.size(), 360u) << name << " observer " << k << ": r.horizon gave "
+                                           << grass[k].az_el.size() << " directions";
     const RHorizonRegion region = ReadRegion(*pyr, pts[k], buffer_cells, eye);
     const double xp = region.west + buffer_cells * cell, yp = region.south + buffer_cells * cell;
     // Per r.horizon direction: its grid direction (the replica's, and ours as an azimuth clockwise
@@ -358,13 +384,16 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
     std::vector<double> az_rad;
     Diffs rep, d;
     for (size_t q = 0; q < grass[k].az_el.size(); ++q) {
-      const auto [sn, cs] = GridDirection(*to_geo, *to_map, xp, yp, (step * kDeg) * grass[k].direction[q]);
+      const auto [sn, cs] =
+          GridDirection(*to_geo, *to_map, xp, yp, (step * kDeg) * grass[k].direction[q]);
       az_rad.push_back(std::atan2(cs, sn));
-      rep.abs_deg.push_back(std::abs(RHorizonReplicaDeg(region, sn, cs, max_range_m) - grass[k].az_el[q].second));
+      rep.abs_deg.push_back(
+          std::abs(RHorizonReplicaDeg(region, sn, cs, max_range_m) - grass[k].az_el[q].second));
     }
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<HorizonProfile> p = renderer->ProfilesOver(obs, az_rad, 0.0, 1);
-    const double ours_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double ours_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     for (size_t q = 0; q < grass[k].az_el.size(); ++q) {
       const double ours = p[q].elevation_rad[0] / kDeg, el = grass[k].az_el[q].second;
       if (std::isnan(ours)) continue;
@@ -373,18 +402,27 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
     }
     replica.abs_deg.insert(replica.abs_deg.end(), rep.abs_deg.begin(), rep.abs_deg.end());
     all.abs_deg.insert(all.abs_deg.end(), d.abs_deg.begin(), d.abs_deg.end());
-    std::printf("[ r.horizon ] %s observer %zu (%.1f, %.1f): replica of r.horizon: median %.2e max %.2e deg; "
-                "bilinear reference: mean %.3f median %.3f max %.3f deg over %zu azimuths; r.horizon %.0f ms, ours %.1f ms\n",
-                name.c_str(), k, pts[k].e, pts[k].n, rep.Median(), rep.Max(), d.Mean(), d.Median(), d.Max(),
-                d.abs_deg.size(), grass[k].seconds * 1000, ours_ms);
+    std::printf(
+        "[ r.horizon ] %s observer %zu (%.1f, %.1f): replica of r.horizon: median %.2e max %.2e "
+        "deg; "
+        "bilinear reference: mean %.3f median %.3f max %.3f deg over %zu azimuths; r.horizon %.0f "
+        "ms, ours %.1f ms\n",
+        name.c_str(), k, pts[k].e, pts[k].n, rep.Median(), rep.Max(), d.Mean(), d.Median(), d.Max(),
+        d.abs_deg.size(), grass[k].seconds * 1000, ours_ms);
   }
-  std::printf("[ r.horizon ] %s replica of r.horizon's sampler: median %.2e max %.2e deg over %zu directions\n",
-              name.c_str(), replica.Median(), replica.Max(), replica.abs_deg.size());
-  std::printf("[ r.horizon ] %s bilinear reference, all: mean %.3f median %.3f max %.3f deg (%zu azimuths)\n",
-              name.c_str(), all.Mean(), all.Median(), all.Max(), all.abs_deg.size());
-  std::printf("[ r.horizon ] %s bilinear reference, horizon >= 10 posts away: mean %.3f median %.3f max %.3f deg "
-              "(%zu azimuths)\n",
-              name.c_str(), far.Mean(), far.Median(), far.Max(), far.abs_deg.size());
+  std::printf(
+      "[ r.horizon ] %s replica of r.horizon's sampler: median %.2e max %.2e deg over %zu "
+      "directions\n",
+      name.c_str(), replica.Median(), replica.Max(), replica.abs_deg.size());
+  std::printf(
+      "[ r.horizon ] %s bilinear reference, all: mean %.3f median %.3f max %.3f deg (%zu "
+      "azimuths)\n",
+      name.c_str(), all.Mean(), all.Median(), all.Max(), all.abs_deg.size());
+  std::printf(
+      "[ r.horizon ] %s bilinear reference, horizon >= 10 posts away: mean %.3f median %.3f max "
+      "%.3f deg "
+      "(%zu azimuths)\n",
+      name.c_str(), far.Mean(), far.Median(), far.Max(), far.abs_deg.size());
   EXPECT_LE(replica.Max(), testing::kRHorizonReplicaDeg) << name << ": every direction";
   // Our sampler differs from r.horizon's (bilinear heights at half a post against the nearest
   // cell at each cell): on smooth terrain the two agree (kRHorizonSmoothBilinearDeg); on rough
@@ -399,8 +437,11 @@ void Compare(const std::string& name, std::shared_ptr<terrain::TilePyramid> pyr,
 class RHorizonTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (testing::DataDir().empty()) GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
-    if (!HaveGrass()) GTEST_SKIP() << "GRASS GIS not installed (apt-get install grass-core): r.horizon comparison skipped";
+    if (testing::DataDir().empty())
+      GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
+    if (!HaveGrass())
+      GTEST_SKIP()
+          << "GRASS GIS not installed (apt-get install grass-core): r.horizon comparison skipped";
   }
 };
 
@@ -410,22 +451,26 @@ TEST_F(RHorizonTest, SmoothSyntheticRidgesAgree) {
   const std::string dir = testing::TempDir();
   const double sigma2 = 10000.0;
   const auto h = [&](double x, double y) {
-    return 100.0 * std::exp(-(x - 500) * (x - 500) / (2 * sigma2)) + 50.0 * std::exp(-(y - 1200) * (y - 1200) / (2 * sigma2));
+    return 100.0 * std::exp(-(x - 500) * (x - 500) / (2 * sigma2)) +
+           50.0 * std::exp(-(y - 1200) * (y - 1200) / (2 * sigma2));
   };
   const int n = 401;  // +-2000 m
   Image<float> img(n, n);
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) img(i, j) = static_cast<float>(h(-2000 + 10.0 * i, 2000 - 10.0 * j));
+    for (int i = 0; i < n; ++i)
+      img(i, j) = static_cast<float>(h(-2000 + 10.0 * i, 2000 - 10.0 * j));
   auto pyr = terrain::TilePyramid::FromImage(img, 10, -2000, 2000, 256, {}, "", 500000, 5700000);
   // A GeoTIFF of the same posts for GRASS (UTM 32N, pixel centres on the posts).
   const std::string tif = dir + "/ridges.tif";
   WriteFloatTiffWithGeo(tif, img, 500000 - 2000 - 5, 5700000 + 2000 + 5, 10, 32632);
-  Compare("synthetic-ridges", pyr, tif, 1900, {{0.5, 0.5}, {0.45, 0.55}}, testing::kRHorizonSmoothBilinearDeg);
+  Compare("synthetic-ridges", pyr, tif, 1900, {{0.5, 0.5}, {0.45, 0.55}},
+          testing::kRHorizonSmoothBilinearDeg);
 }
 
 TEST_F(RHorizonTest, MountStHelens) {
   const std::string dem = testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem";
-  Compare("st-helens", terrain::TilePyramid::FromDem(dem), dem, 10000, {{0.45, 0.5}, {0.3, 0.3}, {0.7, 0.75}});
+  Compare("st-helens", terrain::TilePyramid::FromDem(dem), dem, 10000,
+          {{0.45, 0.5}, {0.3, 0.3}, {0.7, 0.75}});
 }
 
 TEST_F(RHorizonTest, VestfoldHills) {
@@ -434,7 +479,8 @@ TEST_F(RHorizonTest, VestfoldHills) {
 }
 
 TEST_F(RHorizonTest, Nrw1mSurfaceModel) {
-  const std::string dem = testing::DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
+  const std::string dem =
+      testing::DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
   Compare("nrw-1m", terrain::TilePyramid::FromDem(dem), dem, 1500, {{0.5, 0.5}, {0.25, 0.7}});
 }
 

@@ -2,6 +2,8 @@
 // multi-level terrain (with and without curvature, awkward azimuth steps and tile sizes), batch
 // equals one-by-one, level seams against the whole DEM at its finest level, the level-of-detail
 // bound, and bad input.
+#include "terranav/horizon/render.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,11 +11,10 @@
 
 #include "horizon/internal/render_stages.h"
 #include "terrain/synthetic_dem.h"
-#include "testing/data.h"
-#include "testing/tolerances.h"
 #include "terranav/core/error.h"
 #include "terranav/core/thread_pool.h"
-#include "terranav/horizon/render.h"
+#include "testing/data.h"
+#include "testing/tolerances.h"
 
 namespace terranav::horizon {
 namespace {
@@ -24,9 +25,11 @@ constexpr double kDeg = M_PI / 180.0;
 
 // Rough terrain: sum of random sines plus hash noise, metres.
 double Rough(double x, double y) {
-  double h = 30 * std::sin(x / 97.0 + 1.3) * std::cos(y / 61.0) + 18 * std::sin((x + 2 * y) / 37.0) +
+  double h = 30 * std::sin(x / 97.0 + 1.3) * std::cos(y / 61.0) +
+             18 * std::sin((x + 2 * y) / 37.0) +
              40 * std::exp(-((x - 300) * (x - 300) + (y + 200) * (y + 200)) / 20000.0);
-  const uint32_t k = static_cast<uint32_t>(std::lround(x * 7.0)) * 73856093u ^ static_cast<uint32_t>(std::lround(y * 7.0)) * 19349663u;
+  const uint32_t k = static_cast<uint32_t>(std::lround(x * 7.0)) * 73856093u ^
+                     static_cast<uint32_t>(std::lround(y * 7.0)) * 19349663u;
   h += static_cast<double>(k % 1000) / 1000.0 * 2.0;
   return h;
 }
@@ -41,7 +44,8 @@ std::string RoughPyramidDir() {
   for (int j = 300; j < 330; ++j)
     for (int i = 60; i < 90; ++i) hf(i, j) = std::nanf("");
   testing::WriteDemTiff(dir + "/fine.tif", gf, hf, 32610, 560000, 5120000);
-  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, Rough), 32610, 560000, 5120000);
+  testing::WriteDemTiff(dir + "/coarse.tif", gc, testing::SampleHeights(gc, Rough), 32610, 560000,
+                        5120000);
   terrain::TilePyramidBuildOptions o;
   o.dem_paths = {dir + "/fine.tif", dir + "/coarse.tif"};
   o.has_origin = true;
@@ -52,25 +56,30 @@ std::string RoughPyramidDir() {
   return dir;
 }
 
-void ExpectProfilesEqual(const HorizonProfile& a, const HorizonProfile& b, const std::string& what) {
+void ExpectProfilesEqual(const HorizonProfile& a, const HorizonProfile& b,
+                         const std::string& what) {
   ASSERT_EQ(a.size(), b.size());
   int mismatches = 0;
   size_t first = 0;
   for (size_t k = 0; k < a.size(); ++k) {
     const bool same = (a.elevation_rad[k] == b.elevation_rad[k] ||
                        (std::isnan(a.elevation_rad[k]) && std::isnan(b.elevation_rad[k]))) &&
-                      (a.distance_m[k] == b.distance_m[k] || (std::isnan(a.distance_m[k]) && std::isnan(b.distance_m[k])));
+                      (a.distance_m[k] == b.distance_m[k] ||
+                       (std::isnan(a.distance_m[k]) && std::isnan(b.distance_m[k])));
     if (!same && mismatches++ == 0) first = k;
   }
-  EXPECT_EQ(mismatches, 0) << what << ": " << mismatches << " azimuths differ, first " << first << ": "
-                           << a.elevation_rad[first] << " / " << a.distance_m[first] << " vs "
-                           << b.elevation_rad[first] << " / " << b.distance_m[first];
+  EXPECT_EQ(mismatches, 0) << what << ": " << mismatches << " azimuths differ, first " << first
+                           << ": " << a.elevation_rad[first] << " / " << a.distance_m[first]
+                           << " vs " << b.elevation_rad[first] << " / " << b.distance_m[first];
 }
 
 TEST(HorizonRenderTest, SkippingEqualsReferenceBitForBit) {
   auto pyr = terrain::TilePyramid::Open(RoughPyramidDir() + "/pyr");
   ASSERT_GE(pyr->num_levels(), 4);
-  std::vector<Observer> obs = {{0, 0, 1.5}, {-381.3, 212.7, 2.0}, {455.5, -470.1, 0.0}, {-2100, 1500, 10.0},
+  std::vector<Observer> obs = {{0, 0, 1.5},
+                               {-381.3, 212.7, 2.0},
+                               {455.5, -470.1, 0.0},
+                               {-2100, 1500, 10.0},
                                {-375, -122, 1.5}};  // the last one next to the hole
   for (double radius : {0.0, kMarsRadiusM}) {
     for (double step : {0.37, 1.0}) {
@@ -83,7 +92,8 @@ TEST(HorizonRenderTest, SkippingEqualsReferenceBitForBit) {
       const std::vector<HorizonProfile> a = ref->Profiles(obs);
       const std::vector<HorizonProfile> b = fast->Profiles(obs);
       for (size_t i = 0; i < obs.size(); ++i) {
-        ExpectProfilesEqual(a[i], b[i], "observer " + std::to_string(i) + " R " + std::to_string(radius));
+        ExpectProfilesEqual(a[i], b[i],
+                            "observer " + std::to_string(i) + " R " + std::to_string(radius));
       }
       // A batch equals one-by-one calls.
       ExpectProfilesEqual(fast->Profile(obs[1]), b[1], "single vs batch");
@@ -106,7 +116,8 @@ TEST(HorizonRenderTest, SameProfilesWithOneAndTwoThreads) {
   SetNumThreads(2);
   const std::vector<HorizonProfile> two = fast->Profiles(obs);
   SetNumThreads(0);
-  for (size_t i = 0; i < obs.size(); ++i) ExpectProfilesEqual(one[i], two[i], "observer " + std::to_string(i));
+  for (size_t i = 0; i < obs.size(); ++i)
+    ExpectProfilesEqual(one[i], two[i], "observer " + std::to_string(i));
 }
 
 TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
@@ -114,13 +125,15 @@ TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
   HorizonRenderOptions o;
   o.body_radius_m = 0;
   o.max_range_m = 3500;
-  o.lod_error_rad = 2.0 * M_PI / 180.0;  // the rough terrain's bounds are metres: coarse levels only this way
+  o.lod_error_rad =
+      2.0 * M_PI / 180.0;  // the rough terrain's bounds are metres: coarse levels only this way
   const internal::MarchTable t = internal::BuildMarchTable(pyr->index(), o);
   ASSERT_GE(t.bands.size(), 2u);
   const double tan_lod = std::tan(o.lod_error_rad);
   for (const internal::MarchBand& b : t.bands) {
     // A band of level L starts no nearer than E_L / tan(lod).
-    EXPECT_GE(b.start_m + 1e-9, pyr->level(b.level).max_height_error_m / tan_lod) << "level " << b.level;
+    EXPECT_GE(b.start_m + 1e-9, pyr->level(b.level).max_height_error_m / tan_lod)
+        << "level " << b.level;
     EXPECT_DOUBLE_EQ(b.step_m, 0.5 * pyr->level(b.level).spacing_m);
   }
   for (size_t k = 1; k < t.size(); ++k) ASSERT_GT(t.t_m[k], t.t_m[k - 1]);
@@ -130,7 +143,8 @@ TEST(HorizonRenderTest, LevelsAreChosenByDistanceWithinTheStatedBound) {
 // in memory at its finest level, with the same sample positions (fixed step): every sample
 // differs by at most lod_error_rad, so the horizon does too.
 TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
-  if (testing::DataDir().empty()) GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
+  if (testing::DataDir().empty())
+    GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
   const std::string dem = testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem";
   const std::string dir = testing::TempDir();
   terrain::TilePyramidBuildOptions bo;
@@ -144,7 +158,8 @@ TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
                 ix.levels[l].max_height_error_m);
   }
   const Image<float> level0 = pyr->ReadLevel(0);
-  auto whole = terrain::TilePyramid::FromImage(level0, ix.levels[0].spacing_m, ix.x0_m, ix.y0_m, 1024);
+  auto whole =
+      terrain::TilePyramid::FromImage(level0, ix.levels[0].spacing_m, ix.x0_m, ix.y0_m, 1024);
   const double s = ix.levels[0].spacing_m;
   // Next to the corner of four level-0 tiles (posts 128, 192).
   const double ox = ix.x0_m + 128 * s + 0.3 * s, oy = ix.y0_m - 192 * s - 0.2 * s;
@@ -169,9 +184,10 @@ TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
       worst = std::max(worst, std::abs(double(a.elevation_rad[k]) - b.elevation_rad[k]));
     }
     // float storage of the angles adds ~1e-7 rad.
-    EXPECT_LE(worst, lod_deg * kDeg + 2e-7) << "lod " << lod_deg << " deg, " << table.bands.size() << " bands";
-    std::printf("[ seam ] lod %.3f deg: %zu bands, max |tiled - whole finest| = %.5f deg\n", lod_deg, table.bands.size(),
-                worst / kDeg);
+    EXPECT_LE(worst, lod_deg * kDeg + 2e-7)
+        << "lod " << lod_deg << " deg, " << table.bands.size() << " bands";
+    std::printf("[ seam ] lod %.3f deg: %zu bands, max |tiled - whole finest| = %.5f deg\n",
+                lod_deg, table.bands.size(), worst / kDeg);
   }
   // With every level beyond range the tiles alone must reproduce the whole DEM exactly.
   HorizonRenderOptions o;
@@ -180,7 +196,8 @@ TEST(HorizonRenderTest, SeamObserverMatchesWholeFinestDemWithinLodBound) {
   o.lod_error_rad = 1e-6 * M_PI / 180.0;
   auto tiled = HorizonRenderer::Create(pyr, o, Backend::kCpu);
   auto flat = HorizonRenderer::Create(whole, o, Backend::kCpu);
-  ExpectProfilesEqual(tiled->Profile({ox, oy, 1.5}), flat->Profile({ox, oy, 1.5}), "finest tiles vs whole DEM");
+  ExpectProfilesEqual(tiled->Profile({ox, oy, 1.5}), flat->Profile({ox, oy, 1.5}),
+                      "finest tiles vs whole DEM");
 }
 
 TEST(HorizonRenderTest, BadInput) {

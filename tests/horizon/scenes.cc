@@ -78,10 +78,14 @@ TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec) {
 
 const char* SynthSkyName(SynthSky s) {
   switch (s) {
-    case SynthSky::kBlack: return "black";
-    case SynthSky::kClear: return "clear";
-    case SynthSky::kDusty: return "dusty";
-    case SynthSky::kHazy: return "hazy";
+    case SynthSky::kBlack:
+      return "black";
+    case SynthSky::kClear:
+      return "clear";
+    case SynthSky::kDusty:
+      return "dusty";
+    case SynthSky::kHazy:
+      return "hazy";
   }
   return "?";
 }
@@ -125,8 +129,8 @@ class Terrain {
         const double x = i * spacing_ - half, y = j * spacing_ - half;
         const double r = std::hypot(x, y);
         h_[j * n_ + i] = static_cast<float>(70.0 * Fbm(x / 700.0, y / 700.0, 5, seed) +
-                                            6.0 * Fbm(x / 40.0, y / 40.0, 3, seed + 17) +
-                                            0.04 * r + 60.0 * std::pow(std::max(r - 1200.0, 0.0) / 800.0, 2));
+                                            6.0 * Fbm(x / 40.0, y / 40.0, 3, seed + 17) + 0.04 * r +
+                                            60.0 * std::pow(std::max(r - 1200.0, 0.0) / 800.0, 2));
       }
     }
   }
@@ -141,7 +145,8 @@ class Terrain {
     const double fx = gx - i, fy = gy - j;
     const float* p = &h_[j * n_ + i];
     const double near = 0.6 * (ValueNoise(x / 1.7, y / 1.7, 99) - 0.5);  // boulders' scale
-    return (p[0] * (1 - fx) + p[1] * fx) * (1 - fy) + (p[n_] * (1 - fx) + p[n_ + 1] * fx) * fy + near;
+    return (p[0] * (1 - fx) + p[1] * fx) * (1 - fy) + (p[n_] * (1 - fx) + p[n_ + 1] * fx) * fy +
+           near;
   }
 
  private:
@@ -162,7 +167,10 @@ double March(const Terrain& t, const Eigen::Vector3d& o, const Eigen::Vector3d& 
       for (int i = 0; i < 12; ++i) {
         const double m = 0.5 * (a + b);
         const Eigen::Vector3d q = o + m * d;
-        if (q.z() < t.Height(q.x(), q.y())) b = m; else a = m;
+        if (q.z() < t.Height(q.x(), q.y()))
+          b = m;
+        else
+          a = m;
       }
       return b;
     }
@@ -180,27 +188,42 @@ TruthView RenderSyntheticView(const SynthSpec& spec) {
   v.camera = PinholeCamera::FromFov(spec.width, spec.height, spec.hfov_deg * kDeg);
   v.grey = Image<uint8_t>(spec.width, spec.height);
   v.sky = Image<uint8_t>(spec.width, spec.height);
-  const Eigen::Matrix3d rot = WorldFromCamera(spec.view_azimuth_deg * kDeg, spec.pitch_deg * kDeg,
-                                                spec.roll_deg * kDeg)
-                                  .RotationMatrix();
+  const Eigen::Matrix3d rot =
+      WorldFromCamera(spec.view_azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg)
+          .RotationMatrix();
   const Eigen::Vector3d eye(0, 0, terrain.Height(0, 0) + 1.5);
   const double se = spec.sun_elevation_deg * kDeg, sa = spec.sun_azimuth_deg * kDeg;
   const Eigen::Vector3d sun(std::sin(sa) * std::cos(se), std::cos(sa) * std::cos(se), std::sin(se));
   double ambient = 0.3, visibility_m = 1e9;
   auto sky_radiance = [&](double alt) {
     switch (spec.sky) {
-      case SynthSky::kBlack: return 0.01;
-      case SynthSky::kClear: return 0.38 + 0.22 * std::exp(-std::max(alt, 0.0) * 6.0);
-      case SynthSky::kDusty: return 0.78 + 0.12 * std::exp(-std::max(alt, 0.0) * 5.0);
-      case SynthSky::kHazy: return 0.70 + 0.15 * std::exp(-std::max(alt, 0.0) * 4.0);
+      case SynthSky::kBlack:
+        return 0.01;
+      case SynthSky::kClear:
+        return 0.38 + 0.22 * std::exp(-std::max(alt, 0.0) * 6.0);
+      case SynthSky::kDusty:
+        return 0.78 + 0.12 * std::exp(-std::max(alt, 0.0) * 5.0);
+      case SynthSky::kHazy:
+        return 0.70 + 0.15 * std::exp(-std::max(alt, 0.0) * 4.0);
     }
     return 0.0;
   };
   switch (spec.sky) {
-    case SynthSky::kBlack: ambient = 0.02; break;
-    case SynthSky::kClear: ambient = 0.25; visibility_m = 30000; break;
-    case SynthSky::kDusty: ambient = 0.35; visibility_m = 6000; break;
-    case SynthSky::kHazy: ambient = 0.40; visibility_m = 1500; break;
+    case SynthSky::kBlack:
+      ambient = 0.02;
+      break;
+    case SynthSky::kClear:
+      ambient = 0.25;
+      visibility_m = 30000;
+      break;
+    case SynthSky::kDusty:
+      ambient = 0.35;
+      visibility_m = 6000;
+      break;
+    case SynthSky::kHazy:
+      ambient = 0.40;
+      visibility_m = 1500;
+      break;
   }
   std::mt19937 rng(spec.seed);
   std::normal_distribution<double> noise(0.0, 2.0);
@@ -218,7 +241,8 @@ TruthView RenderSyntheticView(const SynthSpec& spec) {
         const double e = 0.5;
         const Eigen::Vector3d n =
             Eigen::Vector3d(terrain.Height(p.x() - e, p.y()) - terrain.Height(p.x() + e, p.y()),
-                            terrain.Height(p.x(), p.y() - e) - terrain.Height(p.x(), p.y() + e), 2 * e)
+                            terrain.Height(p.x(), p.y() - e) - terrain.Height(p.x(), p.y() + e),
+                            2 * e)
                 .normalized();
         const double albedo = 0.30 + 0.30 * ValueNoise(p.x() / 0.9, p.y() / 0.9, 5) +
                               0.15 * ValueNoise(p.x() / 0.25, p.y() / 0.25, 6);

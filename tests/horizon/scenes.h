@@ -27,8 +27,8 @@ struct TruthView {
 std::vector<int> FirstGroundRows(ImageView<const uint8_t> sky_mask);
 
 struct Panorama {
-  Image<uint8_t> bgra;  // equirectangular, 4 channels
-  double top_alt_deg = 90;     // altitude of the top edge of the texture
+  Image<uint8_t> bgra;          // equirectangular, 4 channels
+  double top_alt_deg = 90;      // altitude of the top edge of the texture
   double bottom_alt_deg = -90;  // altitude of the bottom edge
   double sky_grey = 0;          // mean grey of the fully transparent (sky) pixels
   std::string name;

@@ -1,4 +1,5 @@
-// Must not compile: horizon/internal/detect_stages.h is internal to its module (tests/layering/CMakeLists.txt).
+// Must not compile: horizon/internal/detect_stages.h is internal to its module
+// (tests/layering/CMakeLists.txt).
 #include "horizon/internal/detect_stages.h"
 
 int main() { return 0; }

@@ -1,11 +1,12 @@
 // Heightfield renderer against analytic truth: depth of a plane for a pinhole and a distorted
 // camera, Lambert radiance, a cast shadow, the sensor model; bad input.
+#include "terranav/render/heightfield_renderer.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "terranav/core/error.h"
-#include "terranav/render/heightfield_renderer.h"
 #include "testing/egl_test.h"
 #include "testing/tolerances.h"
 
@@ -74,7 +75,8 @@ TEST(HeightfieldRenderer, PlaneDepthMatchesPinholeGeometry) {
       worst = std::max(worst, std::abs(v.depth_m(x, y) - z) / z);
       ++checked;
     }
-    if (PlaneDepth(cam, pose, 0, y) == std::numeric_limits<double>::infinity() && v.sky_mask(0, y)) ++sky;
+    if (PlaneDepth(cam, pose, 0, y) == std::numeric_limits<double>::infinity() && v.sky_mask(0, y))
+      ++sky;
   }
   EXPECT_GT(checked, cam.width * cam.height / 3);
   EXPECT_GT(sky, 3);
@@ -136,7 +138,8 @@ TEST(HeightfieldRenderer, LambertRadianceAndCastShadow) {
   const RenderedView v = r->Render(cam, pose, o);
   auto pixel_of = [&](double x, double y) {
     const Eigen::Vector2d p = cam.Project(pose.Inverse() * Eigen::Vector3d(x, y, 0));
-    return Eigen::Vector2i(static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y())));
+    return Eigen::Vector2i(static_cast<int>(std::lround(p.x())),
+                           static_cast<int>(std::lround(p.y())));
   };
   const double lit = 0.4 * (0.1 + 0.8 * std::sin(M_PI / 6));
   const double shadowed = 0.4 * 0.1;
@@ -189,11 +192,13 @@ TEST(HeightfieldRenderer, HazeFollowsRangeAlongTheRay) {
         continue;
       }
       ASSERT_EQ(hazy.sky_mask(x, y), 0) << "at " << x << "," << y;
-      const double range = z * cam.Unproject({double(x), double(y)}).norm() / cam.Unproject({double(x), double(y)}).z();
+      const double range = z * cam.Unproject({double(x), double(y)}).norm() /
+                           cam.Unproject({double(x), double(y)}).z();
       const double f = std::exp(-range / 40.0);
       min_f = std::min(min_f, f);
       worst_clear = std::max(worst_clear, std::abs(clear.radiance(x, y) - lambert));
-      worst_hazy = std::max(worst_hazy, std::abs(hazy.radiance(x, y) - (lambert * f + horizon_sky * (1 - f))));
+      worst_hazy = std::max(worst_hazy,
+                            std::abs(hazy.radiance(x, y) - (lambert * f + horizon_sky * (1 - f))));
       ++checked;
     }
   }
@@ -214,11 +219,13 @@ TEST(HeightfieldRenderer, HazeFollowsRangeAlongTheRay) {
   const Rigid3d top_pose(down, Eigen::Vector3d(0, 6, 12));
   const RenderedView top = r->Render(top_cam, top_pose, o);
   const Eigen::Vector2d centre = top_cam.Project(top_pose.Inverse() * Eigen::Vector3d(0, 6, 1));
-  const int cx = static_cast<int>(std::lround(centre.x())), cy = static_cast<int>(std::lround(centre.y()));
+  const int cx = static_cast<int>(std::lround(centre.x())),
+            cy = static_cast<int>(std::lround(centre.y()));
   EXPECT_NEAR(top.depth_m(cx, cy), 11.0, 1e-4);
   const double f_top = std::exp(-11.0 / 40.0);
   const double box_lambert = 0.9 * (0.2 + 0.9 * o.sun_direction_world.normalized().z());
-  EXPECT_NEAR(top.radiance(cx, cy), box_lambert * f_top + horizon_sky * (1 - f_top), testing::kRenderRadianceAbs);
+  EXPECT_NEAR(top.radiance(cx, cy), box_lambert * f_top + horizon_sky * (1 - f_top),
+              testing::kRenderRadianceAbs);
 
   o.haze_visibility_m = -1;
   EXPECT_THROW(r->Render(cam, pose, o), InvalidArgument);

@@ -16,9 +16,10 @@ struct Result {
 };
 
 Result RunRenderTest(const std::string& env) {
-  const std::string cmd = env + " __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/terranav-no-egl.json " +
-                          std::string(TERRANAV_EGL_BINARY) +
-                          " --gtest_filter=HeightfieldRenderer.PlaneDepthMatchesPinholeGeometry 2>&1";
+  const std::string cmd =
+      env + " __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/terranav-no-egl.json " +
+      std::string(TERRANAV_EGL_BINARY) +
+      " --gtest_filter=HeightfieldRenderer.PlaneDepthMatchesPinholeGeometry 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;

@@ -8,10 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <utility>
 #include <vector>
-#include <fstream>
 
 #include "terranav/core/error.h"
 #include "terranav/sim/terrain.h"
@@ -32,7 +32,8 @@ PixelTruth Pixel(const std::string& path, int col, int row) {
   EXPECT_NE(ds, nullptr);
   double gt[6];
   ds->GetGeoTransform(gt);
-  double x = gt[0] + (col + 0.5) * gt[1] + (row + 0.5) * gt[2], y = gt[3] + (col + 0.5) * gt[4] + (row + 0.5) * gt[5];
+  double x = gt[0] + (col + 0.5) * gt[1] + (row + 0.5) * gt[2],
+         y = gt[3] + (col + 0.5) * gt[4] + (row + 0.5) * gt[5];
   OGRSpatialReference src(*ds->GetSpatialRef()), geog;
   geog.CopyGeogCSFrom(&src);
   src.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
@@ -54,8 +55,8 @@ PixelTruth Pixel(const std::string& path, int col, int row) {
 // resampling can reach from a square site of side `extent_m` plus one `margin_m` all round, in
 // the azimuthal equidistant frame of the DEM's datum centred on (lon, lat): the pixels whose
 // centres lie within one pixel of the site's footprint in the source grid.
-std::pair<double, double> SourceRange(const std::string& path, double lon, double lat, double extent_m,
-                                      double margin_m) {
+std::pair<double, double> SourceRange(const std::string& path, double lon, double lat,
+                                      double extent_m, double margin_m) {
   GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
   EXPECT_NE(ds, nullptr);
   double gt[6], inv[6];
@@ -89,7 +90,8 @@ std::pair<double, double> SourceRange(const std::string& path, double lon, doubl
   const int w = i1 - i0 + 1, h = j1 - j0 + 1;
   std::vector<double> v(static_cast<size_t>(w) * h);
   GDALRasterBand* b = ds->GetRasterBand(1);
-  EXPECT_EQ(b->RasterIO(GF_Read, i0, j0, w, h, v.data(), w, h, GDT_Float64, 0, 0, nullptr), CE_None);
+  EXPECT_EQ(b->RasterIO(GF_Read, i0, j0, w, h, v.data(), w, h, GDT_Float64, 0, 0, nullptr),
+            CE_None);
   int has = 0;
   double scale = b->GetScale(&has);
   if (!has) scale = 1;
@@ -108,7 +110,7 @@ std::pair<double, double> SourceRange(const std::string& path, double lon, doubl
 
 struct Case {
   const char* file;
-  int col, row;        // origin pixel
+  int col, row;  // origin pixel
   double extent_m;
   double radius_offset_m = 0;
 };
@@ -117,10 +119,10 @@ TEST(DemRealData, ResamplesEachFormatIntoTheSiteFrame) {
   TN_REQUIRE_DATA_DIR();
   const std::string dir = testing::DataDir();
   const Case cases[] = {
-      {"geotiff-test-data-dems/vestfold.tif", 190, 610, 4000},                 // polar stereographic
-      {"geotiff-test-data-dems/LisbonElevation.tif", 270, 210, 3000},          // EPSG:4326
-      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 4000},      // USGS DEM, NAD27 UTM
-      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 200000, 1737400},           // PDS3, Moon
+      {"geotiff-test-data-dems/vestfold.tif", 190, 610, 4000},             // polar stereographic
+      {"geotiff-test-data-dems/LisbonElevation.tif", 270, 210, 3000},      // EPSG:4326
+      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 4000},  // USGS DEM, NAD27 UTM
+      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 200000, 1737400},       // PDS3, Moon
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.file);
@@ -148,8 +150,9 @@ TEST(DemRealData, ResamplesEachFormatIntoTheSiteFrame) {
     const auto [raw_lo, raw_hi] = SourceRange(path, p.lon, p.lat, c.extent_m, o.posting_m);
     const double src_lo = raw_lo - c.radius_offset_m, src_hi = raw_hi - c.radius_offset_m;
     const double tol = 1e-6 * std::max({1.0, std::abs(src_lo), std::abs(src_hi)});
-    std::printf("[ measured ] %s: site heights %.2f..%.2f m, source pixels under the site %.2f..%.2f m\n", c.file, lo,
-                hi, src_lo, src_hi);
+    std::printf(
+        "[ measured ] %s: site heights %.2f..%.2f m, source pixels under the site %.2f..%.2f m\n",
+        c.file, lo, hi, src_lo, src_hi);
     EXPECT_GE(lo, src_lo - tol);
     EXPECT_LE(hi, src_hi + tol);
     EXPECT_GT(hi - lo, 1.0) << "a real landscape has relief";
@@ -165,7 +168,8 @@ TEST(DemRealData, StHelensSummitHeight) {
   o.posting_m = 30;
   o.origin_lon_rad = -122.19 * M_PI / 180.0;
   o.origin_lat_rad = 46.20 * M_PI / 180.0;
-  const Terrain t = LoadDem(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o);
+  const Terrain t =
+      LoadDem(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", o);
   float hi = -1e30f;
   for (int y = 0; y < t.height(); ++y) {
     for (int x = 0; x < t.width(); ++x) hi = std::max(hi, t.height_m(x, y));
@@ -184,15 +188,17 @@ TEST(DemRealData, SimulatorAndPyramidReadIdenticalHeights) {
     int col, row;
     double radius_offset_m;
   };
-  const Pix pixels[] = {
-      {"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 1737400}, {"lro-lola-ldem4-moon/LDEM_4.LBL", 97, 211, 1737400},
-      {"lro-lola-ldem4-moon/LDEM_4.LBL", 1301, 577, 1737400}, {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 0},
-      {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 101, 317, 0}};
+  const Pix pixels[] = {{"lro-lola-ldem4-moon/LDEM_4.LBL", 720, 360, 1737400},
+                        {"lro-lola-ldem4-moon/LDEM_4.LBL", 97, 211, 1737400},
+                        {"lro-lola-ldem4-moon/LDEM_4.LBL", 1301, 577, 1737400},
+                        {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 160, 230, 0},
+                        {"usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem", 101, 317, 0}};
   std::string opened;
   std::shared_ptr<terrain::TilePyramid> pyramid;
   Image<float> level;
   for (const Pix& px : pixels) {
-    SCOPED_TRACE(std::string(px.file) + " pixel " + std::to_string(px.col) + "," + std::to_string(px.row));
+    SCOPED_TRACE(std::string(px.file) + " pixel " + std::to_string(px.col) + "," +
+                 std::to_string(px.row));
     const std::string path = dir + "/" + px.file;
     if (opened != path) {
       pyramid = terrain::TilePyramid::FromDem(path);
@@ -227,12 +233,14 @@ TEST(DemRealData, ReaderErrorsNameTheFile) {
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
   }
-  const terrain::DemReader r(testing::DataDir() + "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem");
+  const terrain::DemReader r(testing::DataDir() +
+                             "/usgs-dem-mt-st-helens-vtkdata/SainteHelens.dem");
   try {
     r.ReadHeights(300, 0, 100, 1);
     ADD_FAILURE() << "no exception";
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("SainteHelens.dem: window 100x1 at pixel (300, 0)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("SainteHelens.dem: window 100x1 at pixel (300, 0)"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -245,7 +253,8 @@ TEST(DemRealData, BadFilesFailClearly) {
     LoadDem(dir + "/mmgis-gale-hirise-dem-tiles/Gale_HiRISE_DEM/16/57775/31917.png");
     ADD_FAILURE() << "no exception";
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("coordinate reference system"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("coordinate reference system"), std::string::npos)
+        << e.what();
   } catch (const std::exception& e) {
     ADD_FAILURE() << "wrong exception: " << e.what();
   }

@@ -24,7 +24,8 @@ std::shared_ptr<render::EglContext> Context() {
 #define TN_REQUIRE_EGL() TN_SKIP_WITHOUT_EGL(Context())
 
 Rigid3d Look(const Eigen::Vector3d& eye, double azimuth, double elevation) {
-  const Eigen::Vector3d z(std::sin(azimuth) * std::cos(elevation), std::cos(azimuth) * std::cos(elevation), std::sin(elevation));
+  const Eigen::Vector3d z(std::sin(azimuth) * std::cos(elevation),
+                          std::cos(azimuth) * std::cos(elevation), std::sin(elevation));
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
   Eigen::Matrix3d r;
   r.col(0) = x;
@@ -70,16 +71,19 @@ void CheckDepthAgainstRayCast(double body_radius_m) {
     for (int x = 2; x < cam.width; x += 7) {
       if (!Smooth(v.depth_m, x, y)) continue;
       const Eigen::Vector3d ray_cam = cam.Unproject({double(x), double(y)});
-      const double range = RayCastTerrain(t, pose.translation(), pose.rotation() * ray_cam, 60, body_radius_m);
+      const double range =
+          RayCastTerrain(t, pose.translation(), pose.rotation() * ray_cam, 60, body_radius_m);
       ASSERT_TRUE(std::isfinite(range)) << "ray cast missed at " << x << "," << y;
       const double z = range * ray_cam.z() / ray_cam.norm();
       worst = std::max(worst, std::abs(v.depth_m(x, y) - z) / z);
       ++checked;
     }
   }
-  std::printf("[ measured ] depth vs ray cast (R=%g m): worst relative error %.3g over %d pixels\n", body_radius_m, worst, checked);
+  std::printf("[ measured ] depth vs ray cast (R=%g m): worst relative error %.3g over %d pixels\n",
+              body_radius_m, worst, checked);
   EXPECT_GT(checked, 150);
-  EXPECT_LE(worst, testing::kRenderDepthRayCastRel) << "largest relative depth error over " << checked << " pixels";
+  EXPECT_LE(worst, testing::kRenderDepthRayCastRel)
+      << "largest relative depth error over " << checked << " pixels";
 }
 
 TEST(SimGroundTruth, DepthMatchesCpuRayCast) {
@@ -101,7 +105,8 @@ void CheckStereo(const StereoRig& rig, const Terrain& t, const Rigid3d& site_fro
   const Rectification& rect = f.rectification;
   const PinholeCamera& c = rect.camera;
   const Rigid3d site_from_rl = site_from_left * rect.left_from_rect_left;
-  const Rigid3d site_from_rr = site_from_left * rig.right_from_left.Inverse() * rect.right_from_rect_right;
+  const Rigid3d site_from_rr =
+      site_from_left * rig.right_from_left.Inverse() * rect.right_from_rect_right;
   const Rigid3d rr_from_rl = site_from_rr.Inverse() * site_from_rl;
   // (1) d = f B / Z equals the reprojection of the left pixel's 3D point into the right view.
   double worst = 0;
@@ -131,7 +136,8 @@ void CheckStereo(const StereoRig& rig, const Terrain& t, const Rigid3d& site_fro
         const double xr = x - d;
         const int i = static_cast<int>(std::floor(xr));
         if (i < 1 || i + 2 >= c.width) continue;
-        if (std::abs(f.disparity_right(static_cast<int>(std::lround(xr)), y) - d) > 0.5) continue;  // occluded
+        if (std::abs(f.disparity_right(static_cast<int>(std::lround(xr)), y) - d) > 0.5)
+          continue;  // occluded
         const double a = xr + offset - i;
         const int j = static_cast<int>(std::floor(xr + offset));
         if (j < 0 || j + 1 >= c.width) continue;
@@ -146,8 +152,10 @@ void CheckStereo(const StereoRig& rig, const Terrain& t, const Rigid3d& site_fro
     return sum / std::max(n, 1);
   };
   const double good = warp_error(0), wrong = warp_error(1.5);
-  std::printf("[ measured ] disparity reprojection worst %.3g px over %d px; warp mean |error| %.3f DN (1.5 px off: %.3f DN)\n",
-              worst, checked, good, wrong);
+  std::printf(
+      "[ measured ] disparity reprojection worst %.3g px over %d px; warp mean |error| %.3f DN "
+      "(1.5 px off: %.3f DN)\n",
+      worst, checked, good, wrong);
   EXPECT_LE(good, testing::kWarpMeanAbsDn);
   EXPECT_GT(wrong, 2 * good) << "the warp check cannot tell a wrong disparity";
 }
@@ -168,7 +176,8 @@ TEST(SimGroundTruth, VergedRigIsRectifiedAndDisparityWarps) {
   rig.left = rig.right = PinholeCamera::FromFov(200, 200, 23 * M_PI / 180 * 2);
   // Right camera 0.5 m to the right, toed in by 3 deg and rolled by 0.5 deg.
   const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY())).toRotationMatrix();
+                             Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY()))
+                                .toRotationMatrix();
   rig.right_from_left = Rigid3d(r, -(r * Eigen::Vector3d(0.5, 0.01, 0)));
   CheckStereo(rig, SmallTerrain(11), Look(Eigen::Vector3d(-0.25, -5, 1.5), 0.05, -0.45));
 }
@@ -221,7 +230,8 @@ TEST(SimGroundTruth, GravityModelRestsOnATiltedPlane) {
   t.height_m = Image<float>(41, 41);
   const double slope = std::tan(10 * M_PI / 180);
   for (int r = 0; r < 41; ++r) {
-    for (int c = 0; c < 41; ++c) t.height_m(c, r) = static_cast<float>(slope * (t.origin_x_m + c * t.posting_m));
+    for (int c = 0; c < 41; ++c)
+      t.height_m(c, r) = static_cast<float>(slope * (t.origin_x_m + c * t.posting_m));
   }
   RoverOptions o;
   const Rigid3d pose = SettleRover(t, 1.3, -2.1, 0.7, o);
@@ -240,7 +250,8 @@ TEST(SimGroundTruth, GravityModelRestsOnATiltedPlane) {
   ASSERT_GT(frames.size(), 20u);
   double worst = 0;
   for (const RoverFrame& f : frames) {
-    worst = std::max(worst, (f.odometry.head<2>() - f.site_from_rover.translation().head<2>()).norm());
+    worst =
+        std::max(worst, (f.odometry.head<2>() - f.site_from_rover.translation().head<2>()).norm());
   }
   EXPECT_LT(worst, 0.35) << "dead reckoning over a corner cuts it by at most a step";
   // With slip the odometry over-reads the travelled distance.
@@ -282,7 +293,8 @@ TEST(SimGroundTruth, LodKeepsSkyLineOnWideTerrain) {
   o.lod_error_px = 1e-4;
   const render::RenderedView full = lod_scene.Render(cam, pose, o);
   std::printf("[ measured ] LOD triangles %lld vs full %lld\n", lod.triangles, full.triangles);
-  EXPECT_LT(lod.triangles, full.triangles / 3) << "LOD " << lod.triangles << " vs full " << full.triangles;
+  EXPECT_LT(lod.triangles, full.triangles / 3)
+      << "LOD " << lod.triangles << " vs full " << full.triangles;
   int within = 0;
   for (int x = 0; x < cam.width; ++x) {
     int a = cam.height, b = cam.height;

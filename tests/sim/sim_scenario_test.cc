@@ -19,8 +19,8 @@
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
 #include "terranav/stereo/rectify.h"
-#include "testing/egl_test.h"
 #include "testing/data.h"
+#include "testing/egl_test.h"
 
 namespace terranav::sim {
 namespace {
@@ -61,7 +61,8 @@ std::string Bytes(const std::string& path) {
 std::map<std::string, std::string> Tree(const std::string& dir) {
   std::map<std::string, std::string> out;
   for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) out[std::filesystem::relative(e.path(), dir).string()] = Bytes(e.path().string());
+    if (e.is_regular_file())
+      out[std::filesystem::relative(e.path(), dir).string()] = Bytes(e.path().string());
   }
   return out;
 }
@@ -70,7 +71,8 @@ std::map<std::string, std::string> Tree(const std::string& dir) {
 // arrays of numbers or strings are leaves.
 void LeafPaths(const nlohmann::json& j, const std::string& path, std::set<std::string>& out) {
   if (j.is_object()) {
-    for (const auto& [key, value] : j.items()) LeafPaths(value, path.empty() ? key : path + "." + key, out);
+    for (const auto& [key, value] : j.items())
+      LeafPaths(value, path.empty() ? key : path + "." + key, out);
   } else if (j.is_array() && !j.empty() && (j[0].is_object() || j[0].is_array())) {
     for (const auto& e : j) LeafPaths(e, path + "[]", out);
   } else {
@@ -85,35 +87,44 @@ void AddPose(std::set<std::string>& keys, const std::string& p) {
 
 void AddRig(std::set<std::string>& keys, const std::string& p) {
   for (const char* side : {"left", "right"}) {
-    for (const char* f : {"width", "height", "fx", "fy", "cx", "cy", "distortion.k1", "distortion.k2", "distortion.p1",
-                          "distortion.p2", "distortion.k3"}) {
+    for (const char* f : {"width", "height", "fx", "fy", "cx", "cy", "distortion.k1",
+                          "distortion.k2", "distortion.p1", "distortion.p2", "distortion.k3"}) {
       keys.insert(p + "." + side + "." + f);
     }
   }
   AddPose(keys, p + ".right_from_left");
 }
 
-// What the vehicle observes (README.md, "Naming rule" and "Simulated dataset"): raw images, encoder readings, the nominal head or
-// rig, wheel odometry, gravity, timestamps, the start pose, the site frame; and definitions.
+// What the vehicle observes (README.md, "Naming rule" and "Simulated dataset"): raw images, encoder
+// readings, the nominal head or rig, wheel odometry, gravity, timestamps, the start pose, the site
+// frame; and definitions.
 std::set<std::string> ObservationKeys(const std::string& scenario) {
-  std::set<std::string> k = {"format", "schema_version", "scenario", "site_frame.definition", "site_frame.crs_wkt",
+  std::set<std::string> k = {"format",
+                             "schema_version",
+                             "scenario",
+                             "site_frame.definition",
+                             "site_frame.crs_wkt",
                              "site_frame.body_radius_m"};
   if (scenario == "lander") {
-    for (const char* d : {"mast", "head", "camera", "pan_tilt_model"}) k.insert(std::string("frame_definitions.") + d);
-    for (const char* f : {"head.mast_height_m", "head.pan_axis.direction", "head.pan_axis.point_m",
-                          "head.tilt_axis.direction", "head.tilt_axis.point_m", "encoder_sigma_deg", "rings",
-                          "segments_per_ring", "pairs[].ring", "pairs[].segment", "pairs[].encoder.pan_deg",
-                          "pairs[].encoder.tilt_deg", "pairs[].left.image", "pairs[].right.image"}) {
+    for (const char* d : {"mast", "head", "camera", "pan_tilt_model"})
+      k.insert(std::string("frame_definitions.") + d);
+    for (const char* f :
+         {"head.mast_height_m", "head.pan_axis.direction", "head.pan_axis.point_m",
+          "head.tilt_axis.direction", "head.tilt_axis.point_m", "encoder_sigma_deg", "rings",
+          "segments_per_ring", "pairs[].ring", "pairs[].segment", "pairs[].encoder.pan_deg",
+          "pairs[].encoder.tilt_deg", "pairs[].left.image", "pairs[].right.image"}) {
       k.insert(f);
     }
     AddPose(k, "head.head_from_left_camera");
     AddPose(k, "head.head_from_right_camera");
     AddRig(k, "head.rig");
   } else if (scenario == "traverse") {
-    for (const char* d : {"rover", "camera", "odometry", "gravity"}) k.insert(std::string("frame_definitions.") + d);
-    for (const char* f : {"chassis.wheelbase_m", "chassis.track_m", "frame_rate_hz", "track_csv", "frames[].index",
-                          "frames[].time_s", "frames[].left.image", "frames[].right.image", "frames[].odometry.x_m",
-                          "frames[].odometry.y_m", "frames[].odometry.heading_deg", "frames[].gravity_direction_rover"}) {
+    for (const char* d : {"rover", "camera", "odometry", "gravity"})
+      k.insert(std::string("frame_definitions.") + d);
+    for (const char* f : {"chassis.wheelbase_m", "chassis.track_m", "frame_rate_hz", "track_csv",
+                          "frames[].index", "frames[].time_s", "frames[].left.image",
+                          "frames[].right.image", "frames[].odometry.x_m", "frames[].odometry.y_m",
+                          "frames[].odometry.heading_deg", "frames[].gravity_direction_rover"}) {
       k.insert(f);
     }
     AddRig(k, "rig");
@@ -121,8 +132,9 @@ std::set<std::string> ObservationKeys(const std::string& scenario) {
     AddPose(k, "start_pose.site_from_rover");
   } else if (scenario == "view") {
     for (const char* d : {"rover", "camera"}) k.insert(std::string("frame_definitions.") + d);
-    for (const char* f : {"rover.x_m", "rover.y_m", "rover.heading_deg", "operator_view.image", "operator_view.panels",
-                          "operator_view.panel_width_px", "operator_view.panel_height_px"}) {
+    for (const char* f : {"rover.x_m", "rover.y_m", "rover.heading_deg", "operator_view.image",
+                          "operator_view.panels", "operator_view.panel_width_px",
+                          "operator_view.panel_height_px"}) {
       k.insert(f);
     }
     AddRig(k, "rig");
@@ -142,7 +154,8 @@ void ExpectObservationsOnly(const std::string& dir, const std::string& scenario)
   std::set<std::string> keys;
   LeafPaths(m, "", keys);
   const std::set<std::string> allowed = ObservationKeys(scenario);
-  for (const std::string& k : keys) EXPECT_TRUE(allowed.count(k)) << scenario << " manifest.json holds '" << k << "'";
+  for (const std::string& k : keys)
+    EXPECT_TRUE(allowed.count(k)) << scenario << " manifest.json holds '" << k << "'";
   std::set<std::string> named;
   std::function<void(const nlohmann::json&)> strings = [&](const nlohmann::json& j) {
     if (j.is_string()) named.insert(j.get<std::string>());
@@ -153,26 +166,30 @@ void ExpectObservationsOnly(const std::string& dir, const std::string& scenario)
   strings(m);
   for (const auto& [name, bytes] : Tree(dir)) {
     if (name == "manifest.json" || name == "truth.json" || name.rfind("truth/", 0) == 0) continue;
-    EXPECT_TRUE(named.count(name)) << scenario << ": " << name << " is outside truth/ but not an observation";
+    EXPECT_TRUE(named.count(name))
+        << scenario << ": " << name << " is outside truth/ but not an observation";
   }
   std::set<std::string> true_files;
-  std::function<void(const nlohmann::json&, const std::string&)> files = [&](const nlohmann::json& j, const std::string& key) {
-    if (j.is_string() && (key == "file" || key == "albedo" || key == "depth" || key == "sky_mask" || key == "disparity" ||
-                          key == "left" || key == "right" || key == "disparity_left" || key == "disparity_right" ||
-                          key == "track_csv")) {
-      true_files.insert(j.get<std::string>());
-    } else if (j.is_object()) {
-      for (const auto& [k, v] : j.items()) {
-        if (k != "formats") files(v, k);  // descriptions of the file formats, not files
-      }
-    } else if (j.is_array()) {
-      for (const auto& e : j) files(e, key);
-    }
-  };
+  std::function<void(const nlohmann::json&, const std::string&)> files =
+      [&](const nlohmann::json& j, const std::string& key) {
+        if (j.is_string() &&
+            (key == "file" || key == "albedo" || key == "depth" || key == "sky_mask" ||
+             key == "disparity" || key == "left" || key == "right" || key == "disparity_left" ||
+             key == "disparity_right" || key == "track_csv")) {
+          true_files.insert(j.get<std::string>());
+        } else if (j.is_object()) {
+          for (const auto& [k, v] : j.items()) {
+            if (k != "formats") files(v, k);  // descriptions of the file formats, not files
+          }
+        } else if (j.is_array()) {
+          for (const auto& e : j) files(e, key);
+        }
+      };
   files(t, "");
   EXPECT_FALSE(true_files.empty());
   for (const std::string& f : true_files) {
-    EXPECT_EQ(f.rfind("truth/", 0), 0u) << scenario << " truth.json names " << f << " outside truth/";
+    EXPECT_EQ(f.rfind("truth/", 0), 0u)
+        << scenario << " truth.json names " << f << " outside truth/";
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
   }
 }
@@ -202,14 +219,17 @@ TEST(LanderScenario, WritesDatasetWithPerturbedTruth) {
       EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["left"][key].get<std::string>()));
       EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["right"][key].get<std::string>()));
     }
-    EXPECT_TRUE(std::filesystem::exists(out + "/" + tp["rectified"]["disparity_left"].get<std::string>()));
+    EXPECT_TRUE(
+        std::filesystem::exists(out + "/" + tp["rectified"]["disparity_left"].get<std::string>()));
     // The same keys where the two mirror each other: the encoder readings and the true angles.
     EXPECT_EQ(p["ring"], tp["ring"]);
     EXPECT_EQ(p["segment"], tp["segment"]);
-    const double noise = std::abs(p["encoder"]["pan_deg"].get<double>() - tp["encoder"]["pan_deg"].get<double>());
+    const double noise =
+        std::abs(p["encoder"]["pan_deg"].get<double>() - tp["encoder"]["pan_deg"].get<double>());
     EXPECT_LT(noise, 5 * o.encoder_noise_rad * 180 / M_PI);
   }
-  const Image<float> depth = ReadPfm(out + "/" + truth["pairs"][0]["left"]["depth"].get<std::string>());
+  const Image<float> depth =
+      ReadPfm(out + "/" + truth["pairs"][0]["left"]["depth"].get<std::string>());
   EXPECT_EQ(depth.width(), 48);
   // The reader gives the observations: encoder readings, the nominal head and rig.
   const DatasetManifest read = ReadDatasetManifest(out);
@@ -217,16 +237,21 @@ TEST(LanderScenario, WritesDatasetWithPerturbedTruth) {
   for (size_t i = 0; i < r.pairs.size(); ++i) {
     EXPECT_NEAR(read.pairs[i].pan_encoder_rad, r.pairs[i].pan_encoder_rad, 1e-12);
     EXPECT_NEAR(read.pairs[i].tilt_encoder_rad, r.pairs[i].tilt_encoder_rad, 1e-12);
-    EXPECT_EQ(read.pairs[i].left_image, out + "/" + m["pairs"][i]["left"]["image"].get<std::string>());
+    EXPECT_EQ(read.pairs[i].left_image,
+              out + "/" + m["pairs"][i]["left"]["image"].get<std::string>());
   }
   EXPECT_LT((read.head.pan_axis.direction - r.nominal.pan_axis.direction).norm(), 1e-12);
-  EXPECT_LT(read.rig.right_from_left.rotation().angularDistance(r.nominal_rig.right_from_left.rotation()), 1e-9);
+  EXPECT_LT(
+      read.rig.right_from_left.rotation().angularDistance(r.nominal_rig.right_from_left.rotation()),
+      1e-9);
   EXPECT_NEAR(read.encoder_sigma_rad, o.encoder_noise_rad, 1e-15);
   // True calibration differs from nominal within the configured perturbation.
-  const double axis_err = std::acos(std::clamp(r.truth.pan_axis.direction.dot(r.nominal.pan_axis.direction), -1.0, 1.0));
+  const double axis_err = std::acos(
+      std::clamp(r.truth.pan_axis.direction.dot(r.nominal.pan_axis.direction), -1.0, 1.0));
   EXPECT_GT(axis_err, 0);
   EXPECT_LE(axis_err, o.axis_perturbation_rad + 1e-12);
-  const double rig_err = r.true_rig.right_from_left.rotation().angularDistance(r.nominal_rig.right_from_left.rotation());
+  const double rig_err = r.true_rig.right_from_left.rotation().angularDistance(
+      r.nominal_rig.right_from_left.rotation());
   EXPECT_NEAR(rig_err, o.rig_rotation_perturbation_rad, 1e-9);
   // Truth files: the terrain and a visibility mask with seen cells inside the rings only.
   const Terrain back = ReadTerrainGeoTiff(out + "/truth/terrain.tif");
@@ -246,7 +271,8 @@ TEST(LanderScenario, SameSeedSameBytesDifferentSeedsDiffer) {
   RunLanderScenario(scene, TinyLander(8), c);
   const auto ta = Tree(a), tb = Tree(b), tc = Tree(c);
   ASSERT_EQ(ta.size(), tb.size());
-  for (const auto& [name, bytes] : ta) EXPECT_TRUE(tb.at(name) == bytes) << name << " differs for the same seed";
+  for (const auto& [name, bytes] : ta)
+    EXPECT_TRUE(tb.at(name) == bytes) << name << " differs for the same seed";
   EXPECT_NE(ta.at("manifest.json"), tc.at("manifest.json"));
   EXPECT_NE(ta.at("truth.json"), tc.at("truth.json"));
   EXPECT_NE(ta.at("pairs/r0_s00_left.png"), tc.at("pairs/r0_s00_left.png"));
@@ -271,14 +297,17 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
   const nlohmann::json truth = nlohmann::json::parse(Bytes(out + "/truth.json"));
   ASSERT_EQ(m["frames"].size(), 5u);
   ASSERT_EQ(truth["frames"].size(), 5u);
-  const double step = (r.frames[1].site_from_rover.translation() - r.frames[0].site_from_rover.translation()).norm();
+  const double step =
+      (r.frames[1].site_from_rover.translation() - r.frames[0].site_from_rover.translation())
+          .norm();
   EXPECT_NEAR(step, 0.4, 0.05);  // 0.8 m/s at 2 Hz, plus the terrain's vertical change
   // The wheels rest on the DEM: the rover origin is on the ground within the contact-plane fit.
   for (const RoverFrame& f : r.frames) {
     const Eigen::Vector3d p = f.site_from_rover.translation();
     EXPECT_NEAR(p.z(), t.HeightAt(p.x(), p.y()), 0.1);
   }
-  const Image<float> disp = ReadPfm(out + "/" + truth["frames"][0]["left"]["disparity"].get<std::string>());
+  const Image<float> disp =
+      ReadPfm(out + "/" + truth["frames"][0]["left"]["disparity"].get<std::string>());
   EXPECT_EQ(disp.width(), 64);
   // Odometry: heading clockwise from north, from the simulator's yaw counter-clockwise from east;
   // the truth mirrors it with the same keys. The path runs north-east: heading 45 degrees.
@@ -293,12 +322,17 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
     // The forward axis lies in the contact plane: its horizontal direction leaves the path's by
     // about sin(pitch) sin(roll), well under a degree on this terrain's slopes.
     EXPECT_NEAR(truth["frames"][i]["odometry"]["heading_deg"].get<double>(), 45, 1.0);
-    const Eigen::Vector3d down = r.frames[i].site_from_rover.rotation() * read.frames[i].gravity_direction_rover;
+    const Eigen::Vector3d down =
+        r.frames[i].site_from_rover.rotation() * read.frames[i].gravity_direction_rover;
     EXPECT_LT((down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
   }
-  EXPECT_LT((read.site_from_rover_start.translation() - r.frames[0].site_from_rover.translation()).norm(), 1e-12);
+  EXPECT_LT(
+      (read.site_from_rover_start.translation() - r.frames[0].site_from_rover.translation()).norm(),
+      1e-12);
   // The track CSVs of README.md, "Simulated dataset".
-  const std::string header = "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_deg,status\n";
+  const std::string header =
+      "index,time_s,x_m,y_m,z_m,heading_deg,pitch_deg,roll_deg,sigma_x_m,sigma_y_m,sigma_heading_"
+      "deg,status\n";
   EXPECT_EQ(Bytes(out + "/odometry.csv").substr(0, header.size()), header);
   EXPECT_EQ(Bytes(out + "/truth/track.csv").substr(0, header.size()), header);
 }
@@ -385,10 +419,12 @@ TEST(SimBadInput, CameraOutsideTerrainAndImpossiblePaths) {
   TN_REQUIRE_EGL();  // the camera check needs a context
   Scene scene(Context(), t);
   const PinholeCamera cam = PinholeCamera::FromFov(32, 32, 1.0);
-  EXPECT_THROW(scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(50, 0, 2)), {}),
-               InvalidArgument);
-  EXPECT_THROW(scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -3)), {}),
-               InvalidArgument);
+  EXPECT_THROW(
+      scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(50, 0, 2)), {}),
+      InvalidArgument);
+  EXPECT_THROW(
+      scene.Render(cam, Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, -3)), {}),
+      InvalidArgument);
 }
 
 // The simulator rectifies with the matcher's geometry (stereo::StereoRectifier, Bouguet): same
@@ -398,7 +434,8 @@ TEST(SimRectification, IsTheMatchersRectification) {
   StereoRig rig;
   rig.left = rig.right = PinholeCamera::FromFov(200, 150, 0.8);
   const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY())).toRotationMatrix();
+                             Eigen::AngleAxisd(3 * M_PI / 180, Eigen::Vector3d::UnitY()))
+                                .toRotationMatrix();
   rig.right_from_left = Rigid3d(r, -(r * Eigen::Vector3d(0.5, 0.01, 0)));
   const Rectification sim = ComputeRectification(rig);
   const stereo::StereoRectifier matcher(rig);
@@ -413,7 +450,8 @@ TEST(SimRectification, IsTheMatchersRectification) {
   const Eigen::Matrix3d rect_from_left = sim.left_from_rect_left.RotationMatrix().transpose();
   EXPECT_LT((rect_from_left - m.rectified_from_left).norm(), 1e-12);
   // Both rectified views share one orientation, x along the baseline.
-  const Rigid3d rr_from_rl = sim.right_from_rect_right.Inverse() * rig.right_from_left * sim.left_from_rect_left;
+  const Rigid3d rr_from_rl =
+      sim.right_from_rect_right.Inverse() * rig.right_from_left * sim.left_from_rect_left;
   EXPECT_LT(rr_from_rl.rotation().angularDistance(Eigen::Quaterniond::Identity()), 1e-12);
   EXPECT_NEAR(rr_from_rl.translation().x(), -sim.baseline_m, 1e-12);
   EXPECT_NEAR(rr_from_rl.translation().y(), 0, 1e-12);
@@ -421,14 +459,16 @@ TEST(SimRectification, IsTheMatchersRectification) {
   // A parallel rig whose pose went through float arithmetic is still rectified (passthrough).
   StereoRig parallel;
   parallel.left = parallel.right = rig.left;
-  parallel.right_from_left = Rigid3d(Eigen::Matrix3d(Eigen::AngleAxisd(1e-12, Eigen::Vector3d::UnitY())),
-                                     Eigen::Vector3d(-0.3, 1e-15, 0));
+  parallel.right_from_left =
+      Rigid3d(Eigen::Matrix3d(Eigen::AngleAxisd(1e-12, Eigen::Vector3d::UnitY())),
+              Eigen::Vector3d(-0.3, 1e-15, 0));
   EXPECT_TRUE(stereo::IsRectified(parallel));
   EXPECT_TRUE(stereo::StereoRectifier(parallel).passthrough());
   const Rectification same = ComputeRectification(parallel);
   EXPECT_EQ(same.camera.fx, parallel.left.fx);
   EXPECT_EQ(same.camera.cx, parallel.left.cx);
-  EXPECT_LT(same.left_from_rect_left.rotation().angularDistance(Eigen::Quaterniond::Identity()), 1e-15);
+  EXPECT_LT(same.left_from_rect_left.rotation().angularDistance(Eigen::Quaterniond::Identity()),
+            1e-15);
 }
 
 }  // namespace

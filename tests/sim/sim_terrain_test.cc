@@ -61,14 +61,16 @@ TEST(TerrainGenerator, SurfaceIsTheTriangulatedGrid) {
   t.height_m(1, 1) = 5;  // SE
   EXPECT_DOUBLE_EQ(t.HeightAt(10, 20), 1);
   EXPECT_DOUBLE_EQ(t.HeightAt(12, 18), 5);
-  EXPECT_DOUBLE_EQ(t.HeightAt(11, 19), 3);          // on the NW-SE diagonal: (1 + 5) / 2
+  EXPECT_DOUBLE_EQ(t.HeightAt(11, 19), 3);  // on the NW-SE diagonal: (1 + 5) / 2
   EXPECT_DOUBLE_EQ(t.HeightAt(11.5, 19.5), 1 + 0.75 * 1 + 0.25 * 3);  // north-east triangle
   EXPECT_DOUBLE_EQ(t.HeightAt(10.5, 18.5), 1 + 0.75 * 2 + 0.25 * 2);  // south-west triangle
   EXPECT_TRUE(std::isnan(t.HeightAt(9.9, 19)));
   // A ray straight down hits the surface at the height above.
-  const double r = RayCastTerrain(t, Eigen::Vector3d(11.5, 19.5, 10), Eigen::Vector3d(0, 0, -1), 20);
+  const double r =
+      RayCastTerrain(t, Eigen::Vector3d(11.5, 19.5, 10), Eigen::Vector3d(0, 0, -1), 20);
   EXPECT_NEAR(10 - r, 2.5, 1e-9);
-  EXPECT_TRUE(std::isinf(RayCastTerrain(t, Eigen::Vector3d(11, 19, 10), Eigen::Vector3d(0, 0, 1), 20)));
+  EXPECT_TRUE(
+      std::isinf(RayCastTerrain(t, Eigen::Vector3d(11, 19, 10), Eigen::Vector3d(0, 0, 1), 20)));
 }
 
 TEST(TerrainGenerator, CratersAreDepressionsWithRaisedRims) {
@@ -83,11 +85,13 @@ TEST(TerrainGenerator, CratersAreDepressionsWithRaisedRims) {
   const Terrain cratered = GenerateTerrain(o, &stats);
   EXPECT_GT(stats.craters, 10);
   // Without relief, craters sum to zero volume far from a bias: below-datum bowls and
-  // above-datum rims and ejecta both occur, the deepest bowl is deeper than the highest rim is high.
+  // above-datum rims and ejecta both occur, the deepest bowl is deeper than the highest rim is
+  // high.
   double lo = 0, hi = 0;
   for (int y = 0; y < flat.height(); ++y) {
     for (int x = 0; x < flat.width(); ++x) {
-      const double d = cratered.height_m(x, y) - flat.height_m(x, y) - (cratered.HeightAt(0, 0) - flat.HeightAt(0, 0));
+      const double d = cratered.height_m(x, y) - flat.height_m(x, y) -
+                       (cratered.HeightAt(0, 0) - flat.HeightAt(0, 0));
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
@@ -114,7 +118,8 @@ TEST(TerrainGenerator, RockCoverageFollowsGolombek) {
   for (int y = 0; y < t.height(); ++y) {
     for (int x = 0; x < t.width(); ++x) covered += t.height_m(x, y) > t.height_m(0, 0) + 1e-4f;
   }
-  const double fraction = static_cast<double>(covered) / (static_cast<double>(t.width()) * t.height());
+  const double fraction =
+      static_cast<double>(covered) / (static_cast<double>(t.width()) * t.height());
   const double q = 1.79 + 0.152 / o.rock_k;
   const double f = o.rock_k * (std::exp(-q * 0.1) - std::exp(-q * 2.0));
   const double expected = f * (1 - 0.15 * 0.15) * (1 - f / 2);

@@ -21,7 +21,8 @@ TEST_F(CensusParity, BitExactOverSizesWindowsAndTuning) {
   const Case cases[] = {{1, 1, -1, -1}, {7, 5, -1, 12}, {17, 9, -1, -1}, {631, 479, 640, 644}};
   const VulkanTuning tunings[] = {{16, 8}, {8, 8}, {32, 4}, {64, 1}, {1, 1}};
   for (const Case& c : cases) {
-    const Image<uint8_t> image = testing::RandomImage<uint8_t>(c.w, c.h, 1234 + c.w, 0, 255, c.host_stride);
+    const Image<uint8_t> image =
+        testing::RandomImage<uint8_t>(c.w, c.h, 1234 + c.w, 0, 255, c.host_stride);
     for (CensusWindow window : {CensusWindow::k5x5, CensusWindow::k7x7, CensusWindow::k9x7}) {
       Image<uint64_t> expected(c.w, c.h);
       ref::CensusTransform(image, window, expected);
@@ -37,8 +38,8 @@ TEST_F(CensusParity, BitExactOverSizesWindowsAndTuning) {
         rec.Download(d_codes, actual.view());
         rec.SubmitAndWait();
         ASSERT_TRUE(testing::ImagesEqual<uint64_t>(expected, actual))
-            << c.w << "x" << c.h << " window " << CensusWindowName(window) << " tuning " << t.local_x << "x"
-            << t.local_y;
+            << c.w << "x" << c.h << " window " << CensusWindowName(window) << " tuning "
+            << t.local_x << "x" << t.local_y;
       }
     }
   }

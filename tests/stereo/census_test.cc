@@ -1,9 +1,10 @@
 // Accuracy tests of the census reference: properties that follow from its definition (Zabih &
 // Woodfill 1994), the documented bit order and clamp-to-edge border; and fast-CPU parity.
+#include "terranav/stereo/census.h"
+
 #include <gtest/gtest.h>
 
 #include "stereo/internal/stages_fast.h"
-#include "terranav/stereo/census.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
 
@@ -65,7 +66,8 @@ TEST(Census, SingleDarkPixelSetsTheDocumentedBit) {
         int visit = (dy + rh) * s.width + (dx + rw);
         if (visit > rh * s.width + rw) --visit;  // the centre is skipped
         const uint64_t expected = uint64_t(1) << (s.bits() - 1 - visit);
-        ASSERT_EQ(c(10 - dx, 10 - dy), expected) << CensusWindowName(w) << " offset " << dx << "," << dy;
+        ASSERT_EQ(c(10 - dx, 10 - dy), expected)
+            << CensusWindowName(w) << " offset " << dx << "," << dy;
       }
     }
     EXPECT_EQ(c(10, 10), 0u);  // nothing is darker than the dark pixel
@@ -130,7 +132,8 @@ TEST(Census, FastPathMatchesReference) {
         Image<uint64_t> actual(w, h, 1, 0, w + 5);
         fast::CensusTransform(img, win, actual, level, 2);
         ASSERT_TRUE(testing::ImagesEqual<uint64_t>(expected, actual))
-            << w << "x" << h << " " << CensusWindowName(win) << " simd " << fast::SimdLevelName(level);
+            << w << "x" << h << " " << CensusWindowName(win) << " simd "
+            << fast::SimdLevelName(level);
       }
     }
   }

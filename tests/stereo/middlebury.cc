@@ -38,9 +38,12 @@ Image<float> GtFromPng(const std::string& path, double scale, bool first_channel
 // arr_0 of a NumPy .npz (zip, deflated or stored): a little-endian float32 2-D array.
 Image<float> GtFromNpz(const std::string& path) {
   const std::string zip = ReadFileToString(path);
-  TN_CHECK(zip.size() > 30 && zip.compare(0, 4, "PK\x03\x04") == 0, IoError, path << ": not a zip file");
-  auto u16 = [&](size_t o) { return static_cast<uint32_t>(static_cast<uint8_t>(zip[o])) |
-                                    static_cast<uint32_t>(static_cast<uint8_t>(zip[o + 1])) << 8; };
+  TN_CHECK(zip.size() > 30 && zip.compare(0, 4, "PK\x03\x04") == 0, IoError,
+           path << ": not a zip file");
+  auto u16 = [&](size_t o) {
+    return static_cast<uint32_t>(static_cast<uint8_t>(zip[o])) |
+           static_cast<uint32_t>(static_cast<uint8_t>(zip[o + 1])) << 8;
+  };
   auto u32 = [&](size_t o) { return u16(o) | u16(o + 2) << 16; };
   const uint32_t method = u16(8), csize = u32(18), usize = u32(22);
   const size_t data = 30 + u16(26) + u16(28);
@@ -63,13 +66,16 @@ Image<float> GtFromNpz(const std::string& path) {
   TN_CHECK(npy.compare(0, 6, "\x93NUMPY") == 0, IoError, path << ": not a .npy entry");
   const size_t hlen = static_cast<uint8_t>(npy[8]) | static_cast<uint8_t>(npy[9]) << 8;
   const std::string header = npy.substr(10, hlen);
-  TN_CHECK(header.find("'<f4'") != std::string::npos && header.find("'fortran_order': False") != std::string::npos,
+  TN_CHECK(header.find("'<f4'") != std::string::npos &&
+               header.find("'fortran_order': False") != std::string::npos,
            IoError, path << ": expected C-order float32, header " << header);
   const size_t sp = header.find("'shape': (");
   int rows = 0, cols = 0;
-  TN_CHECK(sp != std::string::npos && std::sscanf(header.c_str() + sp + 10, "%d, %d", &rows, &cols) == 2,
-           IoError, path << ": no 2-D shape in " << header);
-  TN_CHECK(10 + hlen + static_cast<size_t>(rows) * cols * 4 <= npy.size(), IoError, path << ": short data");
+  TN_CHECK(
+      sp != std::string::npos && std::sscanf(header.c_str() + sp + 10, "%d, %d", &rows, &cols) == 2,
+      IoError, path << ": no 2-D shape in " << header);
+  TN_CHECK(10 + hlen + static_cast<size_t>(rows) * cols * 4 <= npy.size(), IoError,
+           path << ": short data");
   Image<float> gt(cols, rows);
   std::memcpy(gt.data(), npy.data() + 10 + hlen, static_cast<size_t>(rows) * cols * 4);
   for (int y = 0; y < rows; ++y)
@@ -91,7 +97,8 @@ int RangeFor(const Image<float>& gt) {
 std::vector<Scene> LoadAll(const std::string& dir, bool aloe_half) {
   namespace fs = std::filesystem;
   std::vector<Scene> scenes;
-  auto add = [&](const std::string& name, const std::string& l, const std::string& r, Image<float> gt) {
+  auto add = [&](const std::string& name, const std::string& l, const std::string& r,
+                 Image<float> gt) {
     Scene s;
     s.name = name;
     s.left = ReadGray8(dir + "/" + l);
@@ -109,7 +116,8 @@ std::vector<Scene> LoadAll(const std::string& dir, bool aloe_half) {
     for (int y = 0; y < gt.height(); ++y)
       for (int x = 0; x < gt.width(); ++x)
         if (!(gt(x, y) > 0) || !std::isfinite(gt(x, y))) gt(x, y) = kNaN;
-    add("pandora-cones", "pandora-cones-float-gt/left.png", "pandora-cones-float-gt/right.png", std::move(gt));
+    add("pandora-cones", "pandora-cones-float-gt/left.png", "pandora-cones-float-gt/right.png",
+        std::move(gt));
   }
   add("reindeer", "middlebury2005-reindeer/view1.png", "middlebury2005-reindeer/view5.png",
       GtFromPng(dir + "/middlebury2005-reindeer/disp1.png", 2, false));
@@ -170,8 +178,8 @@ Metrics Evaluate(ImageView<const float> d, ImageView<const float> gt) {
   return m;
 }
 
-Image<float> RunOpenCvSgbm(const Image<uint8_t>& left, const Image<uint8_t>& right, int min_disparity,
-                           int num_disparities, int mode) {
+Image<float> RunOpenCvSgbm(const Image<uint8_t>& left, const Image<uint8_t>& right,
+                           int min_disparity, int num_disparities, int mode) {
   auto sgbm = cv::StereoSGBM::create(min_disparity, num_disparities, 5, 8 * 5 * 5, 32 * 5 * 5);
   sgbm->setUniquenessRatio(10);
   sgbm->setSpeckleWindowSize(100);
@@ -185,7 +193,7 @@ Image<float> RunOpenCvSgbm(const Image<uint8_t>& left, const Image<uint8_t>& rig
     for (int x = 0; x < out.width(); ++x) {
       const int16_t v = disp.at<int16_t>(y, x);
       out(x, y) = v == invalid || v < min_disparity * 16 ? std::numeric_limits<float>::infinity()
-                                                          : v / 16.0f;
+                                                         : v / 16.0f;
     }
   return out;
 }

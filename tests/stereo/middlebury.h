@@ -22,10 +22,10 @@ struct Scene {
 std::vector<Scene> LoadAll(const std::string& data_dir, bool aloe_half);
 
 struct Metrics {
-  double bad1_all = 0;      // share of GT pixels with |d - gt| > 1 or no disparity
-  double bad2_all = 0;      // the same for 2 px
-  double density = 0;       // share of GT pixels with a disparity
-  double bad2_output = 0;   // share of GT pixels with a disparity whose error exceeds 2 px
+  double bad1_all = 0;     // share of GT pixels with |d - gt| > 1 or no disparity
+  double bad2_all = 0;     // the same for 2 px
+  double density = 0;      // share of GT pixels with a disparity
+  double bad2_output = 0;  // share of GT pixels with a disparity whose error exceeds 2 px
 };
 
 // disparity: [px], +inf or NaN where invalid.
@@ -33,8 +33,8 @@ Metrics Evaluate(ImageView<const float> disparity, ImageView<const float> gt);
 
 // OpenCV StereoSGBM (blockSize 5, P1 = 8*5*5, P2 = 32*5*5, uniqueness 10, speckle 100/2, other
 // settings at their defaults), mode cv::StereoSGBM::MODE_SGBM_3WAY or MODE_SGBM.
-Image<float> RunOpenCvSgbm(const Image<uint8_t>& left, const Image<uint8_t>& right, int min_disparity,
-                           int num_disparities, int mode);
+Image<float> RunOpenCvSgbm(const Image<uint8_t>& left, const Image<uint8_t>& right,
+                           int min_disparity, int num_disparities, int mode);
 
 Image<float> RunTerranav(const Image<uint8_t>& left, const Image<uint8_t>& right,
                          StereoMatcherOptions options, Backend backend);

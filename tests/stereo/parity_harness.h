@@ -40,7 +40,7 @@ inline void RunStereoParity(const ParityCase& c, const std::shared_ptr<gpu::Cont
   if (census) {
     const CensusWindow window = c.options.cost == MatchingCost::kCensus5x5   ? CensusWindow::k5x5
                                 : c.options.cost == MatchingCost::kCensus7x7 ? CensusWindow::k7x7
-                                                                              : CensusWindow::k9x7;
+                                                                             : CensusWindow::k9x7;
     Image<uint64_t> expected(w, h);
     ref::CensusTransform(c.left, window, expected);
     for (fast::SimdLevel level : fast::AvailableSimdLevels()) {
@@ -74,7 +74,8 @@ inline void RunStereoParity(const ParityCase& c, const std::shared_ptr<gpu::Cont
     auto matcher = CreateStereoMatcherCpuFast(c.options, level);
     Image<int16_t> act_l(w, h, 1, 0, w + 5), act_r(w, h);
     matcher->Compute(c.left, c.right, act_l, act_r);
-    const std::string what = c.name + ": fast:: matcher, simd " + std::string(fast::SimdLevelName(level));
+    const std::string what =
+        c.name + ": fast:: matcher, simd " + std::string(fast::SimdLevelName(level));
     ASSERT_TRUE(terranav::testing::ImagesEqual<int16_t>(exp_l, act_l)) << what << ", left map";
     ASSERT_TRUE(terranav::testing::ImagesEqual<int16_t>(exp_r, act_r)) << what << ", right map";
   }

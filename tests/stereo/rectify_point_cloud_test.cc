@@ -41,7 +41,8 @@ StereoRig TestRig() {
   // The right camera 0.25 m to the right, slightly rotated.
   const Eigen::Matrix3d rot = (Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(-0.01, Eigen::Vector3d::UnitX()) *
-                               Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitZ())).toRotationMatrix();
+                               Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
   const Eigen::Vector3d centre_right_in_left(0.25, 0.004, -0.003);
   rig.right_from_left = Rigid3d(rot, -(rot * centre_right_in_left));
   return rig;
@@ -77,7 +78,8 @@ TEST(Rectify, DistortedRotatedRigReconstructsThePlane) {
   StereoMatcherOptions o;
   o.num_disparities = 32;
   o.min_disparity = 0;
-  const double expected_d = rr_rig.f_px * rr_rig.baseline_m / kPlaneZ + (rr_rig.cx_left_px - rr_rig.cx_right_px);
+  const double expected_d =
+      rr_rig.f_px * rr_rig.baseline_m / kPlaneZ + (rr_rig.cx_left_px - rr_rig.cx_right_px);
   ASSERT_GT(expected_d, 4);
   ASSERT_LT(expected_d, 28);
   auto m = StereoMatcher::Create(o, Backend::kCpu);
@@ -94,7 +96,8 @@ TEST(Rectify, DistortedRotatedRigReconstructsThePlane) {
   std::sort(err.begin(), err.end());
   // Depth per px of disparity here: Z^2 / (f B) ~ 0.33 m; sub-pixel matching gets well under it.
   const double median = err[err.size() / 2], p95 = err[err.size() * 95 / 100];
-  std::printf("plane at %.1f m: %zu points, median |dz| %.4f m, 95%% %.4f m\n", kPlaneZ, cloud.points_m.size(), median, p95);
+  std::printf("plane at %.1f m: %zu points, median |dz| %.4f m, 95%% %.4f m\n", kPlaneZ,
+              cloud.points_m.size(), median, p95);
   EXPECT_LT(median, 0.05);
   EXPECT_LT(p95, 0.15);
 }
@@ -138,8 +141,8 @@ TEST(PointCloud, RangeLimitOpeningAndPly) {
   rig.cy_px = 15;
   rig.baseline_m = 0.3;
   rig.UpdateQ();
-  Image<int16_t> d(40, 30, 1, 16 * 10);  // Z = 100 * 0.3 / 10 = 3 m
-  for (int x = 0; x < 10; ++x) d(x, 5) = 16 * 1;   // Z = 30 m row... then at the range limit
+  Image<int16_t> d(40, 30, 1, 16 * 10);           // Z = 100 * 0.3 / 10 = 3 m
+  for (int x = 0; x < 10; ++x) d(x, 5) = 16 * 1;  // Z = 30 m row... then at the range limit
   d(30, 20) = kInvalidDisparityQ4;
   d(31, 20) = 16 * 2;  // an isolated point in a hole gets removed by the opening only if alone
   Image<int16_t> lone(40, 30, 1, kInvalidDisparityQ4);
@@ -150,7 +153,8 @@ TEST(PointCloud, RangeLimitOpeningAndPly) {
   o.max_range_m = 10;
   o.morphological_filter = false;
   const PointCloud c = DisparityToPointCloud(d, rig, {}, o);
-  EXPECT_EQ(c.points_m.size(), 40u * 30u - 10u - 1u - 1u);  // the 30 m row, the hole, the 15 m point
+  EXPECT_EQ(c.points_m.size(),
+            40u * 30u - 10u - 1u - 1u);  // the 30 m row, the hole, the 15 m point
   for (const auto& p : c.points_m) EXPECT_NEAR(p.z(), 3.0f, 1e-5f);
   o.max_range_m = -1;
   EXPECT_THROW(DisparityToPointCloud(d, rig, {}, o), InvalidArgument);

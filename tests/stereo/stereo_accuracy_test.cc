@@ -49,17 +49,20 @@ Image<int16_t> Match(const scenes::SyntheticPair& p, const StereoMatcherOptions&
 TEST(StereoAccuracy, SlantedPlaneSubpixel) {
   // d from 8 to about 26 px across the image.
   const auto p = scenes::SlantedPlane(200, 120, 8.0, 0.07, 0.03);
-  for (MatchingCost cost : {MatchingCost::kCensus9x7, MatchingCost::kCensus5x5, MatchingCost::kNcc}) {
+  for (MatchingCost cost :
+       {MatchingCost::kCensus9x7, MatchingCost::kCensus5x5, MatchingCost::kNcc}) {
     for (int paths : {1, 4, 8}) {
       StereoMatcherOptions o;
       o.num_disparities = 32;
       o.cost = cost;
       o.paths = paths;
       const Stats s = Measure(Match(p, o), p.disparity, 6, 32, [](int, int) { return true; });
-      std::printf("plane %-10s %d paths: density %.3f, |e|<=0.5 %.3f, |e|<=1 %.3f, mean |e| %.3f px\n",
-                  std::string(MatchingCostName(cost)).c_str(), paths, s.density(), s.half(), s.one(),
-                  s.mean_abs());
-      const std::string what = std::string(MatchingCostName(cost)) + " paths " + std::to_string(paths);
+      std::printf(
+          "plane %-10s %d paths: density %.3f, |e|<=0.5 %.3f, |e|<=1 %.3f, mean |e| %.3f px\n",
+          std::string(MatchingCostName(cost)).c_str(), paths, s.density(), s.half(), s.one(),
+          s.mean_abs());
+      const std::string what =
+          std::string(MatchingCostName(cost)) + " paths " + std::to_string(paths);
       EXPECT_GT(s.density(), paths == 1 ? 0.85 : 0.95) << what;
       EXPECT_GT(s.one(), 0.99) << what;  // bad-1 below 1 %
       EXPECT_GT(s.half(), 0.90) << what;
@@ -106,8 +109,10 @@ TEST(StereoAccuracy, StepIsExactAndItsOcclusionInvalidated) {
           occ_nonsense += std::abs(v - 6) > 1 && std::abs(v - 18) > 1;
         }
       }
-    std::printf("step %d paths: exact %.4f of %lld visible, occluded invalid %.3f of %lld, nonsense %lld\n", paths,
-                static_cast<double>(exact) / n, n, static_cast<double>(occ_invalid) / occ, occ, occ_nonsense);
+    std::printf(
+        "step %d paths: exact %.4f of %lld visible, occluded invalid %.3f of %lld, nonsense %lld\n",
+        paths, static_cast<double>(exact) / n, n, static_cast<double>(occ_invalid) / occ, occ,
+        occ_nonsense);
     EXPECT_GT(static_cast<double>(exact) / n, 0.995) << paths;
     EXPECT_GT(static_cast<double>(occ_invalid) / occ, 0.85) << paths;
     EXPECT_EQ(occ_nonsense, 0) << paths;

@@ -56,11 +56,12 @@ class StereoCli : public ::testing::Test {
 TEST_F(StereoCli, OldOptionNamesStillWorkWithADeprecationLine) {
   const std::string right = dir_ + "/old_dr.pfm";
   std::filesystem::remove(right);
-  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/old_d.pfm --right-out " + right +
-                        " --min-disparity 0 --num-disparities 32 --backend cpu");
+  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/old_d.pfm --right-out " +
+                        right + " --min-disparity 0 --num-disparities 32 --backend cpu");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(std::filesystem::exists(right));
-  EXPECT_NE(r.out.find("terranav: --right-out is deprecated and will be removed; use --right-disparity\n"),
+  EXPECT_NE(r.out.find(
+                "terranav: --right-out is deprecated and will be removed; use --right-disparity\n"),
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("--min-disparity is deprecated and will be removed; use --min-disparity-px"),
@@ -73,8 +74,9 @@ TEST_F(StereoCli, OldOptionNamesStillWorkWithADeprecationLine) {
 }
 
 TEST_F(StereoCli, WritesPfmPreviewAndJson) {
-  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/d.pfm --right-disparity " + dir_ +
-                        "/dr.pfm --png " + dir_ + "/p.png --min-disparity-px 0 --num-disparities 32 --backend cpu --json");
+  const CliRun r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ +
+                        "/d.pfm --right-disparity " + dir_ + "/dr.pfm --png " + dir_ +
+                        "/p.png --min-disparity-px 0 --num-disparities 32 --backend cpu --json");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(r.out.find("deprecated"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"density\""), std::string::npos) << r.out;
@@ -127,7 +129,8 @@ TEST_F(StereoCli, ColourInputAndPointCloudThroughARig) {
   rig.right_from_left = Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.2, 0, 0));
   WriteRigJson(dir_ + "/rig.json", rig);
   const CliRun r = Exec(dir_ + "/lc.png " + dir_ + "/rc.png -o " + dir_ + "/dc.pfm --rig " + dir_ +
-                        "/rig.json --points " + dir_ + "/c.ply --num-disparities 32 --max-range-m 20 --timing --backend cpu");
+                        "/rig.json --points " + dir_ +
+                        "/c.ply --num-disparities 32 --max-range-m 20 --timing --backend cpu");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("points"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("timing:"), std::string::npos) << r.out;
@@ -168,12 +171,14 @@ TEST_F(StereoCli, BadInputFailsCleanlyWithoutOutput) {
   rig.right = rig.left;
   rig.right_from_left = Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.2, 0, 0));
   WriteRigJson(dir_ + "/rig640.json", rig);
-  r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + out + " --num-disparities 32 --rig " + dir_ + "/rig640.json");
+  r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + out + " --num-disparities 32 --rig " + dir_ +
+           "/rig640.json");
   EXPECT_NE(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("640x480"), std::string::npos) << r.out;
   EXPECT_FALSE(std::filesystem::exists(out));
 
-  r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ + "/no/such/dir/d.pfm --num-disparities 32");
+  r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ +
+           "/no/such/dir/d.pfm --num-disparities 32");
   EXPECT_EQ(r.code, 3) << r.out;
 }
 

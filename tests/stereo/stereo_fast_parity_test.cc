@@ -9,15 +9,15 @@
 #include <string>
 #include <vector>
 
+#include "parity_harness.h"
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages_fast.h"
+#include "stereo_scenes.h"
 #include "terranav/core/error.h"
 #include "terranav/core/thread_pool.h"
 #include "terranav/stereo/stereo_matcher.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
-#include "parity_harness.h"
-#include "stereo_scenes.h"
 
 namespace terranav::stereo {
 namespace {
@@ -50,7 +50,8 @@ TEST(StereoFastParity, CensusAllPathCountsAndFilters) {
     Image<uint8_t> left(c.w, c.h, 1, 0, c.w + 5);  // padded stride
     for (int y = 0; y < c.h; ++y)
       for (int x = 0; x < c.w; ++x) left(x, y) = scene.left(x, y);
-    for (MatchingCost cost : {MatchingCost::kCensus9x7, MatchingCost::kCensus7x7, MatchingCost::kCensus5x5}) {
+    for (MatchingCost cost :
+         {MatchingCost::kCensus9x7, MatchingCost::kCensus7x7, MatchingCost::kCensus5x5}) {
       for (int paths : {1, 4, 8}) {
         for (int variant = 0; variant < 2; ++variant) {
           StereoMatcherOptions o;
@@ -66,8 +67,8 @@ TEST(StereoFastParity, CensusAllPathCountsAndFilters) {
           o.speckle_window_size = variant == 0 ? 20 : 0;
           ExpectParity(o, left, scene.right,
                        std::string(MatchingCostName(cost)) + " paths " + std::to_string(paths) +
-                           " variant " + std::to_string(variant) + " size " +
-                           std::to_string(c.w) + "x" + std::to_string(c.h));
+                           " variant " + std::to_string(variant) + " size " + std::to_string(c.w) +
+                           "x" + std::to_string(c.h));
         }
       }
     }
@@ -117,15 +118,18 @@ TEST(StereoFastParity, SameMapsAtAnyThreadCount) {
   auto fast = StereoMatcher::Create(o, Backend::kCpu);
   auto run = [&](int threads) {
     SetNumThreads(threads);
-    std::pair<Image<int16_t>, Image<int16_t>> maps{Image<int16_t>(131, 67), Image<int16_t>(131, 67)};
+    std::pair<Image<int16_t>, Image<int16_t>> maps{Image<int16_t>(131, 67),
+                                                   Image<int16_t>(131, 67)};
     fast->Compute(scene.left, scene.right, maps.first, maps.second);
     return maps;
   };
   const auto one = run(1);
   for (int threads : {2, 3, 1}) {
     const auto many = run(threads);
-    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.first, many.first)) << threads << " threads (left)";
-    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.second, many.second)) << threads << " threads (right)";
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.first, many.first))
+        << threads << " threads (left)";
+    EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(one.second, many.second))
+        << threads << " threads (right)";
   }
   SetNumThreads(0);
   ExpectParity(o, scene.left, scene.right, "default thread count");
@@ -135,7 +139,8 @@ TEST(StereoFastParity, SameMapsAtAnyThreadCount) {
 // census stage and the chain (stereo_parity_test.cc runs it with Vulkan too).
 TEST(StereoFastParity, HarnessCasesWithoutDevice) {
   const auto scene = scenes::SlantedPlane(71, 37, 6.0, 0.04, 0.01);
-  for (MatchingCost cost : {MatchingCost::kCensus9x7, MatchingCost::kCensus5x5, MatchingCost::kNcc}) {
+  for (MatchingCost cost :
+       {MatchingCost::kCensus9x7, MatchingCost::kCensus5x5, MatchingCost::kNcc}) {
     parity::ParityCase c{std::string(MatchingCostName(cost)), scene.left, scene.right, {}};
     c.options.num_disparities = 32;
     c.options.cost = cost;
@@ -153,7 +158,8 @@ TEST(StereoFastSimd, LevelsAndTheEnvironmentSwitch) {
   std::string names;
   for (fast::SimdLevel l : levels) names += " " + std::string(fast::SimdLevelName(l));
   std::printf("SIMD levels built and supported here:%s\n", names.c_str());
-  for (fast::SimdLevel l : {fast::SimdLevel::kScalar, fast::SimdLevel::kAvx2, fast::SimdLevel::kAvx512}) {
+  for (fast::SimdLevel l :
+       {fast::SimdLevel::kScalar, fast::SimdLevel::kAvx2, fast::SimdLevel::kAvx512}) {
     EXPECT_EQ(fast::ParseSimdLevel(fast::SimdLevelName(l)), l);
     if (!fast::SimdLevelAvailable(l)) {
       EXPECT_THROW(fast::KernelsFor(l), InvalidArgument) << fast::SimdLevelName(l);

@@ -562,9 +562,10 @@ TEST_F(StereoParity, HarnessRunsEveryBackendOnOneCase) {
   const int w = 97, h = 41;
   const Image<uint8_t> left_c = TexturedImage(w, h, 3);
   const Image<uint8_t> right_c = ShiftedRight(left_c, 5, 9);
-  for (auto [cost, paths] : {std::pair{MatchingCost::kCensus9x7, 8}, {MatchingCost::kCensus7x7, 4}}) {
+  for (auto [cost, paths] :
+       {std::pair{MatchingCost::kCensus9x7, 8}, {MatchingCost::kCensus7x7, 4}}) {
     parity::ParityCase c{std::string(MatchingCostName(cost)), Image<uint8_t>(w, h, 1, 0, w + 7),
-                                  Image<uint8_t>(w, h, 1, 0, w + 7), Options(cost, -2, 32, paths)};
+                         Image<uint8_t>(w, h, 1, 0, w + 7), Options(cost, -2, 32, paths)};
     for (int y = 0; y < h; ++y) {
       std::copy(left_c.row(y), left_c.row(y) + w, c.left.row(y));
       std::copy(right_c.row(y), right_c.row(y) + w, c.right.row(y));

@@ -2,7 +2,8 @@
 // StereoSGBM (MODE_SGBM_3WAY and MODE_SGBM, the settings) on the same pairs and ranges.
 // Metric (Scharstein & Szeliski 2003): bad-2 over all pixels with ground truth, invalid output
 // counted bad; also bad-1, density and bad-2 over output pixels. aloe runs at half size (images
-// INTER_AREA, ground truth subsampled and halved) in the quick test and at full size in the slow one.
+// INTER_AREA, ground truth subsampled and halved) in the quick test and at full size in the slow
+// one.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -22,9 +23,10 @@ struct Row {
 };
 
 void PrintRow(const std::string& scene, const Row& r) {
-  std::printf("  %-14s %-22s bad2_all %6.2f%%  bad1_all %6.2f%%  density %6.2f%%  bad2_out %6.2f%%\n",
-              scene.c_str(), r.method.c_str(), 100 * r.m.bad2_all, 100 * r.m.bad1_all,
-              100 * r.m.density, 100 * r.m.bad2_output);
+  std::printf(
+      "  %-14s %-22s bad2_all %6.2f%%  bad1_all %6.2f%%  density %6.2f%%  bad2_out %6.2f%%\n",
+      scene.c_str(), r.method.c_str(), 100 * r.m.bad2_all, 100 * r.m.bad1_all, 100 * r.m.density,
+      100 * r.m.bad2_output);
 }
 
 struct Config {
@@ -43,20 +45,29 @@ std::vector<double> RunTable(const std::vector<Config>& configs, bool aloe_half)
     for (const Config& c : configs) {
       StereoMatcherOptions o = c.options;
       o.num_disparities = s.num_disparities;
-      rows.push_back({c.name, middlebury::Evaluate(middlebury::RunTerranav(s.left, s.right, o, Backend::kCpu), s.gt)});
+      rows.push_back(
+          {c.name,
+           middlebury::Evaluate(middlebury::RunTerranav(s.left, s.right, o, Backend::kCpu), s.gt)});
     }
-    rows.push_back({"opencv SGBM_3WAY", middlebury::Evaluate(middlebury::RunOpenCvSgbm(
-                                            s.left, s.right, 0, s.num_disparities, cv::StereoSGBM::MODE_SGBM_3WAY), s.gt)});
+    rows.push_back(
+        {"opencv SGBM_3WAY",
+         middlebury::Evaluate(middlebury::RunOpenCvSgbm(s.left, s.right, 0, s.num_disparities,
+                                                        cv::StereoSGBM::MODE_SGBM_3WAY),
+                              s.gt)});
     rows.push_back({"opencv SGBM", middlebury::Evaluate(middlebury::RunOpenCvSgbm(
-                                       s.left, s.right, 0, s.num_disparities, cv::StereoSGBM::MODE_SGBM), s.gt)});
-    std::printf("  %s: %dx%d, %d disparities\n", s.name.c_str(), s.left.width(), s.left.height(), s.num_disparities);
+                                                            s.left, s.right, 0, s.num_disparities,
+                                                            cv::StereoSGBM::MODE_SGBM),
+                                                        s.gt)});
+    std::printf("  %s: %dx%d, %d disparities\n", s.name.c_str(), s.left.width(), s.left.height(),
+                s.num_disparities);
     for (size_t i = 0; i < rows.size(); ++i) {
       PrintRow(s.name, rows[i]);
       mean[i] += rows[i].m.bad2_all / scenes.size();
     }
   }
   std::printf("mean bad-2 (all pixels) over %zu scenes:\n", scenes.size());
-  for (size_t i = 0; i < configs.size(); ++i) std::printf("  %-22s %6.2f%%\n", configs[i].name.c_str(), 100 * mean[i]);
+  for (size_t i = 0; i < configs.size(); ++i)
+    std::printf("  %-22s %6.2f%%\n", configs[i].name.c_str(), 100 * mean[i]);
   std::printf("  %-22s %6.2f%%\n  %-22s %6.2f%%\n", "opencv SGBM_3WAY", 100 * mean[configs.size()],
               "opencv SGBM", 100 * mean[configs.size() + 1]);
   std::fflush(stdout);

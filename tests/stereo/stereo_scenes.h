@@ -24,7 +24,8 @@ inline double Texture(double u, double v, uint32_t layer) {
   };
   const double s = 1.7;  // lattice spacing [px]
   const double fu = u / s, fv = v / s;
-  const int64_t iu = static_cast<int64_t>(std::floor(fu)), iv = static_cast<int64_t>(std::floor(fv));
+  const int64_t iu = static_cast<int64_t>(std::floor(fu)),
+                iv = static_cast<int64_t>(std::floor(fv));
   const double a = fu - iu, b = fv - iv;
   const double n = (1 - a) * (1 - b) * lattice(iu, iv) + a * (1 - b) * lattice(iu + 1, iv) +
                    (1 - a) * b * lattice(iu, iv + 1) + a * b * lattice(iu + 1, iv + 1);
@@ -35,8 +36,8 @@ inline uint8_t Pixel(double v) { return static_cast<uint8_t>(std::lround(v)); }
 
 struct SyntheticPair {
   Image<uint8_t> left, right;
-  Image<float> disparity;      // ground truth of the left image [px]
-  Image<uint8_t> occluded;     // 1 where the left pixel is hidden in the right image
+  Image<float> disparity;   // ground truth of the left image [px]
+  Image<uint8_t> occluded;  // 1 where the left pixel is hidden in the right image
 };
 
 // A slanted plane d = a + b * x_left + c * y.
@@ -66,8 +67,8 @@ inline SyntheticPair Step(int w, int h, int d_back, int d_front, int x0, int x1,
       p.left(x, y) = Pixel(f ? Texture(x, y, 2) : Texture(x, y, 3));
       p.disparity(x, y) = static_cast<float>(f ? d_front : d_back);
       // Right pixel x: the front layer if it covers it, else the background.
-      p.right(x, y) = Pixel(in_front(x + d_front, y) ? Texture(x + d_front, y, 2)
-                                                      : Texture(x + d_back, y, 3));
+      p.right(x, y) =
+          Pixel(in_front(x + d_front, y) ? Texture(x + d_front, y, 2) : Texture(x + d_back, y, 3));
       // A background left pixel is occluded when the front layer covers its right position.
       p.occluded(x, y) = (!f && in_front(x - d_back + d_front, y)) ? 1 : 0;
     }

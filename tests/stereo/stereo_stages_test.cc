@@ -41,7 +41,7 @@ TEST(StereoStages, NccCostOfEqualInvertedAndFlatWindows) {
   ref::NccCost(a, inv, 5, 0, c);
   EXPECT_EQ(c.at(4, 4)[0], 127);  // rho = -1
   ref::NccCost(a, flat, 3, 0, c);
-  EXPECT_EQ(c.at(4, 4)[0], 64);   // zero variance: rho = 0, round(63.5) = 64
+  EXPECT_EQ(c.at(4, 4)[0], 64);  // zero variance: rho = 0, round(63.5) = 64
 }
 
 TEST(StereoStages, SgmOnePathMatchesHandComputedRecurrence) {
@@ -125,10 +125,10 @@ TEST(StereoStages, RightMapReadsTheDiagonalOfS) {
   const CostSum s = OneRowSum({{1, 9}, {9, 9}, {9, 2}, {3, 9}});
   Image<int16_t> r(4, 1);
   ref::RightDisparity(s, 0, false, r);
-  EXPECT_EQ(r(0, 0), 0);       // S(0,0)=1 vs S(1,1)=9
-  EXPECT_EQ(r(1, 0), 16);      // S(1,0)=9 vs S(2,1)=2
-  EXPECT_EQ(r(2, 0), 0);       // S(2,0)=9 vs S(3,1)=9: tie -> 0
-  EXPECT_EQ(r(3, 0), 0);       // only d = 0 inside
+  EXPECT_EQ(r(0, 0), 0);   // S(0,0)=1 vs S(1,1)=9
+  EXPECT_EQ(r(1, 0), 16);  // S(1,0)=9 vs S(2,1)=2
+  EXPECT_EQ(r(2, 0), 0);   // S(2,0)=9 vs S(3,1)=9: tie -> 0
+  EXPECT_EQ(r(3, 0), 0);   // only d = 0 inside
 }
 
 TEST(StereoStages, MedianKeepsInvalidCentreAndSortsInvalidLowest) {
@@ -157,7 +157,7 @@ TEST(StereoStages, LeftRightCheck) {
   EXPECT_EQ(l(3, 0), 2 * 16 + 7);  // xr = 1 agrees
   EXPECT_EQ(l(4, 0), kInvalidQ4);  // xr = 2: differs by 25/16 > 1 px
   EXPECT_EQ(l(5, 0), kInvalidQ4);  // xr = 3 invalid
-  Image<int16_t> l2(3, 1, 1, 8);  // 0.5 px rounds up to 1
+  Image<int16_t> l2(3, 1, 1, 8);   // 0.5 px rounds up to 1
   Image<int16_t> r2(3, 1, 1, 8);
   r2(1, 0) = kInvalidQ4;
   ref::LeftRightCheck(l2, r2, 0);
@@ -190,7 +190,8 @@ TEST(StereoMatcherOptions, ValidateNamesFieldValueAndRule) {
     o.Validate();
     FAIL() << "no throw";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("StereoMatcherOptions.num_disparities=70"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("StereoMatcherOptions.num_disparities=70"),
+              std::string::npos);
     EXPECT_NE(std::string(e.what()).find("multiple of 16"), std::string::npos);
   }
   o = {};

@@ -17,8 +17,8 @@ TEST(ContactPlane, RestsOnATiltedPlane) {
   const double slope = std::tan(10 * M_PI / 180);
   const HeightFunction plane = [slope](double x, double) { return slope * x; };
   const double yaw = 0.7;  // forward direction counter-clockwise from east
-  const ContactPlaneResult r =
-      SettleOnContactPlane(plane, 1.3, -2.1, Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), ChassisGeometry{});
+  const ContactPlaneResult r = SettleOnContactPlane(
+      plane, 1.3, -2.1, Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), ChassisGeometry{});
   ASSERT_TRUE(r.success);
   EXPECT_EQ(r.termination, ContactPlaneTermination::kSettled);
   const Eigen::Matrix3d rot = r.site_from_rover.RotationMatrix();
@@ -30,8 +30,8 @@ TEST(ContactPlane, RestsOnATiltedPlane) {
   EXPECT_NEAR(std::atan2(fx.y(), fx.x()), yaw, 0.05);
   EXPECT_LT(std::abs(fx.dot(rot.col(2))), 1e-12);
   // The forward direction need not be unit.
-  const ContactPlaneResult scaled =
-      SettleOnContactPlane(plane, 1.3, -2.1, 3.0 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), ChassisGeometry{});
+  const ContactPlaneResult scaled = SettleOnContactPlane(
+      plane, 1.3, -2.1, 3.0 * Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), ChassisGeometry{});
   EXPECT_LT((scaled.site_from_rover.RotationMatrix() - rot).norm(), 1e-12);
 }
 
@@ -39,7 +39,8 @@ TEST(ContactPlane, ImpossiblePosesAreResults) {
   const HeightFunction bounded = [](double x, double y) {
     return std::abs(x) <= 2 && std::abs(y) <= 2 ? 0.0 : std::numeric_limits<double>::quiet_NaN();
   };
-  ContactPlaneResult r = SettleOnContactPlane(bounded, 1.9, 0, Eigen::Vector2d(1, 0), ChassisGeometry{});
+  ContactPlaneResult r =
+      SettleOnContactPlane(bounded, 1.9, 0, Eigen::Vector2d(1, 0), ChassisGeometry{});
   EXPECT_FALSE(r.success);
   EXPECT_EQ(r.termination, ContactPlaneTermination::kOffTerrain);
   EXPECT_NEAR(r.off_terrain_contact_xy_m.x(), 1.9 + 0.4, 1e-12);  // a front wheel
@@ -51,7 +52,8 @@ TEST(ContactPlane, ImpossiblePosesAreResults) {
   ChassisGeometry bad;
   bad.track_m = 0;
   EXPECT_THROW(SettleOnContactPlane(wall, 0, 0, Eigen::Vector2d(1, 0), bad), InvalidArgument);
-  EXPECT_THROW(SettleOnContactPlane(wall, 0, 0, Eigen::Vector2d(0, 0), ChassisGeometry{}), InvalidArgument);
+  EXPECT_THROW(SettleOnContactPlane(wall, 0, 0, Eigen::Vector2d(0, 0), ChassisGeometry{}),
+               InvalidArgument);
 }
 
 }  // namespace

@@ -27,20 +27,23 @@ struct PostGrid {
 inline Image<float> SampleHeights(const PostGrid& g, const HeightFunction& f) {
   Image<float> img(g.width, g.height);
   for (int j = 0; j < g.height; ++j) {
-    for (int i = 0; i < g.width; ++i) img(i, j) = static_cast<float>(f(g.x_min + i * g.spacing, g.y_max - j * g.spacing));
+    for (int i = 0; i < g.width; ++i)
+      img(i, j) = static_cast<float>(f(g.x_min + i * g.spacing, g.y_max - j * g.spacing));
   }
   return img;
 }
 
 // Writes a float32 GeoTIFF whose pixel centres are the posts, in EPSG `epsg` (0: no CRS), the
 // local frame offset by (east0, north0). nodata NaN.
-inline void WriteDemTiff(const std::string& path, const PostGrid& g, ImageView<const float> heights, int epsg,
-                         double east0 = 0, double north0 = 0, double nodata = std::nan("")) {
+inline void WriteDemTiff(const std::string& path, const PostGrid& g, ImageView<const float> heights,
+                         int epsg, double east0 = 0, double north0 = 0,
+                         double nodata = std::nan("")) {
   GDALAllRegister();
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
   GDALDataset* ds = drv->Create(path.c_str(), g.width, g.height, 1, GDT_Float32, nullptr);
   TN_CHECK(ds != nullptr, IoError, path << ": cannot create test GeoTIFF");
-  double gt[6] = {east0 + g.x_min - g.spacing / 2, g.spacing, 0, north0 + g.y_max + g.spacing / 2, 0, -g.spacing};
+  double gt[6] = {east0 + g.x_min - g.spacing / 2,  g.spacing, 0,
+                  north0 + g.y_max + g.spacing / 2, 0,         -g.spacing};
   ds->SetGeoTransform(gt);
   if (epsg > 0) {
     OGRSpatialReference srs;
@@ -55,13 +58,15 @@ inline void WriteDemTiff(const std::string& path, const PostGrid& g, ImageView<c
       for (int i = 0; i < g.width; ++i)
         if (std::isnan(copy(i, j))) copy(i, j) = static_cast<float>(nodata);
   }
-  CPLErr e = band->RasterIO(GF_Write, 0, 0, g.width, g.height, copy.data(), g.width, g.height, GDT_Float32, 0, 0, nullptr);
+  CPLErr e = band->RasterIO(GF_Write, 0, 0, g.width, g.height, copy.data(), g.width, g.height,
+                            GDT_Float32, 0, 0, nullptr);
   GDALClose(ds);
   TN_CHECK(e == CE_None, IoError, path << ": cannot write test GeoTIFF");
 }
 
 // The grid as a one-level in-memory pyramid (no resampling).
-inline std::shared_ptr<terrain::TilePyramid> MemoryPyramid(const PostGrid& g, const HeightFunction& f,
+inline std::shared_ptr<terrain::TilePyramid> MemoryPyramid(const PostGrid& g,
+                                                           const HeightFunction& f,
                                                            int tile_size = 256) {
   Image<float> h = SampleHeights(g, f);
   return terrain::TilePyramid::FromImage(h, g.spacing, g.x_min, g.y_max, tile_size);

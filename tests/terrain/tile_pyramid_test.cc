@@ -1,5 +1,7 @@
 // Tile pyramid: building from GeoTIFFs (finer wins, nodata fill, levels, error bound), the
 // stored form as GDAL sees it, lazy loading and LRU eviction, max mips, and bad input.
+#include "terranav/terrain/tile_pyramid.h"
+
 #include <gdal_priv.h>
 #include <gdal_utils.h>
 #include <gtest/gtest.h>
@@ -10,9 +12,8 @@
 #include <random>
 
 #include "terrain/synthetic_dem.h"
-#include "testing/data.h"
 #include "terranav/core/error.h"
-#include "terranav/terrain/tile_pyramid.h"
+#include "testing/data.h"
 
 namespace terranav::terrain {
 namespace {
@@ -20,7 +21,9 @@ namespace {
 using testing::CentredGrid;
 using testing::PostGrid;
 
-double Smooth(double x, double y) { return 100 + 20 * std::sin(x / 90.0) + 15 * std::cos(y / 70.0) + 0.01 * x; }
+double Smooth(double x, double y) {
+  return 100 + 20 * std::sin(x / 90.0) + 15 * std::cos(y / 70.0) + 0.01 * x;
+}
 
 // Fine source (2 m, +-300 m) = Smooth; coarse source (8 m, +-1500 m) = Smooth + 5, both UTM 32N
 // around (500000, 5700000).
@@ -36,7 +39,8 @@ struct TwoSources {
       for (int j = 100; j < 120; ++j)
         for (int i = 140; i < 170; ++i) hf(i, j) = std::nanf("");
     }
-    Image<float> hc = testing::SampleHeights(gc, [](double x, double y) { return Smooth(x, y) + 5; });
+    Image<float> hc =
+        testing::SampleHeights(gc, [](double x, double y) { return Smooth(x, y) + 5; });
     testing::WriteDemTiff(fine, gf, hf, 32632, 500000, 5700000, -9999);
     testing::WriteDemTiff(coarse, gc, hc, 32632, 500000, 5700000);
   }
@@ -89,9 +93,11 @@ TEST(TilePyramidTest, BuildsLevelsWithFinerSourceWinning) {
         const int n = ix.tile_size + 1, ci = i % ix.tile_size, cj = j % ix.tile_size;
         const float* p = tile->heights.data() + cj * n + ci;
         const double ax = fx - i, ay = fy - j;
-        const double hl = (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
+        const double hl =
+            (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * p[n] + ax * p[n + 1]);
         // Bound holds at level-0 posts; between them add level 0's own interpolation error.
-        EXPECT_LE(std::abs(hl - h0), li.max_height_error_m + 0.05) << "level " << l << " at " << x << "," << y;
+        EXPECT_LE(std::abs(hl - h0), li.max_height_error_m + 0.05)
+            << "level " << l << " at " << x << "," << y;
       }
     }
   }
@@ -145,7 +151,8 @@ TEST(TilePyramidTest, NodataIsFilledFromCoarserLevelAndMarked) {
   auto pyr = TilePyramid::Open(out);
   // Hole: fine posts i in [140, 170), j in [100, 120) -> x = -300 + 2i, y = 300 - 2j.
   const double x = -300 + 2 * 155, y = 300 - 2 * 110;
-  const int i = static_cast<int>(std::lround((x - ix.x0_m) / 2)), j = static_cast<int>(std::lround((ix.y0_m - y) / 2));
+  const int i = static_cast<int>(std::lround((x - ix.x0_m) / 2)),
+            j = static_cast<int>(std::lround((ix.y0_m - y) / 2));
   auto tile = pyr->GetTile(0, i / 64, j / 64);
   ASSERT_NE(tile, nullptr);
   const size_t q = static_cast<size_t>(j % 64) * 65 + i % 64;
@@ -220,7 +227,8 @@ TEST(TilePyramidTest, MaxMipsBoundTheBilinearSurface) {
             const float h = t.heights[j * 17 + i];
             truth = std::isnan(h) ? INFINITY : std::max(truth, h);
           }
-        EXPECT_EQ(t.max_mips[m][bj * cells + bi], truth) << "mip " << m << " block " << bi << "," << bj;
+        EXPECT_EQ(t.max_mips[m][bj * cells + bi], truth)
+            << "mip " << m << " block " << bi << "," << bj;
       }
     }
   }
@@ -274,7 +282,8 @@ TEST(TilePyramidTest, BadInput) {
 }
 
 TEST(TilePyramidTest, GeographicSourceGoesToLocalAzimuthalEquidistantFrame) {
-  if (testing::DataDir().empty()) GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
+  if (testing::DataDir().empty())
+    GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data";
   const std::string lbl = testing::DataDir() + "/lro-lola-ldem4-moon/LDEM_4.LBL";
   TilePyramidBuildOptions o;
   o.dem_paths = {lbl};
@@ -311,20 +320,25 @@ TEST(TilePyramidTest, GeographicSourceGoesToLocalAzimuthalEquidistantFrame) {
   dst->SetGeoTransform(gt);
   dst->SetProjection(ix.crs_wkt.c_str());
   dst->GetRasterBand(1)->SetNoDataValue(std::nan(""));
-  const char* argv[] = {"-r", "average", "-et", "0", "-dstnodata", "nan", "-wo", "INIT_DEST=NO_DATA", "-q", nullptr};
+  const char* argv[] = {"-r",  "average",           "-et", "0",    "-dstnodata", "nan",
+                        "-wo", "INIT_DEST=NO_DATA", "-q",  nullptr};
   GDALWarpAppOptions* wo = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
   GDALDatasetH src_h = GDALDataset::ToHandle(src);
   int usage_error = 0;
-  ASSERT_NE(GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error), nullptr);
+  ASSERT_NE(GDALWarp(nullptr, GDALDataset::ToHandle(dst.get()), 1, &src_h, wo, &usage_error),
+            nullptr);
   GDALWarpAppOptionsFree(wo);
   GDALClose(src);
   float dn = NAN;
-  ASSERT_EQ(dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, 1, 1, &dn, 1, 1, GDT_Float32, 0, 0, nullptr), CE_None);
+  ASSERT_EQ(
+      dst->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, 1, 1, &dn, 1, 1, GDT_Float32, 0, 0, nullptr),
+      CE_None);
   const double expected = dn * scale;
   ASSERT_TRUE(std::isfinite(expected));
   // Both are one float32 average of the same pixels scaled by 0.5 (exact) and stored as float32:
   // a few roundings of relative size 2^-24 apart.
-  EXPECT_NEAR(h, expected, 1e-6 * std::abs(expected)) << "GDAL average of the source pixels: " << expected << " m";
+  EXPECT_NEAR(h, expected, 1e-6 * std::abs(expected))
+      << "GDAL average of the source pixels: " << expected << " m";
 }
 
 }  // namespace

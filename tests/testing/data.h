@@ -14,9 +14,9 @@ std::string TempDir();
 }  // namespace terranav::testing
 
 // Skips the current test (with the reason) when the shared data folder is missing.
-#define TN_REQUIRE_DATA_DIR()                                                           \
-  do {                                                                                  \
-    if (::terranav::testing::DataDir().empty()) {                                       \
+#define TN_REQUIRE_DATA_DIR()                                                                 \
+  do {                                                                                        \
+    if (::terranav::testing::DataDir().empty()) {                                             \
       GTEST_SKIP() << "real data not found: set TERRANAV_DATA_DIR or provide ../shared/data"; \
-    }                                                                                   \
+    }                                                                                         \
   } while (0)

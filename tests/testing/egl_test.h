@@ -13,13 +13,13 @@ bool EglRequired();  // TERRANAV_REQUIRE_EGL=1
 
 // In a test body: returns (skipping, or failing under TERRANAV_REQUIRE_EGL=1) when `context`, a
 // render::EglContext pointer from EglContext::TryCreate(), is null.
-#define TN_SKIP_WITHOUT_EGL(context)                                                          \
-  do {                                                                                        \
-    if (!(context)) {                                                                         \
-      if (::terranav::testing::EglRequired()) {                                               \
-        FAIL() << "no EGL/OpenGL 4.5 context, and TERRANAV_REQUIRE_EGL=1 forbids skipping "   \
-                  "(see the log for why)";                                                    \
-      }                                                                                       \
-      GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)";                      \
-    }                                                                                         \
+#define TN_SKIP_WITHOUT_EGL(context)                                                        \
+  do {                                                                                      \
+    if (!(context)) {                                                                       \
+      if (::terranav::testing::EglRequired()) {                                             \
+        FAIL() << "no EGL/OpenGL 4.5 context, and TERRANAV_REQUIRE_EGL=1 forbids skipping " \
+                  "(see the log for why)";                                                  \
+      }                                                                                     \
+      GTEST_SKIP() << "no EGL/OpenGL 4.5 context (see the log for why)";                    \
+    }                                                                                       \
   } while (0)

@@ -19,7 +19,8 @@ namespace terranav::testing {
 // Uniform random pixels in [lo, hi]; stride may pad rows (-1: contiguous).
 template <typename T>
 Image<T> RandomImage(int width, int height, uint32_t seed, T lo = std::numeric_limits<T>::min(),
-                     T hi = std::numeric_limits<T>::max(), std::ptrdiff_t stride = -1, int channels = 1) {
+                     T hi = std::numeric_limits<T>::max(), std::ptrdiff_t stride = -1,
+                     int channels = 1) {
   Image<T> img(width, height, channels, T{}, stride);
   std::mt19937 rng(seed);
   for (int y = 0; y < height; ++y) {
@@ -52,7 +53,8 @@ std::string PixelText(T v) {
     } else {
       os << static_cast<unsigned long long>(v);
     }
-    if constexpr (sizeof(T) == 8) os << " (0x" << std::hex << static_cast<unsigned long long>(v) << ")";
+    if constexpr (sizeof(T) == 8)
+      os << " (0x" << std::hex << static_cast<unsigned long long>(v) << ")";
   } else {
     os << +v;
   }
@@ -147,9 +149,8 @@ template <typename T>
   } else {
     failure << tolerance;
   }
-  failure << "; largest difference " << largest << " at "
-          << where(largest_x, largest_y, largest_c) << "; first " << std::min<long long>(mismatches, kShownMismatches)
-          << ":" << shown.str();
+  failure << "; largest difference " << largest << " at " << where(largest_x, largest_y, largest_c)
+          << "; first " << std::min<long long>(mismatches, kShownMismatches) << ":" << shown.str();
   return failure;
 }
 

@@ -18,8 +18,9 @@ std::string DataDir() {
     return std::filesystem::is_directory(env) ? std::string(env) : std::string();
   }
   const char* src = std::getenv("TERRANAV_SOURCE_DIR");
-  const std::filesystem::path root = src != nullptr ? std::filesystem::path(src)
-                                                    : std::filesystem::path(TERRANAV_SOURCE_DIR_DEFAULT);
+  const std::filesystem::path root = src != nullptr
+                                         ? std::filesystem::path(src)
+                                         : std::filesystem::path(TERRANAV_SOURCE_DIR_DEFAULT);
   const std::filesystem::path shared = root / ".." / "shared" / "data";
   std::error_code ec;
   if (std::filesystem::is_directory(shared, ec)) {
@@ -58,7 +59,9 @@ Image<uint8_t> TexturedImage(int width, int height, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> freq(0.05, 0.6), phase(0, 6.283), amp(10, 40);
   std::normal_distribution<double> noise(0, 6);
-  struct Wave { double fx, fy, ph, a; };
+  struct Wave {
+    double fx, fy, ph, a;
+  };
   Wave waves[6];
   for (Wave& w : waves) w = {freq(rng), freq(rng), phase(rng), amp(rng)};
   Image<uint8_t> img(width, height);

@@ -7,9 +7,11 @@ namespace terranav::testing {
 
 // --- parity (CPU reference vs Vulkan on the same input) ---
 // Integer arithmetic on integer inputs has one right answer on every device: these are exact.
-inline constexpr int kCensusExact = 0;           // census codes: integer comparisons of integer pixels
-inline constexpr int kHorizonFeaturesExact = 0;  // horizon edge counts (detect_edges/box_*.comp): integer sums
-inline constexpr double kHorizonLlrExact = 0.0;  // horizon pixel llr (detect_llr): a lookup of the same table entry
+inline constexpr int kCensusExact = 0;  // census codes: integer comparisons of integer pixels
+inline constexpr int kHorizonFeaturesExact =
+    0;  // horizon edge counts (detect_edges/box_*.comp): integer sums
+inline constexpr double kHorizonLlrExact =
+    0.0;  // horizon pixel llr (detect_llr): a lookup of the same table entry
 // Column prefix sums (detect_prefix): the same float additions in the same order (no
 // contraction, -ffp-contract=off) round the same way on both sides.
 inline constexpr double kHorizonPrefixExact = 0.0;
@@ -17,14 +19,16 @@ inline constexpr double kHorizonPrefixExact = 0.0;
 // different orders, round apart by ~1e-14; two different paths differ by at least a float ulp of
 // a term (~2e-7). 1e-9 lies between the two.
 inline constexpr double kViterbiScoreAbs = 1e-9;
-inline constexpr int kCostExact = 0;        // census matching cost: Hamming distance of integer codes
-inline constexpr int kSgmExact = 0;         // SGM sums S: integer costs and penalties, integer minima
-inline constexpr int kDisparityExact = 0;   // WTA, sub-pixel, right map, median, LR check: integer rules on S
+inline constexpr int kCostExact = 0;  // census matching cost: Hamming distance of integer codes
+inline constexpr int kSgmExact = 0;   // SGM sums S: integer costs and penalties, integer minima
+inline constexpr int kDisparityExact =
+    0;  // WTA, sub-pixel, right map, median, LR check: integer rules on S
 // NCC cost: rho is float on Vulkan, double on the CPU (both from exact integer window sums);
 // |rho error| ~1e-6 moves 63.5 (1 - rho) by ~1e-4, so a cost may differ by one quantisation
 // step, and only where it sits that close to a rounding boundary (expected share ~1e-4).
-inline constexpr int kNccCostMaxDiff = 1;                    // [cost units]
-inline constexpr double kNccCostMaxMismatchFraction = 1e-3;  // share of costs off by one step: 10x the expected
+inline constexpr int kNccCostMaxDiff = 1;  // [cost units]
+inline constexpr double kNccCostMaxMismatchFraction =
+    1e-3;  // share of costs off by one step: 10x the expected
 // Horizon ray casting (render_raycast.comp vs the CPU reference): float on the GPU, double on
 // the CPU, same samples. Elevation angle within 1e-5 rad: on the parity terrains (heights of the
 // order of 100 m) h - z0 carries ~1e-5 m of float32 rounding, 1e-6 rad at a horizon 10 m away;

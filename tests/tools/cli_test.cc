@@ -65,7 +65,8 @@ TEST_F(CliGpu, SelftestVulkanPassesWithValidation) {
 }
 
 TEST(Cli, SelftestVulkanWithoutDeviceExitsWith4) {
-  const std::string cmd = std::string("TERRANAV_VK_DEVICE=no-such-device ") + TERRANAV_CLI + " selftest 2>&1";
+  const std::string cmd =
+      std::string("TERRANAV_VK_DEVICE=no-such-device ") + TERRANAV_CLI + " selftest 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;

@@ -19,8 +19,8 @@ struct Distortion {
 };
 
 struct PinholeCamera {
-  int width = 0;   // [px] > 0
-  int height = 0;  // [px] > 0
+  int width = 0;          // [px] > 0
+  int height = 0;         // [px] > 0
   double fx = 0, fy = 0;  // [px] > 0
   double cx = 0, cy = 0;  // [px] principal point
   Distortion distortion;

@@ -32,8 +32,8 @@ struct DatasetPanTiltHead {
 
 struct DatasetLanderPair {
   int ring = 0, segment = 0;
-  double pan_encoder_rad = 0;   // clockwise from north about the nominal pan axis
-  double tilt_encoder_rad = 0;  // elevation of the optical axes
+  double pan_encoder_rad = 0;           // clockwise from north about the nominal pan axis
+  double tilt_encoder_rad = 0;          // elevation of the optical axes
   std::string left_image, right_image;  // paths (the dataset folder joined with the manifest's)
 };
 
@@ -52,11 +52,11 @@ struct DatasetTraverseFrame {
 };
 
 struct DatasetManifest {
-  std::string folder;          // the dataset folder the paths below are joined with
-  std::string scenario;        // "terrain", "lander", "traverse" or "view"
+  std::string folder;    // the dataset folder the paths below are joined with
+  std::string scenario;  // "terrain", "lander", "traverse" or "view"
   int schema_version = 0;
   std::string site_frame_definition;
-  std::string site_crs_wkt;    // the site frame as a projected CRS (may be empty)
+  std::string site_crs_wkt;  // the site frame as a projected CRS (may be empty)
   double body_radius_m = 0;
   // lander
   DatasetPanTiltHead head;

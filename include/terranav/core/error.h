@@ -80,11 +80,11 @@ bool OptionFinite(const T& v) {
 
 // TN_CHECK(cond, ExceptionType, message-stream): throws ExceptionType(message) when !cond.
 //   TN_CHECK(n % 16 == 0, InvalidArgument, "Options.n=" << n << ": must be a multiple of 16");
-#define TN_CHECK(cond, Exc, msg)                                                  \
-  do {                                                                            \
-    if (!(cond)) {                                                                \
+#define TN_CHECK(cond, Exc, msg)                                                    \
+  do {                                                                              \
+    if (!(cond)) {                                                                  \
       throw ::terranav::Exc((::terranav::internal::MessageBuilder() << msg).str()); \
-    }                                                                             \
+    }                                                                               \
   } while (0)
 
 // Option checks, after COLMAP's CHECK_OPTION_*: one expression that is also its message, which
@@ -92,17 +92,19 @@ bool OptionFinite(const T& v) {
 // once with TN_OPTIONS_SCOPE; floating-point fields must also be finite.
 //   void StereoMatcherOptions::Validate() const {
 //     TN_OPTIONS_SCOPE("StereoMatcherOptions");
-//     TN_CHECK_OPTION_IN(p1, 0, 1000);  // InvalidArgument "StereoMatcherOptions.p1=1200: must be in [0, 1000]"
-//     TN_CHECK_OPTION(p2 > p1, p2, "must be > p1=" << p1);
+//     TN_CHECK_OPTION_IN(p1, 0, 1000);  // InvalidArgument "StereoMatcherOptions.p1=1200: must be
+//     in [0, 1000]" TN_CHECK_OPTION(p2 > p1, p2, "must be > p1=" << p1);
 #define TN_OPTIONS_SCOPE(name) [[maybe_unused]] static constexpr const char* tn_options_scope = name
-#define TN_CHECK_OPTION(cond, field, rule)                                                      \
-  TN_CHECK(::terranav::internal::OptionFinite(field) && (cond), InvalidArgument,               \
+#define TN_CHECK_OPTION(cond, field, rule)                                       \
+  TN_CHECK(::terranav::internal::OptionFinite(field) && (cond), InvalidArgument, \
            tn_options_scope << "." #field "=" << (field) << ": " << rule)
-#define TN_CHECK_OPTION_IN(field, lo, hi) \
-  TN_CHECK_OPTION((field) >= (lo) && (field) <= (hi), field, "must be in [" << (lo) << ", " << (hi) << "]")
+#define TN_CHECK_OPTION_IN(field, lo, hi)                    \
+  TN_CHECK_OPTION((field) >= (lo) && (field) <= (hi), field, \
+                  "must be in [" << (lo) << ", " << (hi) << "]")
 #define TN_CHECK_OPTION_GT(field, lo) TN_CHECK_OPTION((field) > (lo), field, "must be > " << (lo))
 #define TN_CHECK_OPTION_GE(field, lo) TN_CHECK_OPTION((field) >= (lo), field, "must be >= " << (lo))
 #define TN_CHECK_OPTION_LE(field, hi) TN_CHECK_OPTION((field) <= (hi), field, "must be <= " << (hi))
 
 // TN_THROW(ExceptionType, message-stream): throws unconditionally.
-#define TN_THROW(Exc, msg) throw ::terranav::Exc((::terranav::internal::MessageBuilder() << msg).str())
+#define TN_THROW(Exc, msg) \
+  throw ::terranav::Exc((::terranav::internal::MessageBuilder() << msg).str())

@@ -32,7 +32,8 @@ class ImageView {
              "ImageView.stride=" << stride_ << ": must be >= width*channels=" << width * channels);
   }
   // A view of T converts to a view of const T.
-  template <typename U, typename = std::enable_if_t<std::is_same_v<const U, T> && !std::is_same_v<U, T>>>
+  template <typename U,
+            typename = std::enable_if_t<std::is_same_v<const U, T> && !std::is_same_v<U, T>>>
   ImageView(const ImageView<U>& other)  // NOLINT(google-explicit-constructor)
       : data_(other.data()),
         width_(other.width()),

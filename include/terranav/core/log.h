@@ -21,11 +21,11 @@ void Log(LogLevel level, std::string_view message);
 
 }  // namespace terranav
 
-#define TN_LOG(level, msg)                                                                \
-  do {                                                                                    \
-    if (static_cast<int>(::terranav::LogLevel::level) >=                                  \
-        static_cast<int>(::terranav::GetLogLevel())) {                                    \
-      ::terranav::Log(::terranav::LogLevel::level,                                        \
-                      (::terranav::internal::MessageBuilder() << msg).str());            \
-    }                                                                                     \
+#define TN_LOG(level, msg)                                                    \
+  do {                                                                        \
+    if (static_cast<int>(::terranav::LogLevel::level) >=                      \
+        static_cast<int>(::terranav::GetLogLevel())) {                        \
+      ::terranav::Log(::terranav::LogLevel::level,                            \
+                      (::terranav::internal::MessageBuilder() << msg).str()); \
+    }                                                                         \
   } while (0)

@@ -42,20 +42,24 @@ class Rigid3d {
   Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();
 };
 
-// The one camera rotation builder (ARCHITECTURE.md, Conventions): world_from_camera for a camera (x right,
-// y down, z forward) in a site frame (x east, y north, z up) from heading = azimuth of the optical
-// axis, clockwise from north (+y); pitch = its elevation, up positive; roll about the optical axis,
-// positive turning the camera's x axis towards its y axis (clockwise as seen from behind the
-// camera) [rad]. A level camera with heading 0 looks north. world_from_camera =
+// The one camera rotation builder (ARCHITECTURE.md, Conventions): world_from_camera for a camera (x
+// right, y down, z forward) in a site frame (x east, y north, z up) from heading = azimuth of the
+// optical axis, clockwise from north (+y); pitch = its elevation, up positive; roll about the
+// optical axis, positive turning the camera's x axis towards its y axis (clockwise as seen from
+// behind the camera) [rad]. A level camera with heading 0 looks north. world_from_camera =
 // Rz(-heading) * Rx(pitch) * R0 * Rz(roll), R0 mapping camera x, y, z to east, down, north.
-inline Eigen::Matrix3d WorldFromCameraRotation(double heading_rad, double pitch_rad, double roll_rad) {
+inline Eigen::Matrix3d WorldFromCameraRotation(double heading_rad, double pitch_rad,
+                                               double roll_rad) {
   Eigen::Matrix3d r0;
   r0.col(0) = Eigen::Vector3d(1, 0, 0);   // camera x -> east
   r0.col(1) = Eigen::Vector3d(0, 0, -1);  // camera y -> down
   r0.col(2) = Eigen::Vector3d(0, 1, 0);   // camera z -> north
-  const Eigen::Matrix3d heading = Eigen::AngleAxisd(-heading_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const Eigen::Matrix3d pitch = Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const Eigen::Matrix3d roll = Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d heading =
+      Eigen::AngleAxisd(-heading_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d pitch =
+      Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d roll =
+      Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return heading * pitch * r0 * roll;
 }
 // The same rotation with the camera centre at position_m [m] in the site frame.

@@ -32,7 +32,7 @@ struct DeviceInfo {
   uint32_t subgroup_size = 0;
   bool subgroup_arithmetic = false;  // basic + arithmetic subgroup operations in compute shaders
   bool subgroup_shuffle = false;     // basic + shuffle subgroup operations in compute shaders
-  double timestamp_period_ns = 0;  // 0: no compute timestamps
+  double timestamp_period_ns = 0;    // 0: no compute timestamps
   uint32_t timestamp_valid_bits = 0;
   uint64_t device_local_bytes = 0;
   bool unified_memory = false;  // a device-local memory type is host-visible: no staging copies

@@ -16,7 +16,7 @@ namespace terranav::gpu {
 
 struct SelftestOutcome {
   bool pass = false;
-  std::string detail;      // e.g. "0 of 307200 codes differ"
+  std::string detail;       // e.g. "0 of 307200 codes differ"
   double reference_ms = 0;  // CPU reference wall time
   double tested_ms = 0;     // the implementation under test (GPU: wall time incl. transfers)
 };

@@ -55,9 +55,9 @@ struct SkyGroundModel {
 };
 
 struct HorizonDetectorOptions {
-  int max_jump_px = 8;  // [px] N: |row(j) - row(j-1)| <= N between neighbouring columns, >= 1
+  int max_jump_px = 8;      // [px] N: |row(j) - row(j-1)| <= N between neighbouring columns, >= 1
   int edge_threshold = 48;  // Sobel |gx|+|gy| of an edge pixel, [1, 2040]
-  int em_iterations = 3;  // two-component MAP-EM rounds (model -> curve -> model), [0, 10]
+  int em_iterations = 3;    // two-component MAP-EM rounds (model -> curve -> model), [0, 10]
   // [px] decimation of the model-estimation rounds, [1, 16]; 0: about 120 coarse rows.
   int coarse_step_px = 0;
   double max_abs_llr = 8.0;  // per-pixel log-likelihood ratio clamp [nats], > 0
@@ -74,10 +74,10 @@ struct HorizonDetectorOptions {
 };
 
 enum class HorizonTermination {
-  kConverged,    // a horizon was found
-  kNoHorizon,    // sky and ground could not be told apart (mean confidence too low)
-  kAllSky,       // no column contains ground
-  kAllGround,    // no column contains sky
+  kConverged,      // a horizon was found
+  kNoHorizon,      // sky and ground could not be told apart (mean confidence too low)
+  kAllSky,         // no column contains ground
+  kAllGround,      // no column contains sky
   kImageTooSmall,  // fewer than 2 rows: there is no transition to find
 };
 const char* HorizonTerminationName(HorizonTermination t);

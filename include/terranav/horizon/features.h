@@ -18,9 +18,9 @@
 
 namespace terranav::horizon {
 
-inline constexpr int kEdgeWindow = 7;                                // [px] window side
+inline constexpr int kEdgeWindow = 7;                              // [px] window side
 inline constexpr int kEdgeWindowArea = kEdgeWindow * kEdgeWindow;  // 49 samples
-inline constexpr int kDefaultEdgeThreshold = 48;                     // Sobel |gx|+|gy| units
+inline constexpr int kDefaultEdgeThreshold = 48;                   // Sobel |gx|+|gy| units
 
 // edge_count: same size as grey, values in [0, 49]. Throws InvalidArgument when the sizes differ,
 // the image is empty or edge_threshold < 1.

@@ -1,7 +1,7 @@
 // One horizon curve for detection, rendering, the CLI's CSVs and localization (README.md
 // "Horizon curves"): per image column the row where sky meets ground, in pixel-centre
-// coordinates (ARCHITECTURE.md, Conventions), with named sentinels, and per column the azimuth and elevation
-// of the boundary point once a camera and its orientation are given.
+// coordinates (ARCHITECTURE.md, Conventions), with named sentinels, and per column the azimuth and
+// elevation of the boundary point once a camera and its orientation are given.
 #pragma once
 
 #include <cmath>
@@ -17,12 +17,12 @@
 
 namespace terranav::horizon {
 
-// Row coordinate: pixel-centre rows (ARCHITECTURE.md, Conventions), as floats: row v is the centre of the
-// v-th pixel row, which covers [v - 0.5, v + 0.5); the top edge of the image is -0.5 and the bottom
-// edge height - 0.5. A boundary row b says: pixel (u, v) is sky iff v < b, i.e. iff more than half
-// of the pixel lies above the boundary. A column without a boundary holds a sentinel; both are
-// infinities, so `v < b` still classifies every pixel (kNoSky: none is sky; kNoGround: all are),
-// and +-0.5 conversions keep them.
+// Row coordinate: pixel-centre rows (ARCHITECTURE.md, Conventions), as floats: row v is the centre
+// of the v-th pixel row, which covers [v - 0.5, v + 0.5); the top edge of the image is -0.5 and the
+// bottom edge height - 0.5. A boundary row b says: pixel (u, v) is sky iff v < b, i.e. iff more
+// than half of the pixel lies above the boundary. A column without a boundary holds a sentinel;
+// both are infinities, so `v < b` still classifies every pixel (kNoSky: none is sky; kNoGround: all
+// are), and +-0.5 conversions keep them.
 struct HorizonCurve {
   static constexpr float kNoSky = -std::numeric_limits<float>::infinity();    // all ground
   static constexpr float kNoGround = std::numeric_limits<float>::infinity();  // all sky
@@ -59,7 +59,8 @@ HorizonCurve HorizonCurveFromFirstGroundRows(const std::vector<int>& first_groun
 // Fills curve.azimuth_rad / elevation_rad for camera oriented by world_from_camera (camera
 // x right, y down, z forward -> site x east, y north, z up; only the rotation is used). Throws
 // InvalidArgument when the camera's size differs from the curve's.
-void SetCurveAngles(HorizonCurve& curve, const PinholeCamera& camera, const Rigid3d& world_from_camera);
+void SetCurveAngles(HorizonCurve& curve, const PinholeCamera& camera,
+                    const Rigid3d& world_from_camera);
 
 // 255 = sky, 0 = ground, curve.width x curve.height.
 Image<uint8_t> SkyMaskFromCurve(const HorizonCurve& curve);

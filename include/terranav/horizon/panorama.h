@@ -61,8 +61,8 @@ EquirectPanorama LoadPanorama(const std::string& path);
 
 // What fills the sky behind the alpha matte (and above the texture).
 enum class PanoramaSky {
-  kFile,            // the panorama's sky_grey (must be finite when any pixel needs sky)
-  kConstant,        // PanoramaViewOptions::sky_grey
+  kFile,      // the panorama's sky_grey (must be finite when any pixel needs sky)
+  kConstant,  // PanoramaViewOptions::sky_grey
   // A bright dusty sky, brightest at the horizon: clamp(215 - 2 max(alt_deg, 0), 120, 215).
   kBrightGradient,
 };

@@ -4,7 +4,8 @@
 // where sky meets ground. Empty-space skipping with maximum mipmaps (Tevs, Ihrke & Seidel 2008,
 // "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering").
 //
-// Conventions (ARCHITECTURE.md): local frame x east, y north, z up [m]; azimuth clockwise from north
+// Conventions (ARCHITECTURE.md): local frame x east, y north, z up [m]; azimuth clockwise from
+// north
 // (+y); elevation above the local horizontal. Curvature: the map plane is taken as the tangent
 // plane with map distance = arc length on a sphere of radius R, so a point at map distance d and
 // height h lies at elevation atan2((R+h) cos(d/R) - (R+z0), (R+h) sin(d/R)) from an eye at z0.
@@ -40,7 +41,7 @@ double ParseBodyRadius(std::string_view text, std::string_view field = "body");
 struct HorizonRenderOptions {
   // Profile azimuth step [rad], in [0.001, 90] degrees (1.75e-5 to pi / 2); default 0.1 degree.
   double azimuth_step_rad = 0.1 * M_PI / 180.0;
-  double max_range_m = 10000;     // ray length [m], > 0
+  double max_range_m = 10000;           // ray length [m], > 0
   double body_radius_m = kMarsRadiusM;  // sphere radius [m]; 0: flat (no curvature)
   // Ray-march step as a fraction of the post spacing of the level in use, (0, 1].
   double step_fraction = 0.5;
@@ -60,14 +61,14 @@ struct HorizonRenderOptions {
 // An observer: map position in the pyramid's local frame, eye height above ground (or absolute).
 struct Observer {
   double x_m = 0, y_m = 0;
-  double height_m = 1.5;             // above the ground when height_above_ground, else absolute z
+  double height_m = 1.5;  // above the ground when height_above_ground, else absolute z
   bool height_above_ground = true;
 };
 
 struct HorizonProfile {
-  double start_azimuth_rad = 0;   // azimuth of sample 0
+  double start_azimuth_rad = 0;  // azimuth of sample 0
   double azimuth_step_rad = 0;
-  double eye_z_m = 0;             // absolute eye height used
+  double eye_z_m = 0;                // absolute eye height used
   std::vector<float> elevation_rad;  // per azimuth; NaN where no terrain lies within range
   std::vector<float> distance_m;     // map distance of the horizon point; NaN as above
   size_t size() const { return elevation_rad.size(); }
@@ -95,11 +96,10 @@ class HorizonRenderer {
   // Backend::kCpuReference: plain ray march (the specification); kCpu: the same samples with
   // maximum-mipmap skipping and threads (bit-identical); kVulkan: compute ray casting through a
   // GPU tile atlas; kAuto: Vulkan if a device exists, else kCpu.
-  static std::unique_ptr<HorizonRenderer> Create(std::shared_ptr<const terrain::TilePyramid> terrain,
-                                                 const HorizonRenderOptions& options,
-                                                 Backend backend = Backend::kAuto,
-                                                 std::shared_ptr<gpu::Context> context = nullptr,
-                                                 const VulkanTuning& tuning = {});
+  static std::unique_ptr<HorizonRenderer> Create(
+      std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
+      Backend backend = Backend::kAuto, std::shared_ptr<gpu::Context> context = nullptr,
+      const VulkanTuning& tuning = {});
   virtual ~HorizonRenderer() = default;
 
   // Full 360-degree profile from azimuth 0 at options.azimuth_step_rad. Throws InvalidArgument
@@ -110,13 +110,14 @@ class HorizonRenderer {
   // Per observer k a profile over `count` azimuths from start_azimuth_rad[k] at step_rad. Checks
   // the arguments and every observer (as Profile), clears the timing, then runs the backend.
   std::vector<HorizonProfile> ProfilesOver(std::span<const Observer> observers,
-                                           std::span<const double> start_azimuth_rad, double step_rad,
-                                           int count);
+                                           std::span<const double> start_azimuth_rad,
+                                           double step_rad, int count);
 
   // Horizon row per image column of a camera at a pose (pixel-centre rows, sentinels and angles
   // as horizon_curve.h; eye_z_m set); batch over many poses.
   HorizonCurve CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
-  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
+  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera,
+                                         std::span<const CameraPose> poses);
 
   virtual Backend backend() const = 0;
   const HorizonRenderOptions& options() const { return options_; }
@@ -126,7 +127,8 @@ class HorizonRenderer {
   const TimingReport& last_timing() const { return timing_; }
 
  protected:
-  HorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options)
+  HorizonRenderer(std::shared_ptr<const terrain::TilePyramid> terrain,
+                  const HorizonRenderOptions& options)
       : terrain_(std::move(terrain)), options_(options) {}
   std::shared_ptr<const terrain::TilePyramid> terrain_;
   HorizonRenderOptions options_;

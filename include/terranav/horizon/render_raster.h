@@ -46,10 +46,10 @@ class RasterHorizonRenderer {
  public:
   // Creates an EGL context when `context` is null; throws DeviceUnavailableError when none can
   // be made (no EGL / OpenGL 4.5 on this machine), InvalidArgument on bad options.
-  static std::unique_ptr<RasterHorizonRenderer> Create(std::shared_ptr<const terrain::TilePyramid> terrain,
-                                                       const HorizonRenderOptions& options,
-                                                       const RasterHorizonOptions& raster = {},
-                                                       std::shared_ptr<render::EglContext> context = nullptr);
+  static std::unique_ptr<RasterHorizonRenderer> Create(
+      std::shared_ptr<const terrain::TilePyramid> terrain, const HorizonRenderOptions& options,
+      const RasterHorizonOptions& raster = {},
+      std::shared_ptr<render::EglContext> context = nullptr);
   ~RasterHorizonRenderer();
   RasterHorizonRenderer(const RasterHorizonRenderer&) = delete;
   RasterHorizonRenderer& operator=(const RasterHorizonRenderer&) = delete;
@@ -57,7 +57,8 @@ class RasterHorizonRenderer {
   // Throws InvalidArgument when the camera lies outside the terrain, over no data or under it.
   HorizonCurve CameraCurve(const PinholeCamera& camera, const CameraPose& pose);
   // Poses at the same map position share one upload of the terrain window.
-  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera, std::span<const CameraPose> poses);
+  std::vector<HorizonCurve> CameraCurves(const PinholeCamera& camera,
+                                         std::span<const CameraPose> poses);
 
   const TimingReport& last_timing() const { return timing_; }
   const HorizonRenderOptions& options() const { return options_; }

@@ -23,7 +23,6 @@ struct ViterbiResult {
 // prefix: width = number of columns W, height = H + 1 states, prefix(j, k) as above (any stride).
 // Throws InvalidArgument when prefix is empty, max_jump_px < 1 or switch_penalty < 0. Ties go to
 // the smallest row.
-ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px,
-                             double switch_penalty);
+ViterbiResult ViterbiHorizon(ImageView<const float> prefix, int max_jump_px, double switch_penalty);
 
 }  // namespace terranav::horizon

@@ -1,7 +1,8 @@
 // Simulator scenarios with ground truth: stereo rendering with rectified ground-truth disparity,
 // the lander's pan-tilt ring/segment acquisition (the lander paper), a rover traverse with
-// a contact-plane gravity model and wheel odometry (the rover-localization paper), the operator view
-// mosaic (the lander paper's simulator), and the dataset layout they write (README.md, "Simulated dataset").
+// a contact-plane gravity model and wheel odometry (the rover-localization paper), the operator
+// view mosaic (the lander paper's simulator), and the dataset layout they write (README.md,
+// "Simulated dataset").
 #pragma once
 
 #include <Eigen/Core>
@@ -29,7 +30,8 @@ class Scene {
  public:
   // coarse may be null; it is drawn outside `fine` only. `fine` is kept by reference and must
   // outlive the Scene (the coarse grid is uploaded and may be freed).
-  Scene(std::shared_ptr<render::EglContext> context, const Terrain& fine, const Terrain* coarse = nullptr);
+  Scene(std::shared_ptr<render::EglContext> context, const Terrain& fine,
+        const Terrain* coarse = nullptr);
   const Terrain& terrain() const { return fine_; }
   render::HeightfieldRenderer& renderer() { return *renderer_; }
   // Renders one view; throws InvalidArgument when the camera is outside the terrain's extent or
@@ -47,7 +49,7 @@ class Scene {
 // method through stereo::ComputeRectifiedRig (stereo/rectify.h). Both rectified cameras share one
 // orientation, their x axis along the baseline.
 struct Rectification {
-  PinholeCamera camera;         // shared by both rectified views, no distortion
+  PinholeCamera camera;  // shared by both rectified views, no distortion
   double baseline_m = 0;
   Rigid3d left_from_rect_left;  // rotation only
   Rigid3d right_from_rect_right;
@@ -57,11 +59,11 @@ Rectification ComputeRectification(const StereoRig& rig);
 struct StereoRenderOptions {
   render::RenderOptions render;
   render::SensorOptions sensor;
-  bool rectified = true;   // also render the rectified pair and its ground-truth disparity
+  bool rectified = true;  // also render the rectified pair and its ground-truth disparity
 };
 
 struct StereoFrame {
-  render::RenderedView left, right;          // raw cameras (depth along each optical axis)
+  render::RenderedView left, right;  // raw cameras (depth along each optical axis)
   Image<uint8_t> left_image, right_image;
   Rectification rectification;
   render::RenderedView rect_left, rect_right;
@@ -79,10 +81,10 @@ struct Axis {
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit
   Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
 };
-// Pan-tilt head: site_from_head(pan, tilt) = site_from_mast * R(pan_axis, pan) * R(tilt_axis, tilt);
-// the mast frame is the site frame moved up by mast_height_m. At pan = tilt = 0 the head looks
-// north (head x east, y north, z up); pan is clockwise from north about the nominal axis (0,0,-1),
-// tilt the elevation of the optical axes about (1,0,0).
+// Pan-tilt head: site_from_head(pan, tilt) = site_from_mast * R(pan_axis, pan) * R(tilt_axis,
+// tilt); the mast frame is the site frame moved up by mast_height_m. At pan = tilt = 0 the head
+// looks north (head x east, y north, z up); pan is clockwise from north about the nominal axis
+// (0,0,-1), tilt the elevation of the optical axes about (1,0,0).
 struct PanTiltModel {
   double mast_height_m = 1.5;
   Axis pan_axis{Eigen::Vector3d(0, 0, -1), Eigen::Vector3d::Zero()};
@@ -93,16 +95,16 @@ struct PanTiltModel {
 };
 
 struct LanderOptions {
-  int image_size_px = 1024;          // square cameras
+  int image_size_px = 1024;  // square cameras
   double fov_rad = 23.0 * M_PI / 180;
   double baseline_m = 0.5;
   double vergence_rad = 1.5 * M_PI / 180;  // each camera toed in by this angle
   double mast_height_m = 1.5;
-  double inner_range_m = 1.3;        // [m] ground distance of the first ring's lower edge
-  double max_range_m = 20;           // [m] rings until the upper edge reaches beyond this
+  double inner_range_m = 1.3;  // [m] ground distance of the first ring's lower edge
+  double max_range_m = 20;     // [m] rings until the upper edge reaches beyond this
   double ring_overlap_rad = 2.0 * M_PI / 180;
   double segment_overlap_rad = 4.0 * M_PI / 180;
-  int max_rings = 0;                 // 0: as many as max_range_m needs
+  int max_rings = 0;  // 0: as many as max_range_m needs
   // True minus nominal: axis directions tilted by up to this angle, axis points moved, the
   // left-right rotation perturbed about a random axis, encoder readings with Gaussian noise.
   double axis_perturbation_rad = 0.5 * M_PI / 180;
@@ -112,7 +114,7 @@ struct LanderOptions {
   double encoder_noise_rad = 0.02 * M_PI / 180;
   StereoRenderOptions stereo;
   uint64_t seed = 1;
-  LanderOptions();                   // sensor defaults: vignetting 0.15, gradient 0.05, noise 1 DN
+  LanderOptions();  // sensor defaults: vignetting 0.15, gradient 0.05, noise 1 DN
   void Validate() const;
 };
 
@@ -131,20 +133,20 @@ struct LanderResult {
 // Renders every pair into out_dir (layout in the README): manifest.json and the raw images
 // (observations), truth.json and truth/ (terrain, visibility, depths, sky masks, rectified views,
 // disparities, true head and poses). The terrain's site origin must be under the pan-tilt unit.
-LanderResult RunLanderScenario(Scene& scene, const LanderOptions& options, const std::string& out_dir,
-                               const ProgressFn& progress = nullptr);
+LanderResult RunLanderScenario(Scene& scene, const LanderOptions& options,
+                               const std::string& out_dir, const ProgressFn& progress = nullptr);
 
 // ---------- rover ----------
 struct RoverOptions {
-  std::vector<Eigen::Vector2d> path_xy_m;   // waypoints in the site frame, >= 2, followed in order
+  std::vector<Eigen::Vector2d> path_xy_m;  // waypoints in the site frame, >= 2, followed in order
   double speed_mps = 0.8;
   double frame_rate_hz = 2;
-  double max_duration_s = 0;                // 0: the whole path
+  double max_duration_s = 0;  // 0: the whole path
   // Stereo camera (rover paper: 1388x1038, 3.5 mm lens, 0.30 m baseline; 6.45 um pixels).
   int width_px = 1388, height_px = 1038;
   double focal_px = 3.5e-3 / 6.45e-6;
   double baseline_m = 0.30;
-  double mast_height_m = 1.2;               // camera height above the rover origin
+  double mast_height_m = 1.2;  // camera height above the rover origin
   double mast_forward_m = 0.2;
   double camera_tilt_rad = -15.0 * M_PI / 180;  // elevation of the optical axes in the rover frame
   // Chassis: four contact points at (+-wheelbase/2, +-track/2); the rover rests on the least-
@@ -164,15 +166,16 @@ struct RoverOptions {
 struct RoverFrame {
   int index = 0;
   double time_s = 0;
-  Rigid3d site_from_rover;     // rover frame: x forward, y left, z up; origin on the contact plane
-  Rigid3d site_from_left;      // left camera
+  Rigid3d site_from_rover;  // rover frame: x forward, y left, z up; origin on the contact plane
+  Rigid3d site_from_left;   // left camera
   Eigen::Vector3d odometry{0, 0, 0};  // x_m, y_m, yaw_rad (CCW from east) in the site frame
 };
 // Ground-truth poses along the path (no rendering): throws InvalidArgument for an impossible path
 // (off the terrain, too steep, fewer than two distinct waypoints).
 std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& options);
 // The rover pose at (x, y, yaw) on the terrain (the gravity model); throws for impossible poses.
-Rigid3d SettleRover(const Terrain& terrain, double x_m, double y_m, double yaw_rad, const RoverOptions& options);
+Rigid3d SettleRover(const Terrain& terrain, double x_m, double y_m, double yaw_rad,
+                    const RoverOptions& options);
 StereoRig RoverRig(const RoverOptions& options);
 Rigid3d RoverFromLeftCamera(const RoverOptions& options);
 
@@ -180,23 +183,24 @@ struct TraverseResult {
   std::vector<RoverFrame> frames;
   StereoRig rig;
 };
-TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& options, const std::string& out_dir,
+TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& options,
+                                   const std::string& out_dir,
                                    const ProgressFn& progress = nullptr);
 
 // ---------- operator view ----------
 struct OperatorViewOptions {
   int panel_width_px = 640, panel_height_px = 480;
-  Eigen::Vector3d rover_pose{3, 4, 0.5};   // x_m, y_m, yaw_rad of the rover
+  Eigen::Vector3d rover_pose{3, 4, 0.5};  // x_m, y_m, yaw_rad of the rover
   render::RenderOptions render;
-  RoverOptions rover;                      // rig and chassis
+  RoverOptions rover;  // rig and chassis
 };
 // 2x2 mosaic: rover left and right camera, a free 3D view of the textured terrain with the rover
 // and the lander, the rover-cab view. 8-bit grey with labels.
 Image<uint8_t> RenderOperatorView(Scene& scene, const OperatorViewOptions& options);
 // The mosaic as a dataset: out_dir/operator_view.png and manifest.json (the commanded rover
 // position and heading, the panels' rig), truth.json and truth/ (terrain, the settled pose).
-Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& options, const std::string& out_dir,
-                                       uint64_t seed);
+Image<uint8_t> RunOperatorViewScenario(Scene& scene, const OperatorViewOptions& options,
+                                       const std::string& out_dir, uint64_t seed);
 
 // ---------- dataset ----------
 // A terrain-only dataset: manifest.json (the site frame) and truth.json with truth/terrain.tif

@@ -1,8 +1,8 @@
-// Simulator terrain in the site frame (ARCHITECTURE.md, Conventions: x east, y north, z up, metres): procedural
-// planetary terrain (fBm gradient noise; simple bowl craters with raised rims and ejecta
-// following a cumulative size-frequency distribution N(>D) = a D^-b, Melosh 1989; rocks with the
-// Golombek & Rapp 1997 size distribution F_k(D) = k exp(-q(k) D)), real elevation models read
-// through GDAL and resampled into an azimuthal-equidistant site frame, GeoTIFF truth files.
+// Simulator terrain in the site frame (ARCHITECTURE.md, Conventions: x east, y north, z up,
+// metres): procedural planetary terrain (fBm gradient noise; simple bowl craters with raised rims
+// and ejecta following a cumulative size-frequency distribution N(>D) = a D^-b, Melosh 1989; rocks
+// with the Golombek & Rapp 1997 size distribution F_k(D) = k exp(-q(k) D)), real elevation models
+// read through GDAL and resampled into an azimuthal-equidistant site frame, GeoTIFF truth files.
 #pragma once
 
 #include <Eigen/Core>
@@ -18,13 +18,14 @@ namespace terranav::sim {
 // y = origin_y_m - row * posting_m (row 0 north). The surface between posts is the triangulated
 // grid, each cell split along its north-west to south-east diagonal (what the renderer draws).
 struct Terrain {
-  Image<float> height_m;       // height above the body's datum [m]
+  Image<float> height_m;  // height above the body's datum [m]
   double origin_x_m = 0;
   double origin_y_m = 0;
   double posting_m = 1;
-  Image<uint8_t> albedo;       // grey texture spanning the first to the last post (any size); may be empty
+  Image<uint8_t>
+      albedo;  // grey texture spanning the first to the last post (any size); may be empty
   double body_radius_m = 3389500;  // for the d^2/(2R) curvature drop of distant terrain
-  std::string crs_wkt;         // WKT of the site frame as a projected CRS (written to GeoTIFFs)
+  std::string crs_wkt;             // WKT of the site frame as a projected CRS (written to GeoTIFFs)
 
   int width() const { return height_m.width(); }
   int height() const { return height_m.height(); }
@@ -51,13 +52,13 @@ double RayCastTerrain(const Terrain& terrain, const Eigen::Vector3d& origin_m,
                       const Eigen::Vector2d& curvature_centre_xy_m = Eigen::Vector2d::Zero());
 
 struct TerrainGenOptions {
-  double extent_m = 40;            // [m] side of the square, centred on the site origin, > 0
-  double posting_m = 0.04;         // [m] > 0; at most 16384 posts per side
+  double extent_m = 40;     // [m] side of the square, centred on the site origin, > 0
+  double posting_m = 0.04;  // [m] > 0; at most 16384 posts per side
   uint64_t seed = 1;
   // Relief: fractal Brownian motion of gradient noise.
-  double relief_amplitude_m = 0.6;   // [m] standard deviation scale of the first octave, >= 0
-  double relief_wavelength_m = 25;   // [m] wavelength of the first octave, > 0
-  double relief_persistence = 0.5;   // amplitude ratio of successive octaves, (0, 1)
+  double relief_amplitude_m = 0.6;  // [m] standard deviation scale of the first octave, >= 0
+  double relief_wavelength_m = 25;  // [m] wavelength of the first octave, > 0
+  double relief_persistence = 0.5;  // amplitude ratio of successive octaves, (0, 1)
   // Craters: cumulative N(>D) = crater_sfd_a * D^-crater_sfd_b per m^2 (D in m).
   double crater_sfd_a = 0.004;       // [1/m^2] craters larger than 1 m per square metre, >= 0
   double crater_sfd_b = 2.0;         // cumulative slope, > 0
@@ -70,8 +71,8 @@ struct TerrainGenOptions {
   double rock_min_diameter_m = 0;    // [m] 0: max(4 postings, 0.05)
   double rock_max_diameter_m = 2.0;  // [m]
   double body_radius_m = 3389500;    // [m] Mars
-  int albedo_oversample = 4;         // albedo texels per posting, in [1, 16] (image detail below a post)
-  int threads = 0;                   // 0: NumThreads(); results do not depend on it
+  int albedo_oversample = 4;  // albedo texels per posting, in [1, 16] (image detail below a post)
+  int threads = 0;            // 0: NumThreads(); results do not depend on it
   void Validate() const;
 };
 
@@ -106,7 +107,8 @@ void MakeRegolithAlbedo(Terrain& terrain, uint64_t seed, int oversample = 4);
 // GeoTIFF truth files in the site frame (float32 heights; nodata NaN). Written atomically.
 void WriteTerrainGeoTiff(const std::string& path, const Terrain& terrain);
 // An 8-bit mask on the grid of `terrain` (e.g. a dataset's truth/visibility.tif).
-void WriteMaskGeoTiff(const std::string& path, const Terrain& terrain, ImageView<const uint8_t> mask);
+void WriteMaskGeoTiff(const std::string& path, const Terrain& terrain,
+                      ImageView<const uint8_t> mask);
 // Reads a north-up GeoTIFF in a metric CRS (as written above) into a Terrain (no albedo).
 Terrain ReadTerrainGeoTiff(const std::string& path);
 

@@ -40,7 +40,7 @@ namespace terranav::stereo {
 // of the fast stereo matcher (Backend::kCpu) at its SIMD level (environment TERRANAV_SIMD=scalar,
 // avx2 or avx512; default the widest this build and CPU support), rows split across threads
 // (num_threads <= 0: NumThreads(), core/thread_pool.h).
-void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
-                         int num_threads = 0);
+void CensusTransformFast(ImageView<const uint8_t> image, CensusWindow window,
+                         ImageView<uint64_t> codes, int num_threads = 0);
 
 }  // namespace terranav::stereo

@@ -16,15 +16,15 @@
 namespace terranav::stereo {
 
 struct PointCloudOptions {
-  double max_range_m = 30.0;        // (0, inf) distance from the left camera centre [m]
+  double max_range_m = 30.0;         // (0, inf) distance from the left camera centre [m]
   bool morphological_filter = true;  // 3x3 opening of the valid mask before reprojection
   void Validate() const;
 };
 
 struct PointCloud {
-  std::vector<Eigen::Vector3f> points_m;         // rectified left camera frame [m]
-  std::vector<std::array<uint8_t, 3>> rgb;       // colour of each point
-  std::vector<std::array<int, 2>> pixels;        // (x, y) of each point in the left image
+  std::vector<Eigen::Vector3f> points_m;    // rectified left camera frame [m]
+  std::vector<std::array<uint8_t, 3>> rgb;  // colour of each point
+  std::vector<std::array<int, 2>> pixels;   // (x, y) of each point in the left image
 };
 
 // 3x3 morphological opening of the validity mask (invalid = kInvalidDisparityQ4) in place.
@@ -32,7 +32,8 @@ void MorphologicalOpen3x3(ImageView<int16_t> disparity_q4);
 
 // colour: the left image, grey (1 channel) or BGR/BGRA (3/4), same size; empty: white points.
 PointCloud DisparityToPointCloud(ImageView<const int16_t> disparity_q4, const RectifiedRig& rig,
-                                 ImageView<const uint8_t> colour, const PointCloudOptions& options = {});
+                                 ImageView<const uint8_t> colour,
+                                 const PointCloudOptions& options = {});
 
 // Binary little-endian PLY with x y z (float) and red green blue (uchar); written atomically.
 void WritePly(const std::string& path, const PointCloud& cloud);

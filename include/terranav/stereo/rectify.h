@@ -66,8 +66,8 @@ class StereoRectifier {
 
   // Resamples (bilinear) a pair of the rig's size; throws InvalidArgument naming the sizes when
   // they do not match the rig. Grey or colour (same channels in and out).
-  void Rectify(ImageView<const uint8_t> left, ImageView<const uint8_t> right, Image<uint8_t>& left_out,
-               Image<uint8_t>& right_out) const;
+  void Rectify(ImageView<const uint8_t> left, ImageView<const uint8_t> right,
+               Image<uint8_t>& left_out, Image<uint8_t>& right_out) const;
 
  private:
   StereoRig rig_;

@@ -25,26 +25,26 @@ namespace terranav::stereo {
 inline constexpr int16_t kInvalidDisparityQ4 = std::numeric_limits<int16_t>::min();
 
 enum class MatchingCost { kCensus9x7, kCensus7x7, kCensus5x5, kNcc };
-std::string_view MatchingCostName(MatchingCost cost);        // "census9x7", ..., "ncc"
-MatchingCost ParseMatchingCost(std::string_view text);       // throws InvalidArgument
+std::string_view MatchingCostName(MatchingCost cost);   // "census9x7", ..., "ncc"
+MatchingCost ParseMatchingCost(std::string_view text);  // throws InvalidArgument
 
 // WHAT to compute. Disparity convention: x_right = x_left - d, d in [min, min + num).
 struct StereoMatcherOptions {
-  int min_disparity = 0;                          // [px], |min| < image width
-  int num_disparities = 128;                      // [px] multiple of 16 in [16, 256]
-  MatchingCost cost = MatchingCost::kCensus9x7;   // matching cost
-  int ncc_window = 7;                             // [px] odd in [3, 11], for kNcc
-  int paths = 8;                                  // SGM paths: 1 (scan line), 4 or 8
-  int p1 = 8;                                     // SGM penalty for +-1 px steps, cost units, [0, 1000]
-  int p2 = 96;                                    // SGM penalty for larger steps, (p1, 1000]
-  bool p2_edge_adaptive = true;                   // P2 * 16 / (16 + |dI|), at least p1 + 1
-  int uniqueness_ratio = 5;                       // [%] in [0, 99]; 0 disables
-  bool subpixel = true;                           // parabola fit (OpenCV's)
-  bool lr_check = true;                           // left-right consistency check
-  int lr_max_diff_px = 1;                         // [px] in [0, 16], for lr_check
-  bool median = true;                             // 3x3 median of both maps
-  int speckle_window_size = 100;                  // [px] regions smaller than this are removed; 0 off
-  int speckle_range = 2;                          // [px] in [0, 64]; step inside one region
+  int min_disparity = 0;                         // [px], |min| < image width
+  int num_disparities = 128;                     // [px] multiple of 16 in [16, 256]
+  MatchingCost cost = MatchingCost::kCensus9x7;  // matching cost
+  int ncc_window = 7;                            // [px] odd in [3, 11], for kNcc
+  int paths = 8;                                 // SGM paths: 1 (scan line), 4 or 8
+  int p1 = 8;                     // SGM penalty for +-1 px steps, cost units, [0, 1000]
+  int p2 = 96;                    // SGM penalty for larger steps, (p1, 1000]
+  bool p2_edge_adaptive = true;   // P2 * 16 / (16 + |dI|), at least p1 + 1
+  int uniqueness_ratio = 5;       // [%] in [0, 99]; 0 disables
+  bool subpixel = true;           // parabola fit (OpenCV's)
+  bool lr_check = true;           // left-right consistency check
+  int lr_max_diff_px = 1;         // [px] in [0, 16], for lr_check
+  bool median = true;             // 3x3 median of both maps
+  int speckle_window_size = 100;  // [px] regions smaller than this are removed; 0 off
+  int speckle_range = 2;          // [px] in [0, 64]; step inside one region
 
   // Throws InvalidArgument naming the field, the value and the rule.
   void Validate() const;
@@ -77,7 +77,8 @@ class StereoMatcher {
   StereoMatcher(const StereoMatcherOptions& options, Backend backend);
   // Inputs already checked; right_disparity_q4 may be empty.
   virtual void DoCompute(ImageView<const uint8_t> left, ImageView<const uint8_t> right,
-                         ImageView<int16_t> disparity_q4, ImageView<int16_t> right_disparity_q4) = 0;
+                         ImageView<int16_t> disparity_q4,
+                         ImageView<int16_t> right_disparity_q4) = 0;
 
   StereoMatcherOptions options_;
   Backend backend_;

@@ -30,7 +30,7 @@ struct ContactPlaneResult {
   // Rover frame: x forward (the requested forward direction projected onto the plane), y left,
   // z the plane's upward normal; origin on the plane below the chassis centre.
   Rigid3d site_from_rover;
-  double tilt_rad = 0;                        // of the plane's normal from vertical
+  double tilt_rad = 0;                             // of the plane's normal from vertical
   Eigen::Vector2d off_terrain_contact_xy_m{0, 0};  // kOffTerrain: the wheel contact off the terrain
 };
 
@@ -39,6 +39,7 @@ struct ContactPlaneResult {
 // contacts with it. An impossible pose (a contact off the terrain, a plane steeper than
 // max_tilt_rad) is a result with success = false, not an exception.
 ContactPlaneResult SettleOnContactPlane(const HeightFunction& height_at, double x_m, double y_m,
-                                        const Eigen::Vector2d& forward_xy, const ChassisGeometry& chassis);
+                                        const Eigen::Vector2d& forward_xy,
+                                        const ChassisGeometry& chassis);
 
 }  // namespace terranav::terrain

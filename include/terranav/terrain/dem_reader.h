@@ -25,17 +25,17 @@ std::string LastGdalError();
 // What the reader found in the file. heights = raw * scale + offset_m, where the band offset has
 // had the body-radius rule applied (see DemReader).
 struct DemInfo {
-  int width = 0, height = 0;               // [pixels]
+  int width = 0, height = 0;  // [pixels]
   bool has_geotransform = false;
-  std::array<double, 6> geotransform{};    // GDAL's: x = gt[0] + col * gt[1] + row * gt[2] (corners)
+  std::array<double, 6> geotransform{};  // GDAL's: x = gt[0] + col * gt[1] + row * gt[2] (corners)
   bool has_crs = false;
-  double datum_radius_m = 0;               // semi-major axis of the CRS's datum; 0 without a CRS
-  double scale = 1;                        // band scale [m per raw unit] (1 when absent)
-  double band_offset_m = 0;                // band offset as stored (0 when absent)
-  double offset_m = 0;                     // offset applied: band_offset_m, less the datum radius
-                                           // when the band stores radii
+  double datum_radius_m = 0;  // semi-major axis of the CRS's datum; 0 without a CRS
+  double scale = 1;           // band scale [m per raw unit] (1 when absent)
+  double band_offset_m = 0;   // band offset as stored (0 when absent)
+  double offset_m = 0;        // offset applied: band_offset_m, less the datum radius
+                              // when the band stores radii
   bool has_nodata = false;
-  double nodata = 0;                       // raw nodata value
+  double nodata = 0;  // raw nodata value
 };
 
 // Opens a DEM read-only. Body-radius rule: a band offset within 0.1 % of the datum's radius

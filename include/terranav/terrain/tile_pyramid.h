@@ -25,9 +25,9 @@
 namespace terranav::terrain {
 
 // Fill flags of a post.
-inline constexpr uint8_t kFillSource = 0;  // resampled from a source DEM
+inline constexpr uint8_t kFillSource = 0;   // resampled from a source DEM
 inline constexpr uint8_t kFillCoarser = 1;  // source had no data: bilinear from the next level up
-inline constexpr uint8_t kFillNoData = 2;  // no data at any level (height NaN)
+inline constexpr uint8_t kFillNoData = 2;   // no data at any level (height NaN)
 
 struct TilePyramidBuildOptions {
   std::vector<std::string> dem_paths;  // >= 1 GDAL-readable DEMs (band 1, metres); finer wins
@@ -41,7 +41,7 @@ struct TilePyramidBuildOptions {
 };
 
 struct LevelInfo {
-  double spacing_m = 0;  // post spacing of this level
+  double spacing_m = 0;       // post spacing of this level
   int width = 0, height = 0;  // [posts]
   int tiles_x = 0, tiles_y = 0;
   // Bound on |h_this(x) - h_finest(x)| over posts with source data of every finer level, [m],
@@ -60,7 +60,7 @@ struct LevelInfo {
 
 struct PyramidIndex {
   int format_version = 1;
-  std::string crs_wkt;               // CRS of the map coordinates ("" for a local frame)
+  std::string crs_wkt;                // CRS of the map coordinates ("" for a local frame)
   double origin_e = 0, origin_n = 0;  // map coordinates of local (0, 0)
   int tile_size = 256;
   double x0_m = 0, y0_m = 0;  // local coordinates of post (0, 0) of every level (north-west)
@@ -102,7 +102,8 @@ PyramidIndex BuildTilePyramid(const TilePyramidBuildOptions& options, const std:
 class TilePyramid {
  public:
   // Opens a directory written by BuildTilePyramid; throws IoError naming the file and field.
-  static std::shared_ptr<TilePyramid> Open(const std::string& dir, const TileCacheOptions& cache = {});
+  static std::shared_ptr<TilePyramid> Open(const std::string& dir,
+                                           const TileCacheOptions& cache = {});
   // One level held in memory, no resampling (the whole DEM at its own resolution): post (0, 0)
   // at local (x0_m, y0_m), spacing_m between posts; NaN = no data. Map CRS and origin are
   // carried for reporting only.

@@ -26,8 +26,7 @@ class DenseStages {
   // prefix: W x (H + 1), of the image given to the last ComputeEdgeCount.
   virtual void ComputePrefix(ImageView<const uint8_t> grey, ImageView<const uint8_t> edge_count,
                              const std::vector<float>& table, const SkyTrend& trend,
-                             ImageView<float> prefix,
-                             TimingReport& timing) = 0;
+                             ImageView<float> prefix, TimingReport& timing) = 0;
 };
 
 // reference: the ref:: stages (Backend::kCpuReference); else the fast:: ones (Backend::kCpu).

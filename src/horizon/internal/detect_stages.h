@@ -14,9 +14,9 @@
 //     marks them precise): bit-exact.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
-#include <array>
 #include <vector>
 
 #include "terranav/core/backend.h"
@@ -24,10 +24,9 @@
 #include "terranav/horizon/detect.h"
 #include "terranav/horizon/features.h"
 
-
 namespace terranav::horizon {
 
-inline constexpr int kEdgeLevels = 50;                  // edge counts 0..49
+inline constexpr int kEdgeLevels = 50;  // edge counts 0..49
 
 // The detrended intensity feature of SkyTrend (detect.h), integer on every backend.
 inline int DetrendedIntensity(int grey, int x, int y, const SkyTrend& t) {

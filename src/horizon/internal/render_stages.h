@@ -30,23 +30,23 @@ namespace terranav::horizon::internal {
 
 struct MarchBand {
   int level = 0;
-  double start_m = 0;   // D_b
-  double end_m = 0;     // D_{b+1} (exclusive) or max range
+  double start_m = 0;  // D_b
+  double end_m = 0;    // D_{b+1} (exclusive) or max range
   double step_m = 0;
-  int first = 0;        // index of the band's first sample in the table
+  int first = 0;  // index of the band's first sample in the table
   int count = 0;
-  int k0 = 0;           // k of the first sample (1 for band 0, else 0)
+  int k0 = 0;  // k of the first sample (1 for band 0, else 0)
 };
 
 struct MarchTable {
   double radius_m = 0;  // 0: flat
   bool coarsen = true;  // contract 1b (false with a fixed step)
   std::vector<MarchBand> bands;
-  std::vector<double> t_m;        // per sample
-  std::vector<double> cos_phi;    // per sample (1 when flat)
+  std::vector<double> t_m;            // per sample
+  std::vector<double> cos_phi;        // per sample (1 when flat)
   std::vector<double> one_minus_cos;  // 2 sin^2(phi / 2) (0 when flat)
-  std::vector<double> sin_phi;    // (t when flat: den = t)
-  std::vector<int> band_of;       // per sample
+  std::vector<double> sin_phi;        // (t when flat: den = t)
+  std::vector<int> band_of;           // per sample
   size_t size() const { return t_m.size(); }
 };
 
@@ -94,8 +94,9 @@ struct CameraFan {
   double start_azimuth_rad = 0, step_rad = 0;
   int count = 0;
 };
-CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose, double max_step_rad);
+CameraFan CameraAzimuthFan(const PinholeCamera& camera, const CameraPose& pose,
+                           double max_step_rad);
 HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pose,
-                               const HorizonProfile& profile);
+                              const HorizonProfile& profile);
 
 }  // namespace terranav::horizon::internal

@@ -44,7 +44,8 @@ class DatasetWriter {
   // truth/terrain.tif (+ truth/albedo.png) and truth["terrain"].
   void WriteTerrain(const Terrain& terrain);
   // An 8-bit mask on the terrain grid as truth/<name>; returns the path relative to the folder.
-  std::string WriteTruthMask(const std::string& name, const Terrain& terrain, ImageView<const uint8_t> mask);
+  std::string WriteTruthMask(const std::string& name, const Terrain& terrain,
+                             ImageView<const uint8_t> mask);
   // The raw images of one stereo frame as <stem>left.png / <stem>right.png (observations, into
   // observed["left"]["image"], ...) and under truth/<stem>: {left,right}_depth.pfm,
   // {left,right}_sky.png, disp_{left,right}.pfm and, with rectified_images,

@@ -20,7 +20,7 @@ class Rng {
   explicit Rng(uint64_t seed) : state_(Mix64(seed + 0x9E3779B97F4A7C15ull)) {}
   uint64_t Next() { return Mix64(state_ += 0x9E3779B97F4A7C15ull); }
   double Uniform() { return (static_cast<double>(Next() >> 11) + 0.5) * 0x1.0p-53; }  // (0, 1)
-  double Normal() {  // Box-Muller
+  double Normal() {                                                                   // Box-Muller
     const double u1 = Uniform(), u2 = Uniform();
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
@@ -30,7 +30,8 @@ class Rng {
 };
 
 inline uint64_t Hash3(int64_t x, int64_t y, uint64_t seed) {
-  return Mix64(static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ Mix64(static_cast<uint64_t>(y) + seed * 0xD1B54A32D192ED03ull));
+  return Mix64(static_cast<uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
+               Mix64(static_cast<uint64_t>(y) + seed * 0xD1B54A32D192ED03ull));
 }
 inline double HashUniform(int64_t x, int64_t y, uint64_t seed) {
   return (static_cast<double>(Hash3(x, y, seed) >> 11) + 0.5) * 0x1.0p-53;
@@ -43,10 +44,10 @@ inline double GradientNoise(double x, double y, uint64_t seed) {
   const double tx = x - fx, ty = y - fy;
   // 16 unit gradients chosen by hash bits (no trigonometry per lookup).
   static constexpr double kG[16][2] = {
-      {1, 0}, {0.92388, 0.38268}, {0.70711, 0.70711}, {0.38268, 0.92388},
-      {0, 1}, {-0.38268, 0.92388}, {-0.70711, 0.70711}, {-0.92388, 0.38268},
+      {1, 0},  {0.92388, 0.38268},   {0.70711, 0.70711},   {0.38268, 0.92388},
+      {0, 1},  {-0.38268, 0.92388},  {-0.70711, 0.70711},  {-0.92388, 0.38268},
       {-1, 0}, {-0.92388, -0.38268}, {-0.70711, -0.70711}, {-0.38268, -0.92388},
-      {0, -1}, {0.38268, -0.92388}, {0.70711, -0.70711}, {0.92388, -0.38268}};
+      {0, -1}, {0.38268, -0.92388},  {0.70711, -0.70711},  {0.92388, -0.38268}};
   auto grad = [&](int64_t gx, int64_t gy, double dx, double dy) {
     const auto& g = kG[Hash3(gx, gy, seed) >> 60];
     return g[0] * dx + g[1] * dy;

@@ -14,8 +14,8 @@ namespace terranav::stereo::fast {
 // Signatures: stereo_fast_kernels.inc documents each kernel.
 struct Kernels {
   void (*census_row)(const uint8_t* top, ptrdiff_t pstride, int w, int ww, int wh, uint64_t* out);
-  void (*census_cost_row)(const uint64_t* cl, const uint64_t* cr_rev, int w, int x0, int x1,
-                          int nd, int ndp, int min_d, int max_cost, uint8_t* out);
+  void (*census_cost_row)(const uint64_t* cl, const uint64_t* cr_rev, int w, int x0, int x1, int nd,
+                          int ndp, int min_d, int max_cost, uint8_t* out);
   void (*horizontal_row)(const uint8_t* cost, const uint8_t* grey, int w, int nd, int ndp, int p1,
                          const uint16_t* p2_table, bool both, uint16_t* h, uint16_t* scratch);
   void (*path_row)(const uint16_t* prev_l, const uint16_t* prev_m, int dx, const uint8_t* cost,
@@ -25,8 +25,7 @@ struct Kernels {
                       int min_d, int uniqueness, bool subpixel, uint16_t* s_row, int16_t* out);
   void (*right_row)(const uint16_t* s_row, int w, int nd, int ndp, int min_d, bool subpixel,
                     uint32_t* keys, int16_t* out);
-  void (*median_row)(const int16_t* r0, const int16_t* r1, const int16_t* r2, int w,
-                     int16_t* out);
+  void (*median_row)(const int16_t* r0, const int16_t* r1, const int16_t* r2, int w, int16_t* out);
   const char* name;  // "scalar", "avx2", "avx512"
 };
 
@@ -40,10 +39,10 @@ const Kernels& Avx512Kernels();  // x86/fast_kernels_avx512.cc
 
 // Defines `const Kernels& <getter>()` returning the table of namespace `ns` (in a kernel source,
 // after stereo_fast_kernels.inc).
-#define TN_DEFINE_KERNEL_TABLE(ns, getter, label)                                              \
-  const ::terranav::stereo::fast::Kernels& getter() {                                         \
-    static const ::terranav::stereo::fast::Kernels k{                                         \
-        ns::CensusRow, ns::CensusCostRow, ns::HorizontalRow, ns::PathRow, ns::SumWtaRow,       \
-        ns::RightRow,  ns::MedianRow,     label};                                             \
-    return k;                                                                                 \
+#define TN_DEFINE_KERNEL_TABLE(ns, getter, label)                         \
+  const ::terranav::stereo::fast::Kernels& getter() {                     \
+    static const ::terranav::stereo::fast::Kernels k{                     \
+        ns::CensusRow, ns::CensusCostRow, ns::HorizontalRow, ns::PathRow, \
+        ns::SumWtaRow, ns::RightRow,      ns::MedianRow,     label};      \
+    return k;                                                             \
   }

@@ -22,7 +22,8 @@ struct Volume {
   std::vector<T> data;
 
   Volume() = default;
-  Volume(int w, int h, int d) : width(w), height(h), depth(d), data(static_cast<size_t>(w) * h * d) {}
+  Volume(int w, int h, int d)
+      : width(w), height(h), depth(d), data(static_cast<size_t>(w) * h * d) {}
   void Resize(int w, int h, int d) {
     width = w;
     height = h;
@@ -60,15 +61,16 @@ inline int EffectiveP2(const SgmParams& params, int grey_p, int grey_q) {
 struct PathDirection {
   int dx, dy;
 };
-inline constexpr PathDirection kPathDirections[8] = {{1, 0},  {-1, 0}, {0, 1},  {0, -1},
-                                                     {1, 1},  {-1, 1}, {1, -1}, {-1, -1}};
+inline constexpr PathDirection kPathDirections[8] = {{1, 0}, {-1, 0}, {0, 1},  {0, -1},
+                                                     {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
 
 // NCC cost from the exact integer window sums (stage 2): cov = n*sum(LR) - sum(L)*sum(R), var =
 // n*sum(X^2) - sum(X)^2. Shared by the reference and the fast path so both quantise identically.
 uint8_t NccQuantise(int64_t cov, int64_t var_left, int64_t var_right);
 
 namespace ref {
-inline void CensusTransform(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes) {
+inline void CensusTransform(ImageView<const uint8_t> image, CensusWindow window,
+                            ImageView<uint64_t> codes) {
   CensusTransformReference(image, window, codes);
 }
 

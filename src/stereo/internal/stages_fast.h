@@ -36,7 +36,7 @@ void CensusRows(const Kernels& kernels, ImageView<const uint8_t> padded, CensusW
                 ImageView<uint64_t> codes, int y0, int y1);
 // Both on num_threads threads (<= 0: hardware concurrency); CensusTransformFast (census.h) is
 // this at DefaultSimdLevel().
-void CensusTransform(ImageView<const uint8_t> image, CensusWindow window,
-                     ImageView<uint64_t> codes, SimdLevel level, int num_threads = 0);
+void CensusTransform(ImageView<const uint8_t> image, CensusWindow window, ImageView<uint64_t> codes,
+                     SimdLevel level, int num_threads = 0);
 
 }  // namespace terranav::stereo::fast

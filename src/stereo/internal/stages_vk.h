@@ -21,7 +21,8 @@ namespace vk {
 // Census codes of an 8-bit image on the device. The kernel is built in the constructor.
 class CensusTransform {
  public:
-  CensusTransform(std::shared_ptr<gpu::Context> ctx, CensusWindow window, const VulkanTuning& tuning = {});
+  CensusTransform(std::shared_ptr<gpu::Context> ctx, CensusWindow window,
+                  const VulkanTuning& tuning = {});
   void Record(gpu::Recorder& rec, const gpu::DeviceImage<uint8_t>& image,
               const gpu::DeviceImage<uint64_t>& codes) const;
 

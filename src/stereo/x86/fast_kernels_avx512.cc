@@ -8,7 +8,8 @@
 
 #if !defined(__AVX512F__) || !defined(__AVX512BW__) || !defined(__AVX512VL__) || \
     !defined(__AVX512DQ__) || !defined(__AVX512VPOPCNTDQ__)
-#error "x86/fast_kernels_avx512.cc must be compiled with the AVX-512 flags of src/stereo/CMakeLists.txt"
+#error \
+    "x86/fast_kernels_avx512.cc must be compiled with the AVX-512 flags of src/stereo/CMakeLists.txt"
 #endif
 
 namespace terranav::stereo {
