@@ -17,25 +17,15 @@
 namespace terranav::horizon {
 
 void HorizonDetectorOptions::Validate() const {
-  TN_CHECK(max_jump_px >= 1, InvalidArgument,
-           "HorizonDetectorOptions.max_jump_px=" << max_jump_px << ": must be >= 1");
-  TN_CHECK(edge_threshold >= 1 && edge_threshold <= 2040, InvalidArgument,
-           "HorizonDetectorOptions.edge_threshold=" << edge_threshold << ": must be in [1, 2040]");
-  TN_CHECK(em_iterations >= 0 && em_iterations <= 10, InvalidArgument,
-           "HorizonDetectorOptions.em_iterations=" << em_iterations << ": must be in [0, 10]");
-  TN_CHECK(coarse_step_px >= 0 && coarse_step_px <= 16, InvalidArgument,
-           "HorizonDetectorOptions.coarse_step_px=" << coarse_step_px << ": must be in [0, 16]");
-  TN_CHECK(std::isfinite(max_abs_llr) && max_abs_llr > 0, InvalidArgument,
-           "HorizonDetectorOptions.max_abs_llr=" << max_abs_llr << ": must be finite and > 0");
-  TN_CHECK(
-      std::isfinite(switch_penalty) && switch_penalty >= 0, InvalidArgument,
-      "HorizonDetectorOptions.switch_penalty=" << switch_penalty << ": must be finite and >= 0");
-  TN_CHECK(
-      refine_radius_px >= 0 && refine_radius_px <= 32, InvalidArgument,
-      "HorizonDetectorOptions.refine_radius_px=" << refine_radius_px << ": must be in [0, 32]");
-  TN_CHECK(min_mean_confidence >= 0 && min_mean_confidence <= 1, InvalidArgument,
-           "HorizonDetectorOptions.min_mean_confidence=" << min_mean_confidence
-                                                         << ": must be in [0, 1]");
+  TN_OPTIONS_SCOPE("HorizonDetectorOptions");
+  TN_CHECK_OPTION_GE(max_jump_px, 1);
+  TN_CHECK_OPTION_IN(edge_threshold, 1, 2040);
+  TN_CHECK_OPTION_IN(em_iterations, 0, 10);
+  TN_CHECK_OPTION_IN(coarse_step_px, 0, 16);
+  TN_CHECK_OPTION_GT(max_abs_llr, 0);
+  TN_CHECK_OPTION_GE(switch_penalty, 0);
+  TN_CHECK_OPTION_IN(refine_radius_px, 0, 32);
+  TN_CHECK_OPTION_IN(min_mean_confidence, 0, 1);
 }
 
 const char* HorizonTerminationName(HorizonTermination t) {

@@ -28,6 +28,7 @@ double ParseBodyRadius(std::string_view text, std::string_view field) {
 }
 
 void HorizonRenderOptions::Validate() const {
+  TN_OPTIONS_SCOPE("HorizonRenderOptions");
   // Degree bounds with a relative slack of 1e-12, so that a value converted from the CLI's
   // degrees as deg * M_PI / 180 passes at the ends.
   constexpr double kDeg = M_PI / 180.0, kSlack = 1e-12;
@@ -36,8 +37,7 @@ void HorizonRenderOptions::Validate() const {
            InvalidArgument,
            "HorizonRenderOptions.azimuth_step_rad="
                << azimuth_step_rad << ": must be in [0.001, 90] degrees (1.745e-5 to 1.5708 rad)");
-  TN_CHECK(std::isfinite(max_range_m) && max_range_m > 0, InvalidArgument,
-           "HorizonRenderOptions.max_range_m=" << max_range_m << ": must be > 0");
+  TN_CHECK_OPTION_GT(max_range_m, 0);
   TN_CHECK(
       std::isfinite(body_radius_m) && body_radius_m >= 0 &&
           (body_radius_m == 0 || body_radius_m > 1000),

@@ -13,14 +13,11 @@
 namespace terranav::horizon {
 
 void RasterHorizonOptions::Validate() const {
-  TN_CHECK(level >= 0, InvalidArgument, "RasterHorizonOptions.level=" << level << ": must be >= 0");
-  TN_CHECK(
-      row_supersampling >= 1 && row_supersampling <= 16, InvalidArgument,
-      "RasterHorizonOptions.row_supersampling=" << row_supersampling << ": must be in [1, 16]");
-  TN_CHECK(std::isfinite(lod_error_px) && lod_error_px > 0, InvalidArgument,
-           "RasterHorizonOptions.lod_error_px=" << lod_error_px << ": must be > 0");
-  TN_CHECK(max_window_posts >= 2, InvalidArgument,
-           "RasterHorizonOptions.max_window_posts=" << max_window_posts << ": must be >= 2");
+  TN_OPTIONS_SCOPE("RasterHorizonOptions");
+  TN_CHECK_OPTION_GE(level, 0);
+  TN_CHECK_OPTION_IN(row_supersampling, 1, 16);
+  TN_CHECK_OPTION_GT(lod_error_px, 0);
+  TN_CHECK_OPTION_GE(max_window_posts, 2);
 }
 
 std::unique_ptr<RasterHorizonRenderer> RasterHorizonRenderer::Create(

@@ -56,16 +56,14 @@ LanderOptions::LanderOptions() {
 }
 
 void LanderOptions::Validate() const {
-  TN_CHECK(image_size_px >= 16 && image_size_px <= 8192, InvalidArgument,
-           "LanderOptions.image_size_px=" << image_size_px << ": must be in [16, 8192]");
+  TN_OPTIONS_SCOPE("LanderOptions");
+  TN_CHECK_OPTION_IN(image_size_px, 16, 8192);
   TN_CHECK(fov_rad > 0.01 && fov_rad < 2.5, InvalidArgument,
            "LanderOptions.fov_rad=" << fov_rad << ": must be in (0.01, 2.5)");
-  TN_CHECK(baseline_m > 0, InvalidArgument,
-           "LanderOptions.baseline_m=" << baseline_m << ": must be > 0");
+  TN_CHECK_OPTION_GT(baseline_m, 0);
   TN_CHECK(std::abs(vergence_rad) < 0.5, InvalidArgument,
            "LanderOptions.vergence_rad=" << vergence_rad << ": must be below 0.5");
-  TN_CHECK(mast_height_m > 0, InvalidArgument,
-           "LanderOptions.mast_height_m=" << mast_height_m << ": must be > 0");
+  TN_CHECK_OPTION_GT(mast_height_m, 0);
   TN_CHECK(inner_range_m > 0 && max_range_m > inner_range_m, InvalidArgument,
            "LanderOptions: inner_range_m=" << inner_range_m << ", max_range_m=" << max_range_m
                                            << ": need 0 < inner_range_m < max_range_m");
@@ -73,8 +71,7 @@ void LanderOptions::Validate() const {
            "LanderOptions.ring_overlap_rad=" << ring_overlap_rad << ": must be in [0, fov)");
   TN_CHECK(segment_overlap_rad >= 0 && segment_overlap_rad < fov_rad, InvalidArgument,
            "LanderOptions.segment_overlap_rad=" << segment_overlap_rad << ": must be in [0, fov)");
-  TN_CHECK(max_rings >= 0, InvalidArgument,
-           "LanderOptions.max_rings=" << max_rings << ": must be >= 0");
+  TN_CHECK_OPTION_GE(max_rings, 0);
   TN_CHECK(axis_perturbation_rad >= 0 && axis_offset_m >= 0 && rig_rotation_perturbation_rad >= 0 &&
                rig_translation_perturbation_m >= 0 && encoder_noise_rad >= 0,
            InvalidArgument, "LanderOptions: perturbations and noise must be >= 0");

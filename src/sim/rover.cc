@@ -20,6 +20,7 @@ RoverOptions::RoverOptions() {
 }
 
 void RoverOptions::Validate() const {
+  TN_OPTIONS_SCOPE("RoverOptions");
   TN_CHECK(path_xy_m.size() >= 2, InvalidArgument,
            "RoverOptions.path_xy_m: " << path_xy_m.size()
                                       << " waypoints; an impossible path needs at least 2");
@@ -29,16 +30,13 @@ void RoverOptions::Validate() const {
   }
   TN_CHECK(std::isfinite(speed_mps) && speed_mps > 0, InvalidArgument,
            "RoverOptions.speed_mps=" << speed_mps << ": must be > 0");
-  TN_CHECK(std::isfinite(frame_rate_hz) && frame_rate_hz > 0, InvalidArgument,
-           "RoverOptions.frame_rate_hz=" << frame_rate_hz << ": must be > 0");
-  TN_CHECK(max_duration_s >= 0, InvalidArgument,
-           "RoverOptions.max_duration_s=" << max_duration_s << ": must be >= 0");
+  TN_CHECK_OPTION_GT(frame_rate_hz, 0);
+  TN_CHECK_OPTION_GE(max_duration_s, 0);
   TN_CHECK(width_px >= 16 && height_px >= 16, InvalidArgument,
            "RoverOptions: image " << width_px << "x" << height_px << " must be at least 16x16");
   TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument,
            "RoverOptions: focal_px and baseline_m must be > 0");
-  TN_CHECK(mast_height_m > 0, InvalidArgument,
-           "RoverOptions.mast_height_m=" << mast_height_m << ": must be > 0");
+  TN_CHECK_OPTION_GT(mast_height_m, 0);
   TN_CHECK(wheelbase_m > 0 && track_m > 0, InvalidArgument,
            "RoverOptions: wheelbase_m and track_m must be > 0");
   TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,

@@ -85,44 +85,32 @@ double RayCastTerrain(const Terrain& t, const Eigen::Vector3d& o, const Eigen::V
 }
 
 void TerrainGenOptions::Validate() const {
-  TN_CHECK(std::isfinite(extent_m) && extent_m > 0, InvalidArgument,
-           "TerrainGenOptions.extent_m=" << extent_m << ": must be > 0");
-  TN_CHECK(std::isfinite(posting_m) && posting_m > 0, InvalidArgument,
-           "TerrainGenOptions.posting_m=" << posting_m << ": must be > 0");
+  TN_OPTIONS_SCOPE("TerrainGenOptions");
+  TN_CHECK_OPTION_GT(extent_m, 0);
+  TN_CHECK_OPTION_GT(posting_m, 0);
   TN_CHECK(extent_m / posting_m <= 16383 && extent_m / posting_m >= 1, InvalidArgument,
            "TerrainGenOptions: extent_m / posting_m = " << extent_m / posting_m
                                                         << " posts per side must be in [1, 16383]");
-  TN_CHECK(relief_amplitude_m >= 0, InvalidArgument,
-           "TerrainGenOptions.relief_amplitude_m=" << relief_amplitude_m << ": must be >= 0");
-  TN_CHECK(relief_wavelength_m > 0, InvalidArgument,
-           "TerrainGenOptions.relief_wavelength_m=" << relief_wavelength_m << ": must be > 0");
+  TN_CHECK_OPTION_GE(relief_amplitude_m, 0);
+  TN_CHECK_OPTION_GT(relief_wavelength_m, 0);
   TN_CHECK(relief_persistence > 0 && relief_persistence < 1, InvalidArgument,
            "TerrainGenOptions.relief_persistence=" << relief_persistence << ": must be in (0, 1)");
-  TN_CHECK(crater_sfd_a >= 0, InvalidArgument,
-           "TerrainGenOptions.crater_sfd_a=" << crater_sfd_a << ": must be >= 0");
-  TN_CHECK(crater_sfd_b > 0, InvalidArgument,
-           "TerrainGenOptions.crater_sfd_b=" << crater_sfd_b << ": must be > 0");
+  TN_CHECK_OPTION_GE(crater_sfd_a, 0);
+  TN_CHECK_OPTION_GT(crater_sfd_b, 0);
   TN_CHECK(crater_min_diameter_m >= 0 && crater_max_diameter_m >= 0, InvalidArgument,
            "TerrainGenOptions.crater_min/max_diameter_m: must be >= 0");
-  TN_CHECK(
-      crater_depth_ratio >= 0 && crater_depth_ratio <= 0.5, InvalidArgument,
-      "TerrainGenOptions.crater_depth_ratio=" << crater_depth_ratio << ": must be in [0, 0.5]");
-  TN_CHECK(crater_rim_ratio >= 0 && crater_rim_ratio <= 0.2, InvalidArgument,
-           "TerrainGenOptions.crater_rim_ratio=" << crater_rim_ratio << ": must be in [0, 0.2]");
-  TN_CHECK(rock_k >= 0 && rock_k <= 0.5, InvalidArgument,
-           "TerrainGenOptions.rock_k=" << rock_k << ": must be in [0, 0.5]");
+  TN_CHECK_OPTION_IN(crater_depth_ratio, 0, 0.5);
+  TN_CHECK_OPTION_IN(crater_rim_ratio, 0, 0.2);
+  TN_CHECK_OPTION_IN(rock_k, 0, 0.5);
   TN_CHECK(rock_min_diameter_m >= 0 && rock_max_diameter_m > 0, InvalidArgument,
            "TerrainGenOptions.rock_min/max_diameter_m: must be >= 0 and > 0");
-  TN_CHECK(body_radius_m >= 0, InvalidArgument,
-           "TerrainGenOptions.body_radius_m=" << body_radius_m << ": must be >= 0");
-  TN_CHECK(albedo_oversample >= 1 && albedo_oversample <= 16, InvalidArgument,
-           "TerrainGenOptions.albedo_oversample=" << albedo_oversample << ": must be in [1, 16]");
+  TN_CHECK_OPTION_GE(body_radius_m, 0);
+  TN_CHECK_OPTION_IN(albedo_oversample, 1, 16);
   TN_CHECK(static_cast<double>(extent_m / posting_m) * albedo_oversample <= 16383, InvalidArgument,
            "TerrainGenOptions: albedo of "
                << extent_m / posting_m * albedo_oversample
                << " texels per side exceeds 16383; lower albedo_oversample");
-  TN_CHECK(threads >= 0, InvalidArgument,
-           "TerrainGenOptions.threads=" << threads << ": must be >= 0");
+  TN_CHECK_OPTION_GE(threads, 0);
 }
 
 namespace {
