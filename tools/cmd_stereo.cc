@@ -163,11 +163,11 @@ int RunStereo(const StereoArgs& a) {
     j["left"] = a.left;
     j["right"] = a.right;
     j["output"] = a.out;
-    j["width"] = left.width();
-    j["height"] = left.height();
+    j["width_px"] = left.width();
+    j["height_px"] = left.height();
     j["backend"] = std::string(BackendName(matcher->backend()));
     j["device"] = matcher->device_name();
-    j["settings"] = {{"min_disparity", o.min_disparity},
+    j["settings"] = {{"min_disparity_px", o.min_disparity},
                      {"num_disparities", o.num_disparities},
                      {"cost", std::string(stereo::MatchingCostName(o.cost))},
                      {"paths", o.paths},
@@ -178,8 +178,8 @@ int RunStereo(const StereoArgs& a) {
                      {"lr_check", o.lr_check},
                      {"lr_max_diff_px", o.lr_max_diff_px},
                      {"median", o.median},
-                     {"speckle_window_size", o.speckle_window_size},
-                     {"speckle_range", o.speckle_range},
+                     {"speckle_window_size_px", o.speckle_window_size},
+                     {"speckle_range_px", o.speckle_range},
                      {"rectified", rectifier != nullptr && !rectifier->passthrough()}};
     j["density"] = density;
     j["wall_ms"] = wall_ms;
