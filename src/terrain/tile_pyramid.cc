@@ -400,12 +400,16 @@ PyramidIndex ReadPyramidIndex(const std::string& path) {
   };
   try {
     ix.format_version = field(j, "format_version", "").get<int>();
-    TN_CHECK(ix.format_version == 1, IoError,
-             path << ": format_version=" << ix.format_version << ": only 1 is supported");
+    TN_CHECK(ix.format_version == 1 || ix.format_version == 2, IoError,
+             path << ": format_version=" << ix.format_version << ": only 1 and 2 are supported");
+    // Version 2 names its quantities with their units (README.md, "Naming rule"); version 1,
+    // the previous release's, is still read.
+    const bool v1 = ix.format_version == 1;
+    const char* origin_key = v1 ? "origin" : "origin_en_m";
     ix.crs_wkt = field(j, "crs_wkt", "").get<std::string>();
-    ix.origin_e = field(j, "origin", "")[0].get<double>();
-    ix.origin_n = field(j, "origin", "")[1].get<double>();
-    ix.tile_size = field(j, "tile_size", "").get<int>();
+    ix.origin_e = field(j, origin_key, "")[0].get<double>();
+    ix.origin_n = field(j, origin_key, "")[1].get<double>();
+    ix.tile_size = field(j, v1 ? "tile_size" : "tile_size_posts", "").get<int>();
     TN_CHECK(ix.tile_size >= 16 && ix.tile_size <= 4096 && (ix.tile_size & (ix.tile_size - 1)) == 0,
              IoError,
              path << ": tile_size=" << ix.tile_size << ": must be a power of two in [16, 4096]");
@@ -456,8 +460,8 @@ void WritePyramidIndex(const std::string& path, const PyramidIndex& ix) {
   nlohmann::json j;
   j["format_version"] = ix.format_version;
   j["crs_wkt"] = ix.crs_wkt;
-  j["origin"] = {ix.origin_e, ix.origin_n};
-  j["tile_size"] = ix.tile_size;
+  j["origin_en_m"] = {ix.origin_e, ix.origin_n};
+  j["tile_size_posts"] = ix.tile_size;
   j["post0_local_m"] = {ix.x0_m, ix.y0_m};
   j["height_range_m"] = {ix.min_height_m, ix.max_height_m};
   j["sources"] = ix.sources;

@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <random>
 
@@ -136,6 +138,54 @@ TEST(TilePyramidTest, StoredFormIsReadableByGdal) {
   PyramidIndex again = ReadPyramidIndex(out + "/index.json");
   EXPECT_EQ(again.levels.size(), ix.levels.size());
   EXPECT_EQ(again.levels[0].present, ix.levels[0].present);
+}
+
+// index.json version 2 names its quantities with units; a version-1 index of the previous
+// release (keys "origin" and "tile_size") opens to the same pyramid.
+TEST(TilePyramidTest, IndexKeysCarryUnitsAndVersionOneIsStillRead) {
+  TwoSources src;
+  TilePyramidBuildOptions o;
+  o.dem_paths = {src.fine, src.coarse};
+  o.tile_size = 64;
+  o.has_origin = true;
+  o.origin_e = 500010;
+  o.origin_n = 5700020;
+  const std::string out = src.dir + "/pyr";
+  BuildTilePyramid(o, out);
+  const auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const std::string v2 = read(out + "/index.json");
+  EXPECT_NE(v2.find("\"format_version\": 2"), std::string::npos) << v2.substr(0, 200);
+  EXPECT_NE(v2.find("\"origin_en_m\""), std::string::npos);
+  EXPECT_NE(v2.find("\"tile_size_posts\""), std::string::npos);
+  std::string v1 = v2;
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const size_t at = v1.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    v1.replace(at, from.size(), to);
+  };
+  replace("\"format_version\": 2", "\"format_version\": 1");
+  replace("\"origin_en_m\"", "\"origin\"");
+  replace("\"tile_size_posts\"", "\"tile_size\"");
+  auto now = TilePyramid::Open(out);
+  const std::string old_dir = src.dir + "/pyr_v1";
+  std::filesystem::create_directories(old_dir);
+  for (const auto& e : std::filesystem::directory_iterator(out)) {
+    if (e.path().filename() != "index.json")
+      std::filesystem::copy(e.path(), old_dir / e.path().filename());
+  }
+  std::ofstream(old_dir + "/index.json") << v1;
+  auto old = TilePyramid::Open(old_dir);
+  EXPECT_EQ(old->index().origin_e, now->index().origin_e);
+  EXPECT_EQ(old->index().origin_n, now->index().origin_n);
+  EXPECT_EQ(old->index().tile_size, now->index().tile_size);
+  for (double x : {-101.0, 0.0, 37.5}) {
+    for (double y : {-44.0, 0.0, 12.25}) {
+      EXPECT_EQ(old->HeightAt(x, y), now->HeightAt(x, y)) << x << ", " << y;
+    }
+  }
 }
 
 TEST(TilePyramidTest, NodataIsFilledFromCoarserLevelAndMarked) {

@@ -59,7 +59,7 @@ struct LevelInfo {
 };
 
 struct PyramidIndex {
-  int format_version = 1;
+  int format_version = 2;             // index.json: 2 writes units in its keys; 1 is still read
   std::string crs_wkt;                // CRS of the map coordinates ("" for a local frame)
   double origin_e = 0, origin_n = 0;  // map coordinates of local (0, 0)
   int tile_size = 256;
