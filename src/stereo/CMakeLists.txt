@@ -2,11 +2,15 @@
 # table is always built; the AVX2 and AVX-512 tables only on x86-64, each source with its own -m
 # flags (never the whole library), unless TERRANAV_SIMD_SCALAR_ONLY.
 set(_stereo_kernel_sources fast_kernels_scalar.cc)
+# GCC's -Wpsabi note on vector arguments is moot (the vectors stay inside always-inline helpers)
+# and a #pragma cannot silence it for the included kernels: off for the kernel sources.
+set(_psabi "-Wno-psabi")
+set_source_files_properties(fast_kernels_scalar.cc PROPERTIES COMPILE_OPTIONS "${_psabi}")
 if(NOT TERRANAV_SIMD_SCALAR_ONLY AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64|x64)$")
   list(APPEND _stereo_kernel_sources x86/fast_kernels_avx2.cc x86/fast_kernels_avx512.cc)
-  set_source_files_properties(x86/fast_kernels_avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mpopcnt")
+  set_source_files_properties(x86/fast_kernels_avx2.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mpopcnt;${_psabi}")
   set_source_files_properties(x86/fast_kernels_avx512.cc PROPERTIES COMPILE_OPTIONS
-    "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vpopcntdq;-mavx2;-mpopcnt;-mprefer-vector-width=512")
+    "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512vpopcntdq;-mavx2;-mpopcnt;-mprefer-vector-width=512;${_psabi}")
   set_source_files_properties(stereo_fast_simd.cc x86/fast_kernels_avx2.cc x86/fast_kernels_avx512.cc
     PROPERTIES COMPILE_DEFINITIONS TERRANAV_STEREO_X86_KERNELS=1)
 endif()
