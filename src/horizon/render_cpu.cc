@@ -167,6 +167,18 @@ inline SampleStatus SampleHeight(const ResidentTerrain& rt, int level, double x,
   return inside_any ? SampleStatus::kNoData : SampleStatus::kOutside;
 }
 
+// tan of the elevation angle of sample s (height h, arc distance t) seen from eye height z0: on a
+// sphere of radius r the chord's angle above the local horizontal, on flat ground (r = 0) the
+// plain slope. Both marches call it, so that they agree bit for bit.
+inline double ElevationTangent(const MarchTable& table, size_t s, double r, double z0, double h,
+                               double t) {
+  if (r > 0) {
+    return ((h - z0) * table.cos_phi[s] - (r + z0) * table.one_minus_cos[s]) /
+           ((r + h) * table.sin_phi[s]);
+  }
+  return (h - z0) / t;
+}
+
 // Least height that beats tan-elevation `best` for map distances in [ta, tb] (contract 4).
 inline double RequiredHeight(double best, double z0, double ta, double tb, double radius) {
   if (radius <= 0) return best >= 0 ? z0 + best * ta : z0 + best * tb;
@@ -289,15 +301,7 @@ void MarchOneFast(const ResidentTerrain& rt, const MarchTable& table, const Ray&
       }
     }
     const size_t q = static_cast<size_t>(s);
-    double num, den;
-    if (r > 0) {
-      num = (h - z0) * table.cos_phi[q] - (r + z0) * table.one_minus_cos[q];
-      den = (r + h) * table.sin_phi[q];
-    } else {
-      num = h - z0;
-      den = t;
-    }
-    const double ratio = num / den;
+    const double ratio = ElevationTangent(table, q, r, z0, h, t);
     if (!have || ratio > best) {
       best = ratio;
       best_t = t;
@@ -349,15 +353,7 @@ void MarchOneReference(const ResidentTerrain& rt, const MarchTable& table, const
       const int64_t k = static_cast<int64_t>(s) - band.first + band.k0;
       if (k % (int64_t(1) << (hit.level - band.level)) != 0) continue;
     }
-    double num, den;
-    if (r > 0) {
-      num = (h - z0) * table.cos_phi[s] - (r + z0) * table.one_minus_cos[s];
-      den = (r + h) * table.sin_phi[s];
-    } else {
-      num = h - z0;
-      den = t;
-    }
-    const double ratio = num / den;
+    const double ratio = ElevationTangent(table, s, r, z0, h, t);
     if (!have || ratio > best) {
       best = ratio;
       best_t = t;

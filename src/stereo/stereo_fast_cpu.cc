@@ -30,17 +30,6 @@ void Reuse(Image<T>& image, int w, int h) {
 }
 constexpr int kColumnChunk = 64;  // columns per task of a vertical path
 
-CensusWindow WindowOf(MatchingCost cost) {
-  switch (cost) {
-    case MatchingCost::kCensus7x7:
-      return CensusWindow::k7x7;
-    case MatchingCost::kCensus5x5:
-      return CensusWindow::k5x5;
-    default:
-      return CensusWindow::k9x7;
-  }
-}
-
 // Path costs of one SGM direction over one block, with one extra row (the neighbour row of the
 // block: row 0 for downward paths, row kBlockRows for upward ones).
 // uint16 storage with kPad elements before and after: the SGM step reads one lane beyond each
@@ -126,7 +115,7 @@ class StereoMatcherCpuFast final : public StereoMatcher {
 };
 
 void StereoMatcherCpuFast::Census(ImageView<const uint8_t> image, Image<uint64_t>& codes) {
-  const CensusWindow window = WindowOf(options_.cost);
+  const CensusWindow window = CensusWindowOf(options_.cost);
   fast::PadForCensus(image, window, padded_);
   Reuse(codes, w_, h_);
   const int chunks = (h_ + 31) / 32;

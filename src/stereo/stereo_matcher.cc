@@ -140,8 +140,7 @@ double DisparityDensity(ImageView<const int16_t> disparity_q4) {
          (static_cast<double>(disparity_q4.width()) * disparity_q4.height());
 }
 
-namespace {
-
+// The census window of a census cost (k9x7 for kNcc, which has none).
 CensusWindow CensusWindowOf(MatchingCost cost) {
   switch (cost) {
     case MatchingCost::kCensus7x7:
@@ -152,6 +151,8 @@ CensusWindow CensusWindowOf(MatchingCost cost) {
       return CensusWindow::k9x7;
   }
 }
+
+namespace {
 
 // The reference: each stage of stages_cpu.h over the whole image, full volumes in memory.
 class StereoMatcherCpuReference final : public StereoMatcher {

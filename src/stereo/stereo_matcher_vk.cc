@@ -14,17 +14,6 @@
 namespace terranav::stereo {
 namespace {
 
-CensusWindow CensusWindowOf(MatchingCost cost) {
-  switch (cost) {
-    case MatchingCost::kCensus7x7:
-      return CensusWindow::k7x7;
-    case MatchingCost::kCensus5x5:
-      return CensusWindow::k5x5;
-    default:
-      return CensusWindow::k9x7;
-  }
-}
-
 class StereoMatcherVk final : public StereoMatcher {
  public:
   StereoMatcherVk(const StereoMatcherOptions& options, std::shared_ptr<gpu::Context> ctx,

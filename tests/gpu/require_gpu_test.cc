@@ -7,22 +7,16 @@
 #include <cstdio>
 #include <string>
 
+#include "testing/data.h"
+
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = terranav::testing::CommandResult;
 
 Result RunParity(const std::string& env) {
   const std::string cmd =
-      env + " TERRANAV_VK_DEVICE=no-such-device " + std::string(TERRANAV_PARITY_BINARY) + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = p != nullptr ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+      env + " TERRANAV_VK_DEVICE=no-such-device " + std::string(TERRANAV_PARITY_BINARY);
+  return terranav::testing::RunCommand(cmd);
 }
 
 TEST(RequireGpu, MissingDeviceFailsWhenRequired) {

@@ -8,24 +8,18 @@
 #include <cstdio>
 #include <string>
 
+#include "testing/data.h"
+
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
+using Result = terranav::testing::CommandResult;
 
 Result RunRenderTest(const std::string& env) {
-  const std::string cmd =
-      env + " __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/terranav-no-egl.json " +
-      std::string(TERRANAV_EGL_BINARY) +
-      " --gtest_filter=HeightfieldRenderer.PlaneDepthMatchesPinholeGeometry 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = p != nullptr ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const std::string cmd = env +
+                          " __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent/terranav-no-egl.json " +
+                          std::string(TERRANAV_EGL_BINARY) +
+                          " --gtest_filter=HeightfieldRenderer.PlaneDepthMatchesPinholeGeometry";
+  return terranav::testing::RunCommand(cmd);
 }
 
 TEST(RequireEgl, MissingContextFailsWhenRequired) {

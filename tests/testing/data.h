@@ -11,6 +11,14 @@ std::string DataDir();
 // A fresh empty temporary directory, removed at process exit.
 std::string TempDir();
 
+// A shell command's exit code (-1 when it did not exit normally) and its output, stderr merged
+// into stdout: how the CLI and the "required device" tests run a binary.
+struct CommandResult {
+  int code = -1;
+  std::string out;
+};
+CommandResult RunCommand(const std::string& command);
+
 }  // namespace terranav::testing
 
 // Skips the current test (with the reason) when the shared data folder is missing.

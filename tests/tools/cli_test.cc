@@ -5,23 +5,16 @@
 #include <cstdio>
 #include <string>
 
+#include "testing/data.h"
 #include "testing/vulkan_test.h"
 
 namespace {
 
-struct CliRun {
-  int code;
-  std::string out;
-};
+using CliRun = terranav::testing::CommandResult;
 
 CliRun Exec(const std::string& args) {
-  const std::string cmd = std::string(TERRANAV_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = p != nullptr ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const std::string cmd = std::string(TERRANAV_CLI) + " " + args;
+  return terranav::testing::RunCommand(cmd);
 }
 
 TEST(Cli, HelpAndVersion) {
@@ -65,15 +58,10 @@ TEST_F(CliGpu, SelftestVulkanPassesWithValidation) {
 }
 
 TEST(Cli, SelftestVulkanWithoutDeviceExitsWith4) {
-  const std::string cmd =
-      std::string("TERRANAV_VK_DEVICE=no-such-device ") + TERRANAV_CLI + " selftest 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = pclose(p);
-  EXPECT_EQ(WEXITSTATUS(status), 4) << out;
-  EXPECT_NE(out.find("no-such-device"), std::string::npos) << out;
+  const CliRun r = terranav::testing::RunCommand(std::string("TERRANAV_VK_DEVICE=no-such-device ") +
+                                                 TERRANAV_CLI + " selftest");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("no-such-device"), std::string::npos) << r.out;
 }
 
 }  // namespace

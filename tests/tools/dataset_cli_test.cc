@@ -22,19 +22,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int code;
-  std::string out;
-};
+using CliRun = terranav::testing::CommandResult;
 
 CliRun Exec(const std::string& args) {
-  const std::string cmd = std::string(TERRANAV_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p != nullptr && fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int status = p != nullptr ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  const std::string cmd = std::string(TERRANAV_CLI) + " " + args;
+  return terranav::testing::RunCommand(cmd);
 }
 
 std::string Bytes(const std::string& path) {

@@ -6,6 +6,7 @@
 
 #include "stereo/internal/stages_fast.h"
 #include "terranav/core/backend.h"
+#include "terranav/stereo/census.h"
 #include "terranav/stereo/stereo_matcher.h"
 
 namespace terranav::stereo {
@@ -18,6 +19,8 @@ std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuReference(const StereoMatch
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options);
 std::unique_ptr<StereoMatcher> CreateStereoMatcherCpuFast(const StereoMatcherOptions& options,
                                                           fast::SimdLevel level);
+// The census window of a census cost, for every implementation (k9x7 for kNcc, which has none).
+CensusWindow CensusWindowOf(MatchingCost cost);
 // Vulkan (stereo_matcher_vk.cc).
 std::unique_ptr<StereoMatcher> CreateStereoMatcherVk(const StereoMatcherOptions& options,
                                                      std::shared_ptr<gpu::Context> context,
