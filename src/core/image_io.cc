@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -58,9 +59,8 @@ cv::Mat To8Bit(const cv::Mat& m, const std::string& path) {
 
 std::string Encode(const std::string& path, const cv::Mat& m) {
   const std::string ext = Extension(path);
-  TN_CHECK(ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
-               ext == ".pgm" || ext == ".ppm",
-           IoError,
+  const std::vector<std::string>& allowed = ImageWriteExtensions();
+  TN_CHECK(std::find(allowed.begin(), allowed.end(), ext) != allowed.end(), IoError,
            path << ": unsupported image extension '" << ext
                 << "' (use .png, .jpg, .jpeg, .tif, .tiff, .pgm or .ppm)");
   std::vector<uchar> buf;
@@ -75,6 +75,12 @@ std::string Encode(const std::string& path, const cv::Mat& m) {
 }
 
 }  // namespace
+
+const std::vector<std::string>& ImageWriteExtensions() {
+  static const std::vector<std::string> kExtensions = {".png",  ".jpg", ".jpeg", ".tif",
+                                                       ".tiff", ".pgm", ".ppm"};
+  return kExtensions;
+}
 
 std::string ReadFileToString(const std::string& path) {
   std::error_code ec;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "terranav/core/image.h"
 
@@ -17,6 +18,8 @@ Image<uint8_t> ReadGray8(const std::string& path);
 Image<uint8_t> ReadImage8(const std::string& path);
 // 1, 3 or 4 channels (BGR order); format from the extension (.png .jpg .jpeg .tif .tiff .pgm).
 void WriteImage(const std::string& path, ImageView<const uint8_t> image);
+// The extensions WriteImage encodes, lower case with the dot (for checks before any work).
+const std::vector<std::string>& ImageWriteExtensions();
 
 Image<float> ReadPfm(const std::string& path);                         // 1 or 3 channels
 void WritePfm(const std::string& path, ImageView<const float> image);  // 1 or 3 channels
