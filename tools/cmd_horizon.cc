@@ -18,6 +18,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
 #include "terranav/core/log.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/horizon/detect.h"
 
 namespace terranav::cli {
@@ -31,11 +32,19 @@ struct DetectArgs {
 };
 
 int RunDetect(const DetectArgs& a) {
+  horizon::HorizonDetectorOptions options;
+  options.max_jump_px = a.max_jump_px;
+  options.Validate();
+  // Paths and extensions before any work; the outputs are renamed into place together.
+  OutputTransaction out;
+  out.AddInput(a.image, "image");
+  out.AddInput(a.camera, "--camera");
+  const std::string csv_path = out.AddFile(a.output, "-o");
+  const std::string png_path =
+      a.png.empty() ? "" : out.AddFile(a.png, "--png", ImageWriteExtensions());
   // Any 8/16-bit grey, colour or alpha image becomes 8-bit grey (ReadGray8 converts and names
   // the file when it cannot be read).
   const Image<uint8_t> grey = ReadGray8(a.image);
-  horizon::HorizonDetectorOptions options;
-  options.max_jump_px = a.max_jump_px;
   auto detector = horizon::HorizonDetector::Create(options, ParseBackend(a.backend, "--backend"));
   const horizon::HorizonDetectionResult r = detector->Detect(grey.view());
   horizon::HorizonCurve curve = r.curve;
@@ -48,8 +57,9 @@ int RunDetect(const DetectArgs& a) {
     horizon::SetCurveAngles(curve, camera,
                             WorldFromCamera(a.azimuth_deg * k, a.pitch_deg * k, a.roll_deg * k));
   }
-  horizon::WriteHorizonCurveCsv(a.output, curve);
-  if (!a.png.empty()) horizon::WriteHorizonOverlayPng(a.png, grey.view(), r);
+  horizon::WriteHorizonCurveCsv(csv_path, curve);
+  if (!png_path.empty()) horizon::WriteHorizonOverlayPng(png_path, grey.view(), r);
+  out.Commit();
   char buf[256];
   std::snprintf(buf, sizeof(buf), "%s: %s, %dx%d, mean confidence %.2f, %s (%s)", a.image.c_str(),
                 horizon::HorizonTerminationName(r.termination), grey.width(), grey.height(),
@@ -77,12 +87,19 @@ void AddHorizonCommand(CLI::App& app, Runner* run) {
           "-o,--output", a->output,
           "Output horizon CSV: column,row_px,confidence,azimuth_deg,elevation_deg (README.md)")
       ->required();
-  detect->add_option("--camera", a->camera,
-                     "Camera JSON (intrinsics); adds azimuth/elevation columns");
-  detect->add_option("--azimuth-deg", a->azimuth_deg,
-                     "Camera azimuth, degrees clockwise from north");
-  detect->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive");
-  detect->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees");
+  CLI::Option* camera = detect->add_option(
+      "--camera", a->camera, "Camera JSON (intrinsics); adds azimuth/elevation columns");
+  // The orientation means something only with --camera: without it, an error, not ignored.
+  detect
+      ->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north")
+      ->check(Finite())
+      ->needs(camera);
+  detect->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive")
+      ->check(InRange(-90, 90))
+      ->needs(camera);
+  detect->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees")
+      ->check(Finite())
+      ->needs(camera);
   detect->add_option("--max-jump-px", a->max_jump_px,
                      "Largest row change between neighbouring columns [px], >= 1");
   detect->add_option("--png", a->png, "Overlay PNG: the image with the detected curve in red");

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 
 #include "cli_common.h"
@@ -13,6 +14,7 @@
 #include "terranav/core/json_io.h"
 #include "terranav/core/log.h"
 #include "terranav/core/opencv.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/gpu/context.h"
 #include "terranav/horizon/render.h"
 #ifdef TERRANAV_HORIZON_RASTER
@@ -30,8 +32,12 @@ struct RenderArgs {
   double observer_height_m = 1.5, azimuth_step_deg = 0.1, max_range_m = 10000, lod_error_deg = 0.01;
   double roll_deg = 0, pitch_deg = 0, azimuth_deg = 0;
   double host_budget_mib = 1024;
+  // Most horizon samples of one run (observers x azimuths, or poses x camera columns), checked
+  // before rendering: 1e8 samples hold 800 MB of profiles (elevation and distance, float32).
+  double max_samples = 1e8;
   int raster_level = 0;
   bool local = false;
+  CLI::Option* raster_level_opt = nullptr;
 };
 
 std::vector<double> SplitNumbers(const std::string& line, const std::string& where) {
@@ -214,37 +220,72 @@ int RunRender(const RenderArgs& a) {
            "--method=raster renders camera horizon curves only: give --camera cam.json, or use "
            "--method raycast "
            "for profiles");
-  TN_CHECK(std::isfinite(a.host_budget_mib) && a.host_budget_mib > 0, InvalidArgument,
-           "--host-budget-mib=" << a.host_budget_mib << ": must be > 0");
+  TN_CHECK(a.raster_level_opt->count() == 0 || a.method == "raster", InvalidArgument,
+           "--raster-level=" << a.raster_level << ": only means something with --method raster");
+  // In [1, 2^20] MiB by its validator, so the byte count fits a size_t.
   terrain::TileCacheOptions cache;
   cache.host_budget_bytes = static_cast<size_t>(a.host_budget_mib * 1024 * 1024);
-  std::shared_ptr<terrain::TilePyramid> pyr = a.tiles.empty()
-                                                  ? terrain::TilePyramid::FromDem(a.dem, 256, cache)
-                                                  : terrain::TilePyramid::Open(a.tiles, cache);
-
   horizon::HorizonRenderOptions o;
   // deg * M_PI / 180 as the library converted before its options were in radians (same steps).
   o.azimuth_step_rad = a.azimuth_step_deg * M_PI / 180.0;
   o.max_range_m = a.max_range_m;
   o.body_radius_m = horizon::ParseBodyRadius(a.body, "--body");
   o.lod_error_rad = a.lod_error_deg * M_PI / 180.0;
+  o.Validate();
+  const horizon::CameraPose at_pose = [&] {
+    horizon::CameraPose p;
+    if (a.at.empty()) return p;
+    const std::vector<double> en = SplitNumbers(a.at, "--at");
+    TN_CHECK(en.size() == 2 && std::isfinite(en[0]) && std::isfinite(en[1]), InvalidArgument,
+             "--at=" << a.at << ": expected E,N (two finite numbers)");
+    p.position = {en[0], en[1], a.observer_height_m, true};
+    p.roll_rad = a.roll_deg * kDeg;
+    p.pitch_rad = a.pitch_deg * kDeg;
+    p.heading_rad = a.azimuth_deg * kDeg;
+    return p;
+  }();
+
+  // Paths and extensions before any work; the outputs are renamed into place together.
+  OutputTransaction out;
+  out.AddInput(a.tiles, "--tiles");
+  out.AddInput(a.dem, "--dem");
+  out.AddInput(a.poses, "--poses");
+  out.AddInput(a.camera, "--camera");
+  const std::string csv_path = out.AddFile(a.output, "-o");
+  const std::string png_path =
+      a.png.empty() ? "" : out.AddFile(a.png, "--png", ImageWriteExtensions());
+
+  std::optional<PinholeCamera> cam;
+  if (!a.camera.empty()) cam = ReadCameraJson(a.camera);
+
+  std::shared_ptr<terrain::TilePyramid> pyr = a.tiles.empty()
+                                                  ? terrain::TilePyramid::FromDem(a.dem, 256, cache)
+                                                  : terrain::TilePyramid::Open(a.tiles, cache);
+  // Map coordinates need a CRS (as `simulate --dem` requires); --local takes the grid as metres.
+  TN_CHECK(a.dem.empty() || a.local || !pyr->index().crs_wkt.empty(), InvalidArgument,
+           "--dem " << a.dem
+                    << ": has no CRS, so map coordinates (--at, --poses) mean nothing; give a DEM "
+                       "with a CRS, or --local to take its grid as metres");
   std::unique_ptr<horizon::HorizonRenderer> renderer;
   if (a.method == "raycast")
     renderer = horizon::HorizonRenderer::Create(pyr, o, ParseBackend(a.backend, "--backend"));
 
   std::vector<horizon::CameraPose> poses;
   if (!a.at.empty()) {
-    const std::vector<double> en = SplitNumbers(a.at, "--at");
-    TN_CHECK(en.size() == 2, InvalidArgument, "--at=" << a.at << ": expected E,N");
-    horizon::CameraPose p;
-    p.position = {en[0], en[1], a.observer_height_m, true};
-    p.roll_rad = a.roll_deg * kDeg;
-    p.pitch_rad = a.pitch_deg * kDeg;
-    p.heading_rad = a.azimuth_deg * kDeg;
-    poses.push_back(p);
+    poses.push_back(at_pose);
   } else {
     poses = ReadPoses(a.poses, a.observer_height_m);
   }
+  // The work, estimated before any profile is allocated.
+  const double per_pose = cam ? static_cast<double>(cam->width) * 4  // a camera fan, padded
+                              : std::ceil(360.0 / a.azimuth_step_deg);
+  const double samples = per_pose * static_cast<double>(poses.size());
+  TN_CHECK(samples <= a.max_samples, InvalidArgument,
+           poses.size() << " pose(s) x " << static_cast<long long>(per_pose)
+                        << (cam ? " samples per camera" : " azimuths") << " = "
+                        << static_cast<long long>(samples) << " horizon samples, over the limit of "
+                        << static_cast<long long>(a.max_samples)
+                        << " (raise it with --max-samples)");
   if (!a.local) {
     for (auto& p : poses) {
       p.position.x_m = pyr->LocalX(p.position.x_m);
@@ -266,18 +307,18 @@ int RunRender(const RenderArgs& a) {
             << Fmt(p.elevation_rad[i] / kDeg, 5) << "," << Fmt(p.distance_m[i], 2) << "\n";
       }
     }
-    WriteFileAtomic(a.output, csv.str());
-    if (!a.png.empty()) PlotProfiles(a.png, profiles);
+    WriteFileAtomic(csv_path, csv.str());
+    if (!png_path.empty()) PlotProfiles(png_path, profiles);
+    out.Commit();
     PrintLine("wrote " + std::to_string(profiles.size()) + " profile(s) of " +
               std::to_string(profiles[0].size()) + " azimuths to " + a.output + " (" +
               std::string(BackendName(renderer->backend())) + ", " +
               renderer->last_timing().ToString() + ")");
   } else {
-    const PinholeCamera cam = ReadCameraJson(a.camera);
     std::vector<horizon::HorizonCurve> curves;
     std::string method_info;
     if (renderer) {
-      curves = renderer->CameraCurves(cam, poses);
+      curves = renderer->CameraCurves(*cam, poses);
       method_info =
           std::string(BackendName(renderer->backend())) + ", " + renderer->last_timing().ToString();
     } else {
@@ -285,15 +326,16 @@ int RunRender(const RenderArgs& a) {
       horizon::RasterHorizonOptions ro;
       ro.level = a.raster_level;
       auto raster = horizon::RasterHorizonRenderer::Create(pyr, o, ro);
-      curves = raster->CameraCurves(cam, poses);
+      curves = raster->CameraCurves(*cam, poses);
       method_info = "raster, level " + std::to_string(a.raster_level) + ", " +
                     raster->last_timing().ToString();
 #endif
     }
-    horizon::WriteHorizonCurveCsv(a.output, curves);
-    if (!a.png.empty()) PlotCurve(a.png, curves[0], cam);
+    horizon::WriteHorizonCurveCsv(csv_path, curves);
+    if (!png_path.empty()) PlotCurve(png_path, curves[0], *cam);
+    out.Commit();
     PrintLine("wrote " + std::to_string(curves.size()) + " camera curve(s) of " +
-              std::to_string(cam.width) + " columns to " + a.output + " (" + method_info + ")");
+              std::to_string(cam->width) + " columns to " + a.output + " (" + method_info + ")");
   }
   return kExitOk;
 }
@@ -308,36 +350,54 @@ void AddHorizonRenderSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--dem", a->dem,
                   "A single DEM with square north-up pixels, used whole at its resolution");
   cmd->add_option("--at", a->at, "Observer E,N in the map CRS (with --local: local frame metres)");
-  cmd->add_option("--poses", a->poses,
-                  "CSV: east_m,north_m[,height_m|z_m][,azimuth_deg,pitch_deg,roll_deg]");
+  CLI::Option* poses_opt = cmd->add_option(
+      "--poses", a->poses, "CSV: east_m,north_m[,height_m|z_m][,azimuth_deg,pitch_deg,roll_deg]");
   cmd->add_flag("--local", a->local,
                 "Coordinates are in the pyramid's local frame, not map coordinates");
   cmd->add_option("--observer-height-m", a->observer_height_m, "Eye height above ground [m]")
+      ->check(NonNegative())
       ->capture_default_str();
   cmd->add_option("--azimuth-step-deg", a->azimuth_step_deg, "Profile azimuth step [deg]")
+      ->check(InRange(0.001, 90))
       ->capture_default_str();
-  cmd->add_option("--max-range-m", a->max_range_m, "Maximum range [m]")->capture_default_str();
+  cmd->add_option("--max-range-m", a->max_range_m, "Maximum range [m]")
+      ->check(InRange(1, horizon::HorizonRenderOptions::kMaxRangeM))
+      ->capture_default_str();
   cmd->add_option("--body", a->body, "mars, moon, earth, none, or a radius in metres")
       ->capture_default_str();
   cmd->add_option("--lod-error-deg", a->lod_error_deg, "Level-of-detail angular error budget [deg]")
+      ->check(InRange(1e-9, 10))
       ->capture_default_str();
-  cmd->add_option("--camera", a->camera,
-                  "Camera intrinsics JSON: render camera curves instead of profiles");
-  cmd->add_option("--roll-deg", a->roll_deg, "Camera roll with --at [deg]")->capture_default_str();
-  cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")
-      ->capture_default_str();
-  cmd->add_option("--azimuth-deg", a->azimuth_deg,
-                  "Camera azimuth (of the optical axis, clockwise from north) with --at [deg]")
-      ->capture_default_str();
-  AddDeprecatedAlias(cmd, "--yaw-deg", "--azimuth-deg", a->azimuth_deg);
+  CLI::Option* camera = cmd->add_option(
+      "--camera", a->camera, "Camera intrinsics JSON: render camera curves instead of profiles");
+  // The orientation is the camera's with --at: without --camera, or with --poses (whose columns
+  // hold it), it would be ignored, so it is an error.
+  for (CLI::Option* opt :
+       {cmd->add_option("--roll-deg", a->roll_deg, "Camera roll with --at [deg]")->check(Finite()),
+        cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch with --at [deg]")
+            ->check(InRange(-90, 90)),
+        cmd->add_option(
+               "--azimuth-deg", a->azimuth_deg,
+               "Camera azimuth (of the optical axis, clockwise from north) with --at [deg]")
+            ->check(Finite()),
+        AddDeprecatedAlias(cmd, "--yaw-deg", "--azimuth-deg", a->azimuth_deg)->check(Finite())}) {
+    opt->capture_default_str()->needs(camera)->excludes(poses_opt);
+  }
   cmd->add_option("--method", a->method,
                   "raycast, or raster (EGL rasterisation of one pyramid level; camera curves only)")
       ->capture_default_str();
-  cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")
-      ->capture_default_str();
+  a->raster_level_opt =
+      cmd->add_option("--raster-level", a->raster_level, "Pyramid level drawn by --method raster")
+          ->check(CLI::Range(0, 23))
+          ->capture_default_str();
   cmd->add_option("--backend", a->backend, "auto, cpu, cpu-reference or vulkan")
       ->capture_default_str();
   cmd->add_option("--host-budget-mib", a->host_budget_mib, "Host tile cache budget [MiB]")
+      ->check(InRange(1, 1048576))
+      ->capture_default_str();
+  cmd->add_option("--max-samples", a->max_samples,
+                  "Most horizon samples (poses x azimuths or camera columns), a limit on the work")
+      ->check(Positive())
       ->capture_default_str();
   cmd->add_option("-o,--output", a->output,
                   "Output CSV: a profile, or with --camera the horizon CSV (README.md)")

@@ -18,6 +18,7 @@
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/horizon/detect.h"
 #include "terranav/horizon/horizon_curve.h"
 #include "terranav/horizon/panorama.h"
@@ -64,6 +65,15 @@ int RunView(const ViewArgs& a) {
   options.noise_sigma = a.noise_sigma;
   options.noise_seed = a.seed;
   options.Validate();
+  // Paths and extensions before any work; the outputs are renamed into place together.
+  OutputTransaction out;
+  out.AddInput(a.panorama, "panorama");
+  const std::string view_path = out.AddFile(a.output, "-o", ImageWriteExtensions());
+  const std::string mask_path =
+      a.mask.empty() ? "" : out.AddFile(a.mask, "--mask", ImageWriteExtensions());
+  const std::string truth_path = a.truth_csv.empty() ? "" : out.AddFile(a.truth_csv, "--truth-csv");
+  const std::string camera_path =
+      a.camera_json.empty() ? "" : out.AddFile(a.camera_json, "--camera-json", {".json"});
 
   horizon::EquirectPanorama pano = horizon::LoadPanorama(a.panorama);
   if (a.top_opt->count() + a.top_alias->count() > 0) pano.top_alt_deg = a.top_elevation_deg;
@@ -82,21 +92,22 @@ int RunView(const ViewArgs& a) {
   const horizon::PanoramaView v =
       horizon::CutPanoramaView(pano, camera, world_from_camera, options);
 
-  WriteImage(a.output, v.grey.view());
+  WriteImage(view_path, v.grey.view());
   if (!a.mask.empty()) {
     Image<uint8_t> mask(v.sky_mask.width(), v.sky_mask.height());
     for (int y = 0; y < mask.height(); ++y)
       for (int x = 0; x < mask.width(); ++x) mask(x, y) = v.sky_mask(x, y) ? 255 : 0;
-    WriteImage(a.mask, mask.view());
+    WriteImage(mask_path, mask.view());
   }
   if (!a.truth_csv.empty()) {
     // The true curve in the horizon CSV (README.md "Horizon CSVs"), with its angles.
     horizon::HorizonCurve truth =
         horizon::HorizonCurveFromFirstGroundRows(v.first_ground_row, a.height);
     horizon::SetCurveAngles(truth, camera, world_from_camera);
-    horizon::WriteHorizonCurveCsv(a.truth_csv, truth);
+    horizon::WriteHorizonCurveCsv(truth_path, truth);
   }
-  if (!a.camera_json.empty()) WriteCameraJson(a.camera_json, camera);
+  if (!a.camera_json.empty()) WriteCameraJson(camera_path, camera);
+  out.Commit();
 
   char buf[512];
   std::snprintf(
@@ -130,12 +141,16 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
                   "Output grey view (PNG, or any format of the extension)")
       ->required();
   cmd->add_option("--azimuth-deg", a->azimuth_deg, "Camera azimuth, degrees clockwise from north")
+      ->check(Finite())
       ->capture_default_str();
   cmd->add_option("--pitch-deg", a->pitch_deg, "Camera pitch, degrees, up positive")
+      ->check(InRange(-90, 90))
       ->capture_default_str();
   cmd->add_option("--roll-deg", a->roll_deg, "Camera roll about the optical axis, degrees")
+      ->check(Finite())
       ->capture_default_str();
   cmd->add_option("--hfov-deg", a->hfov_deg, "Horizontal field of view, degrees, (0, 175)")
+      ->check(InRange(1e-3, 175))
       ->capture_default_str();
   cmd->add_option("--width-px", a->width, "View width [px]")->capture_default_str();
   cmd->add_option("--height-px", a->height, "View height [px]")->capture_default_str();
@@ -153,25 +168,31 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
                   "Sky behind the alpha matte: file (the texture's own), gradient, constant")
       ->capture_default_str();
   cmd->add_option("--sky-grey-dn", a->sky_grey, "Grey level of --sky constant [DN], [0, 255]")
+      ->check(InRange(0, 255))
       ->capture_default_str();
   cmd->add_option("--noise-sigma-dn", a->noise_sigma, "Gaussian noise [DN, grey levels], [0, 100]")
+      ->check(InRange(0, 100))
       ->capture_default_str();
-  AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey);
-  AddDeprecatedAlias(cmd, "--noise-sigma", "--noise-sigma-dn", a->noise_sigma);
+  AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey)->check(InRange(0, 255));
+  AddDeprecatedAlias(cmd, "--noise-sigma", "--noise-sigma-dn", a->noise_sigma)
+      ->check(InRange(0, 100));
   cmd->add_option("--seed", a->seed, "Noise seed")->capture_default_str();
   a->top_opt =
       cmd->add_option("--top-elevation-deg", a->top_elevation_deg,
-                      "Elevation of the texture's top edge (default: landscape.ini, else 90)");
+                      "Elevation of the texture's top edge (default: landscape.ini, else 90)")
+          ->check(InRange(-90, 90));
   a->bottom_opt =
       cmd->add_option("--bottom-elevation-deg", a->bottom_elevation_deg,
-                      "Elevation of the texture's bottom edge (default: landscape.ini, else -90)");
+                      "Elevation of the texture's bottom edge (default: landscape.ini, else -90)")
+          ->check(InRange(-90, 90));
   a->top_alias =
       AddDeprecatedAlias(cmd, "--top-alt-deg", "--top-elevation-deg", a->top_elevation_deg);
   a->bottom_alias = AddDeprecatedAlias(cmd, "--bottom-alt-deg", "--bottom-elevation-deg",
                                        a->bottom_elevation_deg);
   a->left_opt =
       cmd->add_option("--left-azimuth-deg", a->left_azimuth_deg,
-                      "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)");
+                      "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)")
+          ->check(Finite());
   cmd->callback([run, a] { *run = [a]() { return RunView(*a); }; });
 }
 

@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/render/egl_context.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
@@ -39,6 +40,8 @@ struct SimArgs {
   std::string path;
   double speed = 0.8, duration = 0;
   int width = 1388, height = 1038;
+  int max_frames = sim::RoverOptions{}.max_frames;
+  CLI::Option *path_opt = nullptr, *path_alias_opt = nullptr;
   // view
   double rover_x_m = 3, rover_y_m = 4, rover_heading_deg = 60;
   std::string rover_deprecated;  // old --rover "x,y,yaw_deg", yaw counter-clockwise from east
@@ -46,49 +49,75 @@ struct SimArgs {
 
 // A previous release's flag name: the same variable, hidden from --help, one line on stderr.
 template <typename T>
-void AddDeprecatedAlias(CLI::App* cmd, const std::string& old_name, const std::string& new_name,
-                        T* value) {
-  cmd->add_option(old_name, *value)->group("")->each([old_name, new_name](const std::string&) {
-    std::fprintf(stderr, "terranav simulate: %s is deprecated, use %s\n", old_name.c_str(),
-                 new_name.c_str());
-  });
+CLI::Option* AddDeprecatedAlias(CLI::App* cmd, const std::string& old_name,
+                                const std::string& new_name, T* value) {
+  return cmd->add_option(old_name, *value)
+      ->group("")
+      ->each([old_name, new_name](const std::string&) {
+        std::fprintf(stderr, "terranav simulate: %s is deprecated, use %s\n", old_name.c_str(),
+                     new_name.c_str());
+      });
 }
 
 void RequireOutput(const SimArgs& a) {
   TN_CHECK(!a.out.empty(), InvalidArgument, "-o/--output DIR is required");
 }
 
+// The dataset is built whole in a sibling folder and swapped in at Commit(): a failure leaves
+// the previous dataset (or nothing), never new truth beside an old manifest.
+struct DatasetOutput {
+  OutputTransaction txn;
+  std::string dir;  // where the writers write
+  explicit DatasetOutput(const SimArgs& a) {
+    RequireOutput(a);
+    txn.AddInput(a.dem, "--dem");
+    txn.AddInput(a.terrain_tif, "--terrain");
+    txn.AddInput(a.texture, "--texture");
+    dir = txn.AddFolder(a.out, "-o", "manifest.json");
+  }
+};
+
 void AddCommon(CLI::App* cmd, SimArgs* a, double default_extent, double default_posting) {
   a->extent_m = default_extent;
   a->posting_m = default_posting;
   cmd->add_option("-o,--output", a->out, "Output directory (required)");
-  cmd->add_option("--seed", a->seed, "Random seed (terrain, perturbations, noise)");
+  cmd->add_option("--seed", a->seed, "Random seed (terrain, perturbations, noise)")
+      ->check(NonNegativeInteger());
   cmd->add_option(
       "--dem", a->dem,
       "Real elevation model (GeoTIFF, PDS .LBL/.IMG, USGS DEM...) instead of a generated one");
   cmd->add_option("--terrain", a->terrain_tif,
                   "A site-frame GeoTIFF (e.g. a previous dataset's truth/terrain.tif)");
   cmd->add_option("--texture", a->texture, "Image used as the surface albedo (spans the terrain)");
-  cmd->add_option("--extent-m", a->extent_m, "Terrain side [m]")->capture_default_str();
+  cmd->add_option("--extent-m", a->extent_m, "Terrain side [m]")
+      ->check(Positive())
+      ->capture_default_str();
   cmd->add_option("--posting-m", a->posting_m, "Terrain posting [m] (0 with --dem: native)")
+      ->check(NonNegative())
       ->capture_default_str();
   cmd->add_option("--lon-deg", a->lon_deg,
-                  "Site origin longitude [deg] for --dem (default: its centre)");
+                  "Site origin longitude [deg] for --dem (default: its centre)")
+      ->check(InRange(-360, 360));
   cmd->add_option("--lat-deg", a->lat_deg,
-                  "Site origin latitude [deg] for --dem (default: its centre)");
+                  "Site origin latitude [deg] for --dem (default: its centre)")
+      ->check(InRange(-90, 90));
   cmd->add_option("--sun-azimuth-deg", a->sun_az_deg, "Sun azimuth [deg], clockwise from north")
+      ->check(Finite())
       ->capture_default_str();
   cmd->add_option("--sun-elevation-deg", a->sun_el_deg, "Sun elevation [deg]")
+      ->check(InRange(-90, 90))
       ->capture_default_str();
-  cmd->add_option("--noise-dn", a->noise_dn, "Sensor noise sigma [DN] (default: the scenario's)");
+  cmd->add_option("--noise-dn", a->noise_dn, "Sensor noise sigma [DN] (default: the scenario's)")
+      ->check(InRange(0, 255));
   AddDeprecatedAlias(cmd, "--out", "-o/--output", &a->out);
-  AddDeprecatedAlias(cmd, "--extent", "--extent-m", &a->extent_m);
-  AddDeprecatedAlias(cmd, "--posting", "--posting-m", &a->posting_m);
-  AddDeprecatedAlias(cmd, "--lon", "--lon-deg", &a->lon_deg);
-  AddDeprecatedAlias(cmd, "--lat", "--lat-deg", &a->lat_deg);
-  AddDeprecatedAlias(cmd, "--sun-azimuth", "--sun-azimuth-deg", &a->sun_az_deg);
-  AddDeprecatedAlias(cmd, "--sun-elevation", "--sun-elevation-deg", &a->sun_el_deg);
-  AddDeprecatedAlias(cmd, "--noise", "--noise-dn", &a->noise_dn);
+  AddDeprecatedAlias(cmd, "--extent", "--extent-m", &a->extent_m)->check(Positive());
+  AddDeprecatedAlias(cmd, "--posting", "--posting-m", &a->posting_m)->check(NonNegative());
+  AddDeprecatedAlias(cmd, "--lon", "--lon-deg", &a->lon_deg)->check(InRange(-360, 360));
+  AddDeprecatedAlias(cmd, "--lat", "--lat-deg", &a->lat_deg)->check(InRange(-90, 90));
+  AddDeprecatedAlias(cmd, "--sun-azimuth", "--sun-azimuth-deg", &a->sun_az_deg)->check(Finite());
+  AddDeprecatedAlias(cmd, "--sun-elevation", "--sun-elevation-deg", &a->sun_el_deg)
+      ->check(InRange(-90, 90));
+  AddDeprecatedAlias(cmd, "--noise", "--noise-dn", &a->noise_dn)->check(InRange(0, 255));
 }
 
 sim::Terrain MakeTerrain(const SimArgs& a, std::string* source) {
@@ -145,7 +174,10 @@ sim::ProgressFn Progress(const std::string& what) {
   };
 }
 
+// "x,y;x,y;...": exactly two finite numbers per waypoint, nothing else.
 std::vector<Eigen::Vector2d> ParsePath(const std::string& text) {
+  TN_CHECK(!text.empty(), InvalidArgument,
+           "--path-xy-m: empty; give waypoints 'x,y;x,y;...' or leave the option out");
   std::vector<Eigen::Vector2d> out;
   std::stringstream ss(text);
   std::string item;
@@ -153,8 +185,12 @@ std::vector<Eigen::Vector2d> ParsePath(const std::string& text) {
     double x = 0, y = 0;
     char comma = 0;
     std::stringstream is(item);
-    TN_CHECK((is >> x >> comma >> y) && comma == ',', InvalidArgument,
-             "--path-xy-m: '" << item << "' is not x,y (waypoints separated by ';')");
+    std::string rest;
+    TN_CHECK((is >> x >> comma >> y) && comma == ',' && !(is >> rest) && std::isfinite(x) &&
+                 std::isfinite(y),
+             InvalidArgument,
+             "--path-xy-m=" << text << ": waypoint '" << item
+                            << "' is not x,y (two finite numbers; waypoints separated by ';')");
     out.emplace_back(x, y);
   }
   return out;
@@ -175,10 +211,11 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     AddCommon(cmd, a.get(), 40, 0.04);
     cmd->callback([run, a] {
       *run = [a]() -> int {
-        RequireOutput(*a);
+        DatasetOutput out(*a);
         std::string source;
         const sim::Terrain t = MakeTerrain(*a, &source);
-        sim::WriteTerrainDataset(t, a->out, a->seed, source);
+        sim::WriteTerrainDataset(t, out.dir, a->seed, source);
+        out.txn.Commit();
         PrintLine("wrote " + a->out + "/truth/terrain.tif (" + std::to_string(t.width()) + "x" +
                   std::to_string(t.height()) + ")");
         return kExitOk;
@@ -191,29 +228,35 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         "lander", "Lander stereo head: one pair per ring segment, truth, manifest");
     AddCommon(cmd, a.get(), 48, 0.04);
     cmd->add_option("--image-size-px", a->image_size, "Camera size [px] (the paper's head: 1024)")
+        ->check(CLI::Range(16, 8192))
         ->capture_default_str();
     cmd->add_option("--max-range-m", a->max_range_m, "Outer range of the rings [m]")
+        ->check(Positive())
         ->capture_default_str();
-    cmd->add_option("--rings", a->rings, "Limit the number of rings (0: out to --max-range-m)");
-    AddDeprecatedAlias(cmd, "--image-size", "--image-size-px", &a->image_size);
-    AddDeprecatedAlias(cmd, "--max-range", "--max-range-m", &a->max_range_m);
+    cmd->add_option("--rings", a->rings, "Limit the number of rings (0: out to --max-range-m)")
+        ->check(CLI::NonNegativeNumber);
+    AddDeprecatedAlias(cmd, "--image-size", "--image-size-px", &a->image_size)
+        ->check(CLI::Range(16, 8192));
+    AddDeprecatedAlias(cmd, "--max-range", "--max-range-m", &a->max_range_m)->check(Positive());
     cmd->callback([run, a] {
       *run = [a]() -> int {
-        RequireOutput(*a);
-        std::string source;
-        const sim::Terrain t = MakeTerrain(*a, &source);
-        auto ctx = render::EglContext::Create();
-        sim::Scene scene(ctx, t);
         sim::LanderOptions o;
         o.image_size_px = a->image_size;
         o.max_range_m = a->max_range_m;
         o.max_rings = a->rings;
         o.seed = a->seed;
         o.stereo.render = RenderOf(*a, o.stereo.render);
-        o.stereo.render.body_radius_m = t.body_radius_m;
         if (a->noise_dn >= 0) o.stereo.sensor.noise_sigma_dn = a->noise_dn;
+        o.Validate();
+        DatasetOutput out(*a);
+        std::string source;
+        const sim::Terrain t = MakeTerrain(*a, &source);
+        auto ctx = render::EglContext::Create();
+        sim::Scene scene(ctx, t);
+        o.stereo.render.body_radius_m = t.body_radius_m;
         PrintLine("simulate lander on " + ctx->renderer());
-        const sim::LanderResult r = sim::RunLanderScenario(scene, o, a->out, Progress("pair"));
+        const sim::LanderResult r = sim::RunLanderScenario(scene, o, out.dir, Progress("pair"));
+        out.txn.Commit();
         PrintLine("wrote " + std::to_string(r.pairs.size()) + " pairs, " +
                   std::to_string(r.visible_cells) + " visible cells, manifest " + a->out +
                   "/manifest.json");
@@ -226,22 +269,35 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     auto* cmd = sim_cmd->add_subcommand(
         "traverse", "Rover traverse: stereo frames at 2 Hz, true poses, odometry");
     AddCommon(cmd, a.get(), 40, 0.05);
-    cmd->add_option("--path-xy-m", a->path,
-                    "Waypoints 'x,y;x,y;...' in the site frame [m] (default: an 8.6 m dog-leg)");
-    cmd->add_option("--speed-mps", a->speed, "Speed [m/s]")->capture_default_str();
-    cmd->add_option("--duration-s", a->duration, "Stop after this many seconds (0: whole path)");
-    cmd->add_option("--width-px", a->width, "Image width [px]")->capture_default_str();
-    cmd->add_option("--height-px", a->height, "Image height [px]")->capture_default_str();
-    AddDeprecatedAlias(cmd, "--path", "--path-xy-m", &a->path);
-    AddDeprecatedAlias(cmd, "--speed", "--speed-mps", &a->speed);
-    AddDeprecatedAlias(cmd, "--duration", "--duration-s", &a->duration);
-    AddDeprecatedAlias(cmd, "--width", "--width-px", &a->width);
-    AddDeprecatedAlias(cmd, "--height", "--height-px", &a->height);
+    a->path_opt = cmd->add_option(
+        "--path-xy-m", a->path,
+        "Waypoints 'x,y;x,y;...' in the site frame [m] (default: an 8.6 m dog-leg)");
+    cmd->add_option("--speed-mps", a->speed, "Speed [m/s]")
+        ->check(Positive())
+        ->capture_default_str();
+    cmd->add_option("--duration-s", a->duration, "Stop after this many seconds (0: whole path)")
+        ->check(NonNegative());
+    cmd->add_option("--width-px", a->width, "Image width [px]")
+        ->check(CLI::Range(16, 16384))
+        ->capture_default_str();
+    cmd->add_option("--height-px", a->height, "Image height [px]")
+        ->check(CLI::Range(16, 16384))
+        ->capture_default_str();
+    cmd->add_option("--max-frames", a->max_frames,
+                    "Most frames (path length / speed x 2 Hz + 1), a limit on the work")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    CLI::Option* path_alias = AddDeprecatedAlias(cmd, "--path", "--path-xy-m", &a->path);
+    AddDeprecatedAlias(cmd, "--speed", "--speed-mps", &a->speed)->check(Positive());
+    AddDeprecatedAlias(cmd, "--duration", "--duration-s", &a->duration)->check(NonNegative());
+    AddDeprecatedAlias(cmd, "--width", "--width-px", &a->width)->check(CLI::Range(16, 16384));
+    AddDeprecatedAlias(cmd, "--height", "--height-px", &a->height)->check(CLI::Range(16, 16384));
+    // Either name counts as given (an empty --path "" is an error, not the default path).
+    a->path_alias_opt = path_alias;
     cmd->callback([run, a] {
       *run = [a]() -> int {
-        RequireOutput(*a);
         sim::RoverOptions o;
-        if (!a->path.empty()) o.path_xy_m = ParsePath(a->path);
+        if (a->path_opt->count() + a->path_alias_opt->count() > 0) o.path_xy_m = ParsePath(a->path);
         o.speed_mps = a->speed;
         o.max_duration_s = a->duration;
         const double f_scale = static_cast<double>(a->width) / o.width_px;
@@ -249,16 +305,21 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         o.height_px = a->height;
         o.focal_px *= f_scale;
         o.seed = a->seed;
+        o.max_frames = a->max_frames;
+        o.stereo.render = RenderOf(*a, o.stereo.render);
+        if (a->noise_dn >= 0) o.stereo.sensor.noise_sigma_dn = a->noise_dn;
+        o.Validate();  // sizes and the frame count before the terrain is made
+        DatasetOutput out(*a);
         std::string source;
         const sim::Terrain t = MakeTerrain(*a, &source);
         sim::PlanTraverse(t, o);  // impossible paths fail before the renderer starts
         auto ctx = render::EglContext::Create();
         sim::Scene scene(ctx, t);
-        o.stereo.render = RenderOf(*a, o.stereo.render);
         o.stereo.render.body_radius_m = t.body_radius_m;
-        if (a->noise_dn >= 0) o.stereo.sensor.noise_sigma_dn = a->noise_dn;
         PrintLine("simulate traverse on " + ctx->renderer());
-        const sim::TraverseResult r = sim::RunTraverseScenario(scene, o, a->out, Progress("frame"));
+        const sim::TraverseResult r =
+            sim::RunTraverseScenario(scene, o, out.dir, Progress("frame"));
+        out.txn.Commit();
         PrintLine("wrote " + std::to_string(r.frames.size()) + " frames, manifest " + a->out +
                   "/manifest.json");
         return kExitOk;
@@ -270,15 +331,19 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     auto* cmd = sim_cmd->add_subcommand(
         "view", "Operator view mosaic: rover cameras, free 3D view, cab view");
     AddCommon(cmd, a.get(), 40, 0.05);
-    cmd->add_option("--rover-x-m", a->rover_x_m, "Rover position east [m]")->capture_default_str();
-    cmd->add_option("--rover-y-m", a->rover_y_m, "Rover position north [m]")->capture_default_str();
+    cmd->add_option("--rover-x-m", a->rover_x_m, "Rover position east [m]")
+        ->check(Finite())
+        ->capture_default_str();
+    cmd->add_option("--rover-y-m", a->rover_y_m, "Rover position north [m]")
+        ->check(Finite())
+        ->capture_default_str();
     cmd->add_option("--rover-heading-deg", a->rover_heading_deg,
                     "Rover heading [deg], clockwise from north")
+        ->check(Finite())
         ->capture_default_str();
     cmd->add_option("--rover", a->rover_deprecated, "")->group("");
     cmd->callback([run, a] {
       *run = [a]() -> int {
-        RequireOutput(*a);
         double x = a->rover_x_m, y = a->rover_y_m, heading_deg = a->rover_heading_deg;
         if (!a->rover_deprecated.empty()) {
           std::fprintf(
@@ -295,6 +360,7 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         }
         TN_CHECK(std::isfinite(x) && std::isfinite(y) && std::isfinite(heading_deg),
                  InvalidArgument, "--rover-x-m, --rover-y-m, --rover-heading-deg: must be finite");
+        DatasetOutput out(*a);
         std::string source;
         const sim::Terrain t = MakeTerrain(*a, &source);
         auto ctx = render::EglContext::Create();
@@ -304,7 +370,8 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         o.rover_pose = Eigen::Vector3d(x, y, (90 - heading_deg) * M_PI / 180);
         o.render = RenderOf(*a, o.render);
         o.render.shadow_radius_m = 40;
-        sim::RunOperatorViewScenario(scene, o, a->out, a->seed);
+        sim::RunOperatorViewScenario(scene, o, out.dir, a->seed);
+        out.txn.Commit();
         PrintLine("wrote " + a->out + "/operator_view.png, manifest " + a->out + "/manifest.json");
         return kExitOk;
       };

@@ -18,6 +18,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
 #include "terranav/core/opencv.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/stereo/point_cloud.h"
 #include "terranav/stereo/rectify.h"
 #include "terranav/stereo/stereo_matcher.h"
@@ -33,6 +34,9 @@ struct StereoArgs {
   int paths = stereo::StereoMatcherOptions{}.paths;
   std::string backend = "auto";
   double max_range_m = 30.0;
+  // Most cost-volume cells (width x height x disparities) of one run, checked before matching:
+  // 2^31 holds a full-size Middlebury 2014 pair (about 3000 x 2000 px) at 256 disparities.
+  double max_cells = 2147483648.0;
   bool timing = false, json = false;
 };
 
@@ -81,22 +85,13 @@ Image<uint8_t> Preview(ImageView<const int16_t> d, double lo, double hi) {
   return out;
 }
 
-void CheckOutputDir(const std::string& path, const char* option) {
-  if (path.empty()) return;
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
-  TN_CHECK(parent.empty() || std::filesystem::is_directory(parent), IoError,
-           option << " " << path << ": folder " << parent.string() << " does not exist");
-}
-
 int RunStereo(const StereoArgs& a) {
-  for (auto [path, opt] : {std::pair{a.out, "-o"},
-                           {a.right_disparity, "--right-disparity"},
-                           {a.png, "--png"},
-                           {a.points, "--points"}}) {
-    CheckOutputDir(path, opt);
-  }
+  // Every argument, path and extension before any work (README.md "Errors, exit codes and
+  // limits"); the outputs are renamed into place together at the end.
   TN_CHECK(a.points.empty() || !a.rig.empty(), InvalidArgument,
            "--points " << a.points << ": needs --rig (the geometry for depth)");
+  TN_CHECK(a.rectified.empty() || !a.rig.empty(), InvalidArgument,
+           "--rectified " << a.rectified << ": needs --rig (nothing to rectify without one)");
   stereo::StereoMatcherOptions o;
   o.min_disparity = a.min_disparity;
   o.num_disparities = a.num_disparities;
@@ -108,11 +103,47 @@ int RunStereo(const StereoArgs& a) {
   pco.max_range_m = a.max_range_m;
   pco.Validate();
 
+  OutputTransaction out;
+  out.AddInput(a.left, "left image");
+  out.AddInput(a.right, "right image");
+  out.AddInput(a.rig, "--rig");
+  const std::string disp_path = out.AddFile(a.out, "-o", {".pfm"});
+  const std::string right_path =
+      a.right_disparity.empty() ? ""
+                                : out.AddFile(a.right_disparity, "--right-disparity", {".pfm"});
+  const std::string png_path =
+      a.png.empty() ? "" : out.AddFile(a.png, "--png", ImageWriteExtensions());
+  const std::string points_path =
+      a.points.empty() ? "" : out.AddFile(a.points, "--points", {".ply"});
+  // --rectified DIR: three files in an existing folder, or a new folder built whole.
+  std::string rect_left, rect_right, rect_json;
+  if (!a.rectified.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(a.rectified, ec)) {
+      const std::filesystem::path d(a.rectified);
+      rect_left = out.AddFile((d / "left_rectified.png").string(), "--rectified");
+      rect_right = out.AddFile((d / "right_rectified.png").string(), "--rectified");
+      rect_json = out.AddFile((d / "rig_rectified.json").string(), "--rectified");
+    } else {
+      const std::filesystem::path d(
+          out.AddFolder(a.rectified, "--rectified", "rig_rectified.json"));
+      rect_left = (d / "left_rectified.png").string();
+      rect_right = (d / "right_rectified.png").string();
+      rect_json = (d / "rig_rectified.json").string();
+    }
+  }
+
   Image<uint8_t> left = ReadImage8(a.left), right = ReadImage8(a.right);
   TN_CHECK(left.width() == right.width() && left.height() == right.height(), InvalidArgument,
            "left " << a.left << " is " << left.width() << "x" << left.height() << " but right "
                    << a.right << " is " << right.width() << "x" << right.height()
                    << ": the pair must have one size");
+  const double cells = static_cast<double>(left.width()) * left.height() * o.num_disparities;
+  TN_CHECK(cells <= a.max_cells, InvalidArgument,
+           a.left << ": " << left.width() << "x" << left.height() << " px x " << o.num_disparities
+                  << " disparities = " << static_cast<long long>(cells)
+                  << " cost-volume cells, over the limit of " << static_cast<long long>(a.max_cells)
+                  << " (raise it with --max-cells)");
   std::unique_ptr<stereo::StereoRectifier> rectifier;
   if (!a.rig.empty()) {
     const StereoRig rig = ReadRigJson(a.rig);
@@ -120,7 +151,11 @@ int RunStereo(const StereoArgs& a) {
              "--rig " << a.rig << ": calibrated for " << rig.left.width << "x" << rig.left.height
                       << " images but " << a.left << " is " << left.width() << "x"
                       << left.height());
-    rectifier = std::make_unique<stereo::StereoRectifier>(rig);
+    try {
+      rectifier = std::make_unique<stereo::StereoRectifier>(rig);
+    } catch (const InvalidArgument& e) {
+      TN_THROW(InvalidArgument, "--rig " << a.rig << ": " << e.what());
+    }
     if (!rectifier->passthrough()) {
       Image<uint8_t> l2, r2;
       rectifier->Rectify(left, right, l2, r2);
@@ -142,20 +177,18 @@ int RunStereo(const StereoArgs& a) {
   if (!a.points.empty())
     cloud = stereo::DisparityToPointCloud(disp, rectifier->rectified(), left, pco);
 
-  // Every output only after all the work succeeded; each file is written atomically.
-  WritePfm(a.out, stereo::DisparityQ4ToFloat(disp));
-  if (!a.right_disparity.empty())
-    WritePfm(a.right_disparity, stereo::DisparityQ4ToFloat(disp_right));
-  if (!a.png.empty())
-    WriteImage(a.png, Preview(disp, o.min_disparity, o.min_disparity + o.num_disparities - 1));
-  if (!a.points.empty()) stereo::WritePly(a.points, cloud);
-  if (!a.rectified.empty()) {
-    TN_CHECK(rectifier != nullptr, InvalidArgument, "--rectified needs --rig");
-    std::filesystem::create_directories(a.rectified);
-    WriteImage(a.rectified + "/left_rectified.png", left);
-    WriteImage(a.rectified + "/right_rectified.png", right);
-    WriteFileAtomic(a.rectified + "/rig_rectified.json", rectifier->rectified().ToJson());
+  // Every output under its temporary name, then all renamed into place together.
+  WritePfm(disp_path, stereo::DisparityQ4ToFloat(disp));
+  if (!right_path.empty()) WritePfm(right_path, stereo::DisparityQ4ToFloat(disp_right));
+  if (!png_path.empty())
+    WriteImage(png_path, Preview(disp, o.min_disparity, o.min_disparity + o.num_disparities - 1));
+  if (!points_path.empty()) stereo::WritePly(points_path, cloud);
+  if (!rect_json.empty()) {
+    WriteImage(rect_left, left);
+    WriteImage(rect_right, right);
+    WriteFileAtomic(rect_json, rectifier->rectified().ToJson());
   }
+  out.Commit();
 
   const double density = stereo::DisparityDensity(disp);
   if (a.json) {
@@ -228,7 +261,13 @@ void AddStereoCommand(CLI::App& app, Runner* run) {
   AddDeprecatedAlias(c, "--right-out", "--right-disparity", a->right_disparity);
   c->add_option("--png", a->png, "Colour-mapped preview with a legend (PNG)");
   c->add_option("--points", a->points, "Coloured point cloud, binary PLY (needs --rig)");
-  c->add_option("--max-range-m", a->max_range_m, "Point cloud range limit [m]");
+  c->add_option("--max-range-m", a->max_range_m, "Point cloud range limit [m]")
+      ->check(Positive())
+      ->capture_default_str();
+  c->add_option("--max-cells", a->max_cells,
+                "Most cost-volume cells, width x height x disparities (a limit on the work)")
+      ->check(Positive())
+      ->capture_default_str();
   c->add_option("--rectified", a->rectified,
                 "Folder for the rectified pair and rig_rectified.json");
   AddDeprecatedAlias(c, "--rectified-out", "--rectified", a->rectified);

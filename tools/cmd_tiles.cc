@@ -1,12 +1,14 @@
 // terranav tiles build DEM [DEM ...] -o DIR [--origin E,N] [--tile-size-posts 256] [--resolution-m
 // R] terranav tiles info DIR Builds / describes a tiled multi-resolution elevation model
 // (terrain/tile_pyramid.h).
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
 #include "cli_common.h"
 #include "commands.h"
 #include "terranav/core/error.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/terrain/tile_pyramid.h"
 
 namespace terranav::cli {
@@ -26,7 +28,8 @@ std::vector<double> ParsePair(const std::string& text, const char* field) {
       TN_THROW(InvalidArgument, field << "=" << text << ": expected E,N (two numbers)");
     }
   }
-  TN_CHECK(v.size() == 2, InvalidArgument, field << "=" << text << ": expected E,N (two numbers)");
+  TN_CHECK(v.size() == 2 && std::isfinite(v[0]) && std::isfinite(v[1]), InvalidArgument,
+           field << "=" << text << ": expected E,N (two finite numbers)");
   return v;
 }
 
@@ -76,8 +79,14 @@ void AddTilesCommand(CLI::App& app, Runner* run) {
   build
       ->add_option("--resolution-m", opts->resolution_m,
                    "Level-0 post spacing [m] (0: finest source)")
+      ->check(NonNegative())
       ->capture_default_str();
   build->add_option("--max-levels", opts->max_levels, "Maximum number of levels")
+      ->capture_default_str();
+  build
+      ->add_option("--max-posts", opts->max_posts,
+                   "Most level-0 posts, a limit on the work (5 bytes of memory a post)")
+      ->check(Positive())
       ->capture_default_str();
   build->callback([run, dems, out, origin, opts] {
     *run = [dems, out, origin, opts]() -> int {
@@ -89,7 +98,14 @@ void AddTilesCommand(CLI::App& app, Runner* run) {
         o.origin_e = p[0];
         o.origin_n = p[1];
       }
-      const terrain::PyramidIndex ix = terrain::BuildTilePyramid(o, *out);
+      o.Validate();
+      // The pyramid is built whole in a sibling folder and swapped in at the end: a failure
+      // leaves the previous version (or nothing) and never a pyramid whose index lies.
+      OutputTransaction txn;
+      for (const std::string& dem : o.dem_paths) txn.AddInput(dem, "DEM");
+      const std::string tmp = txn.AddFolder(*out, "-o", "index.json");
+      const terrain::PyramidIndex ix = terrain::BuildTilePyramid(o, tmp);
+      txn.Commit();
       PrintIndex(ix, *out);
       return kExitOk;
     };

@@ -42,29 +42,43 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "terranav: " << e.what() << " (see --help)\n";
+    // An unknown word where a subcommand belongs: name it and the choices.
+    CLI::App* cur = &app;
+    while (!cur->get_subcommands().empty()) cur = cur->get_subcommands().front();
+    std::vector<std::string> rest = cur->remaining();
+    if (rest.empty()) rest = app.remaining(true);  // fallthrough hands extras to the parent
+    const std::vector<CLI::App*> choices = cur->get_subcommands([](CLI::App*) { return true; });
+    if (!choices.empty() && !rest.empty() && !rest.front().empty() && rest.front()[0] != '-') {
+      std::string names;
+      for (const CLI::App* c : choices) names += (names.empty() ? "" : ", ") + c->get_name();
+      std::cerr << "terranav: unknown command '" << rest.front() << "'"
+                << (cur == &app ? "" : " after '" + cur->get_name() + "'")
+                << " (commands: " << names << "; see --help)\n";
+      return cli::kExitUsage;
+    }
+    std::cerr << "terranav: " << cli::OneLine(e.what()) << " (see --help)\n";
     return cli::kExitUsage;
   }
   try {
     SetNumThreads(threads);
     return run ? run() : cli::kExitUsage;
   } catch (const InvalidArgument& e) {
-    std::cerr << "terranav: error: " << e.what() << '\n';
+    std::cerr << "terranav: error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitUsage;
   } catch (const IoError& e) {
-    std::cerr << "terranav: error: " << e.what() << '\n';
+    std::cerr << "terranav: error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitIo;
   } catch (const DeviceUnavailableError& e) {
-    std::cerr << "terranav: error: " << e.what() << '\n';
+    std::cerr << "terranav: error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitDevice;
   } catch (const VulkanError& e) {
-    std::cerr << "terranav: error: " << e.what() << '\n';
+    std::cerr << "terranav: error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitDevice;
   } catch (const Error& e) {
-    std::cerr << "terranav: error: " << e.what() << '\n';
+    std::cerr << "terranav: error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitFailed;
   } catch (const std::exception& e) {
-    std::cerr << "terranav: internal error: " << e.what() << '\n';
+    std::cerr << "terranav: internal error: " << cli::OneLine(e.what()) << '\n';
     return cli::kExitFailed;
   }
 }

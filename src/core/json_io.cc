@@ -118,9 +118,23 @@ json Parse(const std::string& text, const std::string& source) {
 
 }  // namespace
 
+// The decoded values' ranges are the types' own (PinholeCamera/StereoRig::Validate); in a file
+// they are an IoError naming the file.
+namespace {
+template <typename T>
+T Validated(T value, const std::string& source, const char* name) {
+  try {
+    value.Validate(name);
+  } catch (const InvalidArgument& e) {
+    TN_THROW(IoError, source << ": " << e.what());
+  }
+  return value;
+}
+}  // namespace
+
 PinholeCamera CameraFromJsonText(const std::string& text, const std::string& source) {
   const json j = Parse(text, source);
-  return CameraFromJson(j, Where{source, ""});
+  return Validated(CameraFromJson(j, Where{source, ""}), source, "camera");
 }
 
 StereoRig RigFromJsonText(const std::string& text, const std::string& source) {
@@ -140,7 +154,7 @@ StereoRig RigFromJsonText(const std::string& text, const std::string& source) {
       Rigid3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]), Eigen::Vector3d(tr[0], tr[1], tr[2]));
   TN_CHECK(rig.BaselineM() > 0, IoError,
            source << ": field 'right_from_left.translation_m' = [0,0,0]: baseline must be > 0");
-  return rig;
+  return Validated(rig, source, "rig");
 }
 
 std::string CameraToJsonText(const PinholeCamera& camera) {

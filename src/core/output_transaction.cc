@@ -199,8 +199,7 @@ std::string OutputTransaction::AddFolder(const std::string& path, const std::str
   o.temporary = TemporaryName(clean, false);
   fs::create_directory(o.temporary, ec);
   TN_CHECK(!ec, IoError,
-           what << " " << path << ": cannot create " << o.temporary << " (" << ec.message()
-                << ")");
+           what << " " << path << ": cannot create " << o.temporary << " (" << ec.message() << ")");
   outputs_.push_back(o);
   return outputs_.back().temporary;
 }

@@ -38,6 +38,7 @@ void HorizonRenderOptions::Validate() const {
            "HorizonRenderOptions.azimuth_step_rad="
                << azimuth_step_rad << ": must be in [0.001, 90] degrees (1.745e-5 to 1.5708 rad)");
   TN_CHECK_OPTION_GT(max_range_m, 0);
+  TN_CHECK_OPTION_LE(max_range_m, kMaxRangeM);
   TN_CHECK(
       std::isfinite(body_radius_m) && body_radius_m >= 0 &&
           (body_radius_m == 0 || body_radius_m > 1000),
@@ -53,6 +54,16 @@ void HorizonRenderOptions::Validate() const {
            InvalidArgument,
            "HorizonRenderOptions.lod_error_rad="
                << lod_error_rad << ": must be in (0, 10] degrees (0 to 0.1745 rad)");
+}
+
+void CameraPose::Validate(const std::string& name) const {
+  for (const auto& [field, v] :
+       {std::pair{"position.x_m", position.x_m}, std::pair{"position.y_m", position.y_m},
+        std::pair{"position.height_m", position.height_m}, std::pair{"heading_rad", heading_rad},
+        std::pair{"pitch_rad", pitch_rad}, std::pair{"roll_rad", roll_rad}}) {
+    TN_CHECK(std::isfinite(v), InvalidArgument,
+             name << "." << field << "=" << v << ": must be finite");
+  }
 }
 
 double HorizonRenderer::EyeHeight(const Observer& ob) const {
@@ -110,6 +121,7 @@ HorizonCurve HorizonRenderer::CameraCurve(const PinholeCamera& camera, const Cam
 std::vector<HorizonCurve> HorizonRenderer::CameraCurves(const PinholeCamera& camera,
                                                         std::span<const CameraPose> poses) {
   camera.Validate("camera");
+  for (size_t i = 0; i < poses.size(); ++i) poses[i].Validate("poses[" + std::to_string(i) + "]");
   // Profiles at half a pixel (or the option's step, if finer) over each camera's azimuths; one
   // batched call per distinct fan keeps the tiles resident for all of them.
   const double pixel_rad = 1.0 / std::max(camera.fx, camera.fy);

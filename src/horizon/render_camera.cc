@@ -82,6 +82,9 @@ HorizonCurve CurveFromProfile(const PinholeCamera& camera, const CameraPose& pos
   const bool full = profile.azimuth_step_rad * n >= 2 * M_PI - 1e-9;
   auto horizon_at = [&](double az) -> double {
     double d = WrapTwoPi(az - profile.start_azimuth_rad) / profile.azimuth_step_rad;
+    // Clamped before the cast: a non-finite or huge d must never index out of the profile.
+    if (!(d >= 0)) d = 0;
+    d = std::min(d, static_cast<double>(n));
     int i = static_cast<int>(std::floor(d));
     double a = d - i;
     int j = i + 1;

@@ -132,6 +132,7 @@ HorizonCurve RasterHorizonRenderer::CameraCurve(const PinholeCamera& camera,
 std::vector<HorizonCurve> RasterHorizonRenderer::CameraCurves(const PinholeCamera& camera,
                                                               std::span<const CameraPose> poses) {
   camera.Validate("camera");
+  for (size_t i = 0; i < poses.size(); ++i) poses[i].Validate("poses[" + std::to_string(i) + "]");
   timing_.Clear();
   const int ss = raster_.row_supersampling;
   TN_CHECK(static_cast<long long>(camera.height) * ss <= context_->max_texture_size(),

@@ -577,6 +577,13 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
 
   void EnsureFbo(int w, int h) {
     if (fbo_ && w == fbo_w_ && h == fbo_h_) return;
+    // Checked before any GL object exists: a size the context cannot hold is a bad argument with
+    // the limit in the message, not an incomplete framebuffer.
+    TN_CHECK(
+        w >= 1 && h >= 1 && w <= context_->max_texture_size() && h <= context_->max_texture_size(),
+        InvalidArgument,
+        "render: image " << w << "x" << h << " px exceeds this OpenGL context's limit of "
+                         << context_->max_texture_size() << " px a side (GL_MAX_TEXTURE_SIZE)");
     ReleaseFbo();
     glGenFramebuffers(1, &fbo_);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo_);
@@ -592,9 +599,10 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, w, h);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb_);
     const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    TN_CHECK(
-        status == GL_FRAMEBUFFER_COMPLETE, Error,
-        "OpenGL: framebuffer " << w << "x" << h << " incomplete, status 0x" << std::hex << status);
+    // Incomplete although within the limits: the driver could not allocate it (out of memory).
+    TN_CHECK(status == GL_FRAMEBUFFER_COMPLETE, DeviceUnavailableError,
+             "OpenGL: framebuffer " << w << "x" << h << " incomplete (out of memory?), status 0x"
+                                    << std::hex << status);
     fbo_w_ = w;
     fbo_h_ = h;
   }
@@ -618,8 +626,10 @@ class GlHeightfieldRenderer final : public HeightfieldRenderer {
     glDrawBuffer(GL_NONE);
     glReadBuffer(GL_NONE);
     const GLenum status = glCheckFramebufferStatus(GL_FRAMEBUFFER);
-    TN_CHECK(status == GL_FRAMEBUFFER_COMPLETE, Error,
-             "OpenGL: shadow framebuffer incomplete, status 0x" << std::hex << status);
+    TN_CHECK(status == GL_FRAMEBUFFER_COMPLETE, DeviceUnavailableError,
+             "OpenGL: shadow framebuffer " << size << "x" << size
+                                           << " incomplete (out of memory?), status 0x" << std::hex
+                                           << status);
     shadow_size_ = size;
     shadow_valid_ = false;
   }

@@ -32,8 +32,13 @@ void RoverOptions::Validate() const {
            "RoverOptions.speed_mps=" << speed_mps << ": must be > 0");
   TN_CHECK_OPTION_GT(frame_rate_hz, 0);
   TN_CHECK_OPTION_GE(max_duration_s, 0);
-  TN_CHECK(width_px >= 16 && height_px >= 16, InvalidArgument,
-           "RoverOptions: image " << width_px << "x" << height_px << " must be at least 16x16");
+  // 16384 px: the largest OpenGL texture of common drivers (llvmpipe's); the renderer checks its
+  // own context's limit too.
+  TN_CHECK(width_px >= 16 && height_px >= 16 && width_px <= 16384 && height_px <= 16384,
+           InvalidArgument,
+           "RoverOptions: image " << width_px << "x" << height_px
+                                  << " px must be from 16x16 to 16384x16384");
+  TN_CHECK_OPTION_GE(max_frames, 1);
   TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument,
            "RoverOptions: focal_px and baseline_m must be > 0");
   TN_CHECK_OPTION_GT(mast_height_m, 0);
@@ -45,6 +50,17 @@ void RoverOptions::Validate() const {
            "RoverOptions: slip_mean in [0, 0.9) and slip_sigma >= 0 required");
   stereo.render.Validate();
   stereo.sensor.Validate();
+  // The frame count, in double before anything is allocated: 1e-9 m/s asks for 1e10 frames.
+  double length_m = 0;
+  for (size_t i = 1; i < path_xy_m.size(); ++i)
+    length_m += (path_xy_m[i] - path_xy_m[i - 1]).norm();
+  double duration_s = length_m / speed_mps;
+  if (max_duration_s > 0) duration_s = std::min(duration_s, max_duration_s);
+  const double frames = std::floor(duration_s * frame_rate_hz + 1e-9) + 1;
+  TN_CHECK(frames <= max_frames, InvalidArgument,
+           "RoverOptions: " << length_m << " m at " << speed_mps << " m/s and " << frame_rate_hz
+                            << " Hz is " << frames << " frames, over max_frames=" << max_frames
+                            << " (terranav simulate traverse --max-frames raises it)");
 }
 
 StereoRig RoverRig(const RoverOptions& o) {
@@ -99,6 +115,7 @@ std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions&
            "impossible path: the waypoints have zero total length");
   double duration = cum.back() / o.speed_mps;
   if (o.max_duration_s > 0) duration = std::min(duration, o.max_duration_s);
+  // At most max_frames (Validate counted them in double before any allocation).
   const int count = static_cast<int>(std::floor(duration * o.frame_rate_hz + 1e-9)) + 1;
   internal::Rng rng(o.seed ^ 0x0D0E7E11ull);
   const Rigid3d rover_from_left = RoverFromLeftCamera(o);

@@ -157,9 +157,16 @@ Bouguet ComputeBouguet(const StereoRig& rig, const RectifyOptions& options) {
   cv::Mat q;
   cv::stereoRectify(b.k1, b.d1, b.k2, b.d2, size, r, t, b.r1, b.r2, b.p1, b.p2, q,
                     cv::CALIB_ZERO_DISPARITY, options.alpha, size);
-  TN_CHECK(std::abs(b.p2.at<double>(1, 3)) < 1e-9 * std::abs(b.p2.at<double>(0, 3)) + 1e-12,
-           InvalidArgument,
-           "rig: the baseline is mainly vertical; only horizontal rigs are supported");
+  {
+    const Eigen::Vector3d& tl = rig.right_from_left.translation();
+    TN_CHECK(std::abs(b.p2.at<double>(1, 3)) < 1e-9 * std::abs(b.p2.at<double>(0, 3)) + 1e-12,
+             InvalidArgument,
+             "rig: right_from_left.translation_m = ["
+                 << tl.x() << ", " << tl.y() << ", " << tl.z() << "]: the baseline is mainly "
+                 << (std::abs(tl.z()) >= std::abs(tl.y()) ? "along the optical axis (forward)"
+                                                          : "vertical")
+                 << "; only side-by-side (horizontal) rigs are supported");
+  }
   rectified.f_px = b.p1.at<double>(0, 0);
   rectified.cx_left_px = b.p1.at<double>(0, 2);
   rectified.cx_right_px = b.p2.at<double>(0, 2);

@@ -30,6 +30,7 @@ void TilePyramidBuildOptions::Validate() const {
                   tile_size, "must be a power of two in [16, 4096]");
   TN_CHECK_OPTION(resolution_m >= 0, resolution_m, "must be >= 0 (0: finest source)");
   TN_CHECK_OPTION_IN(max_levels, 1, 24);
+  TN_CHECK_OPTION_GE(max_posts, 1);
   TN_CHECK(!has_origin || (std::isfinite(origin_e) && std::isfinite(origin_n)), InvalidArgument,
            "TilePyramidBuildOptions.origin=" << origin_e << "," << origin_n << ": must be finite");
 }
@@ -293,8 +294,13 @@ PyramidIndex PlanLevels(const TilePyramidBuildOptions& options, const std::vecto
   for (const Source& s : sources) ix.sources.push_back(s.path);
   const double w0 = std::ceil((ubox[2] - origin_e - ix.x0_m) / r0) + 1;
   const double h0 = std::ceil((ix.y0_m - (ubox[1] - origin_n)) / r0) + 1;
-  TN_CHECK(w0 * h0 < 4e12, InvalidArgument,
-           "tiles build: level 0 would have " << w0 << "x" << h0 << " posts; raise --resolution");
+  auto count = [](double v) { return static_cast<long long>(std::min(v, 9e18)); };
+  TN_CHECK(w0 * h0 <= options.max_posts, InvalidArgument,
+           "tiles build: level 0 at " << r0 << " m would have " << count(w0) << "x" << count(h0)
+                                      << " = " << count(w0 * h0) << " posts, over the limit of "
+                                      << count(options.max_posts)
+                                      << " (TilePyramidBuildOptions.max_posts, --max-posts; or a "
+                                         "coarser --resolution-m)");
   int w = static_cast<int>(w0), h = static_cast<int>(h0);
   for (int l = 0; l < options.max_levels; ++l) {
     LevelInfo li;

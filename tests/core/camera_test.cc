@@ -111,3 +111,56 @@ TEST(StereoRig, ValidateAndBaseline) {
 
 }  // namespace
 }  // namespace terranav
+
+namespace terranav {
+namespace {
+
+// Decoded values that pass "finite and > 0" but mean nothing (fx = 1e20, 1e-300; cx = 1e9; k1 =
+// 1e6 or 1e300) are refused by name, value and rule; real lenses pass.
+TEST(CameraValidate, RefusesAbsurdValuesAndKeepsRealLenses) {
+  PinholeCamera c;
+  c.width = 1388;
+  c.height = 1038;
+  c.fx = c.fy = 1050;
+  c.cx = 690;
+  c.cy = 515;
+  c.distortion = {-0.21, 0.05, 0.0012, -0.0007, 0.01};  // README's example camera
+  EXPECT_NO_THROW(c.Validate("cam"));
+  PinholeCamera wide = c;  // a 150-degree lens, mild barrel distortion
+  wide.fx = wide.fy = 186;
+  wide.distortion = {-0.05, 0.002, 0, 0, 0};
+  EXPECT_NO_THROW(wide.Validate("cam"));
+  auto refused = [](PinholeCamera bad, const std::string& field) {
+    try {
+      bad.Validate("cam");
+      ADD_FAILURE() << "accepted " << field;
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("cam." + field), std::string::npos) << e.what();
+    }
+  };
+  for (double f : {1e20, 1e308, 1e-300, 1.0}) {
+    PinholeCamera b = c;
+    b.fx = f;
+    refused(b, "fx");
+  }
+  PinholeCamera b = c;
+  b.cx = 1e9;
+  refused(b, "cx");
+  b = c;
+  b.cy = -2000;
+  refused(b, "cy");
+  for (double k : {1e6, 1e300, -5.0}) {
+    b = c;
+    b.distortion.k1 = k;
+    refused(b, "distortion");
+  }
+  b = c;
+  b.distortion.p2 = 0.5;
+  refused(b, "distortion.p2");
+  b = c;
+  b.width = 100000;
+  refused(b, "width");
+}
+
+}  // namespace
+}  // namespace terranav

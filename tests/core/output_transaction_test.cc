@@ -110,8 +110,8 @@ TEST_F(OutputTransactionTest, RefusesAnOutputThatIsAnInput) {
   OutputTransaction t;
   t.AddInput(P("l.png"), "left image");
   EXPECT_THROW(t.AddFile(P("l.png"), "-o"), InvalidArgument);
-  EXPECT_THROW(t.AddFile(P("sub/../l.png"), "-o"), InvalidArgument);  // the same path
-  EXPECT_THROW(t.AddFile(P("link.png"), "-o"), InvalidArgument);      // the same inode
+  EXPECT_THROW(t.AddFile(P("sub/../l.png"), "-o"), InvalidArgument);              // the same path
+  EXPECT_THROW(t.AddFile(P("link.png"), "-o"), InvalidArgument);                  // the same inode
   EXPECT_THROW(t.AddFolder(dir_.string(), "-o", "index.json"), InvalidArgument);  // holds it
   EXPECT_NO_THROW(t.AddFile(P("other.png"), "-o"));
   EXPECT_EQ(Read(P("l.png")), "left");

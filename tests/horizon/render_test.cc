@@ -249,5 +249,35 @@ TEST(HorizonRenderTest, BadInput) {
   EXPECT_THROW(terrain::TilePyramid::FromImage(holes, 1, -100, 100, 256, tiny), InvalidArgument);
 }
 
+// A non-finite camera pose is refused by name (it used to index the profile with NaN and crash in
+// CurveFromProfile), on the CPU paths; and a camera whose focal length overflows the fan is
+// refused by PinholeCamera::Validate.
+TEST(HorizonRenderTest, NonFinitePoseOrAbsurdCameraIsAnError) {
+  PostGrid g = CentredGrid(100, 1);
+  auto pyr = testing::MemoryPyramid(g, [](double x, double) { return 0.1 * x; });
+  const PinholeCamera cam = PinholeCamera::FromFov(32, 24, 60 * kDeg);
+  for (Backend b : {Backend::kCpu, Backend::kCpuReference}) {
+    auto r = HorizonRenderer::Create(pyr, HorizonRenderOptions{}, b);
+    CameraPose ok;
+    EXPECT_EQ(r->CameraCurve(cam, ok).row_px.size(), 32u);  // the control: a finite pose works
+    for (double CameraPose::*field :
+         {&CameraPose::pitch_rad, &CameraPose::roll_rad, &CameraPose::heading_rad}) {
+      for (double bad : {std::nan(""), INFINITY}) {
+        CameraPose p;
+        p.*field = bad;
+        try {
+          r->CameraCurve(cam, p);
+          ADD_FAILURE() << "expected InvalidArgument for " << bad;
+        } catch (const InvalidArgument& e) {
+          EXPECT_NE(std::string(e.what()).find("must be finite"), std::string::npos) << e.what();
+        }
+      }
+    }
+    PinholeCamera huge = cam;
+    huge.fx = huge.fy = 1e20;
+    EXPECT_THROW(r->CameraCurve(huge, ok), InvalidArgument);
+  }
+}
+
 }  // namespace
 }  // namespace terranav::horizon

@@ -13,3 +13,13 @@ terranav_add_test(dataset_cli_test
   LABELS unit)
 add_dependencies(dataset_cli_test terranav)
 target_compile_definitions(dataset_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+
+# Bad input through the CLI, class by class: exit code, one line naming file, field and value,
+# no new file, inputs and previous outputs unchanged (README.md "Errors, exit codes and limits").
+terranav_add_test(bad_input_cli_test
+  SOURCES bad_input_cli_test.cc
+  DEPS terranav_core terranav_terrain GDAL::GDAL
+  LABELS unit)
+target_include_directories(bad_input_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(bad_input_cli_test terranav)
+target_compile_definitions(bad_input_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")

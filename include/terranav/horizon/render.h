@@ -41,7 +41,10 @@ double ParseBodyRadius(std::string_view text, std::string_view field = "body");
 struct HorizonRenderOptions {
   // Profile azimuth step [rad], in [0.001, 90] degrees (1.75e-5 to pi / 2); default 0.1 degree.
   double azimuth_step_rad = 0.1 * M_PI / 180.0;
-  double max_range_m = 10000;           // ray length [m], > 0
+  // Ray length [m], in (0, kMaxRangeM]: 1e7 m is past the geometric horizon of any summit of
+  // any body (Olympus Mons' 22 km see about 400 km on Mars), and bounds the march.
+  static constexpr double kMaxRangeM = 1e7;
+  double max_range_m = 10000;
   double body_radius_m = kMarsRadiusM;  // sphere radius [m]; 0: flat (no curvature)
   // Ray-march step as a fraction of the post spacing of the level in use, (0, 1].
   double step_fraction = 0.5;
@@ -82,6 +85,9 @@ struct HorizonProfile {
 struct CameraPose {
   Observer position;
   double heading_rad = 0, pitch_rad = 0, roll_rad = 0;
+  // Throws InvalidArgument naming `name`, the field and its value when a coordinate or an angle
+  // is not finite (NaN angles would index the profile out of range).
+  void Validate(const std::string& name = "CameraPose") const;
   Eigen::Matrix3d WorldFromCameraRotation() const {
     return terranav::WorldFromCameraRotation(heading_rad, pitch_rad, roll_rad);
   }

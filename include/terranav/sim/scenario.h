@@ -142,6 +142,10 @@ struct RoverOptions {
   double speed_mps = 0.8;
   double frame_rate_hz = 2;
   double max_duration_s = 0;  // 0: the whole path
+  // Most frames a traverse may have (path length / speed * frame rate + 1), checked before any
+  // work: 1000 frames are 8 minutes of driving at 2 Hz and about 26 GB of dataset at the default
+  // image size (four float32 truth maps and two raw images a frame).
+  int max_frames = 1000;
   // Stereo camera (rover paper: 1388x1038, 3.5 mm lens, 0.30 m baseline; 6.45 um pixels).
   int width_px = 1388, height_px = 1038;
   double focal_px = 3.5e-3 / 6.45e-6;

@@ -37,7 +37,10 @@ struct TilePyramidBuildOptions {
   int tile_size = 256;                 // [posts] power of two in [16, 4096]
   double resolution_m = 0;             // level-0 post spacing [m]; 0: the finest source's
   int max_levels = 16;                 // [1, 24]; levels stop once one tile covers the extent
-  void Validate() const;               // throws InvalidArgument naming field, value and rule
+  // Most level-0 posts, checked before any tile is built: the builder holds one level in memory
+  // (5 bytes a post), so 2^28 posts (16384 x 16384) are about 1.3 GiB. >= 1.
+  double max_posts = 268435456;
+  void Validate() const;  // throws InvalidArgument naming field, value and rule
 };
 
 struct LevelInfo {
