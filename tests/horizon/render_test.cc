@@ -262,7 +262,7 @@ TEST(HorizonRenderTest, NonFinitePoseOrAbsurdCameraIsAnError) {
     EXPECT_EQ(r->CameraCurve(cam, ok).row_px.size(), 32u);  // the control: a finite pose works
     for (double CameraPose::*field :
          {&CameraPose::pitch_rad, &CameraPose::roll_rad, &CameraPose::heading_rad}) {
-      for (double bad : {std::nan(""), INFINITY}) {
+      for (double bad : {std::nan(""), HUGE_VAL}) {
         CameraPose p;
         p.*field = bad;
         try {

@@ -171,7 +171,9 @@ TEST_F(StereoCli, BadInputFailsCleanlyWithoutOutput) {
 
   r = Exec(dir_ + "/l.png " + dir_ + "/r.png -o " + dir_ +
            "/no/such/dir/d.pfm --num-disparities 32");
-  EXPECT_EQ(r.code, 3) << r.out;
+  // An output folder that does not exist is a bad argument, found before any work.
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("does not exist"), std::string::npos) << r.out;
 }
 
 }  // namespace

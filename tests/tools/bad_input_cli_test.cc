@@ -27,8 +27,8 @@ using CliRun = testing::CommandResult;
 class BadInputCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = testing::TempDir() + "/" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    dir_ =
+        testing::TempDir() + "/" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::create_directories(dir_);
     // A textured pair with a 4 px shift, and a view with sky above ground.
     Image<uint8_t> l(64, 40), r(64, 40), v(64, 40);
@@ -81,8 +81,8 @@ class BadInputCli : public ::testing::Test {
     std::map<std::string, size_t> out;
     for (const auto& e : fs::recursive_directory_iterator(dir_)) {
       const std::string rel = fs::relative(e.path(), dir_).string();
-      out[rel] = e.is_regular_file() ? std::hash<std::string>{}(ReadFileToString(e.path()))
-                                     : size_t{0};
+      out[rel] =
+          e.is_regular_file() ? std::hash<std::string>{}(ReadFileToString(e.path())) : size_t{0};
     }
     return out;
   }
@@ -202,9 +202,10 @@ TEST_F(BadInputCli, WorkLimitsAreCheckedUpFront) {
   ExpectRefused("simulate traverse -o ds --speed-mps 1e-9", 2, {"frames", "max_frames=1000"});
   ExpectRefused("stereo l.png r.png -o d.pfm --max-cells 1000", 2,
                 {"l.png", "327680", "--max-cells"});
-  ExpectRefused("horizon render --dem d.tif --at 560000,5120000 -o c.csv --azimuth-step-deg "
-                "0.001 --max-samples 1000",
-                2, {"360000", "--max-samples"});
+  ExpectRefused(
+      "horizon render --dem d.tif --at 560000,5120000 -o c.csv --azimuth-step-deg "
+      "0.001 --max-samples 1000",
+      2, {"360000", "--max-samples"});
 }
 
 // Defect class 6: what used to be silently wrong with exit 0.
@@ -224,8 +225,7 @@ TEST_F(BadInputCli, SilentlyWrongInputsAreErrors) {
   ExpectRefused("simulate terrain -o ds --noise-dn nan", 2, {"--noise-dn", "nan"});
   ExpectRefused("simulate terrain -o ds --noise-dn -5", 2, {"--noise-dn", "-5"});
   ExpectRefused("simulate terrain -o ds --seed -1", 2, {"--seed", "-1"});
-  ExpectRefused("simulate traverse -o ds --path-xy-m '0,0,0;1,1,1'", 2,
-                {"--path-xy-m", "0,0,0"});
+  ExpectRefused("simulate traverse -o ds --path-xy-m '0,0,0;1,1,1'", 2, {"--path-xy-m", "0,0,0"});
   ExpectRefused("simulate traverse -o ds --path-xy-m ''", 2, {"--path-xy-m", "empty"});
   ExpectRefused("horizon render --dem nocrs.tif --at 560000,5120000 -o c.csv", 2,
                 {"nocrs.tif", "no CRS"});
