@@ -189,6 +189,8 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
       AddDeprecatedAlias(cmd, "--top-alt-deg", "--top-elevation-deg", a->top_elevation_deg);
   a->bottom_alias = AddDeprecatedAlias(cmd, "--bottom-alt-deg", "--bottom-elevation-deg",
                                        a->bottom_elevation_deg);
+  a->top_alias->check(InRange(-90, 90));
+  a->bottom_alias->check(InRange(-90, 90));
   a->left_opt =
       cmd->add_option("--left-azimuth-deg", a->left_azimuth_deg,
                       "Azimuth of the texture's left edge (default: 90 + angle_rotatez, else 90)")

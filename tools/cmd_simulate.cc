@@ -230,14 +230,16 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     cmd->add_option("--image-size-px", a->image_size, "Camera size [px] (the paper's head: 1024)")
         ->check(CLI::Range(16, 8192))
         ->capture_default_str();
-    cmd->add_option("--max-range-m", a->max_range_m, "Outer range of the rings [m]")
-        ->check(Positive())
+    // 1 km: far past the head's stereo range (the paper maps 20 m) and any simulated site.
+    cmd->add_option("--max-range-m", a->max_range_m, "Outer range of the rings [m], (0, 1000]")
+        ->check(InRange(1e-3, 1000))
         ->capture_default_str();
     cmd->add_option("--rings", a->rings, "Limit the number of rings (0: out to --max-range-m)")
         ->check(CLI::NonNegativeNumber);
     AddDeprecatedAlias(cmd, "--image-size", "--image-size-px", &a->image_size)
         ->check(CLI::Range(16, 8192));
-    AddDeprecatedAlias(cmd, "--max-range", "--max-range-m", &a->max_range_m)->check(Positive());
+    AddDeprecatedAlias(cmd, "--max-range", "--max-range-m", &a->max_range_m)
+        ->check(InRange(1e-3, 1000));
     cmd->callback([run, a] {
       *run = [a]() -> int {
         sim::LanderOptions o;

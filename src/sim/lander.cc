@@ -64,6 +64,8 @@ void LanderOptions::Validate() const {
   TN_CHECK(std::abs(vergence_rad) < 0.5, InvalidArgument,
            "LanderOptions.vergence_rad=" << vergence_rad << ": must be below 0.5");
   TN_CHECK_OPTION_GT(mast_height_m, 0);
+  TN_CHECK_OPTION_GT(inner_range_m, 0);
+  TN_CHECK_OPTION_GT(max_range_m, 0);
   TN_CHECK(inner_range_m > 0 && max_range_m > inner_range_m, InvalidArgument,
            "LanderOptions: inner_range_m=" << inner_range_m << ", max_range_m=" << max_range_m
                                            << ": need 0 < inner_range_m < max_range_m");
@@ -72,6 +74,11 @@ void LanderOptions::Validate() const {
   TN_CHECK(segment_overlap_rad >= 0 && segment_overlap_rad < fov_rad, InvalidArgument,
            "LanderOptions.segment_overlap_rad=" << segment_overlap_rad << ": must be in [0, fov)");
   TN_CHECK_OPTION_GE(max_rings, 0);
+  TN_CHECK_OPTION_GE(axis_perturbation_rad, 0);
+  TN_CHECK_OPTION_GE(axis_offset_m, 0);
+  TN_CHECK_OPTION_GE(rig_rotation_perturbation_rad, 0);
+  TN_CHECK_OPTION_GE(rig_translation_perturbation_m, 0);
+  TN_CHECK_OPTION_GE(encoder_noise_rad, 0);
   TN_CHECK(axis_perturbation_rad >= 0 && axis_offset_m >= 0 && rig_rotation_perturbation_rad >= 0 &&
                rig_translation_perturbation_m >= 0 && encoder_noise_rad >= 0,
            InvalidArgument, "LanderOptions: perturbations and noise must be >= 0");

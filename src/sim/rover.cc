@@ -39,15 +39,21 @@ void RoverOptions::Validate() const {
            "RoverOptions: image " << width_px << "x" << height_px
                                   << " px must be from 16x16 to 16384x16384");
   TN_CHECK_OPTION_GE(max_frames, 1);
-  TN_CHECK(focal_px > 0 && baseline_m > 0, InvalidArgument,
-           "RoverOptions: focal_px and baseline_m must be > 0");
+  TN_CHECK_OPTION_GT(focal_px, 0);
+  TN_CHECK_OPTION_GT(baseline_m, 0);
+  TN_CHECK_OPTION(std::isfinite(mast_forward_m), mast_forward_m, "must be finite");
+  TN_CHECK_OPTION(std::abs(camera_tilt_rad) < M_PI / 2, camera_tilt_rad,
+                  "must be in (-pi/2, pi/2)");
   TN_CHECK_OPTION_GT(mast_height_m, 0);
-  TN_CHECK(wheelbase_m > 0 && track_m > 0, InvalidArgument,
-           "RoverOptions: wheelbase_m and track_m must be > 0");
+  TN_CHECK_OPTION_GT(wheelbase_m, 0);
+  TN_CHECK_OPTION_GT(track_m, 0);
   TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,
            "RoverOptions.max_tilt_rad=" << max_tilt_rad << ": must be in (0, pi/2)");
-  TN_CHECK(slip_mean >= 0 && slip_mean < 0.9 && slip_sigma >= 0, InvalidArgument,
-           "RoverOptions: slip_mean in [0, 0.9) and slip_sigma >= 0 required");
+  TN_CHECK_OPTION(slip_mean >= 0 && slip_mean < 0.9, slip_mean, "must be in [0, 0.9)");
+  TN_CHECK_OPTION_GE(slip_sigma, 0);
+  TN_CHECK_OPTION(std::isfinite(heading_drift_rad_per_m), heading_drift_rad_per_m,
+                  "must be finite");
+  TN_CHECK_OPTION_GE(heading_noise_rad, 0);
   stereo.render.Validate();
   stereo.sensor.Validate();
   // The frame count, in double before anything is allocated: 1e-9 m/s asks for 1e10 frames.

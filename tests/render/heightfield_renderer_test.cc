@@ -295,6 +295,19 @@ TEST(HeightfieldRenderer, RejectsBadInput) {
   PinholeCamera bad_cam = cam;
   bad_cam.fx = -1;
   EXPECT_THROW(r->Render(bad_cam, LookNorth(-0.2, 1), RenderOptions{}), InvalidArgument);
+  // A framebuffer larger than the context can hold is a bad argument naming the size and the
+  // limit, before any GL object is made (it was an untyped "incomplete framebuffer" error).
+  const int too_wide = Context()->max_texture_size() + 1;
+  const PinholeCamera wide = PinholeCamera::FromFov(too_wide, 8, 1.0);
+  try {
+    r->Render(wide, LookNorth(-0.2, 1), RenderOptions{});
+    FAIL() << "no exception";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find(std::to_string(too_wide) + "x8"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("GL_MAX_TEXTURE_SIZE"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(r->Render(cam, LookNorth(-0.2, 1), RenderOptions{}));  // and it still renders
 }
 
 }  // namespace

@@ -251,6 +251,7 @@ TEST_F(BadInputCli, MessagesNameTheFileAndTheFlag) {
                 {"--rig rig_fwd.json", "forward"});
   ExpectRefused("horizon render --dem d.tif --at 560000,5120000 -o c.csv --max-range-m 1e12", 2,
                 {"--max-range-m", "1e12"});
+  ExpectRefused("simulate lander -o ds --max-range-m 1e12", 2, {"--max-range-m", "1e12"});
   ExpectRefused("bogus", 2, {"unknown command 'bogus'", "stereo"});
   ExpectRefused("tiles bogus", 2, {"unknown command 'bogus'", "build"});
 }
