@@ -62,6 +62,11 @@ OutputTransaction::~OutputTransaction() {
   for (const Output& o : outputs_) {
     if (!o.committed) RemoveQuietly(o.temporary, o.folder);
   }
+  if (!committed_) {
+    std::error_code ec;
+    for (auto it = created_parents_.rbegin(); it != created_parents_.rend(); ++it)
+      fs::remove(*it, ec);  // only when empty
+  }
 }
 
 void OutputTransaction::AddInput(const std::string& path, const std::string& what) {
@@ -182,15 +187,30 @@ std::string OutputTransaction::AddFolder(const std::string& path, const std::str
                   << ", so it is not a previous output of this command; refusing to replace it "
                      "(remove it or choose another folder)");
   }
+  // Missing parent folders are made (as `mkdir -p` would) and removed again on failure.
   const fs::path parent = ParentOf(clean);
-  TN_CHECK(fs::is_directory(parent, ec), InvalidArgument,
-           what << " " << path << ": folder " << parent.string() << " does not exist");
-  TN_CHECK(::access(parent.c_str(), W_OK) == 0, IoError,
-           what << " " << path << ": cannot write in folder " << parent.string() << " ("
+  std::vector<fs::path> missing;
+  fs::path existing = parent;
+  while (!fs::exists(existing, ec) && existing.has_relative_path() && existing != ".") {
+    missing.push_back(existing);
+    existing = existing.has_parent_path() ? existing.parent_path() : fs::path(".");
+  }
+  if (existing.empty()) existing = ".";
+  TN_CHECK(fs::is_directory(existing, ec), InvalidArgument,
+           what << " " << path << ": " << existing.string() << " is not a folder");
+  TN_CHECK(::access(existing.c_str(), W_OK) == 0, IoError,
+           what << " " << path << ": cannot write in folder " << existing.string() << " ("
                 << std::strerror(errno) << ")");
   CheckNotInput(clean, what, true);
   const std::string canonical = Canonical(clean);
   CheckNotOutput(canonical, what, true);
+  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+    fs::create_directory(*it, ec);
+    TN_CHECK(!ec, IoError,
+             what << " " << path << ": cannot create folder " << it->string() << " ("
+                  << ec.message() << ")");
+    created_parents_.push_back(it->string());
+  }
   Output o;
   o.path = clean;
   o.what = what;

@@ -177,10 +177,24 @@ TEST_F(OutputTransactionTest, RefusesToReplaceAFolderOfAnotherKind) {
   OutputTransaction t;
   EXPECT_THROW(t.AddFolder(P("photos"), "-o", "index.json"), InvalidArgument);
   EXPECT_THROW(t.AddFolder(P("afile"), "--rectified", "rig_rectified.json"), InvalidArgument);
-  EXPECT_THROW(t.AddFolder(P("no/such/parent"), "-o", "index.json"), InvalidArgument);
+  EXPECT_THROW(t.AddFolder(P("afile/sub"), "-o", "index.json"), InvalidArgument);
   fs::create_directory(P("empty"));
   EXPECT_NO_THROW(t.AddFolder(P("empty/"), "-o", "index.json"));
   EXPECT_EQ(Read(P("photos/holiday.jpg")), "precious");
+}
+
+TEST_F(OutputTransactionTest, FolderOutputMakesItsParentsAndRemovesThemOnFailure) {
+  {
+    OutputTransaction t;
+    Write(t.AddFolder(P("a/b/ds"), "-o", "manifest.json") + "/manifest.json", "m");
+    EXPECT_TRUE(fs::is_directory(P("a/b")));
+  }
+  EXPECT_TRUE(Listing().empty());
+  OutputTransaction t;
+  Write(t.AddFolder(P("a/b/ds"), "-o", "manifest.json") + "/manifest.json", "m");
+  t.Commit();
+  EXPECT_EQ(Read(P("a/b/ds/manifest.json")), "m");
+  EXPECT_EQ(Listing(), (std::vector<std::string>{"a", "a/b", "a/b/ds", "a/b/ds/manifest.json"}));
 }
 
 TEST(PathIsWithin, ComparesWholeComponents) {

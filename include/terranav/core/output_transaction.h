@@ -37,7 +37,8 @@ class OutputTransaction {
   // build it in; Commit() puts it in place of `path`, removing the previous version. An existing
   // `path` must be a folder that is empty or holds `marker` (a file of a previous output of the
   // same kind, e.g. "index.json"), so that a mistyped path never replaces unrelated files; it
-  // must not contain an input or another output. Same errors as AddFile.
+  // must not contain an input or another output. Missing parent folders are made (and removed
+  // again when the transaction fails). Same errors as AddFile.
   std::string AddFolder(const std::string& path, const std::string& what,
                         const std::string& marker);
 
@@ -66,6 +67,7 @@ class OutputTransaction {
 
   std::vector<Input> inputs_;
   std::vector<Output> outputs_;
+  std::vector<std::string> created_parents_;  // by AddFolder, outermost first
   bool committed_ = false;
 };
 
