@@ -37,6 +37,7 @@ struct ViewArgs {
   // Set when the option was given (geometry overrides).
   CLI::Option *top_opt = nullptr, *bottom_opt = nullptr, *left_opt = nullptr;
   CLI::Option *top_alias = nullptr, *bottom_alias = nullptr;  // the names before the naming rule
+  CLI::Option *sky_grey_opt = nullptr, *sky_grey_alias = nullptr;
 };
 
 horizon::PanoramaSky ParseSky(const std::string& s) {
@@ -61,6 +62,10 @@ int RunView(const ViewArgs& a) {
   }
   horizon::PanoramaViewOptions options;
   options.sky = ParseSky(a.sky);
+  TN_CHECK(a.sky_grey_opt->count() + a.sky_grey_alias->count() == 0 ||
+               options.sky == horizon::PanoramaSky::kConstant,
+           InvalidArgument,
+           "--sky-grey-dn=" << a.sky_grey << ": only means something with --sky constant");
   options.sky_grey = a.sky_grey;
   options.noise_sigma = a.noise_sigma;
   options.noise_seed = a.seed;
@@ -167,13 +172,15 @@ void AddHorizonViewSubcommand(CLI::App* horizon, Runner* run) {
   cmd->add_option("--sky", a->sky,
                   "Sky behind the alpha matte: file (the texture's own), gradient, constant")
       ->capture_default_str();
-  cmd->add_option("--sky-grey-dn", a->sky_grey, "Grey level of --sky constant [DN], [0, 255]")
-      ->check(InRange(0, 255))
-      ->capture_default_str();
+  a->sky_grey_opt =
+      cmd->add_option("--sky-grey-dn", a->sky_grey, "Grey level of --sky constant [DN], [0, 255]")
+          ->check(InRange(0, 255))
+          ->capture_default_str();
   cmd->add_option("--noise-sigma-dn", a->noise_sigma, "Gaussian noise [DN, grey levels], [0, 100]")
       ->check(InRange(0, 100))
       ->capture_default_str();
-  AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey)->check(InRange(0, 255));
+  a->sky_grey_alias =
+      AddDeprecatedAlias(cmd, "--sky-grey", "--sky-grey-dn", a->sky_grey)->check(InRange(0, 255));
   AddDeprecatedAlias(cmd, "--noise-sigma", "--noise-sigma-dn", a->noise_sigma)
       ->check(InRange(0, 100));
   cmd->add_option("--seed", a->seed, "Noise seed")->capture_default_str();

@@ -83,7 +83,7 @@ void AddCommon(CLI::App* cmd, SimArgs* a, double default_extent, double default_
   cmd->add_option("-o,--output", a->out, "Output directory (required)");
   cmd->add_option("--seed", a->seed, "Random seed (terrain, perturbations, noise)")
       ->check(NonNegativeInteger());
-  cmd->add_option(
+  CLI::Option* dem = cmd->add_option(
       "--dem", a->dem,
       "Real elevation model (GeoTIFF, PDS .LBL/.IMG, USGS DEM...) instead of a generated one");
   cmd->add_option("--terrain", a->terrain_tif,
@@ -97,10 +97,12 @@ void AddCommon(CLI::App* cmd, SimArgs* a, double default_extent, double default_
       ->capture_default_str();
   cmd->add_option("--lon-deg", a->lon_deg,
                   "Site origin longitude [deg] for --dem (default: its centre)")
-      ->check(InRange(-360, 360));
+      ->check(InRange(-360, 360))
+      ->needs(dem);
   cmd->add_option("--lat-deg", a->lat_deg,
                   "Site origin latitude [deg] for --dem (default: its centre)")
-      ->check(InRange(-90, 90));
+      ->check(InRange(-90, 90))
+      ->needs(dem);
   cmd->add_option("--sun-azimuth-deg", a->sun_az_deg, "Sun azimuth [deg], clockwise from north")
       ->check(Finite())
       ->capture_default_str();

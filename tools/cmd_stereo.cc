@@ -260,9 +260,11 @@ void AddStereoCommand(CLI::App& app, Runner* run) {
   c->add_option("--right-disparity", a->right_disparity, "Right disparity map, PFM");
   AddDeprecatedAlias(c, "--right-out", "--right-disparity", a->right_disparity);
   c->add_option("--png", a->png, "Colour-mapped preview with a legend (PNG)");
-  c->add_option("--points", a->points, "Coloured point cloud, binary PLY (needs --rig)");
+  CLI::Option* points =
+      c->add_option("--points", a->points, "Coloured point cloud, binary PLY (needs --rig)");
   c->add_option("--max-range-m", a->max_range_m, "Point cloud range limit [m]")
       ->check(Positive())
+      ->needs(points)
       ->capture_default_str();
   c->add_option("--max-cells", a->max_cells,
                 "Most cost-volume cells, width x height x disparities (a limit on the work)")

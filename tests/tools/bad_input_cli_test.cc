@@ -215,6 +215,12 @@ TEST_F(BadInputCli, SilentlyWrongInputsAreErrors) {
   ExpectRefused("horizon detect v.png -o c.csv --azimuth-deg 10", 2, {"--azimuth-deg", "--camera"});
   ExpectRefused("horizon render --dem d.tif --at 560000,5120000 -o c.csv --azimuth-deg 10", 2,
                 {"--azimuth-deg", "--camera"});
+  ExpectRefused("stereo l.png r.png -o d.pfm --num-disparities 16 --max-range-m 5", 2,
+                {"--max-range-m", "--points"});
+  ExpectRefused("simulate terrain -o ds --lon-deg 10", 2, {"--lon-deg", "--dem"});
+  ExpectOk("horizon view v.png -o view.png --sky constant --sky-grey-dn 100");
+  ExpectRefused("horizon view v.png -o view2.png --sky-grey-dn 100", 2,
+                {"--sky-grey-dn", "--sky constant"});
   const std::string st = "stereo l.png r.png -o d.pfm --num-disparities 16 --rig ";
   Rig("rig_fx.json", "1e308", "32", "0");
   ExpectRefused(st + "rig_fx.json", 3, {"rig_fx.json", "left.fx", "1e+308"});
