@@ -14,6 +14,7 @@
 #include "terranav/core/log.h"
 #include "terranav/core/opencv.h"
 #include "terranav/gpu/context.h"
+#include "terranav/horizon/poses_csv.h"
 #include "terranav/horizon/render.h"
 #ifdef TERRANAV_HORIZON_RASTER
 #include "terranav/horizon/render_raster.h"
@@ -49,76 +50,6 @@ std::vector<double> SplitNumbers(const std::string& line, const std::string& whe
     }
   }
   return v;
-}
-
-// poses.csv: a header naming the columns, then one pose per line. Required: east_m, north_m;
-// optional: height_m (above ground, default --observer-height-m) or z_m (absolute),
-// azimuth_deg (of the optical axis, clockwise from north), pitch_deg, roll_deg (default 0).
-// The names before the naming rule (east, north, yaw_deg) are read with a deprecation line.
-std::vector<horizon::CameraPose> ReadPoses(const std::string& path, double default_height) {
-  std::ifstream in(path);
-  TN_CHECK(in.good(), IoError, path << ": cannot open");
-  std::string header;
-  TN_CHECK(static_cast<bool>(std::getline(in, header)), IoError,
-           path << ": empty file (need a header line)");
-  std::vector<std::string> cols;
-  {
-    std::stringstream ss(header);
-    std::string c;
-    while (std::getline(ss, c, ',')) {
-      while (!c.empty() && std::isspace(static_cast<unsigned char>(c.back()))) c.pop_back();
-      while (!c.empty() && std::isspace(static_cast<unsigned char>(c.front()))) c.erase(c.begin());
-      cols.push_back(c);
-    }
-  }
-  auto find = [&](const char* name) -> int {
-    for (size_t i = 0; i < cols.size(); ++i)
-      if (cols[i] == name) return static_cast<int>(i);
-    return -1;
-  };
-  // The new name, else its old one (README.md "Naming rule") with one deprecation line.
-  auto find_renamed = [&](const char* name, const char* old_name) -> int {
-    const int i = find(name);
-    if (i >= 0) return i;
-    const int j = find(old_name);
-    if (j >= 0) {
-      TN_LOG(kWarning, path << ": column '" << old_name
-                            << "' is deprecated and will be removed; name it '" << name << "'");
-    }
-    return j;
-  };
-  const int ie = find_renamed("east_m", "east"), in_ = find_renamed("north_m", "north");
-  const int ih = find("height_m"), iz = find("z_m");
-  const int ir = find("roll_deg"), ip = find("pitch_deg"),
-            iy = find_renamed("azimuth_deg", "yaw_deg");
-  TN_CHECK(ie >= 0 && in_ >= 0, IoError,
-           path << ": header '" << header
-                << "' must name columns east_m,north_m (optional height_m or z_m, azimuth_deg, "
-                   "pitch_deg, roll_deg)");
-  TN_CHECK(ih < 0 || iz < 0, IoError, path << ": give height_m or z_m, not both");
-  std::vector<horizon::CameraPose> poses;
-  std::string line;
-  int lineno = 1;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const std::string where = path + ":" + std::to_string(lineno);
-    const std::vector<double> v = SplitNumbers(line, where);
-    TN_CHECK(v.size() == cols.size(), IoError,
-             where << ": " << v.size() << " values for " << cols.size() << " columns");
-    for (double x : v) TN_CHECK(std::isfinite(x), IoError, where << ": non-finite value");
-    horizon::CameraPose p;
-    p.position.x_m = v[ie];
-    p.position.y_m = v[in_];
-    p.position.height_m = ih >= 0 ? v[ih] : iz >= 0 ? v[iz] : default_height;
-    p.position.height_above_ground = iz < 0;
-    p.roll_rad = ir >= 0 ? v[ir] * kDeg : 0;
-    p.pitch_rad = ip >= 0 ? v[ip] * kDeg : 0;
-    p.heading_rad = iy >= 0 ? v[iy] * kDeg : 0;
-    poses.push_back(p);
-  }
-  TN_CHECK(!poses.empty(), IoError, path << ": no poses");
-  return poses;
 }
 
 std::string Fmt(double v, int prec) {
@@ -243,7 +174,7 @@ int RunRender(const RenderArgs& a) {
     p.heading_rad = a.azimuth_deg * kDeg;
     poses.push_back(p);
   } else {
-    poses = ReadPoses(a.poses, a.observer_height_m);
+    poses = horizon::ReadPosesCsv(a.poses, a.observer_height_m);
   }
   if (!a.local) {
     for (auto& p : poses) {

@@ -11,6 +11,9 @@ PACKAGES=(
   libgdal-dev gdal-bin libceres-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format
+  # The fuzzing tree (tests/fuzz): clang with libFuzzer and the sanitizer runtimes, which
+  # clang-14 only recommends (--no-install-recommends would leave them out).
+  clang-14 libfuzzer-14-dev libclang-rt-14-dev
 )
 # Peers that tests and benchmarks compare against (they skip visibly when absent):
 # GRASS GIS r.horizon for the horizon renderer. TERRANAV_WITH_PEERS=0 leaves them out.

@@ -1,4 +1,4 @@
 terranav_add_module(core
   SOURCES backend.cc camera.cc dataset.cc image_io.cc json_io.cc log.cc thread_pool.cc timing.cc
   DEPS Eigen3::Eigen opencv_core opencv_imgproc opencv_imgcodecs Threads::Threads
-  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+       nlohmann_json::nlohmann_json)

@@ -192,23 +192,23 @@ void ReadView(const Node& root, DatasetManifest& m) {
 
 DatasetManifest ReadDatasetManifest(const std::string& folder_or_manifest) {
   namespace fs = std::filesystem;
-  DatasetManifest m;
-  std::string file;
+  std::string file, folder;
   if (fs::path(folder_or_manifest).extension() == ".json") {
     file = folder_or_manifest;
-    m.folder = fs::path(folder_or_manifest).parent_path().string();
-    if (m.folder.empty()) m.folder = ".";
+    folder = fs::path(folder_or_manifest).parent_path().string();
+    if (folder.empty()) folder = ".";
   } else {
-    m.folder = folder_or_manifest;
+    folder = folder_or_manifest;
     file = (fs::path(folder_or_manifest) / "manifest.json").string();
   }
-  const std::string text = ReadFileToString(file);
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    TN_THROW(IoError, file << ": malformed JSON at byte " << e.byte << ": " << e.what());
-  }
+  return DatasetManifestFromJsonText(ReadFileToString(file), file, folder);
+}
+
+DatasetManifest DatasetManifestFromJsonText(const std::string& text, const std::string& file,
+                                            const std::string& folder) {
+  DatasetManifest m;
+  m.folder = folder;
+  const json j = ParseJsonText(text, file);
   const Node root{j, file, ""};
   const Node format = root["format"];
   if (format.String() != "terranav-sim-dataset") format.Fail("expected \"terranav-sim-dataset\"");

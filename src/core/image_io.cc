@@ -24,20 +24,264 @@ std::string Lower(std::string s) {
   return s;
 }
 
+// OpenCV's messages span lines; an error is one line.
+std::string OneLine(std::string s) {
+  for (char& c : s) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
 std::string Extension(const std::string& path) {
   return Lower(std::filesystem::path(path).extension().string());
 }
 
-cv::Mat ReadAny(const std::string& path, int flags) {
-  std::error_code ec;
-  TN_CHECK(std::filesystem::is_regular_file(path, ec), IoError, path << ": no such file");
+// What an image file's header says, read before OpenCV decodes it, so that a header claiming
+// a huge size or a file that breaks off is refused before anything is allocated.
+struct ImageHeader {
+  const char* format = "";
+  long long width = 0, height = 0;
+  int channels = 1, bytes_per_sample = 1;
+};
+
+// The stated limits (image_io.h), checked as soon as a header's size is known.
+void CheckLimits(const ImageHeader& h, const std::string& source) {
+  TN_CHECK(
+      h.width >= 1 && h.height >= 1 && h.width <= kMaxImageSidePx && h.height <= kMaxImageSidePx,
+      IoError,
+      source << ": " << h.format << " header size " << h.width << "x" << h.height
+             << " px: each side must be in [1, " << kMaxImageSidePx << "]");
+  TN_CHECK(h.channels >= 1 && h.channels <= 4, IoError,
+           source << ": " << h.format << " with " << h.channels << " channels; expected 1 to 4");
+  const double decoded = double(h.width) * double(h.height) * h.channels * h.bytes_per_sample;
+  TN_CHECK(decoded <= double(kMaxImageBytes), IoError,
+           source << ": " << h.format << " of " << h.width << "x" << h.height << " px x "
+                  << h.channels << " channels would decode to " << decoded / (1 << 20)
+                  << " MiB, more than the limit of " << (kMaxImageBytes >> 20) << " MiB");
+}
+
+uint32_t Be16(const unsigned char* p) { return uint32_t(p[0]) << 8 | p[1]; }
+uint32_t Be32(const unsigned char* p) { return Be16(p) << 16 | Be16(p + 2); }
+
+// PNG: the IHDR chunk, then every chunk up to IEND must be within the file (a PNG that breaks
+// off is refused), and the decoded rows cannot exceed what the IDAT bytes can hold: deflate
+// expands at most 1032:1 (RFC 1951: a 258-byte match costs at least 2 bits).
+ImageHeader PngHeader(const std::string& bytes, const std::string& source) {
+  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  TN_CHECK(n >= 33 && std::memcmp(b + 12, "IHDR", 4) == 0, IoError,
+           source << ": truncated PNG (no IHDR chunk)");
+  ImageHeader h;
+  h.format = "PNG";
+  h.width = Be32(b + 16);
+  h.height = Be32(b + 20);
+  const int depth = b[24], colour = b[25];
+  h.channels = colour == 2 ? 3 : colour == 4 ? 2 : colour == 6 ? 4 : 1;
+  h.bytes_per_sample = depth == 16 ? 2 : 1;
+  CheckLimits(h, source);
+  size_t p = 8, idat = 0;
+  bool end = false;
+  while (!end) {
+    TN_CHECK(p + 12 <= n, IoError,
+             source << ": truncated PNG (" << n << " bytes; ends inside a chunk, before IEND)");
+    const size_t len = Be32(b + p);
+    TN_CHECK(len <= n - p - 12, IoError,
+             source << ": truncated PNG (a " << len << "-byte chunk at byte " << p << " of " << n
+                    << " runs past the end)");
+    if (std::memcmp(b + p + 4, "IDAT", 4) == 0) idat += len;
+    end = std::memcmp(b + p + 4, "IEND", 4) == 0;
+    p += 12 + len;
+  }
+  const double row_bytes = std::ceil(double(h.width) * h.channels * std::max(depth, 1) / 8.0) + 1;
+  TN_CHECK(row_bytes * double(h.height) <= 1032.0 * double(idat) + 1024, IoError,
+           source << ": PNG of " << h.width << "x" << h.height << " px holds only " << idat
+                  << " bytes of image data (truncated or corrupt)");
+  return h;
+}
+
+// JPEG: the markers from SOI to EOI (entropy-coded data skipped), so that a file that breaks off
+// before EOI is refused (libjpeg only warns and fills the rest with grey); the size from SOFn.
+ImageHeader JpegHeader(const std::string& bytes, const std::string& source) {
+  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  ImageHeader h;
+  h.format = "JPEG";
+  bool have_frame = false;
+  size_t p = 2;
+  for (;;) {
+    TN_CHECK(p < n, IoError,
+             source << ": truncated JPEG (" << n << " bytes, no end-of-image marker)");
+    TN_CHECK(b[p] == 0xFF, IoError,
+             source << ": corrupt JPEG (no marker at byte " << p << " of " << n << ")");
+    while (p < n && b[p] == 0xFF) ++p;  // fill bytes
+    TN_CHECK(p < n, IoError,
+             source << ": truncated JPEG (" << n << " bytes, no end-of-image marker)");
+    const unsigned marker = b[p++];
+    if (marker == 0xD9) break;  // EOI
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8))
+      continue;  // no length: TEM, RSTn, SOI
+    TN_CHECK(p + 2 <= n, IoError,
+             source << ": truncated JPEG (" << n << " bytes, no end-of-image marker)");
+    const size_t len = Be16(b + p);
+    TN_CHECK(len >= 2 && len <= n - p, IoError,
+             source << ": truncated JPEG (a " << len << "-byte segment at byte " << p << " of " << n
+                    << " runs past the end)");
+    const bool sof =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof && len >= 8) {
+      h.height = Be16(b + p + 3);
+      h.width = Be16(b + p + 5);
+      h.channels = b[p + 7];
+      h.bytes_per_sample = b[p + 2] > 8 ? 2 : 1;
+      have_frame = true;
+    }
+    p += len;
+    if (marker == 0xDA) {  // SOS: entropy-coded data up to the next marker (not RSTn, not FF00)
+      while (p + 1 < n &&
+             !(b[p] == 0xFF && b[p + 1] != 0 && !(b[p + 1] >= 0xD0 && b[p + 1] <= 0xD7)))
+        ++p;
+      TN_CHECK(p + 1 < n, IoError,
+               source << ": truncated JPEG (" << n
+                      << " bytes, the image data breaks off before the end-of-image marker)");
+    }
+  }
+  TN_CHECK(have_frame, IoError, source << ": corrupt JPEG (no frame header)");
+  return h;
+}
+
+// TIFF (classic and BigTIFF): ImageWidth, ImageLength, SamplesPerPixel and BitsPerSample of the
+// first image file directory; the strips and tiles are libtiff's to check.
+ImageHeader TiffHeader(const std::string& bytes, const std::string& source) {
+  const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  const bool le = b[0] == 'I';
+  auto u = [&](size_t at, int size) -> uint64_t {
+    TN_CHECK(at + size <= n, IoError,
+             source << ": truncated TIFF (" << n << " bytes; a directory entry at byte " << at
+                    << " runs past the end)");
+    uint64_t v = 0;
+    for (int i = 0; i < size; ++i) v |= uint64_t(b[at + (le ? i : size - 1 - i)]) << (8 * i);
+    return v;
+  };
+  const bool big = u(2, 2) == 43;
+  ImageHeader h;
+  h.format = "TIFF";
+  const uint64_t ifd = big ? u(8, 8) : u(4, 4);
+  TN_CHECK(ifd < n, IoError,
+           source << ": truncated TIFF (first directory at byte " << ifd << " of " << n << ")");
+  const uint64_t count = big ? u(ifd, 8) : u(ifd, 2);
+  const size_t entry = big ? 20 : 12, first = ifd + (big ? 8 : 2);
+  TN_CHECK(count <= (n - first) / entry, IoError,
+           source << ": truncated TIFF (" << count << " directory entries at byte " << ifd
+                  << " run past the end)");
+  int bits = 8;
+  for (uint64_t k = 0; k < count; ++k) {
+    const size_t e = first + k * entry;
+    const uint64_t tag = u(e, 2), type = u(e + 2, 2);
+    const size_t value_at = e + (big ? 12 : 8);
+    const uint64_t value = type == 3 ? u(value_at, 2) : u(value_at, 4);  // SHORT or LONG
+    if (tag == 256) h.width = static_cast<long long>(value);
+    if (tag == 257) h.height = static_cast<long long>(value);
+    if (tag == 277) h.channels = static_cast<int>(std::min<uint64_t>(value, 1 << 16));
+    if (tag == 258 && u(e + 4, big ? 8 : 4) == 1)
+      bits = static_cast<int>(std::min<uint64_t>(value, 64));
+  }
+  h.bytes_per_sample = std::max(1, (bits + 7) / 8);
+  return h;
+}
+
+// PNM (P1-P6) and PFM: a text header, then for the binary ones exactly the samples it promises;
+// the ASCII ones need at least one byte per sample.
+ImageHeader NetpbmHeader(const std::string& bytes, const std::string& source) {
+  const char kind = bytes[1];
+  const bool pfm = kind == 'f' || kind == 'F';
+  size_t p = 2;
+  auto token = [&](const char* what) -> std::string {
+    for (;;) {
+      while (p < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[p]))) ++p;
+      if (p < bytes.size() && bytes[p] == '#' && !pfm) {
+        while (p < bytes.size() && bytes[p] != '\n') ++p;
+        continue;
+      }
+      break;
+    }
+    const size_t start = p;
+    while (p < bytes.size() && !std::isspace(static_cast<unsigned char>(bytes[p])) &&
+           p - start < 32)
+      ++p;
+    TN_CHECK(p > start && p < bytes.size(), IoError,
+             source << ": truncated " << (pfm ? "PFM" : "PNM") << " header (no " << what << ")");
+    return bytes.substr(start, p - start);
+  };
+  auto number = [&](const char* what) -> long long {
+    const std::string t = token(what);
+    char* end = nullptr;
+    const long long v = std::strtoll(t.c_str(), &end, 10);
+    TN_CHECK(*end == '\0' && v > 0, IoError,
+             source << ": bad " << (pfm ? "PFM" : "PNM") << " header " << what << " '" << t << "'");
+    return v;
+  };
+  ImageHeader h;
+  h.format = pfm ? "PFM" : "PNM";
+  h.width = number("width");
+  h.height = number("height");
+  h.channels = kind == 'F' || kind == '3' || kind == '6' ? 3 : 1;
+  long long maxval = 1;
+  if (pfm) {
+    token("scale");
+    h.bytes_per_sample = 4;
+  } else if (kind != '1' && kind != '4') {
+    maxval = number("maximum value");
+    h.bytes_per_sample = maxval > 255 ? 2 : 1;
+  }
+  CheckLimits(h, source);
+  ++p;  // the one whitespace byte after the header
+  const double samples = double(h.width) * double(h.height) * h.channels;
+  const double need = kind == '4'            ? std::ceil(double(h.width) / 8) * double(h.height)
+                      : (pfm || kind >= '4') ? samples * h.bytes_per_sample
+                                             : samples;  // ASCII: at least one digit each
+  const double have = double(bytes.size()) - double(std::min(p, bytes.size()));
+  TN_CHECK(have >= need, IoError,
+           source << ": truncated " << h.format << " (" << h.width << "x" << h.height
+                  << " px needs " << need << " bytes of samples, the file holds " << have << ")");
+  return h;
+}
+
+ImageHeader SniffImage(const std::string& bytes, const std::string& source) {
+  auto starts = [&](const char* magic, size_t len) {
+    return bytes.size() >= len && std::memcmp(bytes.data(), magic, len) == 0;
+  };
+  ImageHeader h;
+  if (starts("\x89PNG\r\n\x1a\n", 8)) {
+    h = PngHeader(bytes, source);
+  } else if (starts("\xff\xd8\xff", 3)) {
+    h = JpegHeader(bytes, source);
+  } else if (starts("II*\0", 4) || starts("MM\0*", 4) || starts("II+\0", 4) || starts("MM\0+", 4)) {
+    h = TiffHeader(bytes, source);
+  } else if (bytes.size() >= 3 && bytes[0] == 'P' && std::strchr("123456fF", bytes[1]) != nullptr &&
+             bytes[1] != '\0' && std::isspace(static_cast<unsigned char>(bytes[2]))) {
+    h = NetpbmHeader(bytes, source);
+  } else {
+    TN_THROW(IoError, source << ": unreadable image: not a PNG, JPEG, TIFF, PNM or PFM file ("
+                             << bytes.size() << " bytes)");
+  }
+  CheckLimits(h, source);
+  return h;
+}
+
+cv::Mat Decode(const std::string& bytes, const std::string& source, int flags) {
+  TN_CHECK(bytes.size() < (size_t(1) << 31), IoError,
+           source << ": " << bytes.size() << " bytes: image files over 2 GiB are not read");
+  SniffImage(bytes, source);
   cv::Mat m;
   try {
-    m = cv::imread(path, flags);
+    const cv::Mat buf(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+    m = cv::imdecode(buf, flags);
   } catch (const cv::Exception& e) {
-    TN_THROW(IoError, path << ": unreadable image (" << e.what() << ")");
+    TN_THROW(IoError, source << ": unreadable image (" << OneLine(e.what()) << ")");
   }
-  TN_CHECK(!m.empty(), IoError, path << ": unreadable or empty image (not a PNG/JPEG/TIFF/PNM?)");
+  TN_CHECK(!m.empty(), IoError, source << ": unreadable or corrupt image (OpenCV decoded nothing)");
   return m;
 }
 
@@ -113,8 +357,8 @@ void WriteFileAtomic(const std::string& path, const std::string& bytes) {
   }
 }
 
-Image<uint8_t> ReadGray8(const std::string& path) {
-  cv::Mat m = To8Bit(ReadAny(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR), path);
+Image<uint8_t> DecodeGray8(const std::string& bytes, const std::string& source) {
+  cv::Mat m = To8Bit(Decode(bytes, source, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR), source);
   cv::Mat grey;
   if (m.channels() == 1) {
     grey = m;
@@ -123,14 +367,24 @@ Image<uint8_t> ReadGray8(const std::string& path) {
   } else if (m.channels() == 4) {
     cv::cvtColor(m, grey, cv::COLOR_BGRA2GRAY);
   } else {
-    TN_THROW(IoError, path << ": " << m.channels() << " channels; expected 1, 3 or 4");
+    TN_THROW(IoError, source << ": " << m.channels() << " channels; expected 1, 3 or 4");
   }
   return CopyMat<uint8_t>(grey);
 }
 
-Image<uint8_t> ReadImage8(const std::string& path) {
-  cv::Mat m = To8Bit(ReadAny(path, cv::IMREAD_UNCHANGED), path);
+Image<uint8_t> DecodeImage8(const std::string& bytes, const std::string& source) {
+  cv::Mat m = To8Bit(Decode(bytes, source, cv::IMREAD_UNCHANGED), source);
+  TN_CHECK(m.channels() == 1 || m.channels() == 3 || m.channels() == 4, IoError,
+           source << ": " << m.channels() << " channels; expected 1, 3 or 4");
   return CopyMat<uint8_t>(m);
+}
+
+Image<uint8_t> ReadGray8(const std::string& path) {
+  return DecodeGray8(ReadFileToString(path), path);
+}
+
+Image<uint8_t> ReadImage8(const std::string& path) {
+  return DecodeImage8(ReadFileToString(path), path);
 }
 
 void WriteImage(const std::string& path, ImageView<const uint8_t> image) {
@@ -140,20 +394,22 @@ void WriteImage(const std::string& path, ImageView<const uint8_t> image) {
   WriteFileAtomic(path, Encode(path, ToCvMat(image)));
 }
 
-Image<float> ReadPfm(const std::string& path) {
-  const std::string bytes = ReadFileToString(path);
+Image<float> DecodePfm(const std::string& bytes, const std::string& path) {
+  const std::string magic = bytes.substr(0, 2);
+  TN_CHECK(bytes.size() >= 3 && (magic == "Pf" || magic == "PF") &&
+               std::isspace(static_cast<unsigned char>(bytes[2])),
+           IoError,
+           path << ": not a PFM file (magic '" << OneLine(magic) << "', expected Pf or PF)");
+  // Size and length against the file and the limits (kMaxImageBytes) before allocating.
+  const ImageHeader header = SniffImage(bytes, path);
+  const int channels = header.channels;
+  const long long width = header.width, height = header.height;
   std::istringstream in(bytes);
-  std::string magic;
-  in >> magic;
-  TN_CHECK(magic == "Pf" || magic == "PF", IoError,
-           path << ": not a PFM file (magic '" << magic.substr(0, 8) << "', expected Pf or PF)");
-  const int channels = magic == "PF" ? 3 : 1;
-  long long width = 0, height = 0;
+  std::string skip;
   double scale = 0;
-  in >> width >> height >> scale;
-  TN_CHECK(in.good() && width > 0 && height > 0 && width < (1 << 20) && height < (1 << 20), IoError,
-           path << ": bad PFM header size " << width << "x" << height);
-  TN_CHECK(std::isfinite(scale) && scale != 0, IoError, path << ": bad PFM scale " << scale);
+  in >> skip >> skip >> skip >> scale;
+  TN_CHECK(!in.fail() && std::isfinite(scale) && scale != 0, IoError,
+           path << ": bad PFM scale (must be a finite non-zero number)");
   in.get();  // the single whitespace byte after the scale
   const size_t offset = static_cast<size_t>(in.tellg());
   const size_t n = static_cast<size_t>(width) * height * channels;
@@ -177,6 +433,8 @@ Image<float> ReadPfm(const std::string& path) {
   return img;
 }
 
+Image<float> ReadPfm(const std::string& path) { return DecodePfm(ReadFileToString(path), path); }
+
 void WritePfm(const std::string& path, ImageView<const float> image) {
   TN_CHECK(!image.empty(), InvalidArgument, path << ": refusing to write an empty PFM");
   TN_CHECK(image.channels() == 1 || image.channels() == 3, InvalidArgument,
@@ -199,7 +457,11 @@ void WritePfm(const std::string& path, ImageView<const float> image) {
 }
 
 Image<float> ReadFloatTiff(const std::string& path) {
-  cv::Mat m = ReadAny(path, cv::IMREAD_UNCHANGED);
+  return DecodeFloatTiff(ReadFileToString(path), path);
+}
+
+Image<float> DecodeFloatTiff(const std::string& bytes, const std::string& path) {
+  cv::Mat m = Decode(bytes, path, cv::IMREAD_UNCHANGED);
   TN_CHECK(m.channels() == 1, IoError, path << ": " << m.channels() << " bands; expected 1");
   TN_CHECK(m.depth() == CV_32F, IoError,
            path << ": sample type " << m.depth() << " is not float32");

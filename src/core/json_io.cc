@@ -108,12 +108,86 @@ json CameraToJson(const PinholeCamera& c) {
                 {"k3", c.distortion.k3}}}};
 }
 
-json Parse(const std::string& text, const std::string& source) {
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    TN_THROW(IoError, source << ": malformed JSON at byte " << e.byte << ": " << e.what());
+// Where the parser is: one frame per open object (its current key) or array (the index of the
+// element being read), kept by nlohmann's parser callback, for the messages of ParseJsonText.
+class JsonPosition {
+ public:
+  bool Event(json::parse_event_t event, const json& parsed) {
+    using E = json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+        frames_.push_back(Frame{false, 0, ""});
+        break;
+      case E::array_start:
+        frames_.push_back(Frame{true, 0, ""});
+        break;
+      case E::key:
+        if (!frames_.empty()) frames_.back().key = parsed.get<std::string>();
+        break;
+      case E::object_end:
+      case E::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        Advance();
+        break;
+      case E::value:
+        Advance();
+        break;
+    }
+    return true;
   }
+  std::string Name() const {
+    std::string out;
+    for (const Frame& f : frames_) {
+      if (f.is_array) {
+        out.append("[").append(std::to_string(f.index)).append("]");
+      } else if (!f.key.empty()) {
+        if (!out.empty()) out.append(".");
+        out.append(f.key);
+      }
+    }
+    return out.empty() ? "(root)" : out;
+  }
+
+ private:
+  struct Frame {
+    bool is_array;
+    size_t index;
+    std::string key;
+  };
+  void Advance() {
+    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
+  }
+  std::vector<Frame> frames_;
+};
+
+// nlohmann's message without its "[json.exception.<kind>.<id>] " prefix.
+std::string WithoutPrefix(const char* what) {
+  std::string s(what);
+  const size_t close = s.find("] ");
+  return s.rfind("[json.exception.", 0) == 0 && close != std::string::npos ? s.substr(close + 2)
+                                                                           : s;
+}
+
+}  // namespace
+
+json ParseJsonText(const std::string& text, const std::string& source) {
+  JsonPosition position;
+  try {
+    return json::parse(text, [&](int, json::parse_event_t event, json& parsed) {
+      return position.Event(event, parsed);
+    });
+  } catch (const json::parse_error& e) {
+    TN_THROW(IoError, source << ": malformed JSON at byte " << e.byte << " (field '"
+                             << position.Name() << "'): " << WithoutPrefix(e.what()));
+  } catch (const json::exception& e) {  // out_of_range 406: a number beyond double's range
+    TN_THROW(IoError, source << ": field '" << position.Name() << "': " << WithoutPrefix(e.what()));
+  }
+}
+
+namespace {
+
+json Parse(const std::string& text, const std::string& source) {
+  return ParseJsonText(text, source);
 }
 
 }  // namespace

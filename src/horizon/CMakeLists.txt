@@ -11,6 +11,7 @@ set(TERRANAV_HORIZON_SOURCES
   horizon_curve.cc
   baselines_cpu.cc
   panorama.cc
+  poses_csv.cc
   selftest.cc
   render.cc
   render_cpu.cc

@@ -31,7 +31,10 @@ DemReader::DemReader(const std::string& path) : impl_(std::make_unique<Impl>()) 
   const OGRSpatialReference* srs = ds.GetSpatialRef();
   info.has_crs = srs != nullptr && !srs->IsEmpty();
   info.datum_radius_m = info.has_crs ? srs->GetSemiMajor() : 0.0;
+  TN_CHECK(info.width >= 1 && info.height >= 1, IoError,
+           path << ": raster size " << info.width << "x" << info.height << " is empty");
   GDALRasterBand* band = ds.GetRasterBand(1);
+  TN_CHECK(band != nullptr, IoError, path << ": band 1 cannot be read (" << LastGdalError() << ")");
   int has_scale = 0, has_offset = 0, has_nodata = 0;
   info.scale = band->GetScale(&has_scale);
   info.band_offset_m = band->GetOffset(&has_offset);
@@ -77,6 +80,9 @@ Image<double> DemReader::ReadHeights(int x0, int y0, int w, int h) const {
            IoError,
            impl_->path << ": window " << w << "x" << h << " at pixel (" << x0 << ", " << y0
                        << ") is outside the raster (" << i.width << "x" << i.height << ")");
+  TN_CHECK(static_cast<long long>(w) * h <= kMaxDemWindowPosts, IoError,
+           impl_->path << ": reading " << w << "x" << h << " posts of band 1 exceeds the limit of "
+                       << kMaxDemWindowPosts << " posts in one read");
   Image<double> out(w, h);
   CPLErrorReset();
   const CPLErr err = impl_->ds->GetRasterBand(1)->RasterIO(

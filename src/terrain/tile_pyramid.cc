@@ -14,6 +14,7 @@
 #include "terrain/internal/gdal_util.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
 #include "terranav/core/log.h"
 #include "terranav/terrain/dem_reader.h"
 
@@ -384,74 +385,148 @@ std::shared_ptr<TilePyramid> TilePyramid::FromDem(const std::string& path, int t
 
 // --- index.json ---
 
-PyramidIndex ReadPyramidIndex(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFileToString(path));
-  } catch (const nlohmann::json::exception& e) {
-    TN_THROW(IoError, path << ": not valid JSON (" << e.what() << ")");
+namespace {
+
+// A value of index.json with its dotted path, for messages that name the file, field and value.
+struct IndexField {
+  const nlohmann::json& value;
+  const std::string& file;
+  std::string path;
+
+  [[noreturn]] void Fail(const std::string& what) const {
+    std::string text = value.dump();
+    if (text.size() > 80) text = text.substr(0, 77) + "...";
+    TN_THROW(IoError, file << ": field '" << (path.empty() ? "(root)" : path) << "' = " << text
+                           << ": " << what);
   }
+  bool Has(const char* key) const { return value.is_object() && value.contains(key); }
+  IndexField operator[](const std::string& key) const {
+    if (!value.is_object()) Fail("expected an object");
+    auto it = value.find(key);
+    const std::string child = path.empty() ? key : path + "." + key;
+    TN_CHECK(it != value.end(), IoError, file << ": missing field '" << child << "'");
+    return IndexField{*it, file, child};
+  }
+  size_t ArraySize() const {
+    if (!value.is_array()) Fail("expected an array");
+    return value.size();
+  }
+  IndexField At(size_t i) const {
+    if (i >= ArraySize()) Fail("expected at least " + std::to_string(i + 1) + " elements");
+    return IndexField{value[i], file, path + "[" + std::to_string(i) + "]"};
+  }
+  double Number() const {
+    if (!value.is_number()) Fail("expected a number");
+    const double d = value.get<double>();
+    if (!std::isfinite(d)) Fail("must be finite");
+    return d;
+  }
+  // A height or height bound [m], stored as float: beyond float's range is not a height.
+  float Height() const {
+    const double d = Number();
+    if (std::abs(d) > 1e30) Fail("must be within +-1e30 m");
+    return static_cast<float>(d);
+  }
+  long long Int(long long lo, long long hi) const {
+    if (!value.is_number_integer()) Fail("expected an integer");
+    if (value.is_number_unsigned() && value.get<unsigned long long>() > (1ull << 62))
+      Fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    const long long v = value.get<long long>();
+    if (v < lo || v > hi)
+      Fail("must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v;
+  }
+  std::string String() const {
+    if (!value.is_string()) Fail("expected a string");
+    return value.get<std::string>();
+  }
+  // A level file: a path relative to the pyramid's folder.
+  std::string RelativePath() const {
+    const std::string s = String();
+    if (s.empty() || std::filesystem::path(s).is_absolute())
+      Fail("expected a file name relative to the pyramid's folder");
+    return s;
+  }
+};
+
+}  // namespace
+
+PyramidIndex ReadPyramidIndex(const std::string& path) {
+  return PyramidIndexFromJsonText(ReadFileToString(path), path);
+}
+
+PyramidIndex PyramidIndexFromJsonText(const std::string& text, const std::string& path) {
+  const nlohmann::json j = ParseJsonText(text, path);
+  const IndexField root{j, path, ""};
   PyramidIndex ix;
-  auto field = [&](const nlohmann::json& o, const char* name,
-                   const std::string& where) -> const nlohmann::json& {
-    TN_CHECK(o.is_object() && o.contains(name), IoError,
-             path << ": missing field " << where << name);
-    return o.at(name);
-  };
-  try {
-    ix.format_version = field(j, "format_version", "").get<int>();
-    TN_CHECK(ix.format_version == 1 || ix.format_version == 2, IoError,
-             path << ": format_version=" << ix.format_version << ": only 1 and 2 are supported");
-    // Version 2 names its quantities with their units (README.md, "Naming rule"); version 1,
-    // the previous release's, is still read.
-    const bool v1 = ix.format_version == 1;
-    const char* origin_key = v1 ? "origin" : "origin_en_m";
-    ix.crs_wkt = field(j, "crs_wkt", "").get<std::string>();
-    ix.origin_e = field(j, origin_key, "")[0].get<double>();
-    ix.origin_n = field(j, origin_key, "")[1].get<double>();
-    ix.tile_size = field(j, v1 ? "tile_size" : "tile_size_posts", "").get<int>();
-    TN_CHECK(ix.tile_size >= 16 && ix.tile_size <= 4096 && (ix.tile_size & (ix.tile_size - 1)) == 0,
-             IoError,
-             path << ": tile_size=" << ix.tile_size << ": must be a power of two in [16, 4096]");
-    ix.x0_m = field(j, "post0_local_m", "")[0].get<double>();
-    ix.y0_m = field(j, "post0_local_m", "")[1].get<double>();
-    ix.min_height_m = field(j, "height_range_m", "")[0].get<float>();
-    ix.max_height_m = field(j, "height_range_m", "")[1].get<float>();
-    for (const auto& s : field(j, "sources", "")) ix.sources.push_back(s.get<std::string>());
-    const auto& levels = field(j, "levels", "");
-    TN_CHECK(levels.is_array() && !levels.empty(), IoError,
-             path << ": levels must be a non-empty array");
-    for (size_t l = 0; l < levels.size(); ++l) {
-      const std::string where = "levels[" + std::to_string(l) + "].";
-      const auto& o = levels[l];
-      LevelInfo li;
-      li.spacing_m = field(o, "spacing_m", where).get<double>();
-      li.width = field(o, "size_posts", where)[0].get<int>();
-      li.height = field(o, "size_posts", where)[1].get<int>();
-      li.tiles_x = field(o, "tiles", where)[0].get<int>();
-      li.tiles_y = field(o, "tiles", where)[1].get<int>();
-      li.max_height_error_m = field(o, "max_height_error_m", where).get<double>();
-      li.file = field(o, "heights", where).get<std::string>();
-      li.fill_file = field(o, "fill", where).get<std::string>();
-      TN_CHECK(
-          li.spacing_m > 0 && li.width >= 2 && li.height >= 2 && li.tiles_x >= 1 && li.tiles_y >= 1,
-          IoError, path << ": " << where << " spacing/size/tiles out of range");
-      li.present.assign(static_cast<size_t>(li.tiles_x) * li.tiles_y, 0);
-      li.tile_max_m.assign(li.present.size(), std::numeric_limits<float>::quiet_NaN());
-      for (const auto& t : field(o, "present_tiles", where)) {
-        const int tx = t[0].get<int>(), ty = t[1].get<int>();
-        TN_CHECK(tx >= 0 && ty >= 0 && tx < li.tiles_x && ty < li.tiles_y, IoError,
-                 path << ": " << where << "present_tiles entry (" << tx << ", " << ty
-                      << ") outside " << li.tiles_x << "x" << li.tiles_y);
-        const size_t k = static_cast<size_t>(ty) * li.tiles_x + tx;
-        li.present[k] = 1;
-        li.tile_max_m[k] =
-            t[2].is_null() ? std::numeric_limits<float>::quiet_NaN() : t[2].get<float>();
-      }
-      ix.levels.push_back(std::move(li));
+  ix.format_version = static_cast<int>(root["format_version"].Int(1, 2));
+  // Version 2 names its quantities with their units (README.md, "Naming rule"); version 1,
+  // the previous release's, is still read.
+  const bool v1 = ix.format_version == 1;
+  ix.crs_wkt = root["crs_wkt"].String();
+  const IndexField origin = root[v1 ? "origin" : "origin_en_m"];
+  ix.origin_e = origin.At(0).Number();
+  ix.origin_n = origin.At(1).Number();
+  const IndexField tile_size = root[v1 ? "tile_size" : "tile_size_posts"];
+  ix.tile_size = static_cast<int>(tile_size.Int(16, 4096));
+  if ((ix.tile_size & (ix.tile_size - 1)) != 0) tile_size.Fail("must be a power of two");
+  const IndexField post0 = root["post0_local_m"];
+  ix.x0_m = post0.At(0).Number();
+  ix.y0_m = post0.At(1).Number();
+  const IndexField range = root["height_range_m"];
+  ix.min_height_m = range.At(0).Height();
+  ix.max_height_m = range.At(1).Height();
+  if (!(ix.min_height_m <= ix.max_height_m)) range.Fail("expected [minimum, maximum]");
+  const IndexField sources = root["sources"];
+  for (size_t i = 0; i < sources.ArraySize(); ++i) ix.sources.push_back(sources.At(i).String());
+  const IndexField levels = root["levels"];
+  const size_t num_levels = levels.ArraySize();
+  if (num_levels == 0 || num_levels > static_cast<size_t>(kMaxPyramidLevels))
+    levels.Fail("must hold 1 to " + std::to_string(kMaxPyramidLevels) + " levels");
+  const int t = ix.tile_size;
+  for (size_t l = 0; l < num_levels; ++l) {
+    const IndexField o = levels.At(l);
+    LevelInfo li;
+    li.spacing_m = o["spacing_m"].Number();
+    if (!(li.spacing_m > 0)) o["spacing_m"].Fail("must be > 0");
+    const IndexField size = o["size_posts"];
+    li.width = static_cast<int>(size.At(0).Int(2, kMaxLevelSidePosts));
+    li.height = static_cast<int>(size.At(1).Int(2, kMaxLevelSidePosts));
+    // The tile grid follows from the size (tiles of t x t cells, t + 1 posts with the apron).
+    const int want_x = static_cast<int>(std::max(1ll, (li.width - 1ll + t - 1) / t));
+    const int want_y = static_cast<int>(std::max(1ll, (li.height - 1ll + t - 1) / t));
+    const IndexField tiles = o["tiles"];
+    li.tiles_x = static_cast<int>(tiles.At(0).Int(1, kMaxLevelSidePosts));
+    li.tiles_y = static_cast<int>(tiles.At(1).Int(1, kMaxLevelSidePosts));
+    if (li.tiles_x != want_x || li.tiles_y != want_y) {
+      tiles.Fail("expected [" + std::to_string(want_x) + ", " + std::to_string(want_y) +
+                 "] for size_posts [" + std::to_string(li.width) + ", " +
+                 std::to_string(li.height) + "] and " + std::to_string(t) + "-post tiles");
     }
-  } catch (const nlohmann::json::exception& e) {
-    TN_THROW(IoError, path << ": wrong type in index (" << e.what() << ")");
+    const long long num_tiles = static_cast<long long>(li.tiles_x) * li.tiles_y;
+    if (num_tiles > kMaxTilesPerLevel) {
+      size.Fail(std::to_string(li.tiles_x) + " x " + std::to_string(li.tiles_y) +
+                " tiles: more than the limit of " + std::to_string(kMaxTilesPerLevel) +
+                " tiles per level");
+    }
+    li.max_height_error_m = o["max_height_error_m"].Number();
+    if (!(li.max_height_error_m >= 0)) o["max_height_error_m"].Fail("must be >= 0");
+    li.file = o["heights"].RelativePath();
+    li.fill_file = o["fill"].RelativePath();
+    li.present.assign(static_cast<size_t>(num_tiles), 0);
+    li.tile_max_m.assign(li.present.size(), std::numeric_limits<float>::quiet_NaN());
+    const IndexField present = o["present_tiles"];
+    for (size_t k = 0; k < present.ArraySize(); ++k) {
+      const IndexField e = present.At(k);
+      if (e.ArraySize() != 3) e.Fail("expected [tx, ty, maximum height in m or null]");
+      const int tx = static_cast<int>(e.At(0).Int(0, li.tiles_x - 1));
+      const int ty = static_cast<int>(e.At(1).Int(0, li.tiles_y - 1));
+      const size_t idx = static_cast<size_t>(ty) * li.tiles_x + tx;
+      li.present[idx] = 1;
+      li.tile_max_m[idx] =
+          e.At(2).value.is_null() ? std::numeric_limits<float>::quiet_NaN() : e.At(2).Height();
+    }
+    ix.levels.push_back(std::move(li));
   }
   return ix;
 }

@@ -51,3 +51,5 @@ if(TERRANAV_WITH_EGL)
     DEPS terranav_horizon terranav_sim LABELS accuracy)
   target_include_directories(horizon_detect_sim_accuracy_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()
+# The poses CSV reader (poses_csv.h): columns, old names, one exit code for bad content.
+terranav_add_test(horizon_poses_csv_test SOURCES poses_csv_test.cc DEPS terranav_horizon LABELS unit)

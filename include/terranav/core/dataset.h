@@ -80,5 +80,9 @@ struct DatasetManifest {
 // non-finite or out of range, an unknown format or schema_version, and referenced images that
 // do not exist.
 DatasetManifest ReadDatasetManifest(const std::string& folder_or_manifest);
+// The same from the manifest's text: `file` names it in messages, `folder` is the dataset folder
+// the image paths are relative to (and checked in).
+DatasetManifest DatasetManifestFromJsonText(const std::string& text, const std::string& file,
+                                            const std::string& folder);
 
 }  // namespace terranav

@@ -50,6 +50,12 @@ struct DemInfo {
 // any body comes near 1e30 m).
 // Throws IoError naming the path, and the field and value where one is wrong. One reader is used
 // by one thread at a time (a GDAL dataset is not thread-safe); open one per thread.
+// Posts one ReadHeights call may return: 1 GiB of doubles, the default host budget of the tile
+// cache (`horizon render --host-budget-mib 1024`); the largest DEM in the project's data has 5.2
+// million posts. A header can claim any size at no cost (a sparse GeoTIFF), so the window is
+// checked before anything is allocated.
+inline constexpr long long kMaxDemWindowPosts = 1ll << 27;
+
 class DemReader {
  public:
   explicit DemReader(const std::string& path);
@@ -64,7 +70,7 @@ class DemReader {
   // Raw value -> height [m] (NaN for nodata): raw * scale + offset_m, in double.
   double Height(double raw) const;
   // Heights of pixels [x0, x0 + w) x [y0, y0 + h), NaN for nodata. Throws IoError naming the
-  // window when it is outside the raster or the read fails.
+  // window when it is outside the raster, larger than kMaxDemWindowPosts, or the read fails.
   Image<double> ReadHeights(int x0, int y0, int w, int h) const;
   // The whole band.
   Image<double> ReadHeights() const;

@@ -146,8 +146,20 @@ class TilePyramid {
   std::unique_ptr<Impl> impl_;
 };
 
-// Reads / writes index.json. Throws IoError naming the path and field.
+// Limits index.json is checked against before anything is allocated (README.md, "Tile
+// pyramid"): a level's side, 2^30 posts, so that post and tile arithmetic stays within int;
+// its tiles, because the index keeps 5 bytes per tile (80 MiB at the limit, where a
+// Mars-wide 463 m map in 128-post tiles has 65 thousand); and the levels, since each halves the
+// posts and 2^30 posts halve to one tile in 30 steps.
+inline constexpr long long kMaxLevelSidePosts = 1ll << 30;
+inline constexpr long long kMaxTilesPerLevel = 1ll << 24;
+inline constexpr int kMaxPyramidLevels = 32;
+
+// Reads / writes index.json. Throws IoError naming the path, the field and its value for
+// anything missing, mistyped, non-finite or out of range, a tile grid that does not follow from
+// the level's size, and sizes beyond the limits above.
 PyramidIndex ReadPyramidIndex(const std::string& path);
+PyramidIndex PyramidIndexFromJsonText(const std::string& text, const std::string& source);
 void WritePyramidIndex(const std::string& path, const PyramidIndex& index);
 
 }  // namespace terranav::terrain
