@@ -33,6 +33,14 @@ std::string OneLine(std::string s) {
   return s;
 }
 
+// Header text in a message: control bytes shown as '?'.
+std::string Printable(std::string s) {
+  for (char& c : s) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return s;
+}
+
 std::string Extension(const std::string& path) {
   return Lower(std::filesystem::path(path).extension().string());
 }
@@ -43,6 +51,8 @@ struct ImageHeader {
   const char* format = "";
   long long width = 0, height = 0;
   int channels = 1, bytes_per_sample = 1;
+  size_t data_offset = 0;  // PFM/PNM: where the samples start
+  double pfm_scale = 0;    // PFM: the scale (its sign is the byte order)
 };
 
 // The stated limits (image_io.h), checked as soon as a header's size is known.
@@ -218,8 +228,9 @@ ImageHeader NetpbmHeader(const std::string& bytes, const std::string& source) {
     const std::string t = token(what);
     char* end = nullptr;
     const long long v = std::strtoll(t.c_str(), &end, 10);
-    TN_CHECK(*end == '\0' && v > 0, IoError,
-             source << ": bad " << (pfm ? "PFM" : "PNM") << " header " << what << " '" << t << "'");
+    TN_CHECK(end == t.c_str() + t.size() && v > 0, IoError,
+             source << ": bad " << (pfm ? "PFM" : "PNM") << " header " << what << " '"
+                    << Printable(t) << "'");
     return v;
   };
   ImageHeader h;
@@ -229,7 +240,12 @@ ImageHeader NetpbmHeader(const std::string& bytes, const std::string& source) {
   h.channels = kind == 'F' || kind == '3' || kind == '6' ? 3 : 1;
   long long maxval = 1;
   if (pfm) {
-    token("scale");
+    const std::string t = token("scale");
+    char* end = nullptr;
+    h.pfm_scale = std::strtod(t.c_str(), &end);
+    TN_CHECK(end == t.c_str() + t.size() && std::isfinite(h.pfm_scale) && h.pfm_scale != 0, IoError,
+             source << ": bad PFM header scale '" << Printable(t)
+                    << "' (must be a finite non-zero number)");
     h.bytes_per_sample = 4;
   } else if (kind != '1' && kind != '4') {
     maxval = number("maximum value");
@@ -237,6 +253,7 @@ ImageHeader NetpbmHeader(const std::string& bytes, const std::string& source) {
   }
   CheckLimits(h, source);
   ++p;  // the one whitespace byte after the header
+  h.data_offset = p;
   const double samples = double(h.width) * double(h.height) * h.channels;
   const double need = kind == '4'            ? std::ceil(double(h.width) / 8) * double(h.height)
                       : (pfm || kind >= '4') ? samples * h.bytes_per_sample
@@ -399,19 +416,13 @@ Image<float> DecodePfm(const std::string& bytes, const std::string& path) {
   TN_CHECK(bytes.size() >= 3 && (magic == "Pf" || magic == "PF") &&
                std::isspace(static_cast<unsigned char>(bytes[2])),
            IoError,
-           path << ": not a PFM file (magic '" << OneLine(magic) << "', expected Pf or PF)");
+           path << ": not a PFM file (magic '" << Printable(magic) << "', expected Pf or PF)");
   // Size and length against the file and the limits (kMaxImageBytes) before allocating.
   const ImageHeader header = SniffImage(bytes, path);
   const int channels = header.channels;
   const long long width = header.width, height = header.height;
-  std::istringstream in(bytes);
-  std::string skip;
-  double scale = 0;
-  in >> skip >> skip >> skip >> scale;
-  TN_CHECK(!in.fail() && std::isfinite(scale) && scale != 0, IoError,
-           path << ": bad PFM scale (must be a finite non-zero number)");
-  in.get();  // the single whitespace byte after the scale
-  const size_t offset = static_cast<size_t>(in.tellg());
+  const double scale = header.pfm_scale;
+  const size_t offset = header.data_offset;
   const size_t n = static_cast<size_t>(width) * height * channels;
   TN_CHECK(
       bytes.size() >= offset + n * 4, IoError,

@@ -97,6 +97,20 @@ TEST(ImageReaders, PfmHeaderBeyondTheFileIsRefusedBeforeDecoding) {
                   "wide.pfm: PFM header size 2000000x1 px: each side must be in [1, 1048576]");
 }
 
+// Found by fuzz_pfm (tests/fuzz): a NUL inside a header number ("2\0\0Pf") was read as 2 by
+// the size check and differently by the sample reader, whose offset then wrapped below the
+// buffer (undefined behaviour under UBSan). The header is now parsed once, NULs refused.
+TEST(ImageReaders, FuzzPfmNulInsideHeaderNumber) {
+  const std::string crash =
+      std::string("Pf\n2\0\0Pf\n2\0", 12) + "66666\n" + std::string(48, '6');  // 66 bytes
+  EXPECT_CONTAINS(IoErrorOf([&] { DecodePfm(crash, "crash.pfm"); }),
+                  "crash.pfm: bad PFM header width '2??Pf'");
+  EXPECT_CONTAINS(IoErrorOf([&] { DecodeGray8(crash, "crash.pfm"); }), "crash.pfm: bad PFM");
+  // A scale that is not a number is refused by the one header parser too.
+  EXPECT_CONTAINS(IoErrorOf([&] { DecodePfm("Pf\n1 1\n-1x\n0000", "s.pfm"); }),
+                  "s.pfm: bad PFM header scale '-1x'");
+}
+
 TEST(ImageReaders, DecodedSizeLimit) {
   // A PNG header of 40000 x 40000 RGBA: 6 GB decoded, in a file of a few hundred bytes.
   cv::Mat small(8, 8, CV_8UC4, cv::Scalar(1, 2, 3, 4));

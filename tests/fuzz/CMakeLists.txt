@@ -45,8 +45,17 @@ target_link_libraries(fuzz_readers PUBLIC Eigen3::Eigen opencv_core opencv_imgpr
                       opencv_imgcodecs nlohmann_json::nlohmann_json GDAL::GDAL Threads::Threads)
 
 # Iterations per harness in CI: fixed, with a fixed -seed, so a run is repeatable; sized so that
-# the build and every run together stay under 3 minutes on 2 cores (README.md, "Fuzzing").
-set(TERRANAV_FUZZ_RUNS 4000 CACHE STRING "libFuzzer -runs of each harness in the ctest runs")
+# the build and every run together stay under 3 minutes on 2 cores (README.md, "Fuzzing"): the
+# text readers run about 2000 inputs a second under the sanitizers, the image decoders 500 and
+# GDAL 100, so each gets a few seconds.
+set(TERRANAV_FUZZ_RUNS_SCALE 1 CACHE STRING "multiplies the libFuzzer -runs of every ctest run")
+set(RUNS_pfm 20000)
+set(RUNS_image 3000)
+set(RUNS_geotiff 1500)
+set(RUNS_camera_rig_json 8000)
+set(RUNS_dataset_manifest 8000)
+set(RUNS_tile_index 8000)
+set(RUNS_poses_csv 20000)
 enable_testing()
 set(HARNESSES pfm image geotiff camera_rig_json dataset_manifest tile_index poses_csv)
 foreach(h IN LISTS HARNESSES)
@@ -54,8 +63,9 @@ foreach(h IN LISTS HARNESSES)
   target_link_libraries(fuzz_${h} PRIVATE fuzz_readers)
   target_compile_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
   target_link_options(fuzz_${h} PRIVATE -fsanitize=fuzzer)
+  math(EXPR runs "${RUNS_${h}} * ${TERRANAV_FUZZ_RUNS_SCALE}")
   add_test(NAME fuzz_${h}_test
-           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh $<TARGET_FILE:fuzz_${h}> ${h}
-                   ${TERRANAV_FUZZ_RUNS} ${CMAKE_CURRENT_BINARY_DIR}/work)
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh $<TARGET_FILE:fuzz_${h}> ${h} ${runs}
+                   ${CMAKE_CURRENT_BINARY_DIR}/work)
   set_tests_properties(fuzz_${h}_test PROPERTIES LABELS "slow;fuzz" TIMEOUT 120)
 endforeach()

@@ -8,7 +8,7 @@
 # WORK_DIR/NAME/crash-*. RUNS is libFuzzer's -runs (-1: until -max_total_time).
 set -euo pipefail
 [[ $# -ge 4 ]] || { echo "usage: $0 BINARY NAME RUNS WORK_DIR [libFuzzer flags...]" >&2; exit 2; }
-bin=$1 name=$2 runs=$3 work=$4
+bin=$(realpath "$1") name=$2 runs=$3 work=$(realpath -m "$4")
 shift 4
 here=$(cd "$(dirname "$0")" && pwd)
 data=${TERRANAV_DATA_DIR:-$here/../../../shared/data}
@@ -29,7 +29,10 @@ case "$name" in
 esac
 
 dir=$work/$name
-rm -rf "$dir/seeds" "$dir/corpus"
+# A fixed number of runs starts from the seeds alone (repeatable); a campaign (RUNS -1) keeps
+# the corpus earlier campaigns grew.
+rm -rf "$dir/seeds"
+if [[ "$runs" != "-1" ]]; then rm -rf "$dir/corpus"; fi
 mkdir -p "$dir/seeds" "$dir/corpus"
 cp "$here/seeds/$name"/* "$dir/seeds/"
 missing=0
