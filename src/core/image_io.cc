@@ -87,7 +87,8 @@ ImageHeader PngHeader(const std::string& bytes, const std::string& source) {
   h.width = Be32(b + 16);
   h.height = Be32(b + 20);
   const int depth = b[24], colour = b[25];
-  h.channels = colour == 2 ? 3 : colour == 4 ? 2 : colour == 6 ? 4 : 1;
+  // As OpenCV decodes them: palette to BGR, grey + alpha to BGRA.
+  h.channels = colour == 2 || colour == 3 ? 3 : colour == 4 || colour == 6 ? 4 : 1;
   h.bytes_per_sample = depth == 16 ? 2 : 1;
   CheckLimits(h, source);
   size_t p = 8, idat = 0;
@@ -166,8 +167,8 @@ ImageHeader TiffHeader(const std::string& bytes, const std::string& source) {
   const auto* b = reinterpret_cast<const unsigned char*>(bytes.data());
   const size_t n = bytes.size();
   const bool le = b[0] == 'I';
-  auto u = [&](size_t at, int size) -> uint64_t {
-    TN_CHECK(at + size <= n, IoError,
+  auto u = [&](uint64_t at, int size) -> uint64_t {
+    TN_CHECK(at <= n && static_cast<uint64_t>(size) <= n - at, IoError,
              source << ": truncated TIFF (" << n << " bytes; a directory entry at byte " << at
                     << " runs past the end)");
     uint64_t v = 0;
@@ -182,7 +183,7 @@ ImageHeader TiffHeader(const std::string& bytes, const std::string& source) {
            source << ": truncated TIFF (first directory at byte " << ifd << " of " << n << ")");
   const uint64_t count = big ? u(ifd, 8) : u(ifd, 2);
   const size_t entry = big ? 20 : 12, first = ifd + (big ? 8 : 2);
-  TN_CHECK(count <= (n - first) / entry, IoError,
+  TN_CHECK(first <= n && count <= (n - first) / entry, IoError,
            source << ": truncated TIFF (" << count << " directory entries at byte " << ifd
                   << " run past the end)");
   int bits = 8;
@@ -194,8 +195,12 @@ ImageHeader TiffHeader(const std::string& bytes, const std::string& source) {
     if (tag == 256) h.width = static_cast<long long>(value);
     if (tag == 257) h.height = static_cast<long long>(value);
     if (tag == 277) h.channels = static_cast<int>(std::min<uint64_t>(value, 1 << 16));
-    if (tag == 258 && u(e + 4, big ? 8 : 4) == 1)
-      bits = static_cast<int>(std::min<uint64_t>(value, 64));
+    if (tag == 258 &&
+        type == 3) {  // BitsPerSample: SHORTs, inline when they fit, else at an offset
+      const uint64_t n_values = u(e + 4, big ? 8 : 4);
+      const uint64_t at = n_values <= (big ? 4u : 2u) ? value_at : u(value_at, big ? 8 : 4);
+      bits = static_cast<int>(std::min<uint64_t>(u(at, 2), 64));
+    }
   }
   h.bytes_per_sample = std::max(1, (bits + 7) / 8);
   return h;

@@ -176,6 +176,12 @@ TEST(ImageReaders, TruncatedPngTiffAndPnmAreRefused) {
   const std::string tif = Encoded(".tif", m);
   EXPECT_EQ(DecodeGray8(tif, "a.tif").width(), 40);
   EXPECT_THROW(DecodeGray8(tif.substr(0, 9), "a.tif"), IoError);
+  // A directory entry pointing far past the end (BitsPerSample of 3 samples at 0xFFFFFFFF).
+  const std::string entry = std::string("II*\0\x08\0\0\0\x01\0", 10) +
+                            std::string("\x02\x01\x03\0\x03\0\0\0\xff\xff\xff\xff", 12) +
+                            std::string(4, '\0');
+  EXPECT_CONTAINS(IoErrorOf([&] { DecodeGray8(entry, "far.tif"); }),
+                  "far.tif: truncated TIFF (26 bytes; a directory entry at byte 4294967295");
   // Formats outside the documented five are not handed to OpenCV's other decoders.
   const std::string bmp = Encoded(".bmp", m);
   EXPECT_CONTAINS(IoErrorOf([&] { DecodeGray8(bmp, "a.bmp"); }),
