@@ -1,5 +1,5 @@
 // The readers of untrusted bytes at their limits (README.md, "Limits on input files"): numbers
-// of double's range in JSON, image headers that claim more than the file holds or more than the
+// beyond double's range in JSON, image headers that claim more than the file holds or more than the
 // stated limits, truncated files. Each case is refused with an IoError naming the file before
 // anything large is allocated. The inputs the fuzzers found (tests/fuzz) are here too.
 #include <gtest/gtest.h>
