@@ -13,3 +13,11 @@ terranav_add_test(dataset_cli_test
   LABELS unit)
 add_dependencies(dataset_cli_test terranav)
 target_compile_definitions(dataset_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+
+# The readers' bad-content cases through the CLI: exit 3, file and field named, nothing written.
+terranav_add_test(readers_cli_test
+  SOURCES readers_cli_test.cc
+  DEPS terranav_core
+  LABELS unit)
+add_dependencies(readers_cli_test terranav)
+target_compile_definitions(readers_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
