@@ -30,14 +30,16 @@ TEST(ReadersCli, BadFileContentExits3NamingFileAndField) {
   WriteImage(dir + "/whole.jpg", img);
   const std::string jpg = ReadFileToString(dir + "/whole.jpg");
   WriteFileAtomic(dir + "/cut.jpg", jpg.substr(0, jpg.size() / 2));
-  WriteFileAtomic(dir + "/rig.json",
-                  R"({"left": {"width": 64, "height": 48, "fx": 1e400, "fy": 50, "cx": 31.5, "cy": 23.5},
+  WriteFileAtomic(
+      dir + "/rig.json",
+      R"({"left": {"width": 64, "height": 48, "fx": 1e400, "fy": 50, "cx": 31.5, "cy": 23.5},
       "right": {"width": 64, "height": 48, "fx": 50, "fy": 50, "cx": 31.5, "cy": 23.5},
       "right_from_left": {"rotation_wxyz": [1, 0, 0, 0], "translation_m": [-0.3, 0, 0]}})");
   WriteFileAtomic(dir + "/big.pfm", "Pf\n30000 30000\n-1\n" + std::string(16, '\0'));
   fs::create_directories(dir + "/tiles");
-  WriteFileAtomic(dir + "/tiles/index.json",
-                  R"({"format_version": 2, "crs_wkt": "", "origin_en_m": [0, 0], "tile_size_posts": 128,
+  WriteFileAtomic(
+      dir + "/tiles/index.json",
+      R"({"format_version": 2, "crs_wkt": "", "origin_en_m": [0, 0], "tile_size_posts": 128,
       "post0_local_m": [0, 0], "height_range_m": [0, 1], "sources": [],
       "levels": [{"spacing_m": 1, "size_posts": [300, 300], "tiles": [1000000, 1000000],
                   "max_height_error_m": 0, "heights": "l.tif", "fill": "f.tif", "present_tiles": []}]})");
@@ -45,7 +47,8 @@ TEST(ReadersCli, BadFileContentExits3NamingFileAndField) {
   const Case cases[] = {
       {"stereo " + dir + "/l.png " + dir + "/r.png --rig " + dir + "/rig.json -o " + out + ".pfm",
        "rig.json: field 'left.fx': number overflow parsing '1e400'"},
-      {"stereo " + dir + "/cut.jpg " + dir + "/r.png -o " + out + ".pfm", "cut.jpg: truncated JPEG"},
+      {"stereo " + dir + "/cut.jpg " + dir + "/r.png -o " + out + ".pfm",
+       "cut.jpg: truncated JPEG"},
       {"horizon detect " + dir + "/big.pfm -o " + out + ".csv",
        "big.pfm: PFM of 30000x30000 px x 1 channels would decode to"},
       {"tiles info " + dir + "/tiles", "index.json: field 'levels[0].tiles' = [1000000,1000000]"},
