@@ -23,3 +23,11 @@ terranav_add_test(bad_input_cli_test
 target_include_directories(bad_input_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(bad_input_cli_test terranav)
 target_compile_definitions(bad_input_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+
+# The readers' bad-content cases through the CLI: exit 3, file and field named, nothing written.
+terranav_add_test(readers_cli_test
+  SOURCES readers_cli_test.cc
+  DEPS terranav_core
+  LABELS unit)
+add_dependencies(readers_cli_test terranav)
+target_compile_definitions(readers_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
