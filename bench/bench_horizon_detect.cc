@@ -9,6 +9,7 @@
 #include "gpu/recorder.h"
 #include "horizon/internal/detect_stages.h"
 #include "horizon/internal/detect_stages_vk.h"
+#include "terranav/core/thread_pool.h"
 #include "terranav/horizon/detect.h"
 #include "terranav/horizon/detect_baselines.h"
 
@@ -45,8 +46,13 @@ void ReportStages(benchmark::State& state, const TimingReport& t) {
   for (const StageTiming& s : t.stages()) state.counters[s.stage + "_ms"] = s.ms;
 }
 
+// Arg: threads of the detector's pool (0: every core). The em_ms counter of Arg(1) is the model
+// fit run serially (as before it was parallel), of Arg(0) the parallel one; the results are the
+// same (detect_test.cc, ModelFitDoesNotDependOnTheThreadCount).
 void BM_HorizonDetectCpu(benchmark::State& state) {
+  SetNumThreads(static_cast<int>(state.range(0)));
   auto det = horizon::HorizonDetector::Create({}, Backend::kCpu);
+  SetNumThreads(0);
   det->Detect(Frame().view());  // warm-up
   for (auto _ : state) benchmark::DoNotOptimize(det->Detect(Frame().view()));
   ReportStages(state, det->last_timing());
@@ -138,7 +144,7 @@ void BM_HorizonBaselineOtsu(benchmark::State& state) {
   state.SetLabel(DeviceLabel(false));
 }
 
-BENCHMARK(BM_HorizonDetectCpu)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HorizonDetectCpu)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDetectVulkan)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDenseStagesCpu)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_HorizonDenseStagesCpuReference)->Unit(benchmark::kMillisecond);

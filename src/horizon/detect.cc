@@ -7,8 +7,10 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include "horizon/internal/detect_dense.h"
+#include "horizon/internal/detect_pipeline.h"
 #include "horizon/internal/detect_stages.h"
 #include "terranav/core/log.h"
 #include "terranav/gpu/context.h"
@@ -26,6 +28,25 @@ void HorizonDetectorOptions::Validate() const {
   TN_CHECK_OPTION_GE(switch_penalty, 0);
   TN_CHECK_OPTION_IN(refine_radius_px, 0, 32);
   TN_CHECK_OPTION_IN(min_mean_confidence, 0, 1);
+  TN_CHECK_OPTION_IN(split_rounds, 1, 10);
+  TN_CHECK_OPTION_IN(max_sky_edge_density, 1e-9, 1);
+  TN_CHECK_OPTION_IN(smooth_sky_edge_density, 0, max_sky_edge_density);
+  TN_CHECK_OPTION_GE(min_side_separation, 0);
+  TN_CHECK_OPTION_GE(min_side_contrast_dn, 0);
+  TN_CHECK_OPTION_GE(min_side_contrast_edge, 0);
+  TN_CHECK_OPTION_IN(all_ground_edge_density, 0, 1);
+  TN_CHECK_OPTION_IN(black_sky_max_dn, 0, 255);
+  TN_CHECK_OPTION_GE(black_image_min_contrast_dn, 0);
+  TN_CHECK_OPTION_IN(black_image_min_lit_share, 0, 1);
+  TN_CHECK_OPTION_GE(sky_noise_sigmas_prior, 0);
+  TN_CHECK_OPTION_GE(sky_noise_sigmas_ground, 0);
+  TN_CHECK_OPTION_GE(refine_min_gain, 0);
+  TN_CHECK_OPTION_IN(confidence_window_px, 1, 64);
+  TN_CHECK_OPTION_IN(subpixel_level_rows, 1, 16);
+  TN_CHECK_OPTION_IN(subpixel_gap_rows, 0, 8);
+  TN_CHECK_OPTION_IN(subpixel_search_px, 0, 16);
+  TN_CHECK_OPTION_GE(subpixel_min_contrast_dn, 0);
+  TN_CHECK_OPTION_IN(subpixel_max_shift_px, 0, 16);
 }
 
 const char* HorizonTerminationName(HorizonTermination t) {
@@ -48,34 +69,8 @@ namespace {
 
 // Rows within this distance of the boundary see the horizon's own edge in their 7x7 window
 // (3 rows) or in the Sobel support (1 row): they are left out of the re-estimation and of the
-// confidence windows.
+// confidence windows. A property of the features (features.h), not a tuning.
 constexpr int kEdgeReachPx = kEdgeWindow / 2 + 1;
-constexpr int kConfidenceWindowPx = 8;
-constexpr double kRefineMinGain = 1.0;     // [nats] a refinement must gain at least this
-constexpr double kMinUnmixContrast = 6.0;  // [grey levels] sky/ground contrast for sub-pixel rows
-// [grey levels] the raw sky brightness at the horizon at or below which the sky is black: no
-// atmosphere (the Moon), or a sky composited as black (README "Horizon detection").
-constexpr double kBlackSkyGrey = 16.0;
-// A black image with lit terrain: the lit class at least this much brighter [grey levels] and at
-// least this share of the pixels.
-constexpr double kMinBlackImageContrastGrey = 16.0;
-constexpr double kMinLitShare = 0.005;
-
-// Image-level sanity of a sky/ground split, from the feature statistics of the two sides
-// (README "Horizon detection": on every real and synthetic view measured, the sky's mean edge
-// density is <= 0.011, the ground's 0.02 to 0.42).
-constexpr double kMaxSkyEdgeDensity = 0.08;
-constexpr double kSmoothSkyEdgeDensity = 0.03;  // the measured skies: <= 0.011
-// The two sides' single Gaussians must overlap less than exp(-0.5) (Bhattacharyya coefficient):
-// a black sky over ground with shadows as black (the ground's Gaussian then spans the sky's)
-// reaches ~0.85, images without a horizon stay far below.
-constexpr double kMinSideSeparation = 0.5;
-// ... and differ by at least this much in mean intensity [grey levels] or edge density (so that
-// noise-free images with one-level differences are not split).
-constexpr double kMinSideContrastGrey = 3.0;
-constexpr double kMinSideContrastEdge = 0.05;
-// Without a valid split: an image of mean edge density above this is all ground, else all sky.
-constexpr double kAllGroundEdgeDensity = 0.04;
 
 // The features sampled on a grid of `step` pixels, and the coarse curve of a model.
 struct Coarse {
@@ -234,84 +229,229 @@ double Count(const std::vector<double>& h) {
   return n;
 }
 
+// One starting curve of the split selection, refined: its rows, tier and score.
+struct SplitCandidate {
+  bool ok = false;
+  std::vector<int> rows;
+  int tier = -1;
+  double ll = 0;
+  SkyGroundModel model;
+};
+
+SplitCandidate RefineStart(const Coarse& c, const HorizonDetectorOptions& o, int margin,
+                           std::vector<int> rows) {
+  SplitCandidate out;
+  for (int round = 0; round < o.split_rounds; ++round) {
+    const SkyTrend trend;  // raw intensity: a trend could swallow a smooth plain (see below)
+    const SideHistograms hist = c.Partition(rows, margin, trend);
+    FeatureGaussian gs, gg;
+    if (!FitSingleGaussian(hist.sky, &gs) || !FitSingleGaussian(hist.ground, &gg)) return out;
+    rows = c.Curve(SingleModel(gs, gg, Count(hist.sky), Count(hist.ground), trend), o);
+  }
+  // The score uses the raw intensity: a flexible trend could turn a smooth plain below the
+  // sky into "sky" and so flatter a wrong split.
+  const SideHistograms raw = c.Partition(rows, 0, SkyTrend{});
+  FeatureGaussian gs, gg;
+  if (!FitSingleGaussian(raw.sky, &gs) || !FitSingleGaussian(raw.ground, &gg)) return out;
+  // Scored with one Gaussian for the (homogeneous) sky and two for the (heterogeneous) ground,
+  // so that a smooth plain below the horizon is not handed to the sky to tighten the ground.
+  out.ll = HistogramLogLikelihood(raw.sky, gs) + TwoComponentLogLikelihood(raw.ground, gg);
+  // The sky is smooth on every planet: a split whose upper side is as smooth as the skies
+  // measured (tier 2) beats one that is merely plausible (tier 1), which beats a textured one;
+  // the log-likelihood decides within a tier.
+  const double sky_d = MeanEdgeDensity(raw.sky);
+  out.tier = sky_d <= o.smooth_sky_edge_density ? 2 : (sky_d <= o.max_sky_edge_density ? 1 : 0);
+  const SkyTrend trend = c.FitTrend(rows, 1);
+  const SideHistograms detrended = c.Partition(rows, 0, trend);
+  FitSingleGaussian(detrended.sky, &gs);
+  FitSingleGaussian(detrended.ground, &gg);
+  out.model = SingleModel(gs, gg, Count(raw.sky), Count(raw.ground), trend);
+  out.rows = std::move(rows);
+  out.ok = true;
+  return out;
+}
+
 // Multi-start hard EM with one Gaussian per side: starts at horizontal lines at 20, 40, 60 and
-// 80 % of the height and at the curve of the prior model; each alternates (fit the sky trend and
-// the two sides' Gaussians, Viterbi) three times; the split whose upper side is in the smoothest
-// tier wins, then the one of highest data log-likelihood. One Gaussian per side keeps the split
+// 80 % of the height, at the curve of the prior model and at the first textured sample of each
+// column; each alternates (fit the two sides' Gaussians, Viterbi) split_rounds times, the starts
+// in parallel; the split whose upper side is in the smoothest tier wins, then the one of highest
+// data log-likelihood, the first in the list on a tie. One Gaussian per side keeps the split
 // identifiable (two per side could model any partition).
 std::vector<int> SelectSplit(const Coarse& c, const HorizonDetectorOptions& o, int margin,
-                             SkyGroundModel* model) {
+                             ThreadPool* pool, SkyGroundModel* model) {
   std::vector<std::vector<int>> starts;
   for (int f = 1; f <= 4; ++f) starts.emplace_back(c.w, (c.h * f + 2) / 5);
   starts.push_back(c.Curve(SkyGroundModel::Prior(), o));
   // The sky is smooth: per column, the first sample from the top whose edge density reaches
-  // kMaxSkyEdgeDensity. It finds a thin band of sky above the terrain (a camera pitched down),
+  // max_sky_edge_density. It finds a thin band of sky above the terrain (a camera pitched down),
   // which none of the lines above starts near.
   std::vector<int> first_edge(c.w, c.h);
   for (int xc = 0; xc < c.w; ++xc) {
     for (int yc = 0; yc < c.h; ++yc) {
-      if (c.e(xc, yc) >= kMaxSkyEdgeDensity * kEdgeWindowArea) {
+      if (c.e(xc, yc) >= o.max_sky_edge_density * kEdgeWindowArea) {
         first_edge[xc] = yc;
         break;
       }
     }
   }
   starts.push_back(std::move(first_edge));
+  std::vector<SplitCandidate> cand(starts.size());
+  auto run = [&](int64_t i, int) { cand[i] = RefineStart(c, o, margin, starts[i]); };
+  if (pool != nullptr) {
+    pool->ParallelFor(0, static_cast<int64_t>(starts.size()), run);
+  } else {
+    for (size_t i = 0; i < starts.size(); ++i) run(static_cast<int64_t>(i), 0);
+  }
   double best_ll = -std::numeric_limits<double>::infinity();
   int best_tier = -1;
   std::vector<int> best_rows = starts.back();
   *model = SkyGroundModel::Prior();
-  for (const std::vector<int>& start : starts) {
-    std::vector<int> rows = start;
-    bool ok = true;
-    for (int round = 0; round < 3 && ok; ++round) {
-      const SkyTrend trend;  // raw intensity: a trend could swallow a smooth plain (see below)
-      const SideHistograms hist = c.Partition(rows, margin, trend);
-      FeatureGaussian gs, gg;
-      ok = FitSingleGaussian(hist.sky, &gs) && FitSingleGaussian(hist.ground, &gg);
-      if (ok) rows = c.Curve(SingleModel(gs, gg, Count(hist.sky), Count(hist.ground), trend), o);
-    }
-    if (!ok) continue;
-    // The score uses the raw intensity: a flexible trend could turn a smooth plain below the
-    // sky into "sky" and so flatter a wrong split.
-    const SkyTrend trend = c.FitTrend(rows, 1);
-    const SideHistograms raw = c.Partition(rows, 0, SkyTrend{});
-    FeatureGaussian gs, gg;
-    if (!FitSingleGaussian(raw.sky, &gs) || !FitSingleGaussian(raw.ground, &gg)) continue;
-    const SideHistograms& hist = raw;
-    // Scored with one Gaussian for the (homogeneous) sky and two for the (heterogeneous) ground,
-    // so that a smooth plain below the horizon is not handed to the sky to tighten the ground.
-    const double ll =
-        HistogramLogLikelihood(hist.sky, gs) + TwoComponentLogLikelihood(hist.ground, gg);
-    TN_LOG(kDebug, "horizon: start row "
-                       << start[0] << " -> mean row "
-                       << std::accumulate(rows.begin(), rows.end(), 0.0) / rows.size()
-                       << ", log-likelihood " << ll);
-    // The sky is smooth on every planet: a split whose upper side is as smooth as the skies
-    // measured (tier 2) beats one that is merely plausible (tier 1), which beats a textured one;
-    // the log-likelihood decides within a tier.
-    const double sky_d = MeanEdgeDensity(hist.sky);
-    const int tier = sky_d <= kSmoothSkyEdgeDensity ? 2 : (sky_d <= kMaxSkyEdgeDensity ? 1 : 0);
-    if (tier > best_tier || (tier == best_tier && ll > best_ll)) {
-      best_tier = tier;
-      best_ll = ll;
-      best_rows = rows;
-      const SideHistograms detrended = c.Partition(rows, 0, trend);
-      FitSingleGaussian(detrended.sky, &gs);
-      FitSingleGaussian(detrended.ground, &gg);
-      *model = SingleModel(gs, gg, Count(hist.sky), Count(hist.ground), trend);
+  for (size_t i = 0; i < cand.size(); ++i) {
+    const SplitCandidate& k = cand[i];
+    if (!k.ok) continue;
+    TN_LOG(kDebug, "horizon: start "
+                       << i << " -> mean row "
+                       << std::accumulate(k.rows.begin(), k.rows.end(), 0.0) / k.rows.size()
+                       << ", tier " << k.tier << ", log-likelihood " << k.ll);
+    if (k.tier > best_tier || (k.tier == best_tier && k.ll > best_ll)) {
+      best_tier = k.tier;
+      best_ll = k.ll;
+      best_rows = k.rows;
+      *model = k.model;
     }
   }
   return best_rows;
 }
 
-float Sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+}  // namespace
+
+ModelFit FitClassModel(ImageView<const uint8_t> grey, ImageView<const uint8_t> edges,
+                       const HorizonDetectorOptions& options, ThreadPool* pool) {
+  const int h = grey.height();
+  const int step =
+      options.coarse_step_px > 0 ? options.coarse_step_px : std::max(1, (h + 60) / 120);
+  ModelFit fit;
+  SkyGroundModel& model = fit.model;
+  const Coarse coarse(grey, edges, step);
+  const int margin = kEdgeReachPx + step;
+  const std::vector<int> rows = SelectSplit(coarse, options, margin, pool, &model);
+  // Two components per side (clear/cloudy sky, shadowed/lit ground), refitted by MAP-EM on the
+  // pixels above and below the curve, the curve following the model.
+  std::vector<int> curve = rows;
+  const SkyGroundModel init = model;
+  SideHistograms hist;
+  for (int round = 0; round < std::max(options.em_iterations, 1); ++round) {
+    const SkyTrend trend = coarse.FitTrend(curve, 1);
+    const SideHistograms next = coarse.Partition(curve, margin, trend);
+    // A round that empties a side (the model collapsed to all sky or all ground) is dropped:
+    // the previous model and its histograms stand.
+    if (round > 0 && (Count(next.sky) == 0 || Count(next.ground) == 0)) break;
+    hist = next;
+    model = ReestimateModel(init, model, hist, 4);
+    model.sky_trend = trend;
+    if (round + 1 < options.em_iterations) curve = coarse.Curve(model, options);
+  }
+  {
+    std::vector<int> sorted = curve;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    fit.median_curve_row = sorted[sorted.size() / 2] * step;
+  }
+  const double sky_d = MeanEdgeDensity(hist.sky);
+  // The sides must differ, in the detrended intensity or in the raw one (the trend, fitted
+  // to a thin band of sky at the top, can extrapolate onto the ground's level below it).
+  auto sides_differ = [&](const SideHistograms& sides) {
+    FeatureGaussian a, b;
+    return FitSingleGaussian(sides.sky, &a) && FitSingleGaussian(sides.ground, &b) &&
+           BhattacharyyaDistance(a, b) >= options.min_side_separation &&
+           (std::abs(a.mean[0] - b.mean[0]) * 255.0 >= options.min_side_contrast_dn ||
+            std::abs(a.mean[1] - b.mean[1]) >= options.min_side_contrast_edge);
+  };
+  fit.split_valid =
+      sky_d <= options.max_sky_edge_density &&
+      (sides_differ(hist) || sides_differ(coarse.Partition(curve, margin, SkyTrend{})));
+  TN_LOG(kDebug, "horizon: sky edge density " << sky_d << ", split "
+                                              << (fit.split_valid ? "valid" : "invalid"));
+  const SideHistograms all = coarse.Partition(std::vector<int>(coarse.w, 0), 0, SkyTrend{});
+  {
+    // Otsu threshold of the detrended intensity of the whole image (coarse samples).
+    const SideHistograms det = coarse.Partition(std::vector<int>(coarse.w, 0), 0, model.sky_trend);
+    std::array<double, 256> hi{};
+    for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += det.ground[b];
+    fit.otsu_threshold_dn = OtsuThreshold(hi) + 0.5;
+  }
+  fit.image_edge_density = MeanEdgeDensity(all.ground);
+  if (!fit.split_valid) {
+    // Fallback: a black image with some lit terrain (the sun low, most of the ground in shadow
+    // as dark as the sky): the curve-based split finds no sides, but intensity alone separates
+    // the sky from whatever is lit. The two classes of the raw intensity's Otsu threshold
+    // (coarse samples) make the model when the dark one is black and the lit one is clearly
+    // brighter and not a speck; the geometry (ApplyColumnSkyConnectivity) then keeps shadows out
+    // of the sky.
+    std::array<double, 256> hi{};
+    for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += all.ground[b];
+    const int thr = OtsuThreshold(hi);
+    SideHistograms sides;
+    for (int b = 0; b < kLlrTableSize; ++b)
+      (b / kEdgeLevels <= thr ? sides.sky : sides.ground)[b] = all.ground[b];
+    FeatureGaussian dark, lit;
+    if (FitSingleGaussian(sides.sky, &dark) && FitSingleGaussian(sides.ground, &lit) &&
+        dark.mean[0] * 255.0 <= options.black_sky_max_dn &&
+        (lit.mean[0] - dark.mean[0]) * 255.0 >= options.black_image_min_contrast_dn &&
+        Count(sides.ground) >=
+            options.black_image_min_lit_share * (Count(sides.sky) + Count(sides.ground))) {
+      model = SingleModel(dark, lit, Count(sides.sky), Count(sides.ground), SkyTrend{});
+      fit.otsu_threshold_dn = thr + 0.5;  // without a trend the detrended intensity is the raw one
+      fit.median_curve_row = h - 1;
+      fit.split_valid = true;
+      fit.black_image = true;
+      TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark "
+                                                             << dark.mean[0] * 255.0 << ", lit "
+                                                             << lit.mean[0] * 255.0);
+    }
+  }
+  return fit;
+}
+
+SkyLevels DescribeSky(const ModelFit& fit, int width, int height,
+                      const HorizonDetectorOptions& options) {
+  const SkyGroundModel& model = fit.model;
+  SkyLevels s;
+  // Which side of the intensity axis the sky is on: the sides' mean detrended intensities.
+  const double sky_i = model.clear_sky.weight * model.clear_sky.mean[0] +
+                       model.cloudy_sky.weight * model.cloudy_sky.mean[0];
+  const double ground_i = model.lit_ground.weight * model.lit_ground.mean[0] +
+                          model.shadowed_ground.weight * model.shadowed_ground.mean[0];
+  s.sky_brighter = sky_i > ground_i;
+  // The raw brightness: the trend at the model curve's median row, or the sky's mean intensity
+  // without a trend.
+  const int median_row = std::clamp(fit.median_curve_row, 0, height - 1);
+  s.raw_level_dn =
+      model.sky_trend.row_base.empty()
+          ? sky_i * 255.0
+          : model.sky_trend.row_base[median_row] +
+                static_cast<double>((int64_t{model.sky_trend.bx_q16} * (width / 2)) >> 16);
+  s.black_sky = !s.sky_brighter && s.raw_level_dn <= options.black_sky_max_dn;
+  // The sky classes' mixture variance of the (detrended) intensity: the sky's noise.
+  const double sky_var =
+      model.clear_sky.weight *
+          (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
+      model.cloudy_sky.weight *
+          (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
+      sky_i * sky_i;
+  s.mean_dn = 255.0 * sky_i;
+  s.sd_dn = 255.0 * std::sqrt(std::max(sky_var, 0.0));
+  return s;
+}
+
+namespace {
 
 // The geometric prior of the sky: it is connected to the top edge of the image. A pixel counts as
 // sky evidence (llr > 0) only where a path of sky-like pixels (llr > 0) leads to it from the top
 // row, moving down, left or right; elsewhere (a shadow below lit ground, as dark as a black sky)
 // its evidence is removed (set to 0). Works on the prefix sums in place (llr = prefix(x, y + 1) -
 // prefix(x, y)), so that columns without such pixels keep the dense stage's sums bit for bit.
+}  // namespace
+
 void ApplySkyConnectivity(ImageView<float> prefix) {
   const int w = prefix.width(), h = prefix.height() - 1;
   std::vector<uint8_t> reach(w, 1), like(w);
@@ -348,11 +488,11 @@ void ApplySkyConnectivity(ImageView<float> prefix) {
 // Under a black sky, intensity separates the sky from lit ground, and shadowed ground is as dark
 // as the sky: only the geometry tells them apart. The sky is above the terrain in each column,
 // so a pixel counts as sky evidence only above the column's first ground-like pixel (llr <= 0)
-// whose detrended intensity reaches ground_from (beyond the sky's noise, so that noise in the sky
-// of a dim image does not start the terrain); below it, sky-like pixels are shadow and their
+// whose detrended intensity reaches ground_from_dn (beyond the sky's noise, so that noise in the
+// sky of a dim image does not start the terrain); below it, sky-like pixels are shadow and their
 // evidence is removed (in place, as above).
 void ApplyColumnSkyConnectivity(ImageView<float> prefix, ImageView<const uint8_t> grey,
-                                const SkyTrend& trend, double ground_from) {
+                                const SkyTrend& trend, double ground_from_dn) {
   const int w = prefix.width(), h = prefix.height() - 1;
   std::vector<uint8_t> blocked(w, 0);
   std::vector<float> removed(w, 0.0f), prev_raw(w);
@@ -362,13 +502,94 @@ void ApplyColumnSkyConnectivity(ImageView<float> prefix, ImageView<const uint8_t
     for (int x = 0; x < w; ++x) {
       const float raw = row[x];
       const bool like = raw > prev_raw[x];
-      if (!like && DetrendedIntensity(grey(x, y), x, y, trend) >= ground_from) blocked[x] = 1;
+      if (!like && DetrendedIntensity(grey(x, y), x, y, trend) >= ground_from_dn) blocked[x] = 1;
       if (like && blocked[x]) removed[x] += raw - prev_raw[x];
       prev_raw[x] = raw;
       if (removed[x] != 0.0f) row[x] = raw - removed[x];
     }
   }
 }
+
+int RefineRowByIntensity(const std::vector<float>& llr, int k, int r, int reach, double min_gain) {
+  const int h = static_cast<int>(llr.size());
+  if (k <= 0 || k >= h || r <= 0) return k;
+  // Maximise sum_{a <= i < k'} L_I(i) - sum_{k' <= i < b} L_I(i) over |k' - k| <= r.
+  const int a = std::max(0, k - r - reach), b = std::min(h, k + r + reach);
+  double total = 0;
+  for (int i = a; i < b; ++i) total += llr[i];
+  double above = 0;  // sum over [a, k')
+  double best = -1e300, at_k = 0;
+  int best_k = k;
+  for (int kk = a; kk <= b; ++kk) {
+    if (kk > a) above += llr[kk - 1];
+    if (kk < std::max(1, k - r) || kk > std::min(h - 1, k + r)) continue;
+    const double score = above - (total - above);
+    if (kk == k) at_k = score;
+    if (score > best) {
+      best = score;
+      best_k = kk;
+    }
+  }
+  return best >= at_k + min_gain ? best_k : k;
+}
+
+std::optional<int> FirstRowAtOrAbove(const std::vector<double>& column, int from, int to,
+                                     double ground_from_dn) {
+  from = std::max(from, 0);
+  to = std::min(to, static_cast<int>(column.size()));
+  for (int i = from; i < to; ++i) {
+    if (column[i] >= ground_from_dn) return i;
+  }
+  return std::nullopt;
+}
+
+namespace {
+// The mean of column rows [from, to) (clipped to the column; nothing when empty): unbiased under
+// sensor noise, which a median of a few rows of a skewed texture is not.
+std::optional<double> MeanOfRows(const std::vector<double>& column, int from, int to) {
+  from = std::max(from, 0);
+  to = std::min(to, static_cast<int>(column.size()));
+  if (from >= to) return std::nullopt;
+  double sum = 0;
+  for (int i = from; i < to; ++i) sum += column[i];
+  return sum / (to - from);
+}
+}  // namespace
+
+std::optional<double> HalfCoverageBoundary(const std::vector<double>& column, int k,
+                                           const HorizonDetectorOptions& o) {
+  const int h = static_cast<int>(column.size());
+  if (k <= 0 || k >= h) return std::nullopt;
+  // The levels either side of the boundary, which lies between the centres k - 1 and k: the sky
+  // rows end subpixel_gap_rows above row k - 1, the ground rows start subpixel_gap_rows below row
+  // k, so that the two windows are symmetric about the edge at k - 1/2.
+  const int gap = o.subpixel_gap_rows, n = o.subpixel_level_rows;
+  const std::optional<double> s = MeanOfRows(column, k - gap - n, k - gap);
+  const std::optional<double> g = MeanOfRows(column, k + gap, k + gap + n);
+  if (!s || !g || std::abs(*g - *s) < o.subpixel_min_contrast_dn) return std::nullopt;
+  // Ground coverage of each pixel, f = (v - s) / (g - s), crossing one half from below between
+  // two consecutive centres; the crossing nearest the integer edge k - 1/2 wins (the first on a
+  // tie).
+  const double inv = 1.0 / (*g - *s);
+  auto f = [&](int i) { return (column[i] - *s) * inv; };
+  const int lo = std::max(1, k - o.subpixel_search_px);
+  const int hi = std::min(h - 1, k + o.subpixel_search_px);
+  std::optional<double> best;
+  for (int i = lo; i <= hi; ++i) {
+    const double f0 = f(i - 1), f1 = f(i);
+    if (!(f0 < 0.5 && f1 >= 0.5)) continue;
+    const double row = (i - 1) + (0.5 - f0) / (f1 - f0);
+    if (!best || std::abs(row - (k - 0.5)) < std::abs(*best - (k - 0.5))) best = row;
+  }
+  // The integer boundary is the model's (the likelihood of every pixel of the column); the
+  // crossing places it within the pixel on either side of that edge, not farther: a textured
+  // ground pixel next to the edge can sit on the sky's side of the midpoint.
+  if (best)
+    best = std::clamp(*best, k - 0.5 - o.subpixel_max_shift_px, k - 0.5 + o.subpixel_max_shift_px);
+  return best;
+}
+
+namespace {
 
 // The column nearest to x (excluded) whose Viterbi row has sky (0 < row), as a distance in
 // columns; a large number when none.
@@ -393,14 +614,82 @@ class Detector final : public HorizonDetector {
 
  private:
   HorizonDetectionResult DoDetect(ImageView<const uint8_t> grey) override;
+  // Stage 5-6 of one column: the integer boundary k (Viterbi row in, refined row out) and the
+  // boundary in pixel-edge rows (rows [0, edge) are sky).
+  void PlaceColumn(ImageView<const uint8_t> grey, int x, const std::vector<int>& viterbi_rows,
+                   const SkyLevels& sky, const SkyTrend& trend, const std::vector<float>& itable,
+                   double black_ground_dn, int* k, float* edge_row);
+  float ColumnConfidence(ImageView<const uint8_t> grey, int x, int k, const SkyTrend& trend,
+                         const std::vector<float>& table) const;
 
   HorizonDetectorOptions options_;
   Backend backend_;
   std::unique_ptr<DenseStages> dense_;
+  ThreadPool pool_;
   Image<uint8_t> edges_;
   Image<float> prefix_;
-  double otsu_t_ = 0;
+  std::vector<double> column_;
+  std::vector<float> column_llr_;
 };
+
+float Sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+
+void Detector::PlaceColumn(ImageView<const uint8_t> grey, int x,
+                           const std::vector<int>& viterbi_rows, const SkyLevels& sky,
+                           const SkyTrend& trend, const std::vector<float>& itable,
+                           double black_ground_dn, int* k_io, float* edge_row) {
+  const int h = grey.height();
+  const int r = options_.refine_radius_px;
+  column_.resize(h);
+  column_llr_.resize(h);
+  for (int i = 0; i < h; ++i) {
+    const int v = DetrendedIntensity(grey(x, i), x, i, trend);
+    column_[i] = v;
+    column_llr_[i] = itable[v];
+  }
+  int k = RefineRowByIntensity(column_llr_, *k_io, r, kEdgeReachPx, options_.refine_min_gain);
+  const bool near_sky = k == 0 && NearestSkyColumn(viterbi_rows, x, h) <= r;
+  if (sky.black_sky && ((k > 0 && k < h) || near_sky)) {
+    // Fallback under a black sky: intensity alone separates the sky from lit terrain, and the
+    // 7x7 edge window spreads a thin object's (a pole's) edges over the sky columns beside it
+    // and fills narrow notches, which drags the Viterbi row by more than the window's reach or
+    // leaves a column without sky. So the first row of [k - r, k + r] (from the top for a no-sky
+    // column within r columns of a sky column) that reaches the ground threshold is the first
+    // ground row where it lies farther than the edge window's reach from the Viterbi row (dark
+    // shadows below lit ground are not reached: the scan stops at the first ground pixel).
+    const int a = k > 0 ? k - r : 0;
+    const int b = (k > 0 ? k + r : r + kEdgeReachPx) + 1;
+    const std::optional<int> i = FirstRowAtOrAbove(column_, a, b, black_ground_dn);
+    if (i && (near_sky || std::abs(*i - k) > kEdgeReachPx)) k = *i;
+  }
+  float row = static_cast<float>(k);
+  if (k > 0 && k < h) {
+    const std::optional<double> b = HalfCoverageBoundary(column_, k, options_);
+    if (b) row = static_cast<float>(std::clamp(*b + 0.5, 0.0, 1.0 * h));  // edge rows
+  }
+  *k_io = k;
+  *edge_row = row;
+}
+
+// Mean sky posterior of a window above the boundary minus that of a window below it, both clear
+// of the rows that see the boundary's own edge.
+float Detector::ColumnConfidence(ImageView<const uint8_t> grey, int x, int k, const SkyTrend& trend,
+                                 const std::vector<float>& table) const {
+  const int h = grey.height();
+  auto mean_sky = [&](int from, int to, float empty) {
+    from = std::max(from, 0);
+    to = std::min(to, h);
+    if (from >= to) return empty;
+    float s = 0;
+    for (int i = from; i < to; ++i)
+      s += Sigmoid(table[DetrendedIntensity(grey(x, i), x, i, trend) * kEdgeLevels + edges_(x, i)]);
+    return s / static_cast<float>(to - from);
+  };
+  const int win = options_.confidence_window_px;
+  const float above = mean_sky(k - kEdgeReachPx - win, k - kEdgeReachPx, 1.0f);
+  const float below = mean_sky(k + kEdgeReachPx, k + kEdgeReachPx + win, 0.0f);
+  return std::clamp(above - below, 0.0f, 1.0f);
+}
 
 HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
   const int w = grey.width(), h = grey.height();
@@ -413,100 +702,16 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
   dense_->ComputeEdgeCount(grey, options_.edge_threshold, edges_.view(), timing_);
 
   // 1. The class model, on a decimated grid (samples of the full-resolution features).
-  const int step =
-      options_.coarse_step_px > 0 ? options_.coarse_step_px : std::max(1, (h + 60) / 120);
-  SkyGroundModel model;
-  bool split_valid = false;
-  double image_edge_density = 0;
-  int median_curve_row = 0;  // [px] of the model's coarse curve
+  ModelFit fit;
   {
     ScopedStageTimer t(timing_, "em");
-    const Coarse coarse(grey, edges_.view(), step);
-    const int margin = kEdgeReachPx + step;
-    const std::vector<int> rows = SelectSplit(coarse, options_, margin, &model);
-    // 1b. Two components per side (clear/cloudy sky, shadowed/lit ground), refitted by MAP-EM
-    //     on the pixels above and below the curve, the curve following the model.
-    std::vector<int> curve = rows;
-    const SkyGroundModel init = model;
-    SideHistograms hist;
-    for (int round = 0; round < std::max(options_.em_iterations, 1); ++round) {
-      const SkyTrend trend = coarse.FitTrend(curve, 1);
-      const SideHistograms next = coarse.Partition(curve, margin, trend);
-      // A round that empties a side (the model collapsed to all sky or all ground) is dropped:
-      // the previous model and its histograms stand.
-      if (round > 0 && (Count(next.sky) == 0 || Count(next.ground) == 0)) break;
-      hist = next;
-      model = ReestimateModel(init, model, hist, 4);
-      model.sky_trend = trend;
-      if (round + 1 < options_.em_iterations) curve = coarse.Curve(model, options_);
-      TN_LOG(kDebug, "horizon: round "
-                         << round << " mean row "
-                         << std::accumulate(curve.begin(), curve.end(), 0.0) / curve.size());
-    }
-    {
-      std::vector<int> sorted = curve;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      median_curve_row = sorted[sorted.size() / 2] * step;
-    }
-    const double sky_d = MeanEdgeDensity(hist.sky);
-    FeatureGaussian gs, gg;
-    // The sides must differ, in the detrended intensity or in the raw one (the trend, fitted
-    // to a thin band of sky at the top, can extrapolate onto the ground's level below it).
-    auto sides_differ = [&](const SideHistograms& sides, FeatureGaussian* a, FeatureGaussian* b) {
-      return FitSingleGaussian(sides.sky, a) && FitSingleGaussian(sides.ground, b) &&
-             BhattacharyyaDistance(*a, *b) >= kMinSideSeparation &&
-             (std::abs(a->mean[0] - b->mean[0]) * 255.0 >= kMinSideContrastGrey ||
-              std::abs(a->mean[1] - b->mean[1]) >= kMinSideContrastEdge);
-    };
-    FeatureGaussian rs, rg;
-    split_valid = sky_d <= kMaxSkyEdgeDensity &&
-                  (sides_differ(hist, &gs, &gg) ||
-                   sides_differ(coarse.Partition(curve, margin, SkyTrend{}), &rs, &rg));
-    TN_LOG(kDebug, "horizon: sky edge density " << sky_d << ", side separation "
-                                                << BhattacharyyaDistance(gs, gg) << ", sky I "
-                                                << gs.mean[0] << ", ground I " << gg.mean[0]);
-    SideHistograms all = coarse.Partition(std::vector<int>(coarse.w, 0), 0, SkyTrend{});
-    {
-      // Otsu threshold of the detrended intensity of the whole image (coarse samples).
-      const SideHistograms det =
-          coarse.Partition(std::vector<int>(coarse.w, 0), 0, model.sky_trend);
-      std::array<double, 256> hi{};
-      for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += det.ground[b];
-      otsu_t_ = OtsuThreshold(hi) + 0.5;
-    }
-    image_edge_density = MeanEdgeDensity(all.ground);
-    if (!split_valid) {
-      // A black image with some lit terrain (the sun low, most of the ground in shadow as dark as
-      // the sky): the curve-based split finds no sides, but intensity alone separates the sky
-      // from whatever is lit. The two classes of the raw intensity's Otsu threshold (coarse
-      // samples) make the model when the dark one is black and the lit one is clearly brighter
-      // and not a speck; the geometry (ApplyColumnSkyConnectivity) then keeps shadows out of
-      // the sky.
-      std::array<double, 256> hi{};
-      for (int b = 0; b < kLlrTableSize; ++b) hi[b / kEdgeLevels] += all.ground[b];
-      const int thr = OtsuThreshold(hi);
-      SideHistograms sides;
-      for (int b = 0; b < kLlrTableSize; ++b)
-        (b / kEdgeLevels <= thr ? sides.sky : sides.ground)[b] = all.ground[b];
-      FeatureGaussian dark, lit;
-      if (FitSingleGaussian(sides.sky, &dark) && FitSingleGaussian(sides.ground, &lit) &&
-          dark.mean[0] * 255.0 <= kBlackSkyGrey &&
-          (lit.mean[0] - dark.mean[0]) * 255.0 >= kMinBlackImageContrastGrey &&
-          Count(sides.ground) >= kMinLitShare * (Count(sides.sky) + Count(sides.ground))) {
-        model = SingleModel(dark, lit, Count(sides.sky), Count(sides.ground), SkyTrend{});
-        otsu_t_ = thr + 0.5;  // without a trend the detrended intensity is the raw one
-        median_curve_row = h - 1;
-        split_valid = true;
-        TN_LOG(kDebug, "horizon: black image, Otsu threshold " << thr << ", dark "
-                                                               << dark.mean[0] * 255.0 << ", lit "
-                                                               << lit.mean[0] * 255.0);
-      }
-    }
+    fit = FitClassModel(grey, edges_.view(), options_, &pool_);
   }
+  const SkyGroundModel& model = fit.model;
   result.model = model;
-  if (!split_valid) {
+  if (!fit.split_valid) {
     // No part of the image is both smooth like a sky and above a textured ground.
-    const bool ground = image_edge_density >= kAllGroundEdgeDensity;
+    const bool ground = fit.image_edge_density >= options_.all_ground_edge_density;
     result.termination = ground ? HorizonTermination::kAllGround : HorizonTermination::kAllSky;
     result.curve.width = w;
     result.curve.height = h;
@@ -515,48 +720,26 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
     result.rows_int.assign(w, ground ? 0 : h);
     return result;
   }
+  // 2. The sky's kind and levels.
+  const SkyLevels sky = DescribeSky(fit, w, h, options_);
 
-  // Which side of the intensity axis the sky is on: the sides' mean detrended intensities.
-  const double sky_i = model.clear_sky.weight * model.clear_sky.mean[0] +
-                       model.cloudy_sky.weight * model.cloudy_sky.mean[0];
-  const double ground_i = model.lit_ground.weight * model.lit_ground.mean[0] +
-                          model.shadowed_ground.weight * model.shadowed_ground.mean[0];
-  const bool sky_brighter = sky_i > ground_i;
-  // A black sky: its raw brightness (the trend at the model curve's median row, or the sky's
-  // mean intensity without a trend) at most kBlackSkyGrey.
-  const int median_row = std::clamp(median_curve_row, 0, h - 1);
-  const double raw_sky_level =
-      model.sky_trend.row_base.empty()
-          ? sky_i * 255.0
-          : model.sky_trend.row_base[median_row] +
-                static_cast<double>((int64_t{model.sky_trend.bx_q16} * (w / 2)) >> 16);
-  const bool black_sky = !sky_brighter && raw_sky_level <= kBlackSkyGrey;
-  // The sky classes' mixture variance of the (detrended) intensity: the sky's noise.
-  const double sky_var =
-      model.clear_sky.weight *
-          (model.clear_sky.cov[0] + model.clear_sky.mean[0] * model.clear_sky.mean[0]) +
-      model.cloudy_sky.weight *
-          (model.cloudy_sky.cov[0] + model.cloudy_sky.mean[0] * model.cloudy_sky.mean[0]) -
-      sky_i * sky_i;
-  const double sky_sd = std::sqrt(std::max(sky_var, 0.0));
-
-  // 2. Full resolution: prefix sums and the banded Viterbi.
+  // 3-4. Full resolution: prefix sums, the sky prior and the banded Viterbi.
   const std::vector<float> table = BuildLlrTable(model, options_.max_abs_llr);
   const SkyTrend& trend = model.sky_trend;
   dense_->ComputePrefix(grey, edges_.view(), table, trend, prefix_.view(), timing_);
   ViterbiResult path;
   {
     ScopedStageTimer t(timing_, "viterbi");
-    if (black_sky) {
-      // Only a pixel beyond the sky's noise (3 standard deviations) starts the terrain.
-      ApplyColumnSkyConnectivity(prefix_.view(), grey, trend, 255.0 * (sky_i + 3.0 * sky_sd));
+    if (sky.black_sky) {
+      ApplyColumnSkyConnectivity(prefix_.view(), grey, trend,
+                                 sky.mean_dn + options_.sky_noise_sigmas_prior * sky.sd_dn);
     } else {
       ApplySkyConnectivity(prefix_.view());
     }
     path = ViterbiHorizon(prefix_.view(), options_.max_jump_px, options_.switch_penalty);
   }
 
-  // 3. Per column: intensity refinement, sub-pixel row, confidence.
+  // 5-7. Per column: the integer and the sub-pixel boundary, confidence.
   ScopedStageTimer t(timing_, "refine");
   const std::vector<float> itable = BuildIntensityLlrTable(model, options_.max_abs_llr);
   result.curve.width = w;
@@ -564,133 +747,20 @@ HorizonDetectionResult Detector::DoDetect(ImageView<const uint8_t> grey) {
   result.curve.row_px.assign(w, 0.0f);
   result.curve.confidence.assign(w, 0.0f);
   result.rows_int.assign(w, 0);
-  const int r = options_.refine_radius_px;
   // Under a black sky, a pixel is ground from the image's Otsu threshold of the detrended
-  // intensity on (the two intensity populations' between-class optimum; computed in step 1).
-  // ... and beyond the sky's own noise (4 standard deviations of the sky classes' mixture), so
-  // that noise in the sky of a dim image does not count as ground.
-  const double black_t = std::max(otsu_t_, 255.0 * (sky_i + 4.0 * sky_sd));
+  // intensity on (the two intensity populations' between-class optimum), and beyond the sky's
+  // own noise, so that noise in the sky of a dim image does not count as ground.
+  const double black_ground_dn =
+      std::max(fit.otsu_threshold_dn, sky.mean_dn + options_.sky_noise_sigmas_ground * sky.sd_dn);
   double conf_sum = 0;
   int n_sky = 0, n_ground = 0;
   for (int x = 0; x < w; ++x) {
     int k = path.rows[x];
-    if (k > 0 && k < h && r > 0) {
-      // Maximise sum_{a <= i < k'} L_I(i) - sum_{k' <= i < b} L_I(i) over |k' - k| <= r.
-      const int a = std::max(0, k - r - kEdgeReachPx), b = std::min(h, k + r + kEdgeReachPx);
-      double total = 0;
-      for (int i = a; i < b; ++i) total += itable[DetrendedIntensity(grey(x, i), x, i, trend)];
-      double above = 0;  // sum over [a, k')
-      double best = -1e300, at_k = 0;
-      int best_k = k;
-      for (int kk = a; kk <= b; ++kk) {
-        if (kk > a) above += itable[DetrendedIntensity(grey(x, kk - 1), x, kk - 1, trend)];
-        if (kk < std::max(1, k - r) || kk > std::min(h - 1, k + r)) continue;
-        const double score = above - (total - above);
-        if (kk == k) at_k = score;
-        if (score > best) {
-          best = score;
-          best_k = kk;
-        }
-      }
-      if (best >= at_k + kRefineMinGain) k = best_k;
-    }
-    float row = static_cast<float>(k);
-    bool fitted = false;
-    const bool near_sky = k == 0 && NearestSkyColumn(path.rows, x, h) <= r;
-    if (black_sky && ((k > 0 && k < h) || near_sky)) {
-      // A black sky has no atmosphere, hence no aerial perspective: intensity alone separates
-      // the sky from lit terrain, and a rise from the sky's level to the terrain's is blur or
-      // mixed pixels. The 7x7 edge window spreads a thin object's (a pole's) edges over the
-      // sky columns beside it and fills narrow notches, which drags the Viterbi row by more than
-      // the window's reach or leaves a column without sky. So: the first row of the window
-      // [k - r, k + r] (from the top for a no-sky column within r columns of a sky column) at
-      // or above the image's Otsu threshold black_t is the first ground row, where it lies
-      // farther than the edge window's reach from the Viterbi row; nearer, the local
-      // half-ground rule below is finer. (Dark shadows below lit ground are not reached: the
-      // scan stops at the first ground pixel from the top.)
-      const int a = k > 0 ? std::max(0, k - r) : 0;
-      const int b = std::min(h, (k > 0 ? k + r : r + kEdgeReachPx) + 1);
-      int i = a;
-      while (i < b && DetrendedIntensity(grey(x, i), x, i, trend) < black_t) ++i;
-      // Within the edge window's reach of the Viterbi row, the local rule below is finer.
-      if (i < b && (near_sky || std::abs(i - k) > kEdgeReachPx)) {
-        k = i;
-        row = static_cast<float>(i);
-        if (i > 0) {
-          const double lo = DetrendedIntensity(grey(x, i - 1), x, i - 1, trend);
-          const double hi = DetrendedIntensity(grey(x, i), x, i, trend);
-          row = static_cast<float>(
-              i - 0.5 + (hi > lo ? std::clamp((black_t - lo) / (hi - lo), 0.0, 0.999) : 0.5));
-        }
-        fitted = true;
-      }
-    }
-    if (k > 0 && k < h && !fitted) {
-      auto v_at = [&](int i) { return DetrendedIntensity(grey(x, i), x, i, trend); };
-      const int s0 = std::max(0, k - 6), s1 = k - 2;
-      if (black_sky && s1 > s0 && k + 3 < h) {
-        // Black sky, locally: the half-ground rule with the levels next to the boundary, s of
-        // the sky rows [k-6, k-2) and g of the terrain below the rise, rows [k+2, k+6): the
-        // first row from k-3 whose value reaches t = (s + g) / 2, the boundary between its centre
-        // and the one above by interpolation.
-        double sky_mean = 0, ground_mean = 0;
-        int ng = 0;
-        for (int i = s0; i < s1; ++i) sky_mean += v_at(i);
-        for (int i = k + 2; i < std::min(h, k + 6); ++i, ++ng) ground_mean += v_at(i);
-        sky_mean /= s1 - s0;
-        ground_mean /= ng;
-        if (ground_mean - sky_mean >= kMinUnmixContrast) {
-          const double mid = 0.5 * (sky_mean + ground_mean);
-          int i = std::max(1, k - 3);
-          while (i < std::min(h - 1, k + 4) && v_at(i) < mid) ++i;
-          const double lo = v_at(i - 1), hi = v_at(i);
-          const double phi = hi > lo ? std::clamp((mid - lo) / (hi - lo), 0.0, 0.999) : 0.5;
-          k = i;
-          row = static_cast<float>(i - 0.5 + phi);
-        }
-      } else {
-        // Sub-pixel by linear unmixing: with s the mean detrended intensity of the sky rows
-        // [k-6, k-2) and g that of the two rows [k+1, k+3) (the terrain right below the edge,
-        // not the foreground), the pixels k-1 and k are ground fractions f = (v - s) / (g - s)
-        // in [0, 1], and the boundary lies at k - 1 + sum (1 - f). Only where s and g differ by
-        // more than kMinUnmixContrast grey levels. With an atmosphere the terrain near the
-        // horizon brightens towards the sky (aerial perspective), so the boundary is where the
-        // sky ends, not the middle of the rise.
-        const int g0 = k + 1, g1 = std::min(h, k + 3);
-        if (s1 > s0 && g1 > g0) {
-          double sky_mean = 0, ground_mean = 0;
-          for (int i = s0; i < s1; ++i) sky_mean += v_at(i);
-          for (int i = g0; i < g1; ++i) ground_mean += v_at(i);
-          sky_mean /= s1 - s0;
-          ground_mean /= g1 - g0;
-          if (std::abs(ground_mean - sky_mean) >= kMinUnmixContrast) {
-            double b = k - 1;
-            for (int i = k - 1; i <= k; ++i) {
-              b += 1.0 - std::clamp((v_at(i) - sky_mean) / (ground_mean - sky_mean), 0.0, 1.0);
-            }
-            row = static_cast<float>(std::clamp(b, k - 1.0, k + 1.0));
-          }
-        }
-      }
-      row = std::clamp(row, 0.0f, static_cast<float>(h));
-    }
+    float row = 0;
+    PlaceColumn(grey, x, path.rows, sky, trend, itable, black_ground_dn, &k, &row);
     // The first ground row: the first pixel that is at least half ground.
     result.rows_int[x] = std::clamp(static_cast<int>(std::lround(row)), 0, h);
-    // Confidence: mean sky posterior of a window above the boundary minus that of a window
-    // below it, both clear of the rows that see the boundary's own edge.
-    auto mean_sky = [&](int from, int to, float empty) {
-      from = std::max(from, 0);
-      to = std::min(to, h);
-      if (from >= to) return empty;
-      float s = 0;
-      for (int i = from; i < to; ++i)
-        s += Sigmoid(
-            table[DetrendedIntensity(grey(x, i), x, i, trend) * kEdgeLevels + edges_(x, i)]);
-      return s / static_cast<float>(to - from);
-    };
-    const float above = mean_sky(k - kEdgeReachPx - kConfidenceWindowPx, k - kEdgeReachPx, 1.0f);
-    const float below = mean_sky(k + kEdgeReachPx, k + kEdgeReachPx + kConfidenceWindowPx, 0.0f);
-    const float c = std::clamp(above - below, 0.0f, 1.0f);
+    const float c = ColumnConfidence(grey, x, k, trend, table);
     result.curve.confidence[x] = c;
     conf_sum += c;
     // The edge row (rows [0, row) are sky) in pixel-centre rows; a column without sky (k = 0) or

@@ -190,7 +190,10 @@ PanoramaView CutPanoramaView(const EquirectPanorama& pano, const PinholeCamera& 
   const int nc = pano.image.channels();
   PanoramaView v;
   v.grey = Image<uint8_t>(camera.width, camera.height);
-  if (has_alpha) v.sky_mask = Image<uint8_t>(camera.width, camera.height);
+  if (has_alpha) {
+    v.sky_mask = Image<uint8_t>(camera.width, camera.height);
+    v.ground_coverage = Image<float>(camera.width, camera.height);
+  }
   const Eigen::Matrix3d rot = world_from_camera.RotationMatrix();
   const int pw = pano.image.width(), ph = pano.image.height();
   const double rows_per_deg = ph / (pano.top_alt_deg - pano.bottom_alt_deg);
@@ -258,7 +261,10 @@ PanoramaView CutPanoramaView(const EquirectPanorama& pano, const PinholeCamera& 
       double g = alpha * grey_tex + (1.0 - alpha) * sky_grey;
       if (options.noise_sigma > 0) g += noise(rng);
       v.grey(x, y) = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
-      if (has_alpha) v.sky_mask(x, y) = c[3] < 127.5 ? 1 : 0;
+      if (has_alpha) {
+        v.sky_mask(x, y) = c[3] < 127.5 ? 1 : 0;
+        v.ground_coverage(x, y) = static_cast<float>(alpha);
+      }
     }
   }
   if (has_alpha) v.first_ground_row = FirstGroundRows(v.sky_mask.view());

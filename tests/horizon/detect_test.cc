@@ -13,9 +13,11 @@
 #include <random>
 #include <sstream>
 
+#include "horizon/internal/detect_pipeline.h"
 #include "horizon/internal/detect_stages.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/opencv.h"
+#include "terranav/core/thread_pool.h"
 #include "terranav/horizon/detect_baselines.h"
 #include "terranav/horizon/features.h"
 #include "terranav/horizon/viterbi.h"
@@ -444,6 +446,204 @@ TEST(HorizonDetector, WritesCsvAndOverlay) {
   EXPECT_EQ(on[0], 0);
   EXPECT_GT(on[2], 128);
   EXPECT_THROW(WriteHorizonCurveCsv("/nonexistent-dir/x.csv", r.curve), IoError);
+}
+
+// ---------------------------------------------------------------- the detector's CPU stages
+// (detect_pipeline.h), each on its own.
+
+// A column whose pixel v blends sky level s and ground level g by a ground coverage that ramps
+// linearly from 0 to 1 over two rows around boundary b (pixel-centre rows): c(v) = 0.5 + (v - b)
+// / 2, clamped; the bilinear matte of a cut panorama view is such a ramp.
+std::vector<double> RampColumn(int h, double b, double s, double g) {
+  std::vector<double> col(h);
+  for (int v = 0; v < h; ++v) col[v] = s + std::clamp(0.5 + 0.5 * (v - b), 0.0, 1.0) * (g - s);
+  return col;
+}
+
+TEST(HorizonStages, HalfCoverageBoundaryIsExactForEverySkyLevel) {
+  const HorizonDetectorOptions o;
+  // Black, grey, bright and brighter-than-ground skies over darker and brighter ground.
+  for (const auto& [s, g] : std::vector<std::pair<double, double>>{
+           {2, 90}, {60, 150}, {140, 95}, {220, 120}, {10, 30}}) {
+    for (double b = 40.0; b < 42.0; b += 0.05) {
+      const std::vector<double> col = RampColumn(100, b, s, g);
+      const int k = static_cast<int>(std::ceil(b));  // first ground row (coverage >= 1/2)
+      const std::optional<double> r = HalfCoverageBoundary(col, k, o);
+      ASSERT_TRUE(r.has_value()) << s << " " << g << " " << b;
+      EXPECT_NEAR(*r, b, 1e-9) << "sky " << s << " ground " << g;
+      // An integer row a row off: the mixed pixel enters a level window and the shift is
+      // bounded (subpixel_max_shift_px), but the boundary stays within half a pixel.
+      for (int kk : {k - 1, k + 1}) {
+        const std::optional<double> r2 = HalfCoverageBoundary(col, kk, o);
+        ASSERT_TRUE(r2.has_value()) << s << " " << g << " " << b << " " << kk;
+        EXPECT_LE(std::abs(*r2 - b), 0.5) << "sky " << s << " ground " << g << " k " << kk;
+      }
+    }
+  }
+}
+
+TEST(HorizonStages, HalfCoverageBoundaryOfASharpEdgeIsUnbiased) {
+  // Area coverage of a sharp edge (pixel v covers [v - 1/2, v + 1/2)): the interpolated crossing
+  // is off by at most ~0.09 px, by as much above as below over a uniform sub-pixel position.
+  const HorizonDetectorOptions o;
+  for (const auto& [s, g] : std::vector<std::pair<double, double>>{{0, 80}, {200, 90}}) {
+    double sum = 0, worst = 0;
+    int n = 0;
+    for (double b = 30.0; b < 31.0; b += 0.01, ++n) {
+      std::vector<double> col(80);
+      for (int v = 0; v < 80; ++v) col[v] = s + std::clamp(v + 0.5 - b, 0.0, 1.0) * (g - s);
+      const std::optional<double> r =
+          HalfCoverageBoundary(col, static_cast<int>(std::lround(b + 0.5 - 1e-12)), o);
+      ASSERT_TRUE(r.has_value()) << b;
+      sum += *r - b;
+      worst = std::max(worst, std::abs(*r - b));
+    }
+    EXPECT_NEAR(sum / n, 0.0, 0.005) << s << " " << g;
+    EXPECT_LT(worst, 0.1) << s << " " << g;
+  }
+}
+
+TEST(HorizonStages, HalfCoverageBoundaryNeedsContrastAndACrossing) {
+  HorizonDetectorOptions o;
+  EXPECT_FALSE(HalfCoverageBoundary(RampColumn(60, 30.3, 100, 104), 31, o));  // 4 DN < 6 DN
+  o.subpixel_min_contrast_dn = 3;
+  EXPECT_TRUE(HalfCoverageBoundary(RampColumn(60, 30.3, 100, 104), 31, o));
+  // A boundary farther than the search radius from k: no crossing in reach.
+  o = {};
+  EXPECT_FALSE(HalfCoverageBoundary(RampColumn(60, 20.0, 0, 90), 35, o));
+  // No sky or no ground row: nothing.
+  EXPECT_FALSE(HalfCoverageBoundary(RampColumn(60, 0.2, 0, 90), 0, o));
+  EXPECT_FALSE(HalfCoverageBoundary(RampColumn(60, 59.4, 0, 90), 60, o));
+}
+
+TEST(HorizonStages, IntensityRefinementMovesToTheBestSplit) {
+  std::vector<float> llr(80);
+  for (int i = 0; i < 80; ++i) llr[i] = i < 37 ? 1.0f : -1.0f;  // first ground row 37
+  EXPECT_EQ(RefineRowByIntensity(llr, 30, 16, 4, 1.0), 37);
+  EXPECT_EQ(RefineRowByIntensity(llr, 45, 16, 4, 1.0), 37);
+  EXPECT_EQ(RefineRowByIntensity(llr, 30, 4, 4, 1.0), 34);   // the radius bounds the move
+  EXPECT_EQ(RefineRowByIntensity(llr, 36, 16, 4, 3.0), 36);  // gains 2 nats < 3: stays
+  EXPECT_EQ(RefineRowByIntensity(llr, 0, 16, 4, 1.0), 0);    // no-sky column: unchanged
+  EXPECT_EQ(FirstRowAtOrAbove({0, 1, 5, 30, 2, 40}, 0, 6, 20.0), 3);
+  EXPECT_EQ(FirstRowAtOrAbove({0, 1, 5, 30, 2, 40}, 4, 6, 35.0), 5);
+  EXPECT_FALSE(FirstRowAtOrAbove({0, 1, 5, 30, 2, 40}, -3, 3, 20.0));
+}
+
+// The prefix sums of an llr image (W x H) as the dense stage makes them.
+Image<float> PrefixOf(const std::vector<std::vector<float>>& llr_rows) {
+  const int h = static_cast<int>(llr_rows.size()), w = static_cast<int>(llr_rows[0].size());
+  Image<float> p(w, h + 1);
+  for (int x = 0; x < w; ++x) p(x, 0) = 0.0f;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) p(x, y + 1) = p(x, y) + llr_rows[y][x];
+  }
+  return p;
+}
+
+TEST(HorizonStages, SkyConnectivityRemovesUnreachedSkyEvidence) {
+  // Column 0: sky, ground, then a sky-like shadow pocket closed off by ground in columns 0-1;
+  // column 2 keeps an open path from the top (down), so its evidence stays.
+  Image<float> p = PrefixOf({{+1, -1, +1},    //
+                             {-1, -1, +1},    //
+                             {+2, -1, +1},    // (0, 2): enclosed below ground: removed
+                             {-1, -1, -1}});  //
+  const Image<float> before = Image<float>::FromView(p.view());
+  ApplySkyConnectivity(p.view());
+  EXPECT_EQ(p(0, 1), 1.0f);             // the top row's sky is reached
+  EXPECT_EQ(p(0, 3) - p(0, 2), 0.0f);   // the pocket's +2 is gone
+  EXPECT_EQ(p(0, 4) - p(0, 3), -1.0f);  // ground evidence is never touched
+  for (int y = 0; y <= 4; ++y) EXPECT_EQ(p(2, y), before(2, y)) << y;  // bit for bit
+  // A pocket joined sideways to a reached run stays.
+  Image<float> q = PrefixOf({{-1, +1}, {+1, +1}});
+  ApplySkyConnectivity(q.view());
+  EXPECT_EQ(q(0, 2) - q(0, 1), 1.0f);
+}
+
+TEST(HorizonStages, ColumnSkyConnectivityStopsAtTheFirstBrightGroundPixel) {
+  // One column: black sky (grey 2, llr +1), lit ground (grey 90, llr -1), shadow as black as
+  // the sky (grey 3, llr +1): the shadow's evidence is removed; a dark ground-like pixel (grey
+  // 5) does not start the terrain.
+  const std::vector<uint8_t> greys = {2, 5, 2, 90, 3, 3};
+  const std::vector<float> llrs = {+1, -1, +1, -1, +1, +1};
+  std::vector<std::vector<float>> rows;
+  Image<uint8_t> grey(1, 6);
+  for (int y = 0; y < 6; ++y) {
+    rows.push_back({llrs[y]});
+    grey(0, y) = greys[y];
+  }
+  Image<float> p = PrefixOf(rows);
+  ApplyColumnSkyConnectivity(p.view(), grey.view(), SkyTrend{}, 20.0);
+  const float expect[7] = {0, 1, 0, 1, 0, 0, 0};
+  for (int y = 0; y <= 6; ++y) EXPECT_EQ(p(0, y), expect[y]) << y;
+}
+
+TEST(HorizonStages, ModelFitDoesNotDependOnTheThreadCount) {
+  std::vector<int> truth;
+  const Image<uint8_t> img = SineScene(160, 96, &truth);
+  Image<uint8_t> edges(160, 96);
+  ComputeEdgeCountReference(img.view(), kDefaultEdgeThreshold, edges.view());
+  const HorizonDetectorOptions o;
+  const ModelFit serial = FitClassModel(img.view(), edges.view(), o, nullptr);
+  ASSERT_TRUE(serial.split_valid);
+  for (int threads : {1, 2, 5}) {
+    ThreadPool pool(threads);
+    const ModelFit f = FitClassModel(img.view(), edges.view(), o, &pool);
+    EXPECT_EQ(f.split_valid, serial.split_valid);
+    EXPECT_EQ(f.median_curve_row, serial.median_curve_row) << threads;
+    EXPECT_EQ(f.model.clear_sky.mean[0], serial.model.clear_sky.mean[0]) << threads;
+    EXPECT_EQ(f.model.lit_ground.cov[0], serial.model.lit_ground.cov[0]) << threads;
+    EXPECT_EQ(f.model.sky_trend.row_base, serial.model.sky_trend.row_base) << threads;
+  }
+  // The detector end to end, built under different thread counts: the same curve to the bit.
+  SetNumThreads(1);
+  const HorizonDetectionResult one = HorizonDetector::Create(o, Backend::kCpu)->Detect(img.view());
+  SetNumThreads(3);
+  const HorizonDetectionResult three =
+      HorizonDetector::Create(o, Backend::kCpu)->Detect(img.view());
+  SetNumThreads(0);
+  EXPECT_EQ(one.curve.row_px, three.curve.row_px);
+  EXPECT_EQ(one.curve.confidence, three.curve.confidence);
+}
+
+TEST(HorizonStages, DescribeSkyTellsBlackFromBrightSkies) {
+  ModelFit fit;
+  fit.model = SkyGroundModel::Prior();
+  fit.model.clear_sky.mean[0] = fit.model.cloudy_sky.mean[0] = 5.0 / 255;
+  fit.model.lit_ground.mean[0] = fit.model.shadowed_ground.mean[0] = 80.0 / 255;
+  const HorizonDetectorOptions o;
+  SkyLevels s = DescribeSky(fit, 100, 50, o);
+  EXPECT_TRUE(s.black_sky);
+  EXPECT_FALSE(s.sky_brighter);
+  EXPECT_NEAR(s.mean_dn, 5.0, 1e-9);
+  fit.model.clear_sky.mean[0] = fit.model.cloudy_sky.mean[0] = 30.0 / 255;  // dim, not black
+  EXPECT_FALSE(DescribeSky(fit, 100, 50, o).black_sky);
+  fit.model.clear_sky.mean[0] = fit.model.cloudy_sky.mean[0] = 200.0 / 255;
+  s = DescribeSky(fit, 100, 50, o);
+  EXPECT_TRUE(s.sky_brighter);
+  EXPECT_FALSE(s.black_sky);
+}
+
+TEST(HorizonDetector, StageOptionsAreValidated) {
+  auto rejects = [](void (*set)(HorizonDetectorOptions&), const char* field) {
+    HorizonDetectorOptions o;
+    set(o);
+    try {
+      o.Validate();
+      ADD_FAILURE() << field << ": no exception";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  rejects([](HorizonDetectorOptions& o) { o.split_rounds = 0; }, "split_rounds");
+  rejects([](HorizonDetectorOptions& o) { o.smooth_sky_edge_density = 0.5; },
+          "smooth_sky_edge_density");
+  rejects([](HorizonDetectorOptions& o) { o.black_sky_max_dn = 300; }, "black_sky_max_dn");
+  rejects([](HorizonDetectorOptions& o) { o.sky_noise_sigmas_ground = -1; },
+          "sky_noise_sigmas_ground");
+  rejects([](HorizonDetectorOptions& o) { o.subpixel_level_rows = 0; }, "subpixel_level_rows");
+  rejects([](HorizonDetectorOptions& o) { o.subpixel_min_contrast_dn = -2; },
+          "subpixel_min_contrast_dn");
+  rejects([](HorizonDetectorOptions& o) { o.confidence_window_px = 0; }, "confidence_window_px");
 }
 
 TEST(HorizonBaselines, FindAClearStep) {

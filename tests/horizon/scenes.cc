@@ -5,9 +5,12 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
+#include <utility>
 
+#include "horizon/eval.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/horizon/detect.h"
@@ -67,6 +70,7 @@ TruthView RenderPanoramaView(const Panorama& pano, const ViewSpec& spec) {
   v.grey = std::move(cut.grey);
   v.sky = std::move(cut.sky_mask);
   v.truth_row = std::move(cut.first_ground_row);
+  v.truth_row_px = HalfCoverageRows(std::as_const(cut.ground_coverage).view());
   std::ostringstream name;
   name << pano.name << " az" << spec.azimuth_deg << " pitch" << spec.pitch_deg << " roll"
        << spec.roll_deg << " fov" << spec.hfov_deg;
@@ -183,11 +187,15 @@ double March(const Terrain& t, const Eigen::Vector3d& o, const Eigen::Vector3d& 
 }  // namespace
 
 TruthView RenderSyntheticView(const SynthSpec& spec) {
-  static const Terrain terrain(7);
+  static std::map<uint32_t, std::unique_ptr<Terrain>> terrains;
+  std::unique_ptr<Terrain>& slot = terrains[spec.terrain_seed];
+  if (!slot) slot = std::make_unique<Terrain>(spec.terrain_seed);
+  const Terrain& terrain = *slot;
   TruthView v;
   v.camera = PinholeCamera::FromFov(spec.width, spec.height, spec.hfov_deg * kDeg);
   v.grey = Image<uint8_t>(spec.width, spec.height);
   v.sky = Image<uint8_t>(spec.width, spec.height);
+  v.clean = Image<float>(spec.width, spec.height);
   const Eigen::Matrix3d rot =
       WorldFromCamera(spec.view_azimuth_deg * kDeg, spec.pitch_deg * kDeg, spec.roll_deg * kDeg)
           .RotationMatrix();
@@ -255,11 +263,14 @@ TruthView RenderSyntheticView(const SynthSpec& spec) {
         const double f = std::exp(-hit / visibility_m);
         radiance = radiance * f + sky_radiance(0.0) * (1 - f);
       }
+      v.clean(x, y) = static_cast<float>(255.0 * radiance);
       const double g = 255.0 * radiance + noise(rng);
       v.grey(x, y) = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
     }
   }
   v.truth_row = FirstGroundRows(v.sky.view());
+  // The matte is binary (one ray per pixel centre).
+  v.truth_row_px = HalfCoverageRowsOfSkyMask(v.sky.view());
   std::ostringstream name;
   name << "synthetic " << SynthSkyName(spec.sky) << " sun" << spec.sun_elevation_deg << " az"
        << spec.view_azimuth_deg;

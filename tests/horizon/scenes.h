@@ -19,6 +19,10 @@ struct TruthView {
   Image<uint8_t> grey;         // 8-bit grey view
   Image<uint8_t> sky;          // 1 = sky, 0 = ground (ground truth)
   std::vector<int> truth_row;  // per column: first ground row from the top, [0, H]
+  // Per column: the sub-pixel truth in pixel-centre rows, where the matte's ground coverage
+  // crosses one half (HalfCoverageRows in eval.h; a binary matte gives truth_row - 1/2).
+  std::vector<double> truth_row_px;
+  Image<float> clean;  // ray-cast views: the noise-free grey level [DN] (empty for panoramas)
   PinholeCamera camera;
   std::string name;
 };
@@ -61,7 +65,8 @@ struct SynthSpec {
   double roll_deg = 0;
   int width = 256, height = 192;
   double hfov_deg = 60;
-  uint32_t seed = 1;
+  uint32_t seed = 1;          // sensor noise
+  uint32_t terrain_seed = 7;  // the heightfield (one per process and seed)
 };
 TruthView RenderSyntheticView(const SynthSpec& spec);
 

@@ -57,6 +57,11 @@ inline constexpr double kHorizonAnalyticDeg = 0.01;
 // Camera horizon curve from an analytic profile: within half a pixel of the exact row, the
 // rounding of a boundary to the pixel grid.
 inline constexpr double kHorizonCurvePx = 0.5;
+// Horizon detection, mean signed row error per data set (test views) against the sub-pixel
+// truth: localization subtracts the rendered horizon from the detected one, so a bias is a pitch
+// error that no amount of averaging removes; 0.2 px (0.04 deg at 60 deg over 320 px) is a fifth
+// of the half-pixel that an integer boundary would give away.
+inline constexpr double kHorizonMaxBiasPx = 0.2;
 // Raster horizon camera curves (render_raster.h, EGL sky mask boundary) vs the CPU reference ray
 // cast on the same level, per column: one pixel, the rasteriser's coverage decision at a pixel
 // centre against a sub-pixel curve.

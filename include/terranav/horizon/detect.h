@@ -54,6 +54,8 @@ struct SkyGroundModel {
   static SkyGroundModel Prior();
 };
 
+// Every number the detector uses, with its reason (README.md "Horizon detection" has the
+// measurements behind them). Grouped by the stage that reads them (detect_pipeline.h).
 struct HorizonDetectorOptions {
   int max_jump_px = 8;      // [px] N: |row(j) - row(j-1)| <= N between neighbouring columns, >= 1
   int edge_threshold = 48;  // Sobel |gx|+|gy| of an edge pixel, [1, 2040]
@@ -70,6 +72,77 @@ struct HorizonDetectorOptions {
   int refine_radius_px = 16;
   // Image-level decision: no horizon when the mean column confidence is below this, [0, 1].
   double min_mean_confidence = 0.5;
+
+  // --- Model fit (multi-start hard EM, then MAP-EM). The sky is smooth on every planet: on every
+  // real and simulated view measured its mean edge density was <= 0.011, the ground's 0.02-0.42.
+  // Hard-EM rounds per starting curve; the split moves by less than a coarse row after 3, [1, 10].
+  int split_rounds = 3;
+  // A side with a mean edge density above this is not a sky (7x the largest measured), (0, 1];
+  // also the edge density at which the "first edge" starting curve stops.
+  double max_sky_edge_density = 0.08;
+  // A sky at most this textured (about 3x the largest measured) wins over a merely plausible
+  // one, [0, max_sky_edge_density].
+  double smooth_sky_edge_density = 0.03;
+  // The sides' single Gaussians must overlap less than exp(-0.5) (Bhattacharyya distance, >= 0):
+  // one Gaussian per side over a black sky and a ground with shadows as black reaches ~0.85,
+  // images without a horizon stay far below.
+  double min_side_separation = 0.5;
+  // ... and differ by 3 grey levels in mean intensity (1.5 sigma of an 8-bit sensor's noise of
+  // 2 DN, so that noise-free images with one-level differences are not split) [DN], >= 0 ...
+  double min_side_contrast_dn = 3.0;
+  // ... or by this much in mean edge density (2.5 edge pixels of the 49 of a window), >= 0.
+  double min_side_contrast_edge = 0.05;
+  // Without a valid split: an image of mean edge density above this (half-way between the
+  // measured skies and the least textured ground) is all ground, else all sky, [0, 1].
+  double all_ground_edge_density = 0.04;
+
+  // --- Black skies: the sky is black when its raw brightness at the horizon is at most this
+  // [DN]: no atmosphere (the Moon), or a sky composited as black; 16 DN is 6 % of full scale,
+  // above any dark current and below any sunlit terrain, [0, 255].
+  double black_sky_max_dn = 16.0;
+  // A black image whose curve-based split fails (the sun low, most terrain in shadow) is modelled
+  // by the two classes of its Otsu threshold when the lit one is at least this much brighter
+  // [DN] (the black-sky limit itself: lit terrain is brighter than any black sky), >= 0 ...
+  double black_image_min_contrast_dn = 16.0;
+  // ... and holds at least this share of the pixels (0.5 %: a lit speck is no terrain), [0, 1].
+  double black_image_min_lit_share = 0.005;
+  // Sky noise in standard deviations of the sky classes: a pixel starts the terrain for the
+  // connectivity prior once it is this far above the sky (3 sigma: 0.13 % of sky pixels), and
+  // it counts as ground for the black-sky fallback row once it is this far (4 sigma), >= 0.
+  double sky_noise_sigmas_prior = 3.0;
+  double sky_noise_sigmas_ground = 4.0;
+
+  // --- Per column. An intensity refinement must gain this much [nats] (e: one more pixel's
+  // worth of evidence at the clamp's scale), >= 0.
+  double refine_min_gain = 1.0;
+  // [px] confidence windows above and below the boundary, clear of the rows that see its own
+  // edge; 8 rows give a mean over enough pixels for noise to average out, [1, 64].
+  int confidence_window_px = 8;
+
+  // --- Sub-pixel boundary: the half-coverage crossing. The sky level s and the ground level g
+  // are the means of subpixel_level_rows rows on either side of the boundary, each starting
+  // subpixel_gap_rows away from it and symmetric about it (the rows in between hold the mixed
+  // pixels: one on each side for an edge blurred by up to a pixel); the boundary is where the
+  // column's intensity crosses (s + g) / 2, linearly interpolated between the two pixel centres
+  // around the crossing: for a pixel that blends the two levels by its ground coverage that is
+  // where the coverage crosses one half, whatever the sky's brightness, so no sky type is
+  // biased, and a symmetric blur moves both levels alike. The ground level is taken close to the
+  // boundary (3 rows) because with an atmosphere
+  // the terrain brightens towards the horizon (aerial perspective). [rows], [1, 16] and [0, 8].
+  int subpixel_level_rows = 3;
+  int subpixel_gap_rows = 1;
+  // The crossing is looked for within this many rows of the integer boundary [px], [0, 16] (the
+  // gap: a crossing farther away belongs to another edge).
+  int subpixel_search_px = 3;
+  // ... and placed at most this far from the integer boundary's edge [px], [0, 16]: the integer
+  // boundary weighs every pixel of the column under the class model, the crossing only its
+  // neighbours; one pixel (the mixed pixel on either side of the edge) lets it place a blended
+  // pixel anywhere within itself.
+  double subpixel_max_shift_px = 1.0;
+  // Only where s and g differ by this many grey levels (3 sigma of 2 DN sensor noise: the
+  // crossing must not be noise) [DN], >= 0.
+  double subpixel_min_contrast_dn = 6.0;
+
   void Validate() const;  // throws InvalidArgument naming field, value and rule
 };
 

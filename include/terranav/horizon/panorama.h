@@ -80,6 +80,9 @@ struct PanoramaView {
   Image<uint8_t> grey;      // the view, camera.width x camera.height
   Image<uint8_t> sky_mask;  // 1 = sky (interpolated alpha < 127.5), 0 = ground; empty without alpha
   std::vector<int> first_ground_row;  // per column, FirstGroundRows(sky_mask); empty without alpha
+  // The interpolated alpha of every pixel, in [0, 1] (1 = ground): the matte's ground coverage,
+  // from which the sub-pixel truth is read (where it crosses one half); empty without alpha.
+  Image<float> ground_coverage;
 };
 
 // Cuts the pinhole view seen by camera (distortion included: each pixel's ray is undistorted)
