@@ -54,8 +54,9 @@ struct SkyGroundModel {
   static SkyGroundModel Prior();
 };
 
-// Every number the detector uses, with its reason (README.md "Horizon detection" has the
-// measurements behind them). Grouped by the stage that reads them (detect_pipeline.h).
+// The detector's numbers, each with its reason (README.md "Horizon detection" has the
+// measurements behind them and lists the class model's internal constants that are not here),
+// grouped by the stage that reads them (src/horizon/internal/detect_pipeline.h).
 struct HorizonDetectorOptions {
   int max_jump_px = 8;      // [px] N: |row(j) - row(j-1)| <= N between neighbouring columns, >= 1
   int edge_threshold = 48;  // Sobel |gx|+|gy| of an edge pixel, [1, 2040]
