@@ -15,3 +15,5 @@ endif()
 terranav_add_bench(bench_horizon_render SOURCES bench_horizon_render.cc
   DEPS terranav_horizon terranav_terrain terranav_bench_common GDAL::GDAL)
 target_compile_definitions(bench_horizon_render PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+terranav_add_bench(bench_plan SOURCES bench_plan.cc DEPS terranav_plan)
+target_compile_definitions(bench_plan PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -10,9 +10,13 @@ add_executable(terranav
   cmd_horizon.cc
   cmd_horizon_render.cc
   cmd_horizon_view.cc
+  cmd_plan.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
+# The shipped rover JSONs (cmd_plan.cc finds them beside the installed binary, else here).
+target_compile_definitions(terranav PRIVATE TERRANAV_ROVERS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/rovers")
 target_link_libraries(terranav PRIVATE terranav::terranav CLI11::CLI11 nlohmann_json::nlohmann_json terranav_warnings)
 # Public headers only: the CLI sees what a user of the installed library sees.
 target_include_directories(terranav PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 install(TARGETS terranav RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES rovers/nanokhod.json rovers/sim_rover.json DESTINATION ${CMAKE_INSTALL_DATADIR}/terranav/rovers)

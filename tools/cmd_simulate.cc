@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/plan/path_io.h"
 #include "terranav/render/egl_context.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
@@ -39,6 +40,8 @@ struct SimArgs {
   std::string path;
   double speed = 0.8, duration = 0;
   int width = 1388, height = 1038;
+  std::string path_json, rover_json;  // traverse --path-json: drive a planned path
+  bool no_render = false;
   // view
   double rover_x_m = 3, rover_y_m = 4, rover_heading_deg = 60;
   std::string rover_deprecated;  // old --rover "x,y,yaw_deg", yaw counter-clockwise from east
@@ -237,6 +240,11 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     AddDeprecatedAlias(cmd, "--duration", "--duration-s", &a->duration);
     AddDeprecatedAlias(cmd, "--width", "--width-px", &a->width);
     AddDeprecatedAlias(cmd, "--height", "--height-px", &a->height);
+    cmd->add_option("--path-json", a->path_json,
+                    "Drive a planned path (terranav plan -o path.json) over the terrain with the "
+                    "contact-plane model: tip-over margin, collisions, tether (DIR/drive.json)");
+    cmd->add_option("--rover", a->rover_json, "Rover JSON for --path-json (default: the plan's)");
+    cmd->add_flag("--no-render", a->no_render, "With --path-json: evaluate the drive only");
     cmd->callback([run, a] {
       *run = [a]() -> int {
         RequireOutput(*a);
@@ -251,6 +259,22 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         o.seed = a->seed;
         std::string source;
         const sim::Terrain t = MakeTerrain(*a, &source);
+        TN_CHECK(!a->no_render || !a->path_json.empty(), InvalidArgument,
+                 "--no-render needs --path-json");
+        if (!a->path_json.empty()) {  // a planned path: its drive first, then its frames
+          std::filesystem::create_directories(a->out);
+          const int rc = RunPlannedDrive(
+              a->path_json, a->rover_json, [&t](double x, double y) { return t.HeightAt(x, y); },
+              a->out + "/drive.json");
+          if (a->no_render) return rc;
+          o.path_xy_m.clear();
+          for (const plan::RoverPose2d& p : plan::ReadPathJsonPoses(a->path_json)) {
+            const Eigen::Vector2d xy(p.x_m, p.y_m);
+            if (o.path_xy_m.empty() || (o.path_xy_m.back() - xy).norm() > 1e-9) {
+              o.path_xy_m.push_back(xy);
+            }
+          }
+        }
         sim::PlanTraverse(t, o);  // impossible paths fail before the renderer starts
         auto ctx = render::EglContext::Create();
         sim::Scene scene(ctx, t);

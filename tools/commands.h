@@ -34,6 +34,13 @@ void AddSelftestCommand(CLI::App& app, Runner* run);
 void AddStereoCommand(CLI::App& app, Runner* run);
 void AddSimulateCommand(CLI::App& app, Runner* run);
 void AddTilesCommand(CLI::App& app, Runner* run);
+void AddPlanCommand(CLI::App& app, Runner* run);
+// `simulate traverse --path-json` (cmd_plan.cc): drives a planned path over a terrain with the
+// contact-plane model, prints the report (and writes it to report_path unless empty); exit 1 on a
+// tip-over, collision or tether overrun.
+int RunPlannedDrive(const std::string& path_json, const std::string& rover_json,
+                    const std::function<double(double, double)>& height_at,
+                    const std::string& report_path);
 // `horizon` group with `horizon detect` (cmd_horizon.cc); it calls AddHorizonRenderSubcommand.
 void AddHorizonCommand(CLI::App& app, Runner* run);
 // `horizon render` (cmd_horizon_render.cc), added to the `horizon` group by cmd_horizon.cc.

@@ -21,6 +21,20 @@ step "simulator: operator view and a short rover traverse over generated terrain
 "$TN" simulate view -o "$OUT/sim-view" --seed 1
 "$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration-s 1
 
+step "path planning on the simulated site's true terrain (travel cost map, hierarchical A*)"
+# The traverse's true terrain stands in for the lander's DEM (the DEM from the images is not
+# built yet): the simulator's rover from the lander to 4 m north-east, then driven over it (the
+# Nanokhod-class default, 3 cm of clearance, finds no way through this 5 cm, rock-strewn grid).
+PLAN_RC=0
+"$TN" plan --dem "$OUT/sim-traverse/truth/terrain.tif" --start 0,0,0 --goal 4,4,90 \
+  --rover "$(dirname "$0")/rovers/sim_rover.json" \
+  -o "$OUT/plan_path.json" --csv "$OUT/plan_path.csv" --png "$OUT/plan_path.png" \
+  --cost-map "$OUT/plan_cost.tif" --cost-png "$OUT/plan_cost.png" || PLAN_RC=$?
+if [[ $PLAN_RC == 0 ]]; then
+  "$TN" simulate traverse -o "$OUT/plan-drive" --terrain "$OUT/sim-traverse/truth/terrain.tif" \
+    --path-json "$OUT/plan_path.json" --no-render || true
+fi
+
 step "dense stereo"
 if [[ -f "$DATA/middlebury2003-cones/im2.png" ]]; then
   "$TN" stereo "$DATA/middlebury2003-cones/im2.png" "$DATA/middlebury2003-cones/im6.png" \

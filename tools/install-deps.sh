@@ -13,9 +13,10 @@ PACKAGES=(
   clang-format
 )
 # Peers that tests and benchmarks compare against (they skip visibly when absent):
-# GRASS GIS r.horizon for the horizon renderer. TERRANAV_WITH_PEERS=0 leaves them out.
+# GRASS GIS r.horizon for the horizon renderer, scikit-image's route_through_array for the
+# planner's stage 1 (tests/plan/skimage_route.py). TERRANAV_WITH_PEERS=0 leaves them out.
 if [[ "${TERRANAV_WITH_PEERS:-1}" == "1" ]]; then
-  PACKAGES+=(grass-core)
+  PACKAGES+=(grass-core python3-skimage)
 fi
 
 missing=()

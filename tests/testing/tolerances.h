@@ -103,4 +103,16 @@ inline constexpr double kDisparityReprojectionPx = 1e-3;
 // 2 DN, while the test also requires a 1.5 px wrong disparity to give more than twice the error.
 inline constexpr double kWarpMeanAbsDn = 2.0;
 
+// Path costs of the planner's grid A* vs a plain Dijkstra and scikit-image's MCP_Geometric: the
+// same double sums of the same edge costs in different orders (a few hundred terms of size ~1 to
+// 10) round apart by ~1e-13 relative; two different optimal paths differ by at least one float
+// cost's ulp (~1e-7 relative). 1e-9 lies between the two.
+inline constexpr double kPathCostRel = 1e-9;
+// Stage 2 inside the corridor vs over the whole map (the same search, restricted): the corridor
+// may cut off the optimum; the hierarchical planner is held to within 5 % of it.
+inline constexpr double kHierarchicalCostRel = 0.05;
+// Cost-map terms on analytic planes: exact in double, stored as float32 (relative 6e-8 of
+// values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
+inline constexpr double kCostMapTermAbs = 1e-6;
+
 }  // namespace terranav::testing

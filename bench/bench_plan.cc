@@ -1,0 +1,144 @@
+// Planner benchmarks: hierarchical A* against the single-stage pose search in one run, on a
+// 20 m x 20 m map at 2 cm (1000 x 1000 cells, the Nanokhod-class rover) and on the real 1 km map
+// at 1 m of ../shared/data (dom1_32_356_5699_1_nw_2020.tif, the simulator's rover); stage 1's
+// expanded nodes per second on that map's million cells. Counters: cost (path cost), expanded.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include "plan/internal/grid_astar.h"
+#include "terranav/plan/cost_map.h"
+#include "terranav/plan/planner.h"
+#include "terranav/plan/rover.h"
+
+namespace terranav::plan {
+namespace {
+
+std::string DataDir() {
+  const char* d = std::getenv("TERRANAV_DATA_DIR");
+  return d ? d : std::string(TERRANAV_SOURCE_DIR) + "/../shared/data";
+}
+
+RoverModel Nanokhod() { return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/nanokhod.json"); }
+RoverModel SimRover() { return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/sim_rover.json"); }
+
+// 20 m x 20 m at 2 cm: gentle undulation and seeded boulders (up to 15 cm high).
+const ElevationGrid& SiteMap() {
+  static const ElevationGrid g = [] {
+    ElevationGrid e;
+    e.posting_m = 0.02;
+    e.x0_m = -10, e.y0_m = 10;
+    e.height_m = Image<double>(1000, 1000);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> pos(-10, 10), rad(0.03, 0.15);
+    std::vector<Eigen::Vector3d> rocks;
+    for (int i = 0; i < 1500; ++i) {
+      const Eigen::Vector3d r(pos(rng), pos(rng), rad(rng));
+      if (std::abs(std::abs(r.x()) - 8) < 1 && std::abs(std::abs(r.y()) - 8) < 1) continue;
+      rocks.push_back(r);  // the start and goal areas stay clear
+    }
+    for (int y = 0; y < 1000; ++y) {
+      for (int x = 0; x < 1000; ++x) {
+        const double px = e.X(x), py = e.Y(y);
+        e.height_m(x, y) = 0.3 * std::sin(px / 3) * std::cos(py / 4);
+      }
+    }
+    for (const auto& r : rocks) {
+      const int c0 = static_cast<int>(e.Col(r.x())), r0 = static_cast<int>(e.Row(r.y()));
+      const int k = static_cast<int>(r.z() / 0.02) + 1;
+      for (int y = std::max(0, r0 - k); y <= std::min(999, r0 + k); ++y) {
+        for (int x = std::max(0, c0 - k); x <= std::min(999, c0 + k); ++x) {
+          const double d2 = std::pow(e.X(x) - r.x(), 2) + std::pow(e.Y(y) - r.y(), 2);
+          if (d2 < r.z() * r.z()) e.height_m(x, y) += std::sqrt(r.z() * r.z() - d2);
+        }
+      }
+    }
+    return e;
+  }();
+  return g;
+}
+
+void RunPlan(benchmark::State& state, const ElevationGrid& dem, const RoverModel& rover,
+             RoverPose2d start, RoverPose2d goal, bool single) {
+  TravelCostOptions tco;
+  tco.mast_xy_m = {dem.X(0.5 * dem.width()), dem.Y(0.5 * dem.height())};
+  const TravelCostMap map = ComputeTravelCostMap(dem, rover, tco);
+  PlannerOptions o;
+  o.single_stage = single;
+  PlanResult r;
+  for (auto _ : state) {
+    r = PlanPath(dem, map, rover, start, goal, o);
+    benchmark::DoNotOptimize(r.cost);
+  }
+  if (!r.success) {
+    state.SkipWithError(r.reason.c_str());
+    return;
+  }
+  state.counters["cost"] = r.cost.Total();
+  state.counters["stage1_expanded"] = static_cast<double>(r.stats.stage1_expanded);
+  state.counters["stage2_expanded"] = static_cast<double>(r.stats.stage2_expanded);
+  state.counters["stage1_ms"] = r.stats.stage1_ms;
+  state.SetLabel("CPU, one thread");
+}
+
+void BM_Site_Hierarchical(benchmark::State& s) {
+  RunPlan(s, SiteMap(), Nanokhod(), {-8, -8, 0}, {8, 8, 0}, false);
+}
+void BM_Site_SingleStage(benchmark::State& s) {
+  RunPlan(s, SiteMap(), Nanokhod(), {-8, -8, 0}, {8, 8, 0}, true);
+}
+
+const ElevationGrid* KmMap() {
+  static const ElevationGrid* g = [] () -> const ElevationGrid* {
+    const std::string p = DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
+    if (!std::filesystem::exists(p)) return nullptr;
+    return new ElevationGrid(ReadElevationGrid(p));
+  }();
+  return g;
+}
+RoverPose2d KmPose(double fx, double fy) {
+  const ElevationGrid& g = *KmMap();
+  return {g.X(fx * (g.width() - 1)), g.Y(fy * (g.height() - 1)), 0};
+}
+void BM_Km_Hierarchical(benchmark::State& s) {
+  if (!KmMap()) return s.SkipWithError("no ../shared/data");
+  RunPlan(s, *KmMap(), SimRover(), KmPose(0.1, 0.9), KmPose(0.9, 0.1), false);
+}
+void BM_Km_SingleStage(benchmark::State& s) {
+  if (!KmMap()) return s.SkipWithError("no ../shared/data");
+  RunPlan(s, *KmMap(), SimRover(), KmPose(0.1, 0.9), KmPose(0.9, 0.1), true);
+}
+
+// Stage 1 alone on the 1 km map's million cells (coarse cell = one map cell): nodes per second.
+void BM_Km_Stage1(benchmark::State& state) {
+  if (!KmMap()) return state.SkipWithError("no ../shared/data");
+  const RoverModel rover = SimRover();
+  TravelCostOptions tco;
+  tco.range_sigma_coefficient = 0;
+  const TravelCostMap map = ComputeTravelCostMap(*KmMap(), rover, tco);
+  internal::GridAStar astar;
+  size_t expanded = 0;
+  for (auto _ : state) {
+    const auto r = astar.Search(map.cost, map.impassable, {20, 20}, {map.width() - 21, map.height() - 21},
+                                Connectivity::k8);
+    expanded += r.expanded;
+    benchmark::DoNotOptimize(r.cost);
+  }
+  state.counters["expanded_per_s"] =
+      benchmark::Counter(static_cast<double>(expanded), benchmark::Counter::kIsRate);
+  state.SetLabel("CPU, one thread");
+}
+
+BENCHMARK(BM_Site_Hierarchical)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Site_SingleStage)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Km_Stage1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Km_Hierarchical)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Km_SingleStage)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+}  // namespace terranav::plan
+
+BENCHMARK_MAIN();
