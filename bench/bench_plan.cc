@@ -22,8 +22,12 @@ std::string DataDir() {
   return d ? d : std::string(TERRANAV_SOURCE_DIR) + "/../shared/data";
 }
 
-RoverModel Nanokhod() { return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/nanokhod.json"); }
-RoverModel SimRover() { return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/sim_rover.json"); }
+RoverModel Nanokhod() {
+  return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/nanokhod.json");
+}
+RoverModel SimRover() {
+  return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/sim_rover.json");
+}
 
 // 20 m x 20 m at 2 cm: gentle undulation and seeded boulders (up to 15 cm high).
 const ElevationGrid& SiteMap() {
@@ -61,6 +65,17 @@ const ElevationGrid& SiteMap() {
   return g;
 }
 
+Eigen::Vector2i NearestPassable(const TravelCostMap& map, int cx, int cy) {
+  for (int r = 0; r < std::max(map.width(), map.height()); ++r) {
+    for (int y = std::max(0, cy - r); y <= std::min(map.height() - 1, cy + r); ++y) {
+      for (int x = std::max(0, cx - r); x <= std::min(map.width() - 1, cx + r); ++x) {
+        if (!map.impassable(x, y)) return {x, y};
+      }
+    }
+  }
+  return {cx, cy};
+}
+
 void RunPlan(benchmark::State& state, const ElevationGrid& dem, const RoverModel& rover,
              RoverPose2d start, RoverPose2d goal, bool single) {
   TravelCostOptions tco;
@@ -68,6 +83,14 @@ void RunPlan(benchmark::State& state, const ElevationGrid& dem, const RoverModel
   const TravelCostMap map = ComputeTravelCostMap(dem, rover, tco);
   PlannerOptions o;
   o.single_stage = single;
+  o.lander_xy_m = {start.x_m, start.y_m};
+  o.tether_max_length_m = 1e6;  // the bench compares searches, not tethers
+  // Start and goal on the nearest passable cells of the map.
+  for (RoverPose2d* p : {&start, &goal}) {
+    const Eigen::Vector2i c = NearestPassable(map, static_cast<int>(std::lround(map.Col(p->x_m))),
+                                              static_cast<int>(std::lround(map.Row(p->y_m))));
+    p->x_m = map.X(c.x()), p->y_m = map.Y(c.y());
+  }
   PlanResult r;
   for (auto _ : state) {
     r = PlanPath(dem, map, rover, start, goal, o);
@@ -92,7 +115,7 @@ void BM_Site_SingleStage(benchmark::State& s) {
 }
 
 const ElevationGrid* KmMap() {
-  static const ElevationGrid* g = [] () -> const ElevationGrid* {
+  static const ElevationGrid* g = []() -> const ElevationGrid* {
     const std::string p = DataDir() + "/geotiff-test-data-dems/dom1_32_356_5699_1_nw_2020.tif";
     if (!std::filesystem::exists(p)) return nullptr;
     return new ElevationGrid(ReadElevationGrid(p));
@@ -122,8 +145,9 @@ void BM_Km_Stage1(benchmark::State& state) {
   internal::GridAStar astar;
   size_t expanded = 0;
   for (auto _ : state) {
-    const auto r = astar.Search(map.cost, map.impassable, {20, 20}, {map.width() - 21, map.height() - 21},
-                                Connectivity::k8);
+    const auto r =
+        astar.Search(map.cost, map.impassable, NearestPassable(map, 20, 20),
+                     NearestPassable(map, map.width() - 21, map.height() - 21), Connectivity::k8);
     expanded += r.expanded;
     benchmark::DoNotOptimize(r.cost);
   }
