@@ -29,7 +29,7 @@ RoverModel SimRover() {
   return ReadRoverJson(std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/sim_rover.json");
 }
 
-// 20 m x 20 m at 2 cm: gentle undulation and seeded boulders (up to 15 cm high).
+// 20 m x 20 m at 2 cm: gentle undulation and 300 seeded boulders (up to 15 cm high).
 const ElevationGrid& SiteMap() {
   static const ElevationGrid g = [] {
     ElevationGrid e;
@@ -39,7 +39,7 @@ const ElevationGrid& SiteMap() {
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> pos(-10, 10), rad(0.03, 0.15);
     std::vector<Eigen::Vector3d> rocks;
-    for (int i = 0; i < 1500; ++i) {
+    for (int i = 0; i < 300; ++i) {
       const Eigen::Vector3d r(pos(rng), pos(rng), rad(rng));
       if (std::abs(std::abs(r.x()) - 8) < 1 && std::abs(std::abs(r.y()) - 8) < 1) continue;
       rocks.push_back(r);  // the start and goal areas stay clear

@@ -47,11 +47,11 @@ ElevationGrid ReadElevationGrid(const std::string& path) {
   const terrain::DemInfo& info = dem.info();
   TN_CHECK(info.has_geotransform, IoError, path << ": has no geotransform (georeferencing)");
   const auto& gt = info.geotransform;
-  TN_CHECK(gt[2] == 0 && gt[4] == 0 && gt[1] > 0 && gt[5] < 0 &&
-               std::abs(gt[1] + gt[5]) <= 1e-6 * gt[1],
-           IoError,
-           path << ": must be north-up with square cells (geotransform " << gt[1] << ", " << gt[2]
-                << ", " << gt[4] << ", " << gt[5] << ")");
+  TN_CHECK(
+      gt[2] == 0 && gt[4] == 0 && gt[1] > 0 && gt[5] < 0 && std::abs(gt[1] + gt[5]) <= 1e-6 * gt[1],
+      IoError,
+      path << ": must be north-up with square cells (geotransform " << gt[1] << ", " << gt[2]
+           << ", " << gt[4] << ", " << gt[5] << ")");
   const OGRSpatialReference* srs = ds->GetSpatialRef();
   TN_CHECK(srs != nullptr, IoError,
            path << ": has no CRS; planning needs metres (a projected CRS or the site frame)");
@@ -149,8 +149,8 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
   rover.Validate();
   options.Validate();
   const int w = dem.width(), h = dem.height();
-  TN_CHECK(w >= 2 && h >= 2, InvalidArgument, "ComputeTravelCostMap: DEM " << w << "x" << h
-                                                                            << " is smaller than 2x2");
+  TN_CHECK(w >= 2 && h >= 2, InvalidArgument,
+           "ComputeTravelCostMap: DEM " << w << "x" << h << " is smaller than 2x2");
   const double post = dem.posting_m;
   const double extent_m = std::min(w, h) * post;
   TN_CHECK(std::max(rover.length_m, rover.width_m) < extent_m, InvalidArgument,
@@ -171,8 +171,8 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
   // Footprint plane: least squares over the square of the larger footprint side, on at most
   // 9 x 9 samples (the plane's slope and residual are footprint-scale quantities; narrow spikes
   // between the samples are the step term's, which looks at every cell).
-  const int r_fp = std::max(1, static_cast<int>(std::lround(0.5 * std::max(rover.length_m,
-                                                                             rover.width_m) / post)));
+  const int r_fp = std::max(
+      1, static_cast<int>(std::lround(0.5 * std::max(rover.length_m, rover.width_m) / post)));
   const int stride_fp = std::max(1, (2 * r_fp + 7) / 8);
   const double tan_max = std::tan(rover.max_slope_rad);
   // Step: the height jump between neighbouring cells beyond what a ramp at the rover's slope
@@ -251,7 +251,8 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
         rough = std::sqrt(ssr / n);
       }
       const double step = zmax(x, y);
-      const double d = std::hypot(dem.X(x) - options.mast_xy_m.x(), dem.Y(y) - options.mast_xy_m.y());
+      const double d =
+          std::hypot(dem.X(x) - options.mast_xy_m.x(), dem.Y(y) - options.mast_xy_m.y());
       const double range_sigma = options.range_sigma_coefficient * d * d;
       double band_sigma = dem.sigma_m.empty() ? 0.0 : dem.sigma_m(x, y);
       if (!std::isfinite(band_sigma)) band_sigma = seen ? 0.0 : options.unseen_sigma_m;
@@ -291,10 +292,13 @@ void WriteCostMapGeoTiff(const std::string& path, const TravelCostMap& map) {
   char** opts = CSLSetNameValue(nullptr, "COMPRESS", "DEFLATE");
   GDALDataset* ds = drv->Create(tmp.c_str(), map.width(), map.height(), 2, GDT_Float32, opts);
   CSLDestroy(opts);
-  TN_CHECK(ds != nullptr, IoError,
-           path << ": cannot create (" << terrain::LastGdalError() << ")");
-  double gt[6] = {map.x0_m - 0.5 * map.posting_m, map.posting_m, 0,
-                  map.y0_m + 0.5 * map.posting_m, 0,             -map.posting_m};
+  TN_CHECK(ds != nullptr, IoError, path << ": cannot create (" << terrain::LastGdalError() << ")");
+  double gt[6] = {map.x0_m - 0.5 * map.posting_m,
+                  map.posting_m,
+                  0,
+                  map.y0_m + 0.5 * map.posting_m,
+                  0,
+                  -map.posting_m};
   ds->SetGeoTransform(gt);
   if (!map.crs_wkt.empty()) ds->SetProjection(map.crs_wkt.c_str());
   Image<float> band1(map.width(), map.height()), band2(map.width(), map.height());
@@ -347,7 +351,8 @@ void WriteCostMapPng(const std::string& path, const TravelCostMap& map) {
       grey.at<uint8_t>(y, x) = static_cast<uint8_t>(std::lround(255.0 * (c - lo) / (hi - lo)));
     }
     for (int x = 0; x < 24; ++x) {
-      bar.at<uint8_t>(y, x) = static_cast<uint8_t>(std::lround(255.0 * (h - 1 - y) / std::max(1, h - 1)));
+      bar.at<uint8_t>(y, x) =
+          static_cast<uint8_t>(std::lround(255.0 * (h - 1 - y) / std::max(1, h - 1)));
     }
   }
   cv::Mat colour, bar_colour;

@@ -38,8 +38,8 @@ std::string DriveReport::ToJson() const {
 namespace {
 
 void Sample(const terrain::HeightFunction& height_at, double x, double y, double heading,
-            const RoverModel& rover, const terrain::ChassisGeometry& chassis,
-            const DriveOptions& o, DriveReport* rep) {
+            const RoverModel& rover, const terrain::ChassisGeometry& chassis, const DriveOptions& o,
+            DriveReport* rep) {
   ++rep->samples;
   const auto r = terrain::SettleOnContactPlane(
       height_at, x, y, Eigen::Vector2d(std::sin(heading), std::cos(heading)), chassis);
@@ -129,12 +129,12 @@ DriveReport EvaluateDrive(const terrain::HeightFunction& height_at,
     }
     rep.length_m += d;
   }
-  rep.tether_m = std::hypot(poses[0].x_m - options.lander_xy_m.x(),
-                            poses[0].y_m - options.lander_xy_m.y()) +
-                 rep.length_m;
+  rep.tether_m =
+      std::hypot(poses[0].x_m - options.lander_xy_m.x(), poses[0].y_m - options.lander_xy_m.y()) +
+      rep.length_m;
   rep.tether_exceeded = rover.tether_max_length_m > 0 && rep.tether_m > rover.tether_max_length_m;
-  rep.success = rep.tipovers == 0 && rep.collisions == 0 && rep.off_terrain == 0 &&
-                !rep.tether_exceeded;
+  rep.success =
+      rep.tipovers == 0 && rep.collisions == 0 && rep.off_terrain == 0 && !rep.tether_exceeded;
   return rep;
 }
 

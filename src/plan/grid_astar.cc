@@ -109,8 +109,8 @@ GridPathResult GridAStar::Search(ImageView<const float> cost, ImageView<const ui
   };
   static constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   static constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  const double kLen[8] = {1, 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0),
-                          std::sqrt(2.0)};
+  const double kLen[8] = {
+      1, 1, 1, 1, std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0), std::sqrt(2.0)};
   const int num_moves = eight ? 8 : 4;
   const uint32_t s = static_cast<uint32_t>(start.y()) * w + start.x();
   const uint32_t t = static_cast<uint32_t>(gy) * w + gx;

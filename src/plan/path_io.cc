@@ -104,8 +104,9 @@ nlohmann::json ReadPathJsonObject(const std::string& path) {
 
 std::string ReadPathJsonRoverPath(const std::string& path) {
   const nlohmann::json j = ReadPathJsonObject(path);
-  return j.contains("rover_json") && j["rover_json"].is_string() ? j["rover_json"].get<std::string>()
-                                                                 : "";
+  return j.contains("rover_json") && j["rover_json"].is_string()
+             ? j["rover_json"].get<std::string>()
+             : "";
 }
 
 Eigen::Vector2d ReadPathJsonLander(const std::string& path) {

@@ -36,13 +36,20 @@ double WrapAngle(double a) {
 
 const char* PlanTerminationName(PlanTermination t) {
   switch (t) {
-    case PlanTermination::kSuccess: return "success";
-    case PlanTermination::kStartImpassable: return "start_impassable";
-    case PlanTermination::kGoalImpassable: return "goal_impassable";
-    case PlanTermination::kTetherTooShort: return "tether_too_short";
-    case PlanTermination::kNoCorridor: return "no_corridor";
-    case PlanTermination::kNoPath: return "no_path";
-    case PlanTermination::kExpansionLimit: return "expansion_limit";
+    case PlanTermination::kSuccess:
+      return "success";
+    case PlanTermination::kStartImpassable:
+      return "start_impassable";
+    case PlanTermination::kGoalImpassable:
+      return "goal_impassable";
+    case PlanTermination::kTetherTooShort:
+      return "tether_too_short";
+    case PlanTermination::kNoCorridor:
+      return "no_corridor";
+    case PlanTermination::kNoPath:
+      return "no_path";
+    case PlanTermination::kExpansionLimit:
+      return "expansion_limit";
   }
   return "unknown";
 }
@@ -65,8 +72,8 @@ void PlannerOptions::Validate() const {
   TN_CHECK_OPTION(turn_m_per_rad >= 0 || turn_m_per_rad == -1, turn_m_per_rad,
                   "must be >= 0, or -1");
   TN_CHECK_OPTION_GE(tether_weight, 0);
-  TN_CHECK_OPTION(tipover_limit_fraction > 0 && tipover_limit_fraction <= 1,
-                  tipover_limit_fraction, "must be in (0, 1]");
+  TN_CHECK_OPTION(tipover_limit_fraction > 0 && tipover_limit_fraction <= 1, tipover_limit_fraction,
+                  "must be in (0, 1]");
   TN_CHECK_OPTION(tether_max_length_m > 0 || tether_max_length_m == -1, tether_max_length_m,
                   "must be > 0 [m], or -1 for the rover's");
   TN_CHECK(lander_xy_m.allFinite(), InvalidArgument, "PlannerOptions.lander_xy_m: must be finite");
@@ -82,8 +89,9 @@ class PoseSearch {
              const PlannerOptions& o, const Image<uint8_t>& corridor, double tether_max_m)
       : dem_(dem), map_(map), rover_(rover), o_(o), corridor_(corridor), tether_max_(tether_max_m) {
     const double post = map.posting_m;
-    step_cells_ = o.step_m > 0 ? std::max(1, static_cast<int>(std::lround(o.step_m / post)))
-                               : std::max(2, static_cast<int>(std::lround(0.5 * rover.length_m / post)));
+    step_cells_ = o.step_m > 0
+                      ? std::max(1, static_cast<int>(std::lround(o.step_m / post)))
+                      : std::max(2, static_cast<int>(std::lround(0.5 * rover.length_m / post)));
     nh_ = o.num_headings;
     for (int k = 0; k < nh_; ++k) {
       const double th = 2 * M_PI * k / nh_;
@@ -128,6 +136,23 @@ class PoseSearch {
   }
 
   int step_cells() const { return step_cells_; }
+  // Mean cost at the evaluation points of the rover at (x, y, heading); inf when a point is off
+  // the map or on an impassable cell.
+  double FootprintCost(double x, double y, double heading) const {
+    const double s = std::sin(heading), c = std::cos(heading);
+    double sum = 0;
+    for (const Eigen::Vector2d& p : points_) {
+      // Rover frame x forward (heading), y left.
+      const double px = x + p.x() * s - p.y() * c;
+      const double py = y + p.x() * c + p.y() * s;
+      const int cx = static_cast<int>(std::lround(map_.Col(px)));
+      const int cy = static_cast<int>(std::lround(map_.Row(py)));
+      if (cx < 0 || cy < 0 || cx >= map_.width() || cy >= map_.height()) return kInf;
+      if (map_.impassable(cx, cy)) return kInf;
+      sum += map_.cost(cx, cy);
+    }
+    return sum / points_.size();
+  }
 
   PlanResult Run(const RoverPose2d& start, const RoverPose2d& goal, double tether0_m) {
     PlanResult res;
@@ -164,7 +189,8 @@ class PoseSearch {
       int ucx, ucy;
       if (u == s_id) {
         ux = start.x_m, uy = start.y_m, uh = start.heading_rad;
-        ucx = static_cast<int>(std::lround(map_.Col(ux))), ucy = static_cast<int>(std::lround(map_.Row(uy)));
+        ucx = static_cast<int>(std::lround(map_.Col(ux))),
+        ucy = static_cast<int>(std::lround(map_.Row(uy)));
       } else {
         int bin;
         Decode(u, &ucx, &ucy, &bin);
@@ -217,9 +243,9 @@ class PoseSearch {
     res.stats.stage2_expanded = expanded;
     if (!found) {
       res.termination = limit ? PlanTermination::kExpansionLimit : PlanTermination::kNoPath;
-      res.reason = limit ? "stage 2 gave up after " + std::to_string(o_.max_expansions) +
-                               " expansions"
-                         : "no sequence of rover poses reaches the goal inside the search area";
+      res.reason =
+          limit ? "stage 2 gave up after " + std::to_string(o_.max_expansions) + " expansions"
+                : "no sequence of rover poses reaches the goal inside the search area";
       return res;
     }
     Reconstruct(&res);
@@ -247,33 +273,16 @@ class PoseSearch {
     return per_m * std::hypot(goal_.x_m - x, goal_.y_m - y);
   }
 
-  // Mean cost at the evaluation points of the rover at (x, y, heading); inf when a point is off
-  // the map or on an impassable cell.
-  double FootprintCost(double x, double y, double heading) const {
-    const double s = std::sin(heading), c = std::cos(heading);
-    double sum = 0;
-    for (const Eigen::Vector2d& p : points_) {
-      // Rover frame x forward (heading), y left.
-      const double px = x + p.x() * s - p.y() * c;
-      const double py = y + p.x() * c + p.y() * s;
-      const int cx = static_cast<int>(std::lround(map_.Col(px)));
-      const int cy = static_cast<int>(std::lround(map_.Row(py)));
-      if (cx < 0 || cy < 0 || cx >= map_.width() || cy >= map_.height()) return kInf;
-      if (map_.impassable(cx, cy)) return kInf;
-      sum += map_.cost(cx, cy);
-    }
-    return sum / points_.size();
-  }
   // max(|roll| / roll limit, |pitch| / pitch limit) of the settled rover; inf when it cannot stand.
   double TipRatio(double x, double y, double heading) const {
-    const auto r = terrain::SettleOnContactPlane(height_fn_, x, y,
-                                                 Eigen::Vector2d(std::sin(heading), std::cos(heading)),
-                                                 chassis_);
+    const auto r = terrain::SettleOnContactPlane(
+        height_fn_, x, y, Eigen::Vector2d(std::sin(heading), std::cos(heading)), chassis_);
     if (!r.success) return kInf;
     const Eigen::Matrix3d rot = r.site_from_rover.rotation().toRotationMatrix();
     const double pitch = std::asin(std::clamp(rot(2, 0), -1.0, 1.0));
     const double roll = std::asin(std::clamp(rot(2, 1), -1.0, 1.0));
-    return std::max(std::abs(roll) / rover_.RollLimitRad(), std::abs(pitch) / rover_.PitchLimitRad());
+    return std::max(std::abs(roll) / rover_.RollLimitRad(),
+                    std::abs(pitch) / rover_.PitchLimitRad());
   }
   bool PoseOk(double fp, double tip) const {
     return std::isfinite(fp) && tip <= o_.tipover_limit_fraction;
@@ -284,8 +293,9 @@ class PoseSearch {
     if (std::isnan(fp_[id])) {
       const double f = FootprintCost(map_.X(cx), map_.Y(cy), heading_[bin]);
       fp_[id] = static_cast<float>(f);
-      tip_[id] = std::isfinite(f) ? static_cast<float>(TipRatio(map_.X(cx), map_.Y(cy), heading_[bin]))
-                                  : std::numeric_limits<float>::infinity();
+      tip_[id] = std::isfinite(f)
+                     ? static_cast<float>(TipRatio(map_.X(cx), map_.Y(cy), heading_[bin]))
+                     : std::numeric_limits<float>::infinity();
     }
     *fp = fp_[id];
     *tip = tip_[id];
@@ -317,7 +327,8 @@ class PoseSearch {
   // Cost of: rotate from h0 to the drive heading, translate (x0,y0) -> (x1,y1); end pose cost
   // end_fp, end tip end_tip. Adds to *pc.
   bool TranslationCost(double x0, double y0, double h_rover, double x1, double y1, bool reverse,
-                       double end_fp, double end_tip, double rot, PathCost* pc, double* dist) const {
+                       double end_fp, double end_tip, double rot, PathCost* pc,
+                       double* dist) const {
     const double d = std::hypot(x1 - x0, y1 - y0);
     *dist = d;
     if (!CentreLineOk(x0, y0, x1, y1)) return false;
@@ -332,7 +343,8 @@ class PoseSearch {
     pc->terrain += terrain_cost;
     pc->reverse += reverse ? (o_.reverse_factor - 1) * terrain_cost : 0.0;
     pc->tipover += o_.tipover_weight * d * end_tip * end_tip;
-    pc->energy += o_.energy_weight * (rover_.rolling_resistance * d + climb + turn_m_ * std::abs(rot));
+    pc->energy +=
+        o_.energy_weight * (rover_.rolling_resistance * d + climb + turn_m_ * std::abs(rot));
     pc->tether += o_.tether_weight * d;
     return true;
   }
@@ -374,8 +386,10 @@ class PoseSearch {
                 PathCost* pc) const {
     const double d = std::hypot(goal_.x_m - ux, goal_.y_m - uy);
     double h_rover = uh;
-    if (d > 0) h_rover = WrapAngle(std::atan2(goal_.x_m - ux, goal_.y_m - uy) + (reverse ? M_PI : 0));
-    else if (reverse) return false;
+    if (d > 0)
+      h_rover = WrapAngle(std::atan2(goal_.x_m - ux, goal_.y_m - uy) + (reverse ? M_PI : 0));
+    else if (reverse)
+      return false;
     const double bin_w = 2 * M_PI / nh_;
     if (!rover_.turn_in_place && (std::abs(AngleDiff(h_rover, uh)) > 1.5 * bin_w ||
                                   std::abs(AngleDiff(goal_.heading_rad, h_rover)) > 1.5 * bin_w)) {
@@ -415,7 +429,8 @@ class PoseSearch {
     PathCost total;
     auto push = [&](double x, double y, double h, bool rev) {
       const RoverPose2d& last = poses.back();
-      if (last.x_m == x && last.y_m == y && std::abs(AngleDiff(h, last.heading_rad)) < 1e-12) return;
+      if (last.x_m == x && last.y_m == y && std::abs(AngleDiff(h, last.heading_rad)) < 1e-12)
+        return;
       poses.push_back({x, y, WrapAngle(h)});
       rev_flags.push_back(rev);
     };
@@ -524,8 +539,8 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
   options.Validate();
   rover.Validate();
   TN_CHECK(dem.width() == map.width() && dem.height() == map.height(), InvalidArgument,
-           "PlanPath: DEM " << dem.width() << "x" << dem.height() << " and cost map "
-                            << map.width() << "x" << map.height() << " differ");
+           "PlanPath: DEM " << dem.width() << "x" << dem.height() << " and cost map " << map.width()
+                            << "x" << map.height() << " differ");
   for (const auto* p : {&start, &goal}) {
     const char* name = p == &start ? "start" : "goal";
     TN_CHECK(std::isfinite(p->x_m) && std::isfinite(p->y_m), InvalidArgument,
@@ -549,16 +564,18 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
   const Eigen::Vector2i sc = cell_of(start), gc = cell_of(goal);
   if (map.impassable(sc.x(), sc.y())) {
     res.termination = PlanTermination::kStartImpassable;
-    res.reason = "the start is on an impassable cell (over a slope, step or roughness limit, or unseen)";
+    res.reason =
+        "the start is on an impassable cell (over a slope, step or roughness limit, or unseen)";
     return res;
   }
   if (map.impassable(gc.x(), gc.y())) {
     res.termination = PlanTermination::kGoalImpassable;
-    res.reason = "the goal is on an impassable cell (over a slope, step or roughness limit, or unseen)";
+    res.reason =
+        "the goal is on an impassable cell (over a slope, step or roughness limit, or unseen)";
     return res;
   }
-  const double tether0 = std::hypot(start.x_m - options.lander_xy_m.x(),
-                                    start.y_m - options.lander_xy_m.y());
+  const double tether0 =
+      std::hypot(start.x_m - options.lander_xy_m.x(), start.y_m - options.lander_xy_m.y());
   const double straight = std::hypot(goal.x_m - start.x_m, goal.y_m - start.y_m);
   if (tether0 + straight > tether_max) {
     res.termination = PlanTermination::kTetherTooShort;
@@ -578,9 +595,10 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
   Image<uint8_t> cblocked;
   if (!options.single_stage) {
     const auto t0 = std::chrono::steady_clock::now();
-    k = std::max(1, static_cast<int>(std::ceil(options.coarse_cell_factor *
-                                               std::max(rover.length_m, rover.width_m) /
-                                               map.posting_m - 1e-9)));
+    k = std::max(
+        1, static_cast<int>(std::ceil(options.coarse_cell_factor *
+                                          std::max(rover.length_m, rover.width_m) / map.posting_m -
+                                      1e-9)));
     CoarseGrid(map, k, options.coarse_blocked_fraction, &ccost, &cblocked);
     const Eigen::Vector2i csc(sc.x() / k, sc.y() / k), cgc(gc.x() / k, gc.y() / k);
     // The start and goal cells are passable on the map, so their blocks are kept open.
@@ -609,8 +627,10 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     if (!options.single_stage) {
       Image<uint8_t> cmask(ccost.width(), ccost.height(), 1, 0);
       for (const Eigen::Vector2i& c : coarse_path) {
-        for (int y = std::max(0, c.y() - margin); y <= std::min(ccost.height() - 1, c.y() + margin); ++y) {
-          for (int x = std::max(0, c.x() - margin); x <= std::min(ccost.width() - 1, c.x() + margin); ++x) {
+        for (int y = std::max(0, c.y() - margin); y <= std::min(ccost.height() - 1, c.y() + margin);
+             ++y) {
+          for (int x = std::max(0, c.x() - margin);
+               x <= std::min(ccost.width() - 1, c.x() + margin); ++x) {
             cmask(x, y) = 1;
           }
         }

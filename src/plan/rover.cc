@@ -89,7 +89,8 @@ RoverModel ReadRoverJson(const std::string& path) {
                  t["attachment_m"].size() == 2 && t["attachment_m"][0].is_number() &&
                  t["attachment_m"][1].is_number(),
              IoError, path << ": field 'tether.attachment_m' must be [x, y] in metres");
-    r.tether_attachment_m = {t["attachment_m"][0].get<double>(), t["attachment_m"][1].get<double>()};
+    r.tether_attachment_m = {t["attachment_m"][0].get<double>(),
+                             t["attachment_m"][1].get<double>()};
   }
   try {
     r.Validate();

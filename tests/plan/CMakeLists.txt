@@ -11,3 +11,10 @@ terranav_add_test(plan_planner_test
   SOURCES plan_planner_test.cc
   DEPS terranav_plan
   LABELS unit accuracy)
+terranav_add_test(plan_cli_test
+  SOURCES plan_cli_test.cc
+  DEPS terranav_terrain GDAL::GDAL
+  LABELS unit)
+add_dependencies(plan_cli_test terranav)
+target_compile_definitions(plan_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>"
+                           TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

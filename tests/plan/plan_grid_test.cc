@@ -46,7 +46,8 @@ double Dijkstra(const Image<float>& cost, const Image<uint8_t>& blocked, Eigen::
         if (vx < 0 || vy < 0 || vx >= w || vy >= h || blocked(vx, vy)) continue;
         const double len = (dx != 0 && dy != 0) ? std::sqrt(2.0) : 1.0;
         const double dv =
-            du + len * 0.5 * (static_cast<double>(cost(ux, uy)) + static_cast<double>(cost(vx, vy)));
+            du +
+            len * 0.5 * (static_cast<double>(cost(ux, uy)) + static_cast<double>(cost(vx, vy)));
         if (dv < d[vy * w + vx]) {
           d[vy * w + vx] = dv;
           q.emplace(dv, vy * w + vx);
@@ -177,9 +178,9 @@ TEST(PlanGridTest, AStarEqualsScikitImageRouteThroughArray) {
       const auto pairs = Pairs(g, 40);
       std::ostringstream cmd;
       cmd << py << " " << TERRANAV_SOURCE_DIR_TESTS << "/plan/skimage_route.py " << raw << " "
-          << g.cost.width() << " " << g.cost.height() << " "
-          << (conn == Connectivity::k8 ? 8 : 4);
-      for (const auto& [s, t] : pairs) cmd << " " << s.x() << "," << s.y() << "," << t.x() << "," << t.y();
+          << g.cost.width() << " " << g.cost.height() << " " << (conn == Connectivity::k8 ? 8 : 4);
+      for (const auto& [s, t] : pairs)
+        cmd << " " << s.x() << "," << s.y() << "," << t.x() << "," << t.y();
       const auto out = testing::RunCommand(cmd.str());
       ASSERT_EQ(out.code, 0) << out.out;
       std::istringstream lines(out.out);

@@ -69,8 +69,8 @@ void ExpectPathValid(const PlanResult& r, const TravelCostMap& map, bool check_c
     const RoverPose2d& b = r.poses[i];
     const double d = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
     if (d > 0) {  // a straight translation along the heading, forward or backward
-      const double along = (b.x_m - a.x_m) * std::sin(b.heading_rad) +
-                           (b.y_m - a.y_m) * std::cos(b.heading_rad);
+      const double along =
+          (b.x_m - a.x_m) * std::sin(b.heading_rad) + (b.y_m - a.y_m) * std::cos(b.heading_rad);
       EXPECT_NEAR(std::abs(along), d, 1e-9 * std::max(1.0, d)) << "pose " << i;
     }
     const int n = static_cast<int>(std::ceil(d / (0.25 * map.posting_m))) + 1;
@@ -107,8 +107,8 @@ TEST(PlanPlannerTest, HierarchicalStaysInCorridorAndCostsWithinFivePercentOfSing
     EXPECT_NEAR(h.poses.back().heading_rad, goal.heading_rad, 1e-12);
     // Driven over the same terrain with the contact-plane model: no tip-over, no collision,
     // margin at least the planner's unused share of the limit.
-    const DriveReport drive = EvaluateDrive(
-        [&](double x, double y) { return dem.HeightAt(x, y); }, h.poses, rover);
+    const DriveReport drive =
+        EvaluateDrive([&](double x, double y) { return dem.HeightAt(x, y); }, h.poses, rover);
     EXPECT_TRUE(drive.success) << drive.ToJson();
     EXPECT_EQ(drive.tipovers, 0);
     EXPECT_EQ(drive.collisions, 0) << drive.ToJson();

@@ -16,8 +16,8 @@ namespace terranav::plan::internal {
 
 struct GridPathResult {
   bool success = false;
-  double cost = 0;                        // in cell lengths * cost
-  std::vector<Eigen::Vector2i> cells;     // start to goal (col, row)
+  double cost = 0;                     // in cell lengths * cost
+  std::vector<Eigen::Vector2i> cells;  // start to goal (col, row)
   size_t expanded = 0;
 };
 
