@@ -122,20 +122,43 @@ const ElevationGrid* KmMap() {
   }();
   return g;
 }
-RoverPose2d KmPose(double fx, double fy) {
-  const ElevationGrid& g = *KmMap();
-  return {g.X(fx * (g.width() - 1)), g.Y(fy * (g.height() - 1)), 0};
+// The surface model is cut up by buildings and trees: the start near the south-west corner and
+// the goal the farthest cell towards the north-east that the map grid connects to it.
+std::pair<RoverPose2d, RoverPose2d> KmPair() {
+  static const std::pair<RoverPose2d, RoverPose2d> pair = [] {
+    const ElevationGrid& g = *KmMap();
+    TravelCostOptions tco;
+    tco.mast_xy_m = {g.X(0.5 * g.width()), g.Y(0.5 * g.height())};
+    const TravelCostMap map = ComputeTravelCostMap(g, SimRover(), tco);
+    const Eigen::Vector2i s = NearestPassable(map, g.width() / 10, g.height() * 9 / 10);
+    internal::GridAStar astar;
+    Eigen::Vector2i t = s;
+    for (int d = g.width() * 8 / 10; d > g.width() / 10; d -= 10) {
+      const Eigen::Vector2i c = NearestPassable(map, d, g.height() - 1 - d);
+      if (astar.Search(map.cost, map.impassable, s, c, Connectivity::k8).success) {
+        t = c;
+        break;
+      }
+    }
+    return std::make_pair(RoverPose2d{map.X(s.x()), map.Y(s.y()), 0},
+                          RoverPose2d{map.X(t.x()), map.Y(t.y()), 0});
+  }();
+  return pair;
 }
 void BM_Km_Hierarchical(benchmark::State& s) {
   if (!KmMap()) return s.SkipWithError("no ../shared/data");
-  RunPlan(s, *KmMap(), SimRover(), KmPose(0.1, 0.9), KmPose(0.9, 0.1), false);
+  RunPlan(s, *KmMap(), SimRover(), KmPair().first, KmPair().second, false);
+  s.counters["straight_m"] = std::hypot(KmPair().second.x_m - KmPair().first.x_m,
+                                        KmPair().second.y_m - KmPair().first.y_m);
 }
 void BM_Km_SingleStage(benchmark::State& s) {
   if (!KmMap()) return s.SkipWithError("no ../shared/data");
-  RunPlan(s, *KmMap(), SimRover(), KmPose(0.1, 0.9), KmPose(0.9, 0.1), true);
+  RunPlan(s, *KmMap(), SimRover(), KmPair().first, KmPair().second, true);
 }
 
 // Stage 1 alone on the 1 km map's million cells (coarse cell = one map cell): nodes per second.
+// Impassable cells cost 100 instead of being blocked, so that the search crosses the whole
+// million-cell grid corner to corner (blocked, the surface model falls apart in pieces).
 void BM_Km_Stage1(benchmark::State& state) {
   if (!KmMap()) return state.SkipWithError("no ../shared/data");
   const RoverModel rover = SimRover();
@@ -158,7 +181,7 @@ void BM_Km_Stage1(benchmark::State& state) {
 
 BENCHMARK(BM_Site_Hierarchical)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Site_SingleStage)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_Km_Stage1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Km_Stage1)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_Km_Hierarchical)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Km_SingleStage)->Unit(benchmark::kMillisecond)->Iterations(1);
 
