@@ -166,16 +166,27 @@ void BM_Km_Stage1(benchmark::State& state) {
   tco.range_sigma_coefficient = 0;
   const TravelCostMap map = ComputeTravelCostMap(*KmMap(), rover, tco);
   internal::GridAStar astar;
+  // Impassable cells cost 100 instead of being blocked, so that the search crosses the whole
+  // million-cell grid corner to corner (blocked, the surface model falls apart in pieces).
+  Image<float> cost = map.cost;
+  const Image<uint8_t> open(map.width(), map.height(), 1, 0);
+  for (int y = 0; y < map.height(); ++y) {
+    for (int x = 0; x < map.width(); ++x) {
+      if (map.impassable(x, y)) cost(x, y) = 100;
+    }
+  }
+  const Eigen::Vector2i start(0, 0), goal(map.width() - 1, map.height() - 1);
   size_t expanded = 0;
+  internal::GridPathResult r;
   for (auto _ : state) {
-    const auto r =
-        astar.Search(map.cost, map.impassable, NearestPassable(map, 20, 20),
-                     NearestPassable(map, map.width() - 21, map.height() - 21), Connectivity::k8);
+    r = astar.Search(cost, open, start, goal, Connectivity::k8);
     expanded += r.expanded;
     benchmark::DoNotOptimize(r.cost);
   }
   state.counters["expanded_per_s"] =
       benchmark::Counter(static_cast<double>(expanded), benchmark::Counter::kIsRate);
+  state.counters["expanded"] = static_cast<double>(r.expanded);
+  state.counters["cost"] = r.cost;
   state.SetLabel("CPU, one thread");
 }
 

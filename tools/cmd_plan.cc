@@ -2,9 +2,9 @@
 // lander paper's path planner (travel cost map, hierarchical A*; README.md "Path planning").
 // Headings are degrees clockwise from north (README.md, "Naming rule").
 #include <chrono>
-#include <limits>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -12,8 +12,8 @@
 #include "commands.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
-#include "terranav/plan/drive.h"
 #include "terranav/plan/cost_map.h"
+#include "terranav/plan/drive.h"
 #include "terranav/plan/path_io.h"
 #include "terranav/plan/planner.h"
 #include "terranav/plan/rover.h"
@@ -45,8 +45,8 @@ plan::RoverPose2d ParsePose(const std::string& flag, const std::string& text) {
     TN_CHECK(used == rest.size(), InvalidArgument,
              flag << "=" << text << ": must be x_m,y_m,heading_deg");
   } catch (const std::logic_error&) {
-    TN_THROW(InvalidArgument, flag << "=" << text << ": heading_deg '" << rest
-                                   << "' is not a number");
+    TN_THROW(InvalidArgument,
+             flag << "=" << text << ": heading_deg '" << rest << "' is not a number");
   }
   TN_CHECK(std::isfinite(p.x_m) && std::isfinite(p.y_m), InvalidArgument,
            flag << "=" << text << ": x_m and y_m must be finite");
@@ -112,7 +112,8 @@ int RunPlan(const PlanArgs& a) {
   } else {
     tco.mast_xy_m = {dem.X(0.5 * (dem.width() - 1)), dem.Y(0.5 * (dem.height() - 1))};
     char line[160];
-    std::snprintf(line, sizeof(line), "plan: mast and tether anchor at the map's centre (%.1f, %.1f)",
+    std::snprintf(line, sizeof(line),
+                  "plan: mast and tether anchor at the map's centre (%.1f, %.1f)",
                   tco.mast_xy_m.x(), tco.mast_xy_m.y());
     PrintLine(line);
   }

@@ -30,8 +30,8 @@ std::string WriteDem(const std::string& name, double side_m, double posting_m, b
   const int n = static_cast<int>(std::lround(side_m / posting_m)) + 1;
   GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
   GDALDataset* ds = drv->Create(path.c_str(), n, n, 1, GDT_Float32, nullptr);
-  double gt[6] = {-0.5 * side_m - 0.5 * posting_m, posting_m, 0, 0.5 * side_m + 0.5 * posting_m,
-                  0, -posting_m};
+  double gt[6] = {-0.5 * side_m - 0.5 * posting_m, posting_m, 0,
+                  0.5 * side_m + 0.5 * posting_m,  0,         -posting_m};
   ds->SetGeoTransform(gt);
   OGRSpatialReference srs;
   srs.importFromEPSG(32633);
@@ -40,11 +40,10 @@ std::string WriteDem(const std::string& name, double side_m, double posting_m, b
   for (int y = 0; y < n; ++y) {
     for (int x = 0; x < n; ++x) {
       const double px = gt[0] + (x + 0.5) * posting_m, py = gt[3] - (y + 0.5) * posting_m;
-      z[y * n + x] = nodata ? -9999.0f
-                            : static_cast<float>(0.05 * px +
-                                                 (std::abs(px - 1) < 0.3 && std::abs(py - 1) < 0.3
-                                                      ? 0.5
-                                                      : 0.0));
+      z[y * n + x] =
+          nodata ? -9999.0f
+                 : static_cast<float>(
+                       0.05 * px + (std::abs(px - 1) < 0.3 && std::abs(py - 1) < 0.3 ? 0.5 : 0.0));
     }
   }
   ds->GetRasterBand(1)->SetNoDataValue(-9999);
@@ -59,10 +58,10 @@ const std::string kSimRover = std::string(TERRANAV_SOURCE_DIR) + "/tools/rovers/
 TEST(PlanCli, PlansWritesEveryOutputAndDrivesIt) {
   const std::string dem = WriteDem("dem.tif", 6, 0.05, false);
   const std::string d = TempDir();
-  const auto r = Exec("plan --dem " + dem + " --rover " + kSimRover +
-                      " --start -2,-2,0 --goal -2,2,90 -o " + d + "/p.json --csv " + d +
-                      "/p.csv --png " + d + "/p.png --cost-map " + d + "/c.tif --cost-png " + d +
-                      "/c.png");
+  const auto r =
+      Exec("plan --dem " + dem + " --rover " + kSimRover + " --start -2,-2,0 --goal -2,2,90 -o " +
+           d + "/p.json --csv " + d + "/p.csv --png " + d + "/p.png --cost-map " + d +
+           "/c.tif --cost-png " + d + "/c.png");
   ASSERT_EQ(r.code, 0) << r.out;
   for (const char* f : {"/p.json", "/p.csv", "/p.png", "/c.tif", "/c.png"}) {
     EXPECT_TRUE(std::filesystem::exists(d + f)) << f;
@@ -78,7 +77,8 @@ TEST(PlanCli, PlansWritesEveryOutputAndDrivesIt) {
   ASSERT_NE(ds, nullptr);
   ASSERT_EQ(ds->GetRasterCount(), 2);
   float cost = 0, mask = 0;
-  const int col = static_cast<int>(std::lround((1 + 3) / 0.05)), row = col - static_cast<int>(2 / 0.05);
+  const int col = static_cast<int>(std::lround((1 + 3) / 0.05)),
+            row = col - static_cast<int>(2 / 0.05);
   EXPECT_EQ(ds->GetRasterBand(1)->RasterIO(GF_Read, col, row, 1, 1, &cost, 1, 1, GDT_Float32, 0, 0),
             CE_None);
   EXPECT_EQ(ds->GetRasterBand(2)->RasterIO(GF_Read, col, row, 1, 1, &mask, 1, 1, GDT_Float32, 0, 0),
@@ -109,13 +109,15 @@ TEST(PlanCli, BadInputIsOneClearLineAndNoOutput) {
   ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --tether-m 0", 2, "--tether-m=0");
   ExpectRefused(base + " --start -20,-2,0 --goal 2,2,0", 2, "outside the map");
   ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --csv x.txt", 2, "--csv=x.txt");
-  ExpectRefused("plan --dem " + WriteDem("nodata.tif", 6, 0.05, true) + " --start 0,0,0 --goal 1,1,0",
-                3, "no valid height");
+  ExpectRefused(
+      "plan --dem " + WriteDem("nodata.tif", 6, 0.05, true) + " --start 0,0,0 --goal 1,1,0", 3,
+      "no valid height");
   ExpectRefused("plan --dem " + WriteDem("tiny.tif", 0.5, 0.05, false) + " --rover " + kSimRover +
                     " --start 0,0,0 --goal 0.1,0.1,0",
                 2, "larger than the map");
-  ExpectRefused("plan --dem " + dem + " --start -2,-2,0 --goal 2,2,0 --rover /nonexistent/rover.json", 3,
-                "/nonexistent/rover.json");
+  ExpectRefused(
+      "plan --dem " + dem + " --start -2,-2,0 --goal 2,2,0 --rover /nonexistent/rover.json", 3,
+      "/nonexistent/rover.json");
   const std::string data = terranav::testing::DataDir();
   if (!data.empty()) {
     ExpectRefused("plan --dem " + data + "/geotiff-test-data-dems/LisbonElevation.tif" +

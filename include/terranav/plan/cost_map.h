@@ -1,8 +1,9 @@
 // Travel cost map (TCM) of the lander paper's path planner: per DEM cell a cost from the local
 // slope and roughness (least-squares plane over the rover's footprint), the step height (the
-// jump between neighbouring cells beyond a ramp at the slope limit), the uncertainty of the elevation (the DEM's sigma band when it
-// has one, plus a stereo range error growing as the square of the distance from the lander's
-// mast), and a mask of cells the rover cannot enter (over a limit, or unseen).
+// jump between neighbouring cells beyond a ramp at the slope limit), the uncertainty of the
+// elevation (the DEM's sigma band when it has one, plus a stereo range error growing as the square
+// of the distance from the lander's mast), and a mask of cells the rover cannot enter (over a
+// limit, or unseen).
 #pragma once
 
 #include <Eigen/Core>
@@ -63,8 +64,8 @@ struct TravelCostOptions {
 };
 
 struct TravelCostMap {
-  Image<float> cost;         // >= 1 where passable; +inf where impassable
-  Image<uint8_t> impassable; // 1: over a limit or unseen-forbidden, 0: passable
+  Image<float> cost;          // >= 1 where passable; +inf where impassable
+  Image<uint8_t> impassable;  // 1: over a limit or unseen-forbidden, 0: passable
   Image<float> slope_rad, roughness_m, step_m, sigma_m;  // the terms, for inspection
   double x0_m = 0, y0_m = 0, posting_m = 1;
   std::string crs_wkt;

@@ -14,10 +14,10 @@
 namespace terranav::plan {
 
 struct DriveOptions {
-  double step_m = 0.01;                      // [m] sampling of translations, > 0
-  double turn_step_rad = 2.0 * M_PI / 180;   // [rad] sampling of rotations, > 0
-  double sample_spacing_m = 0.02;            // [m] terrain samples under the belly, > 0
-  Eigen::Vector2d lander_xy_m{0, 0};         // tether anchor
+  double step_m = 0.01;                     // [m] sampling of translations, > 0
+  double turn_step_rad = 2.0 * M_PI / 180;  // [rad] sampling of rotations, > 0
+  double sample_spacing_m = 0.02;           // [m] terrain samples under the belly, > 0
+  Eigen::Vector2d lander_xy_m{0, 0};        // tether anchor
   void Validate() const;
 };
 

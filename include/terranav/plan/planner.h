@@ -40,19 +40,19 @@ struct PlannerOptions {
   int num_headings = 16;  // heading bins of stage 2, in [4, 64], a multiple of 4
   // Translation of one operator [m]; 0: half the rover's length, at least two map cells.
   double step_m = 0;
-  int max_rotation_bins = 2;  // largest rotation of one operator, in heading bins, >= 1
-  double reverse_factor = 1.5;  // cost factor of driving backwards (no forward view), >= 1
+  int max_rotation_bins = 2;      // largest rotation of one operator, in heading bins, >= 1
+  double reverse_factor = 1.5;    // cost factor of driving backwards (no forward view), >= 1
   double safety_margin_m = 0.02;  // [m] added around the footprint's evaluation points, >= 0
   // Weights of the cost terms (each in metres of flat ground):
-  double tipover_weight = 2;    // * distance * (tilt / tip-over limit)^2
-  double energy_weight = 1;     // * (rolling resistance * distance + height climbed [m])
-  double turn_m_per_rad = -1;   // energy of turning in place, metres per radian; -1: track / 2
-  double tether_weight = 0.1;   // * tether paid out [m]
+  double tipover_weight = 2;   // * distance * (tilt / tip-over limit)^2
+  double energy_weight = 1;    // * (rolling resistance * distance + height climbed [m])
+  double turn_m_per_rad = -1;  // energy of turning in place, metres per radian; -1: track / 2
+  double tether_weight = 0.1;  // * tether paid out [m]
   // Tip-over: a pose whose tilt exceeds this share of the limit is forbidden.
   double tipover_limit_fraction = 0.7;  // in (0, 1]
-  double tether_max_length_m = -1;  // [m] -1: the rover's; 0 is invalid
-  Eigen::Vector2d lander_xy_m{0, 0};  // [m] tether anchor (the site origin by default)
-  size_t max_expansions = 20000000;   // stage 2 give-up
+  double tether_max_length_m = -1;      // [m] -1: the rover's; 0 is invalid
+  Eigen::Vector2d lander_xy_m{0, 0};    // [m] tether anchor (the site origin by default)
+  size_t max_expansions = 20000000;     // stage 2 give-up
   void Validate() const;
 };
 
@@ -76,7 +76,7 @@ struct PlanStats {
   double stage1_ms = 0, stage2_ms = 0, cost_map_ms = 0;
   size_t stage1_expanded = 0, stage2_expanded = 0;
   int coarse_width = 0, coarse_height = 0, coarse_cell_cells = 0;
-  double stage1_cost = 0;    // of the corridor path on the coarse grid
+  double stage1_cost = 0;     // of the corridor path on the coarse grid
   size_t corridor_cells = 0;  // map cells inside the corridor
   int corridor_margin_used = 0;
 };
@@ -84,14 +84,14 @@ struct PlanStats {
 struct PlanResult {
   bool success = false;
   PlanTermination termination = PlanTermination::kNoPath;
-  std::string reason;               // one line when !success
-  std::vector<RoverPose2d> poses;   // start to goal; consecutive poses differ by a rotation in
-                                    // place or a straight translation (forward or backward)
-  std::vector<bool> reverse;        // per pose after the first: reached by driving backwards
-  double length_m = 0;              // driven distance
-  double tether_m = 0;              // tether paid out at the goal (from the lander)
+  std::string reason;              // one line when !success
+  std::vector<RoverPose2d> poses;  // start to goal; consecutive poses differ by a rotation in
+                                   // place or a straight translation (forward or backward)
+  std::vector<bool> reverse;       // per pose after the first: reached by driving backwards
+  double length_m = 0;             // driven distance
+  double tether_m = 0;             // tether paid out at the goal (from the lander)
   PathCost cost;
-  Image<uint8_t> corridor;          // on the map grid, 1 inside (all 1 for single stage)
+  Image<uint8_t> corridor;                   // on the map grid, 1 inside (all 1 for single stage)
   std::vector<Eigen::Vector2i> coarse_path;  // stage-1 cells
   PlanStats stats;
 };
