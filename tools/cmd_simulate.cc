@@ -16,6 +16,7 @@
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/output_transaction.h"
+#include "terranav/plan/path_io.h"
 #include "terranav/render/egl_context.h"
 #include "terranav/sim/scenario.h"
 #include "terranav/sim/terrain.h"
@@ -42,6 +43,8 @@ struct SimArgs {
   int width = 1388, height = 1038;
   int max_frames = sim::RoverOptions{}.max_frames;
   CLI::Option *path_opt = nullptr, *path_alias_opt = nullptr;
+  std::string path_json, rover_json;  // traverse --path-json: drive a planned path
+  bool no_render = false;
   // view
   double rover_x_m = 3, rover_y_m = 4, rover_heading_deg = 60;
   std::string rover_deprecated;  // old --rover "x,y,yaw_deg", yaw counter-clockwise from east
@@ -68,12 +71,16 @@ void RequireOutput(const SimArgs& a) {
 struct DatasetOutput {
   OutputTransaction txn;
   std::string dir;  // where the writers write
-  explicit DatasetOutput(const SimArgs& a) {
+  // `marker`: the file every complete output of this kind holds (a drive-only run of traverse
+  // --path-json --no-render writes drive.json and no manifest).
+  explicit DatasetOutput(const SimArgs& a, const std::string& marker = "manifest.json") {
     RequireOutput(a);
     txn.AddInput(a.dem, "--dem");
     txn.AddInput(a.terrain_tif, "--terrain");
     txn.AddInput(a.texture, "--texture");
-    dir = txn.AddFolder(a.out, "-o", "manifest.json");
+    txn.AddInput(a.path_json, "--path-json");
+    txn.AddInput(a.rover_json, "--rover");
+    dir = txn.AddFolder(a.out, "-o", marker);
   }
 };
 
@@ -298,6 +305,17 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
     AddDeprecatedAlias(cmd, "--height", "--height-px", &a->height)->check(CLI::Range(16, 16384));
     // Either name counts as given (an empty --path "" is an error, not the default path).
     a->path_alias_opt = path_alias;
+    CLI::Option* path_json =
+        cmd->add_option("--path-json", a->path_json,
+                        "Drive a planned path (terranav plan -o path.json) over the terrain with "
+                        "the contact-plane model: tip-over margin, collisions, tether "
+                        "(DIR/drive.json); exit 1 when the drive fails")
+            ->excludes(a->path_opt)
+            ->excludes(path_alias);
+    cmd->add_option("--rover", a->rover_json, "Rover JSON for --path-json (default: the plan's)")
+        ->needs(path_json);
+    cmd->add_flag("--no-render", a->no_render, "With --path-json: evaluate the drive only")
+        ->needs(path_json);
     cmd->callback([run, a] {
       *run = [a]() -> int {
         sim::RoverOptions o;
@@ -313,9 +331,26 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         o.stereo.render = RenderOf(*a, o.stereo.render);
         if (a->noise_dn >= 0) o.stereo.sensor.noise_sigma_dn = a->noise_dn;
         o.Validate();  // sizes and the frame count before the terrain is made
-        DatasetOutput out(*a);
+        DatasetOutput out(*a, a->no_render ? "drive.json" : "manifest.json");
         std::string source;
         const sim::Terrain t = MakeTerrain(*a, &source);
+        int drive_rc = kExitOk;
+        if (!a->path_json.empty()) {  // a planned path: its drive first, then its frames
+          drive_rc = RunPlannedDrive(
+              a->path_json, a->rover_json, [&t](double x, double y) { return t.HeightAt(x, y); },
+              out.dir + "/drive.json");
+          if (a->no_render) {
+            out.txn.Commit();  // the drive report is the result, a failed drive included
+            return drive_rc;
+          }
+          o.path_xy_m.clear();
+          for (const plan::RoverPose2d& p : plan::ReadPathJsonPoses(a->path_json)) {
+            const Eigen::Vector2d xy(p.x_m, p.y_m);
+            if (o.path_xy_m.empty() || (o.path_xy_m.back() - xy).norm() > 1e-9) {
+              o.path_xy_m.push_back(xy);
+            }
+          }
+        }
         sim::PlanTraverse(t, o);  // impossible paths fail before the renderer starts
         auto ctx = render::EglContext::Create();
         sim::Scene scene(ctx, t);
@@ -326,7 +361,7 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         out.txn.Commit();
         PrintLine("wrote " + std::to_string(r.frames.size()) + " frames, manifest " + a->out +
                   "/manifest.json");
-        return kExitOk;
+        return drive_rc;
       };
     });
   }
