@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/output_transaction.h"
 #include "terranav/plan/cost_map.h"
 #include "terranav/plan/drive.h"
 #include "terranav/plan/path_io.h"
@@ -83,22 +84,23 @@ std::string DefaultRoverPath() {
 int RunPlan(const PlanArgs& a) {
   TN_CHECK(!a.dem.empty(), InvalidArgument, "--dem is required");
   TN_CHECK(!a.out.empty(), InvalidArgument, "-o/--output path.json is required");
-  CheckExtension("-o", a.out, {".json"});
-  CheckExtension("--csv", a.csv, {".csv"});
-  CheckExtension("--png", a.png, {".png"});
-  CheckExtension("--cost-map", a.cost_map, {".tif", ".tiff"});
-  CheckExtension("--cost-png", a.cost_png, {".png"});
-  for (const std::string* p : {&a.out, &a.csv, &a.png, &a.cost_map, &a.cost_png}) {
-    if (p->empty()) continue;
-    const auto dir = std::filesystem::absolute(*p).parent_path();
-    TN_CHECK(std::filesystem::is_directory(dir), IoError,
-             *p << ": the folder " << dir.string() << " does not exist");
-  }
+  const std::string rover_path = a.rover.empty() ? DefaultRoverPath() : a.rover;
+  // Every output declared before any work (README.md "Errors, exit codes and limits"): written
+  // under temporary names and renamed into place together at the end.
+  OutputTransaction txn;
+  txn.AddInput(a.dem, "--dem");
+  txn.AddInput(rover_path, "--rover");
+  const std::string out_tmp = txn.AddFile(a.out, "-o", {".json"});
+  const std::string csv_tmp = a.csv.empty() ? "" : txn.AddFile(a.csv, "--csv", {".csv"});
+  const std::string png_tmp = a.png.empty() ? "" : txn.AddFile(a.png, "--png", {".png"});
+  const std::string cost_map_tmp =
+      a.cost_map.empty() ? "" : txn.AddFile(a.cost_map, "--cost-map", {".tif", ".tiff"});
+  const std::string cost_png_tmp =
+      a.cost_png.empty() ? "" : txn.AddFile(a.cost_png, "--cost-png", {".png"});
   const plan::RoverPose2d start = ParsePose("--start", a.start);
   const plan::RoverPose2d goal = ParsePose("--goal", a.goal);
   TN_CHECK(a.tether_m == -1 || (std::isfinite(a.tether_m) && a.tether_m > 0), InvalidArgument,
            "--tether-m=" << a.tether_m << ": must be > 0 [m]");
-  const std::string rover_path = a.rover.empty() ? DefaultRoverPath() : a.rover;
   const plan::RoverModel rover = plan::ReadRoverJson(rover_path);
   const plan::ElevationGrid dem = plan::ReadElevationGrid(a.dem);
   plan::TravelCostOptions tco;
@@ -128,16 +130,19 @@ int RunPlan(const PlanArgs& a) {
   po.lander_xy_m = tco.mast_xy_m;
   plan::PlanResult r = plan::PlanPath(dem, map, rover, start, goal, po);
   r.stats.cost_map_ms = cost_map_ms;
-  if (!a.cost_map.empty()) plan::WriteCostMapGeoTiff(a.cost_map, map);
-  if (!a.cost_png.empty()) plan::WriteCostMapPng(a.cost_png, map);
-  plan::WritePathJson(a.out, r, rover, a.dem, start, goal, rover_path, po.lander_xy_m);
+  if (!a.cost_map.empty()) plan::WriteCostMapGeoTiff(cost_map_tmp, map);
+  if (!a.cost_png.empty()) plan::WriteCostMapPng(cost_png_tmp, map);
+  plan::WritePathJson(out_tmp, r, rover, a.dem, start, goal, rover_path, po.lander_xy_m);
+  // No path is a result: the JSON gives the reason, the CSV has its header only and the PNG shows
+  // the map (and the corridor, when stage 1 found one).
+  if (!a.csv.empty()) plan::WritePathCsv(csv_tmp, r.poses);
+  if (!a.png.empty()) plan::WritePathPng(png_tmp, dem, map, r);
+  txn.Commit();
   if (!r.success) {
     PrintLine(std::string("plan: no path (") + plan::PlanTerminationName(r.termination) +
               "): " + r.reason + "; wrote " + a.out);
     return kExitFailed;
   }
-  if (!a.csv.empty()) plan::WritePathCsv(a.csv, r.poses);
-  if (!a.png.empty()) plan::WritePathPng(a.png, dem, map, r);
   char line[400];
   std::snprintf(line, sizeof(line),
                 "plan: %zu poses, %.2f m, cost %.2f (terrain %.2f, tip-over %.2f, energy %.2f, "
@@ -187,17 +192,24 @@ void AddPlanCommand(CLI::App& app, Runner* run) {
   cmd->add_option("--start", a->start, "Start pose x_m,y_m,heading_deg (clockwise from north)");
   cmd->add_option("--goal", a->goal, "Goal pose x_m,y_m,heading_deg (clockwise from north)");
   cmd->add_option("--rover", a->rover, "Rover JSON (default: the Nanokhod-class rover)");
-  cmd->add_option("--tether-m", a->tether_m, "Tether length [m] (default: the rover's)");
+  cmd->add_option("--tether-m", a->tether_m, "Tether length [m] (default: the rover's)")
+      ->check(Positive());
   cmd->add_flag("--single-stage", a->single_stage,
                 "Search rover poses over the whole map (no corridor), for comparison");
   cmd->add_flag("--four-connected", a->four_connected,
                 "Stage 1 on the 4-connected grid (the lander paper's) instead of 8-connected");
   cmd->add_flag("--unseen-passable", a->unseen_passable,
                 "Unseen (nodata) cells are passable at high uncertainty instead of forbidden");
-  cmd->add_option("--mast-x-m", a->mast_x_m,
-                  "Lander mast and tether anchor east [m] (default: the site origin when on the "
-                  "map, else the map's centre)");
-  cmd->add_option("--mast-y-m", a->mast_y_m, "Lander mast and tether anchor north [m]");
+  CLI::Option* mast_x =
+      cmd->add_option("--mast-x-m", a->mast_x_m,
+                      "Lander mast and tether anchor east [m] (default: the site origin when on "
+                      "the map, else the map's centre)")
+          ->check(Finite());
+  CLI::Option* mast_y =
+      cmd->add_option("--mast-y-m", a->mast_y_m, "Lander mast and tether anchor north [m]")
+          ->check(Finite());
+  mast_x->needs(mast_y);
+  mast_y->needs(mast_x);
   cmd->add_option("-o,--output", a->out, "Path JSON (poses, cost by term, statistics)");
   cmd->add_option("--csv", a->csv, "Poses CSV x_m,y_m,heading_deg");
   cmd->add_option("--png", a->png, "The path and corridor on the hillshade");

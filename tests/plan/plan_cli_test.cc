@@ -106,9 +106,9 @@ TEST(PlanCli, BadInputIsOneClearLineAndNoOutput) {
   const std::string dem = WriteDem("bad.tif", 6, 0.05, false);
   const std::string base = "plan --dem " + dem + " --rover " + kSimRover;
   ExpectRefused(base + " --start -2,-2,nan --goal 2,2,0", 2, "heading_deg");
-  ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --tether-m 0", 2, "--tether-m=0");
+  ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --tether-m 0", 2, "--tether-m: value 0");
   ExpectRefused(base + " --start -20,-2,0 --goal 2,2,0", 2, "outside the map");
-  ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --csv x.txt", 2, "--csv=x.txt");
+  ExpectRefused(base + " --start -2,-2,0 --goal 2,2,0 --csv x.txt", 2, "--csv x.txt");
   ExpectRefused(
       "plan --dem " + WriteDem("nodata.tif", 6, 0.05, true) + " --start 0,0,0 --goal 1,1,0", 3,
       "no valid height");
