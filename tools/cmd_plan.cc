@@ -57,19 +57,6 @@ plan::RoverPose2d ParsePose(const std::string& flag, const std::string& text) {
   return p;
 }
 
-void CheckExtension(const std::string& flag, const std::string& path,
-                    std::initializer_list<const char*> exts) {
-  if (path.empty()) return;
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* e : exts) {
-    if (ext == e) return;
-  }
-  std::string list;
-  for (const char* e : exts) list += std::string(list.empty() ? "" : " or ") + e;
-  TN_THROW(InvalidArgument, flag << "=" << path << ": must end in " << list);
-}
-
 // The default rover (README.md "Rover JSON"): beside the installed binary, else the source tree.
 std::string DefaultRoverPath() {
   std::error_code ec;
@@ -161,7 +148,6 @@ int RunPlan(const PlanArgs& a) {
 
 int RunPlannedDrive(const std::string& path_json, const std::string& rover_json,
                     const terrain::HeightFunction& height_at, const std::string& report_path) {
-  if (!report_path.empty()) CheckExtension("drive report", report_path, {".json"});
   const std::vector<plan::RoverPose2d> poses = plan::ReadPathJsonPoses(path_json);
   std::string rover_path = rover_json;
   if (rover_path.empty()) rover_path = plan::ReadPathJsonRoverPath(path_json);
