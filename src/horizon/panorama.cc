@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "horizon/internal/text.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 
@@ -20,13 +21,6 @@ namespace terranav::horizon {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
 
 // Grey of a BGR(A) sample with OpenCV's BGR2GRAY weights (not rounded).
 double GreyOf(double b, double g, double r) { return (b * 1868 + g * 9617 + r * 4899) / 16384.0; }

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "horizon/internal/text.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/log.h"
@@ -13,13 +14,6 @@ namespace terranav::horizon {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
 
 std::vector<std::string> SplitFields(const std::string& line) {
   std::vector<std::string> out;

@@ -14,6 +14,7 @@
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
 #include "testing/data.h"
+#include "testing/expect.h"
 
 namespace terranav {
 namespace {
@@ -29,9 +30,6 @@ std::string IoErrorOf(F&& f) {
   }
   return "no error";
 }
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
 
 const char* kRig =
     R"({"left": {"width": 64, "height": 48, "fx": FX, "fy": 50, "cx": 31.5, "cy": 23.5},

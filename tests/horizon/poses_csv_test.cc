@@ -10,6 +10,7 @@
 #include <string>
 
 #include "terranav/core/error.h"
+#include "testing/expect.h"
 
 namespace terranav::horizon {
 namespace {
@@ -24,9 +25,6 @@ std::string ErrorOf(const std::string& text) {
   }
   return "no error";
 }
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
 
 TEST(PosesCsv, ReadsColumnsByName) {
   const auto poses = PosesFromCsvText(

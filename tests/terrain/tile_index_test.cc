@@ -7,6 +7,7 @@
 
 #include "terranav/core/error.h"
 #include "terranav/terrain/tile_pyramid.h"
+#include "testing/expect.h"
 
 namespace terranav::terrain {
 namespace {
@@ -31,9 +32,6 @@ std::string ErrorOf(const std::string& text) {
   }
   return "no error";
 }
-
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << (haystack)
 
 TEST(TileIndex, ReadsAValidIndex) {
   const PyramidIndex ix = PyramidIndexFromJsonText(
