@@ -9,6 +9,7 @@
 
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
 #include "terranav/core/opencv.h"
 
 namespace terranav::plan {
@@ -90,12 +91,7 @@ void WritePathCsv(const std::string& path, const std::vector<RoverPose2d>& poses
 
 namespace {
 nlohmann::json ReadPathJsonObject(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFileToString(path));
-  } catch (const nlohmann::json::exception& e) {
-    TN_THROW(IoError, path << ": not valid JSON (" << e.what() << ")");
-  }
+  const nlohmann::json j = ParseJsonText(ReadFileToString(path), path);
   TN_CHECK(j.is_object() && j.value("format", "") == "terranav-path", IoError,
            path << ": field 'format' must be \"terranav-path\"");
   return j;
@@ -119,14 +115,7 @@ Eigen::Vector2d ReadPathJsonLander(const std::string& path) {
 }
 
 std::vector<RoverPose2d> ReadPathJsonPoses(const std::string& path) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ReadFileToString(path));
-  } catch (const nlohmann::json::exception& e) {
-    TN_THROW(IoError, path << ": not valid JSON (" << e.what() << ")");
-  }
-  TN_CHECK(j.is_object() && j.value("format", "") == "terranav-path", IoError,
-           path << ": field 'format' must be \"terranav-path\"");
+  const nlohmann::json j = ReadPathJsonObject(path);
   TN_CHECK(j.contains("poses") && j["poses"].is_array(), IoError,
            path << ": field 'poses' must be an array");
   TN_CHECK(!j["poses"].empty(), IoError,

@@ -6,6 +6,7 @@
 
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/json_io.h"
 
 namespace terranav::plan {
 
@@ -56,12 +57,7 @@ double Number(const json& j, const std::string& path, const char* key) {
 }  // namespace
 
 RoverModel ReadRoverJson(const std::string& path) {
-  json j;
-  try {
-    j = json::parse(ReadFileToString(path));
-  } catch (const json::exception& e) {
-    TN_THROW(IoError, path << ": not valid JSON (" << e.what() << ")");
-  }
+  const json j = ParseJsonText(ReadFileToString(path), path);
   TN_CHECK(j.is_object() && j.value("format", "") == "terranav-rover", IoError,
            path << ": field 'format' must be \"terranav-rover\"");
   TN_CHECK(j.value("version", 0) == 1, IoError,
