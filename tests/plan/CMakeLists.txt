@@ -1,10 +1,12 @@
 # Plan module tests: stage 1 against a plain Dijkstra and scikit-image on real DEMs, stage 2 and
 # the whole planner on synthetic terrains, the drive evaluation, the CLI's bad input.
 find_program(TERRANAV_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+# Oracle equality on real DEMs (seconds here, a minute under ASan): an accuracy test, not a unit
+# test, so the ASan tree (unit and parity labels) leaves it out.
 terranav_add_test(plan_grid_test
   SOURCES plan_grid_test.cc
   DEPS terranav_plan
-  LABELS unit accuracy realdata)
+  LABELS accuracy realdata)
 target_compile_definitions(plan_grid_test PRIVATE TERRANAV_PYTHON3="${TERRANAV_PYTHON3}"
                            TERRANAV_SOURCE_DIR_TESTS="${PROJECT_SOURCE_DIR}/tests")
 terranav_add_test(plan_planner_test
