@@ -82,6 +82,25 @@ inline constexpr double kRHorizonReplicaDeg = 1e-4;
 // 500 m; the median over horizons at least 10 posts away is held to 0.05 deg.
 inline constexpr double kRHorizonSmoothBilinearDeg = 0.05;
 
+// --- site mesh and DEM pictures (tests/site/mesh_test.cc) ---
+// Mesh heights interpolated at cell centres vs the original heights, beyond the stated
+// simplification bound: vertices are float32 (x, y of ~1 m carry 6e-8 m of rounding, times
+// slopes below 2 on the test DEMs, ~1e-7 m); 1e-6 m is that with room and 5000 times below the
+// tested bound (5 mm), so a surface that exceeds the bound cannot pass.
+inline constexpr double kMeshInterpolationSlackM = 1e-6;
+// Orthophoto atlas vs the analytic texture I(x, y) = 128 + 90 sin(2 pi x / L) cos(2 pi y / L),
+// L = 0.8 m, rendered into a 320x240 view and sampled back: bilinear sampling of a smooth
+// function errs by at most h^2 / 8 (|I_xx| + |I_yy|) = 0.55 DN at the view's ground footprint
+// h <= 2 cm; the view's uint8 rounding adds 0.5 DN and the atlas's own rounding 0.5 DN: 1.55,
+// so 2 DN. A texel taken from a wrong 3D point (a height error of 5 cm shifts the sample by
+// ~3 cm on the ground) or from the wrong view (255 - I) misses by tens of DN.
+inline constexpr double kMeshTextureDn = 2.0;
+// Hillshade vs gdaldem: both round one float formula to a byte, but gdaldem divides by an
+// approximate square root (_mm_rsqrt_ss and one Newton step, relative error ~1e-7, 3e-5 DN);
+// values within 1e-4 DN of a rounding boundary (x.5) may round either way and are not compared
+// (the test counts them; on its surfaces they are a handful at most), all others must be equal.
+inline constexpr double kHillshadeRoundingGuardDn = 1e-4;
+
 // --- simulator / renderer (tests/render, tests/sim) ---
 // Rendered depth vs the analytic plane: GL carries float32 positions and depth (2^-24 = 6e-8
 // relative per rounding) through a view and a projection matrix and perspective-correct
