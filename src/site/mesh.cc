@@ -425,6 +425,9 @@ void WriteObj(const std::string& final_obj_path, const TriangleMesh& mesh,
               const std::string& write_png_path) {
   CheckMesh(mesh, "WriteObj");
   const std::vector<std::string> companions = ObjCompanionPaths(final_obj_path);
+  TN_CHECK(
+      companions[0] != final_obj_path && companions[1] != final_obj_path, InvalidArgument,
+      "WriteObj: " << final_obj_path << ": its .mtl or .png companion would be the OBJ itself");
   const std::string mtl_name = FileName(companions[0]), png_name = FileName(companions[1]);
   std::string obj =
       "# terranav site mesh: site frame (x east, y north, z up), metres\nmtllib " + mtl_name + "\n";

@@ -2,10 +2,11 @@
 // cells, quads of seen cells only, a watertight surface without T-junctions, the simplification's
 // stated error bound measured at every cell centre, the orthophoto atlas against an analytic
 // texture rendered into synthetic views, OBJ and PLY read back by small parsers, and the
-// hillshade against gdaldem on the same GeoTIFF.
+// hillshade against gdaldem's code on the same GeoTIFF.
 #include "terranav/site/mesh.h"
 
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <gtest/gtest.h>
 
 #include <bit>
@@ -603,6 +604,7 @@ TEST(MeshFilesTest, ObjMtlPngReadBack) {
   EXPECT_TRUE(std::filesystem::exists(Tmp(".t3.png")));
   EXPECT_FALSE(std::filesystem::exists(Tmp("final.mtl")));
   EXPECT_THROW(WriteObj(Tmp("no_dir/x.obj"), m), IoError);
+  EXPECT_THROW(WriteObj(Tmp("x.png"), m), InvalidArgument);
 }
 
 TEST(MeshFilesTest, PlyReadBack) {
@@ -704,64 +706,78 @@ TEST(DemPicturesTest, HillshadeOfAPlaneFacingTheSunIsLambertsCosine) {
   }
 }
 
-#ifdef TERRANAV_GDALDEM
 TEST(DemPicturesTest, HillshadeEqualsGdaldemOnTheSameGeoTiff) {
-  const SiteDem d = MakeDem(40, 30, 0.05, Bump, Holes);
-  const std::string tif = Tmp("hs_in.tif"), out = Tmp("hs_out.tif");
-  terrain::WriteSiteDemGeoTiff(tif, d);
+  // The plane facing the sun of the analytic test, and a bump with holes.
+  terrain::InitGdal();
+  const std::vector<SiteDem> dems = {
+      MakeDem(40, 30, 0.05, [](double x, double y) { return 0.25 * (x - y); }),
+      MakeDem(40, 30, 0.05, Bump, Holes)};
   struct Sun {
     double az, alt, z;
   };
-  for (const Sun s : {Sun{315, 45, 1}, Sun{135, 30, 2}, Sun{70, 60, 0.5}}) {
-    SCOPED_TRACE(::testing::Message() << s.az << " " << s.alt << " " << s.z);
-    char args[128];
-    std::snprintf(args, sizeof(args), " hillshade -q -b 1 -az %g -alt %g -z %g ", s.az, s.alt, s.z);
-    const testing::CommandResult run =
-        testing::RunCommand(std::string(TERRANAV_GDALDEM) + args + "'" + tif + "' '" + out + "'");
-    ASSERT_EQ(run.code, 0) << run.out;
-    terrain::InitGdal();
-    std::unique_ptr<GDALDataset> ds(
-        GDALDataset::Open(out.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-    ASSERT_NE(ds, nullptr);
-    Image<uint8_t> ref(40, 30);
-    ASSERT_EQ(
-        ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, 40, 30, ref.data(), 40, 30, GDT_Byte, 0, 0),
-        CE_None);
-    DemPictureOptions o;
-    o.sun_azimuth_deg = s.az;
-    o.sun_elevation_deg = s.alt;
-    o.z_factor = s.z;
-    const Image<uint8_t> img = HillshadeImage(d, o);
-    int compared = 0, differ = 0, guarded = 0;
-    for (int r = 1; r < 29; ++r) {
-      for (int c = 1; c < 39; ++c) {
-        bool full = true;
-        std::array<double, 9> win;
-        for (int j = -1; j <= 1; ++j) {
-          for (int i = -1; i <= 1; ++i) {
-            full = full && Seen(d, c + i, r + j);
-            win[(j + 1) * 3 + i + 1] = d.height_m(c + i, r + j);
+  for (size_t di = 0; di < dems.size(); ++di) {
+    const SiteDem& d = dems[di];
+    const std::string tif = Tmp("hs_in.tif");
+    terrain::WriteSiteDemGeoTiff(tif, d);
+    for (const Sun s : {Sun{315, 45, 1}, Sun{135, 30, 2}, Sun{70, 60, 0.5}}) {
+      SCOPED_TRACE(::testing::Message()
+                   << "dem " << di << ": " << s.az << " " << s.alt << " " << s.z);
+      // gdaldem's own code (GDALDEMProcessing, the library form of the gdaldem program), in
+      // process: the same result as the command line without a process per case.
+      const std::string az = std::to_string(s.az), alt = std::to_string(s.alt),
+                        z = std::to_string(s.z);
+      const char* args[] = {"-b", "1",       "-az", az.c_str(), "-alt", alt.c_str(),
+                            "-z", z.c_str(), "-of", "MEM",      nullptr};
+      GDALDEMProcessingOptions* opts =
+          GDALDEMProcessingOptionsNew(const_cast<char**>(args), nullptr);
+      ASSERT_NE(opts, nullptr);
+      GDALDatasetH src = GDALOpen(tif.c_str(), GA_ReadOnly);
+      ASSERT_NE(src, nullptr);
+      int usage_error = 0;
+      GDALDatasetH dst = GDALDEMProcessing("", src, "hillshade", nullptr, opts, &usage_error);
+      GDALDEMProcessingOptionsFree(opts);
+      ASSERT_NE(dst, nullptr) << terrain::LastGdalError();
+      Image<uint8_t> ref(40, 30);
+      const CPLErr read = GDALRasterIO(GDALGetRasterBand(dst, 1), GF_Read, 0, 0, 40, 30, ref.data(),
+                                       40, 30, GDT_Byte, 0, 0);
+      GDALClose(dst);
+      GDALClose(src);
+      ASSERT_EQ(read, CE_None);
+      DemPictureOptions o;
+      o.sun_azimuth_deg = s.az;
+      o.sun_elevation_deg = s.alt;
+      o.z_factor = s.z;
+      const Image<uint8_t> img = HillshadeImage(d, o);
+      int compared = 0, differ = 0, guarded = 0;
+      for (int r = 1; r < 29; ++r) {
+        for (int c = 1; c < 39; ++c) {
+          bool full = true;
+          std::array<double, 9> win;
+          for (int j = -1; j <= 1; ++j) {
+            for (int i = -1; i <= 1; ++i) {
+              full = full && Seen(d, c + i, r + j);
+              win[(j + 1) * 3 + i + 1] = d.height_m(c + i, r + j);
+            }
           }
+          if (!full) continue;  // gdaldem leaves these nodata (0) without -compute_edges
+          const double v = internal::HillshadeValue(win, 0.05, s.az, s.alt, s.z);
+          if (std::abs(v - std::floor(v) - 0.5) < testing::kHillshadeRoundingGuardDn) {
+            ++guarded;
+            continue;
+          }
+          ++compared;
+          differ += img(c, r, 0) != ref(c, r);
+          if (img(c, r, 0) != ref(c, r) && differ == 1)
+            ADD_FAILURE() << "first difference at (" << c << ", " << r << "): " << int(img(c, r, 0))
+                          << " vs gdaldem " << int(ref(c, r));
         }
-        if (!full) continue;  // gdaldem leaves these nodata (0) without -compute_edges
-        const double v = internal::HillshadeValue(win, 0.05, s.az, s.alt, s.z);
-        if (std::abs(v - std::floor(v) - 0.5) < testing::kHillshadeRoundingGuardDn) {
-          ++guarded;
-          continue;
-        }
-        ++compared;
-        differ += img(c, r, 0) != ref(c, r);
-        if (img(c, r, 0) != ref(c, r) && differ == 1)
-          ADD_FAILURE() << "first difference at (" << c << ", " << r << "): " << int(img(c, r, 0))
-                        << " vs gdaldem " << int(ref(c, r));
       }
+      EXPECT_GT(compared, 800);
+      EXPECT_LE(guarded, compared / 100);
+      EXPECT_EQ(differ, 0);
     }
-    EXPECT_GT(compared, 800);
-    EXPECT_LE(guarded, compared / 100);
-    EXPECT_EQ(differ, 0);
   }
 }
-#endif
 
 TEST(DemPicturesTest, ColourReliefHasTheRampTheLegendAndTheScaleBar) {
   // Rising to the east, a plane (one shade everywhere), with a hole.

@@ -68,7 +68,8 @@ TriangleMesh MeshFromDem(const terranav::terrain::SiteDem& dem,
 // OBJ + MTL + PNG: `obj_path`'s stem names the .mtl and the texture .png beside it (the files
 // MeshLab opens as a textured mesh): 'mtllib', 'usemtl', 'map_Kd', one 'vt' per vertex, faces
 // 'f v/vt'. An untextured mesh gets a one-texel mid-grey PNG, so that the three files always
-// exist. Written directly (callers stage the paths). Throws IoError naming the file.
+// exist. Written directly (callers stage the paths). Throws IoError naming the file, and
+// InvalidArgument for an obj_path whose companion would be itself (a .mtl or .png name).
 void WriteObj(const std::string& obj_path, const TriangleMesh& mesh);
 // The names of the files WriteObj writes beside obj_path (its .mtl and .png), for staging.
 std::vector<std::string> ObjCompanionPaths(const std::string& obj_path);
