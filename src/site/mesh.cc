@@ -15,6 +15,7 @@
 #include "site/internal/mesh_internal.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/thread_pool.h"
 
 namespace terranav::site {
 
@@ -254,85 +255,112 @@ void ValidateViews(const std::vector<TextureView>& views) {
   }
 }
 
-// Paints the texels inside each triangle (their centres, with a small margin so that shared
-// edges leave no seam) from the triangle's view.
+// The view a triangle takes its texture from (mesh.h): the pair of its best-seen vertex cell when
+// that view contains it, else the view of the largest projected area; -1: none contains it.
+int ChooseView(const SiteDem& dem, const internal::MeshTopology& topo,
+               const std::vector<ProjectedView>& pvs, const Eigen::Vector3i& tri,
+               const std::array<Eigen::Vector3d, 3>& p) {
+  // The vertex cell whose pair saw it best (the smallest sigma; NaN sigma counts last).
+  int best_pair = -1;
+  float best_sigma = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const auto& cell = topo.cells[tri[k]];
+    const float s = dem.sigma_m(cell[0], cell[1]);
+    const float key = std::isnan(s) ? std::numeric_limits<float>::infinity() : s;
+    const float pair = dem.pair(cell[0], cell[1]);
+    if (pair >= 0 && (best_pair < 0 || key < best_sigma)) {
+      best_pair = static_cast<int>(pair);
+      best_sigma = key;
+    }
+  }
+  std::array<Eigen::Vector2d, 3> px;
+  if (best_pair >= 0 && ProjectTriangle(pvs[best_pair], p, &px)) return best_pair;
+  int chosen = -1;
+  double best_area = -1;
+  for (size_t i = 0; i < pvs.size(); ++i) {
+    if (ProjectTriangle(pvs[i], p, &px) && Area2(px) > best_area) {
+      best_area = Area2(px);
+      chosen = static_cast<int>(i);
+    }
+  }
+  return chosen;
+}
+
+// A triangle ready to paint: its site vertices, its atlas vertices (texel centre i at i + 0.5),
+// its texel bounding box and its view.
+struct AtlasTriangle {
+  std::array<Eigen::Vector3d, 3> site;
+  std::array<Eigen::Vector2d, 3> texel;
+  int x0 = 0, x1 = -1, y0 = 0, y1 = -1;
+  int view = -1;
+};
+
+// Paints the triangle's texels in rows [row0, row1] whose centres lie inside it (with a small
+// margin, so that a texel centre on a shared edge is painted by one of its triangles).
+void PaintTriangle(const AtlasTriangle& t, const ProjectedView& pv, int row0, int row1,
+                   Image<uint8_t>& atlas) {
+  const Eigen::Vector2d e1 = t.texel[1] - t.texel[0], e2 = t.texel[2] - t.texel[0];
+  const double det = e1.x() * e2.y() - e2.x() * e1.y();
+  if (det == 0) return;
+  const double margin = 1e-3;  // of the barycentric coordinates
+  const PinholeCamera& cam = pv.view->camera;
+  for (int y = std::max(t.y0, row0); y <= std::min(t.y1, row1); ++y) {
+    for (int x = t.x0; x <= t.x1; ++x) {
+      const Eigen::Vector2d d = Eigen::Vector2d(x + 0.5, y + 0.5) - t.texel[0];
+      const double b1 = (d.x() * e2.y() - e2.x() * d.y()) / det;
+      const double b2 = (e1.x() * d.y() - d.x() * e1.y()) / det;
+      const double b0 = 1 - b1 - b2;
+      if (b0 < -margin || b1 < -margin || b2 < -margin) continue;
+      const Eigen::Vector3d q =
+          pv.camera_from_site * (b0 * t.site[0] + b1 * t.site[1] + b2 * t.site[2]);
+      if (!(q.z() > 0)) continue;
+      const Eigen::Vector2d uv = cam.Project(q);
+      const std::array<double, 3> c = internal::SampleBilinear(pv.view->image, uv.x(), uv.y());
+      for (int k = 0; k < 3; ++k)
+        atlas(x, y, k) = static_cast<uint8_t>(std::clamp(std::lround(c[k]), 0l, 255l));
+    }
+  }
+}
+
+// The orthophoto atlas (mesh.h). Threads paint bands of rows, each band its triangles in mesh
+// order, so the result is the serial loop's whatever the thread count.
 Image<uint8_t> BuildAtlas(const SiteDem& dem, const std::vector<TextureView>& views,
                           const TriangleMesh& mesh, const internal::MeshTopology& topo,
                           int size_px) {
-  Image<uint8_t> atlas(size_px, size_px, 3, 0);
   std::vector<ProjectedView> pvs(views.size());
   for (size_t i = 0; i < views.size(); ++i)
     pvs[i] = {views[i].site_from_camera.Inverse(), &views[i]};
   const double scale = internal::AtlasTexelsPerCell(dem.grid, size_px)[0];
-  for (const Eigen::Vector3i& tri : mesh.triangles) {
-    std::array<Eigen::Vector3d, 3> p;
-    std::array<Eigen::Vector2d, 3> t;  // atlas texel coordinates (centre of texel i at i + 0.5)
-    // The vertex cell whose pair saw it best (the smallest sigma; NaN sigma counts last).
-    int best_cell = -1;
-    float best_sigma = std::numeric_limits<float>::infinity();
+  std::vector<AtlasTriangle> tris(mesh.triangles.size());
+  ParallelFor(0, static_cast<int64_t>(tris.size()), [&](int64_t i, int) {
+    const Eigen::Vector3i& tri = mesh.triangles[i];
+    AtlasTriangle& t = tris[i];
     for (int k = 0; k < 3; ++k) {
-      p[k] = mesh.vertices_m[tri[k]].cast<double>();
+      t.site[k] = mesh.vertices_m[tri[k]].cast<double>();
       const auto& cell = topo.cells[tri[k]];
-      t[k] = Eigen::Vector2d((cell[0] + 0.5) * scale, (cell[1] + 0.5) * scale);
-      const float s = dem.sigma_m(cell[0], cell[1]);
-      const float key = std::isnan(s) ? std::numeric_limits<float>::infinity() : s;
-      if (dem.pair(cell[0], cell[1]) >= 0 && (best_cell < 0 || key < best_sigma)) {
-        best_cell = k;
-        best_sigma = key;
-      }
+      t.texel[k] = Eigen::Vector2d((cell[0] + 0.5) * scale, (cell[1] + 0.5) * scale);
     }
-    const ProjectedView* chosen = nullptr;
-    std::array<Eigen::Vector2d, 3> px;
-    if (best_cell >= 0) {
-      const auto& cell = topo.cells[tri[best_cell]];
-      const int pair = static_cast<int>(dem.pair(cell[0], cell[1]));
-      if (ProjectTriangle(pvs[pair], p, &px)) chosen = &pvs[pair];
-    }
-    if (chosen == nullptr) {
-      double best_area = -1;
-      std::array<Eigen::Vector2d, 3> q;
-      for (const ProjectedView& pv : pvs) {
-        if (ProjectTriangle(pv, p, &q) && Area2(q) > best_area) {
-          best_area = Area2(q);
-          chosen = &pv;
-          px = q;
-        }
-      }
-    }
-    if (chosen == nullptr) continue;
-    // Barycentric coordinates over the atlas triangle (an affine image of the xy triangle).
-    const Eigen::Vector2d e1 = t[1] - t[0], e2 = t[2] - t[0];
-    const double det = e1.x() * e2.y() - e2.x() * e1.y();
-    if (det == 0) continue;
-    const double margin = 1e-3;  // of a texel: a texel centre on a shared edge is painted
-    const int x0 =
-        std::max(0, static_cast<int>(std::floor(std::min({t[0].x(), t[1].x(), t[2].x()}) - 0.5)));
-    const int x1 = std::min(size_px - 1,
-                            static_cast<int>(std::ceil(std::max({t[0].x(), t[1].x(), t[2].x()}))));
-    const int y0 =
-        std::max(0, static_cast<int>(std::floor(std::min({t[0].y(), t[1].y(), t[2].y()}) - 0.5)));
-    const int y1 = std::min(size_px - 1,
-                            static_cast<int>(std::ceil(std::max({t[0].y(), t[1].y(), t[2].y()}))));
-    const Rigid3d& cfs = chosen->camera_from_site;
-    const PinholeCamera& cam = chosen->view->camera;
-    for (int y = y0; y <= y1; ++y) {
-      for (int x = x0; x <= x1; ++x) {
-        const Eigen::Vector2d d = Eigen::Vector2d(x + 0.5, y + 0.5) - t[0];
-        const double b1 = (d.x() * e2.y() - e2.x() * d.y()) / det;
-        const double b2 = (e1.x() * d.y() - d.x() * e1.y()) / det;
-        const double b0 = 1 - b1 - b2;
-        if (b0 < -margin || b1 < -margin || b2 < -margin) continue;
-        const Eigen::Vector3d site = b0 * p[0] + b1 * p[1] + b2 * p[2];
-        const Eigen::Vector3d q = cfs * site;
-        if (!(q.z() > 0)) continue;
-        const Eigen::Vector2d uv = cam.Project(q);
-        const std::array<double, 3> c =
-            internal::SampleBilinear(chosen->view->image, uv.x(), uv.y());
-        for (int k = 0; k < 3; ++k)
-          atlas(x, y, k) = static_cast<uint8_t>(std::clamp(std::lround(c[k]), 0l, 255l));
-      }
-    }
+    t.view = ChooseView(dem, topo, pvs, tri, t.site);
+    const auto [xmin, xmax] = std::minmax({t.texel[0].x(), t.texel[1].x(), t.texel[2].x()});
+    const auto [ymin, ymax] = std::minmax({t.texel[0].y(), t.texel[1].y(), t.texel[2].y()});
+    t.x0 = std::max(0, static_cast<int>(std::floor(xmin - 0.5)));
+    t.x1 = std::min(size_px - 1, static_cast<int>(std::ceil(xmax)));
+    t.y0 = std::max(0, static_cast<int>(std::floor(ymin - 0.5)));
+    t.y1 = std::min(size_px - 1, static_cast<int>(std::ceil(ymax)));
+  });
+  constexpr int kBandRows = 64;  // a few hundred tasks for a 16k atlas, tens for a small one
+  const int bands = (size_px + kBandRows - 1) / kBandRows;
+  std::vector<std::vector<int>> in_band(bands);
+  for (size_t i = 0; i < tris.size(); ++i) {
+    if (tris[i].view < 0) continue;
+    for (int b = tris[i].y0 / kBandRows; b <= tris[i].y1 / kBandRows; ++b)
+      in_band[b].push_back(static_cast<int>(i));
   }
+  Image<uint8_t> atlas(size_px, size_px, 3, 0);
+  ParallelFor(0, bands, [&](int64_t b, int) {
+    const int row0 = static_cast<int>(b) * kBandRows, row1 = row0 + kBandRows - 1;
+    for (const int i : in_band[b]) PaintTriangle(tris[i], pvs[tris[i].view], row0, row1, atlas);
+  });
   return atlas;
 }
 

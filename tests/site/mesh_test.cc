@@ -24,6 +24,7 @@
 #include "site/internal/mesh_internal.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
+#include "terranav/core/thread_pool.h"
 #include "terranav/terrain/dem_reader.h"
 #include "testing/data.h"
 #include "testing/expect.h"
@@ -446,6 +447,11 @@ TEST(MeshTextureTest, AtlasReproducesTheAnalyticTexture) {
   }
   // Beyond the grid (the atlas is square, the grid's extent ends at 41 cells): black.
   EXPECT_EQ(m.texture(255, 255, 1), 0);
+  // Threads paint bands of rows: one thread gives the same bytes.
+  SetNumThreads(1);
+  const TriangleMesh serial = MeshFromDem(d, views, o);
+  SetNumThreads(0);
+  EXPECT_EQ(std::memcmp(serial.texture.data(), m.texture.data(), 256 * 256 * 3), 0);
   // A simplified mesh is textured from its own (planar, here exact) triangles.
   o.simplify_max_error_m = 0.005;
   const TriangleMesh s = MeshFromDem(d, views, o);
