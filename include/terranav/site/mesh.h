@@ -98,8 +98,9 @@ struct DemPictureOptions {
 };
 // Hillshade, one pixel per cell: gdaldem hillshade's formula (Horn's gradient, Lambertian
 // cosine: 1 + 254 cos(angle to the sun), 1 where facing away), grey in BGR. A neighbour that is
-// UNSEEN or outside the grid takes the centre cell's height (gdaldem's -compute_edges does the
-// same), so every seen cell gets a shade; UNSEEN cells are kUnseenBgr.
+// UNSEEN or outside the grid takes the centre cell's height, so every seen cell gets a shade
+// (gdaldem leaves such cells nodata, or extrapolates with -compute_edges); wherever the 3 x 3
+// window is whole the value is gdaldem's. UNSEEN cells are kUnseenBgr.
 Image<uint8_t> HillshadeImage(const terranav::terrain::SiteDem& dem,
                               const DemPictureOptions& options = {});
 // Colour relief blended with the hillshade, a height legend and a scale bar in metres; BGR.
