@@ -204,20 +204,26 @@ TN_INLINE int SubpixelK(int sm, int sb, int sp) {
   return FloorDivK((sm - sp) * 16 + den, 2 * den);
 }
 
+// WTA keys (S << kKeyShift) | d in uint32: S is uint16 (stages.h, stage 3) and d < 2^16, so the
+// smallest key is the smallest S with ties to the smallest d for any num_disparities (an 8-bit d
+// field would hold only D <= 256). The sentinel 0xffffffff is no key: d < kMaxNumDisparities.
+constexpr int kKeyShift = 16;
+constexpr uint32_t kKeyMask = 0xffffu;
+
 // Left WTA with uniqueness and sub-pixel step for one pixel of S (stages 4-5).
 TN_INLINE int16_t WtaPixel(const uint16_t* s, int nd, int min_d, int uniqueness, bool subpixel) {
-  // (S << 8) | d: the minimum is the smallest S, ties the smallest d.
+  // (S << 16) | d (kKeyShift): the minimum is the smallest S, ties the smallest d.
   const V16u32 lane32 = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   const V16i16 lane16 = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
   V16u32 acc = V16u32{} + 0xffffffffu;
   for (int d0 = 0; d0 < nd; d0 += 16) {
-    const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) |
+    const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << kKeyShift) |
                      (lane32 + static_cast<uint32_t>(d0));
     acc = VMin(acc, v);
   }
   const uint32_t key = HMin(acc);
-  const int best = static_cast<int>(key & 0xffu);
-  const int sbest = static_cast<int>(key >> 8);
+  const int best = static_cast<int>(key & kKeyMask);
+  const int sbest = static_cast<int>(key >> kKeyShift);
   V16u16 oth = V16u16{} + static_cast<uint16_t>(0xffff);
   const V16i16 lo = V16i16{} + static_cast<int16_t>(best - 1),
                hi = V16i16{} + static_cast<int16_t>(best + 1);
@@ -256,7 +262,7 @@ TN_KERNEL_TARGET void SumWtaRow(const uint16_t* const* parts, int num_parts, int
 // Right map of one row (stage 6). keys: w + 2 * nd uint32 scratch.
 TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, int min_d,
                                bool subpixel, uint32_t* keys, int16_t* out) {
-  // keys[nd + j] for j = w - 1 - xr: the running min of (S << 8) | d over the left pixels
+  // keys[nd + j] for j = w - 1 - xr: the running min of (S << 16) | d over the left pixels
   // x = xr + min_d + d. For fixed x, j = w - 1 - x + min_d + d rises with d.
   const int n = w + 2 * nd;
   for (int i = 0; i < n; ++i) keys[i] = 0xffffffffu;
@@ -270,7 +276,7 @@ TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, in
     if (d_lo == 0 && d_hi == nd) {
       const V16u32 lane32 = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
       for (int d0 = 0; d0 < nd; d0 += 16) {
-        const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << 8) |
+        const V16u32 v = (__builtin_convertvector(Load16(s + d0), V16u32) << kKeyShift) |
                          (lane32 + static_cast<uint32_t>(d0));
         V16u32 kv;
         __builtin_memcpy(&kv, k + d0, sizeof(kv));
@@ -279,7 +285,7 @@ TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, in
       }
     } else {
       for (int d = d_lo; d < d_hi; ++d) {
-        const uint32_t v = (static_cast<uint32_t>(s[d]) << 8) | static_cast<uint32_t>(d);
+        const uint32_t v = (static_cast<uint32_t>(s[d]) << kKeyShift) | static_cast<uint32_t>(d);
         k[d] = v < k[d] ? v : k[d];
       }
     }
@@ -290,8 +296,8 @@ TN_KERNEL_TARGET void RightRow(const uint16_t* s_row, int w, int nd, int ndp, in
       out[xr] = static_cast<int16_t>(-32768);
       continue;
     }
-    const int best = static_cast<int>(key & 0xffu);
-    const int sbest = static_cast<int>(key >> 8);
+    const int best = static_cast<int>(key & kKeyMask);
+    const int sbest = static_cast<int>(key >> kKeyShift);
     const int xb = xr + min_d + best;
     int v = (min_d + best) * 16;
     if (subpixel && best >= 1 && best + 1 < nd && xb - 1 >= 0 && xb + 1 < w) {

@@ -36,8 +36,9 @@ MatchingCost ParseMatchingCost(std::string_view text) {
 
 void StereoMatcherOptions::Validate() const {
   TN_OPTIONS_SCOPE("StereoMatcherOptions");
-  TN_CHECK_OPTION(num_disparities >= 16 && num_disparities <= 256 && num_disparities % 16 == 0,
-                  num_disparities, "must be a multiple of 16 in [16, 256]");
+  TN_CHECK_OPTION(
+      num_disparities >= 16 && num_disparities <= kMaxNumDisparities && num_disparities % 16 == 0,
+      num_disparities, "must be a multiple of 16 in [16, " << kMaxNumDisparities << "]");
   TN_CHECK_OPTION_IN(min_disparity, -4096, 4096);
   TN_CHECK_OPTION(
       std::abs(min_disparity) * 16 + num_disparities * 16 < 32768, min_disparity,

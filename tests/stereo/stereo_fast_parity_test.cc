@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "parity_harness.h"
@@ -26,8 +27,11 @@ struct Case {
   int w, h, min_d, num_d;
 };
 
-void ExpectParity(const StereoMatcherOptions& o, const Image<uint8_t>& left,
-                  const Image<uint8_t>& right, const std::string& what) {
+// Returns the reference's left and right maps.
+std::pair<Image<int16_t>, Image<int16_t>> ExpectParity(const StereoMatcherOptions& o,
+                                                       const Image<uint8_t>& left,
+                                                       const Image<uint8_t>& right,
+                                                       const std::string& what) {
   auto ref = StereoMatcher::Create(o, Backend::kCpuReference);
   const int w = left.width(), h = left.height();
   Image<int16_t> dl_ref(w, h), dr_ref(w, h);
@@ -41,6 +45,15 @@ void ExpectParity(const StereoMatcherOptions& o, const Image<uint8_t>& left,
     EXPECT_TRUE(terranav::testing::ImagesEqual<int16_t>(dr_ref, dr_fast)) << at << " (right map)";
     EXPECT_GT(DisparityDensity(dl_fast), 0.0) << at;
   }
+  return {std::move(dl_ref), std::move(dr_ref)};
+}
+
+// Pixels of a q4 map whose valid disparity is above `px`.
+int CountAbove(const Image<int16_t>& q4, int px) {
+  int n = 0;
+  for (int y = 0; y < q4.height(); ++y)
+    for (int x = 0; x < q4.width(); ++x) n += q4(x, y) != kInvalidDisparityQ4 && q4(x, y) > 16 * px;
+  return n;
 }
 
 TEST(StereoFastParity, CensusAllPathCountsAndFilters) {
@@ -103,6 +116,36 @@ TEST(StereoFastParity, NccIsBitExact) {
   for (int paths : {1, 8}) {
     o.paths = paths;
     ExpectParity(o, scene.left, scene.right, "ncc paths " + std::to_string(paths));
+  }
+}
+
+// Spans above 256 (the lander's innermost ring at 1024 px needs about 280 px): a plane at 270 to
+// 288 px, matched over [0, 320) and [16, 304), with every filter and without the filters. The
+// winners above d = 255 must exist in both reference maps, or the test would not reach the WTA
+// keys' disparity field (stereo_fast_kernels.inc) beyond 8 bits.
+TEST(StereoFastParity, SpanAbove256) {
+  const auto scene = scenes::SlantedPlane(352, 24, 270.0, 0.05, 0.02);
+  struct Span {
+    int min_d, num_d, paths;
+    bool filters;
+  };
+  for (const Span& c : {Span{0, 320, 8, true}, Span{16, 288, 4, false}}) {
+    StereoMatcherOptions o;
+    o.min_disparity = c.min_d;
+    o.num_disparities = c.num_d;
+    o.paths = c.paths;
+    if (!c.filters) {
+      o.median = false;
+      o.lr_check = false;
+      o.speckle_window_size = 0;
+      o.uniqueness_ratio = 0;
+      o.subpixel = false;
+    }
+    const std::string what = "d [" + std::to_string(c.min_d) + ", +" + std::to_string(c.num_d) +
+                             ") paths " + std::to_string(c.paths);
+    const auto [left_map, right_map] = ExpectParity(o, scene.left, scene.right, what);
+    EXPECT_GT(CountAbove(left_map, 260), 500) << what;
+    EXPECT_GT(CountAbove(right_map, 260), 500) << what;
   }
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "stereo/internal/stages_cpu.h"
 #include "terranav/stereo/stereo_matcher.h"
@@ -206,6 +207,36 @@ TEST(StereoMatcherOptions, ValidateNamesFieldValueAndRule) {
   EXPECT_THROW(o.Validate(), InvalidArgument);
   EXPECT_EQ(ParseMatchingCost("census5x5"), MatchingCost::kCensus5x5);
   EXPECT_THROW(ParseMatchingCost("sad"), InvalidArgument);
+}
+
+// Spans above 256 (the lander's innermost ring needs about 280 px at 1024 px): every multiple of
+// 16 up to kMaxNumDisparities = 512 is accepted, the next one is refused with the rule, and the
+// x16 maps bound min_disparity with the widest span ((|min| + D) * 16 < 32768).
+TEST(StereoMatcherOptions, SpansUpTo512) {
+  EXPECT_EQ(kMaxNumDisparities, 512);
+  StereoMatcherOptions o;
+  for (int nd : {272, 288, 320, 496, 512}) {
+    o.num_disparities = nd;
+    EXPECT_NO_THROW(o.Validate()) << nd;
+  }
+  for (int nd : {528, 1024, 300}) {
+    o.num_disparities = nd;
+    try {
+      o.Validate();
+      ADD_FAILURE() << nd << ": no throw";
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(
+          std::string(e.what()).find("StereoMatcherOptions.num_disparities=" + std::to_string(nd) +
+                                     ": must be a multiple of 16 in [16, 512]"),
+          std::string::npos)
+          << e.what();
+    }
+  }
+  o.num_disparities = 512;
+  o.min_disparity = 1535;  // (1535 + 512) * 16 = 32752
+  EXPECT_NO_THROW(o.Validate());
+  o.min_disparity = -1536;
+  EXPECT_THROW(o.Validate(), InvalidArgument);
 }
 
 TEST(StereoMatcher, RejectsBadInputs) {

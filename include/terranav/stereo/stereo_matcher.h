@@ -24,6 +24,10 @@ namespace terranav::stereo {
 // Invalid disparity in the x16 fixed-point maps (occluded, not unique, filtered out).
 inline constexpr int16_t kInvalidDisparityQ4 = std::numeric_limits<int16_t>::min();
 
+// The widest disparity range, num_disparities <= kMaxNumDisparities: twice the about 280 px the
+// lander's innermost ring spans at 1024 px. Memory grows with W x H x D.
+inline constexpr int kMaxNumDisparities = 512;
+
 enum class MatchingCost { kCensus9x7, kCensus7x7, kCensus5x5, kNcc };
 std::string_view MatchingCostName(MatchingCost cost);   // "census9x7", ..., "ncc"
 MatchingCost ParseMatchingCost(std::string_view text);  // throws InvalidArgument
@@ -31,7 +35,7 @@ MatchingCost ParseMatchingCost(std::string_view text);  // throws InvalidArgumen
 // WHAT to compute. Disparity convention: x_right = x_left - d, d in [min, min + num).
 struct StereoMatcherOptions {
   int min_disparity = 0;                         // [px], |min| < image width
-  int num_disparities = 128;                     // [px] multiple of 16 in [16, 256]
+  int num_disparities = 128;                     // [px] multiple of 16 in [16, 512]
   MatchingCost cost = MatchingCost::kCensus9x7;  // matching cost
   int ncc_window = 7;                            // [px] odd in [3, 11], for kNcc
   int paths = 8;                                 // SGM paths: 1 (scan line), 4 or 8
