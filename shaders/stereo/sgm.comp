@@ -4,7 +4,8 @@
 //
 // One path line per row of the workgroup (gl_LocalInvocationID.y); the line's disparities are
 // spread over gl_WorkGroupSize.x invocations, DPT consecutive disparities each (spec constant 3,
-// a multiple of 4, so every invocation owns whole words of C and S). Per step the previous L
+// a multiple of 4, so every invocation owns whole words of C and S; at most
+// vk::kMaxDisparitiesPerThread = 64, src/stereo/internal/stages_vk.h). Per step the previous L
 // values at the invocation's edges and its minimum go through double-buffered shared memory:
 // one barrier per step suffices, since a buffer is rewritten only two steps later, after every
 // invocation passed the barrier in between. Where the workgroup is one subgroup (the default

@@ -1,6 +1,10 @@
 // Body of sgm.comp and sgm_subgroup.comp (see their header comments); included after #version.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_KHR_shader_subgroup_basic : require
+// The loops over an invocation's DPT disparities are [[unroll]]: the arrays then stay in
+// registers. Without the hint lavapipe unrolled at most 32 iterations, and with DPT > 32 (spans
+// above 256 at its subgroup of 8) the sums went wrong after about 16384 / DPT steps of a line.
+#extension GL_EXT_control_flow_attributes : require
 #include "abi.h"
 #include "common.glsl"
 
@@ -76,8 +80,12 @@ void main() {
     steps = max(steps, olen);
   }
   // One subgroup per workgroup (uniform): a subgroup barrier orders the shared-memory exchange,
-  // or subgroup operations replace it.
-  const bool one_subgroup = gl_NumSubgroups == 1u;
+  // or subgroup operations replace it. The size test as well: lavapipe reported one subgroup for
+  // a line of 9 or 10 invocations at subgroup size 8, and the exchange then raced (the layouts of
+  // spans above 256 may use more invocations than a subgroup holds; SgmSpanAbove256 in
+  // tests/stereo/stereo_parity_test.cc).
+  const bool one_subgroup =
+      gl_NumSubgroups == 1u && gl_WorkGroupSize.x * gl_WorkGroupSize.y <= gl_SubgroupSize;
 #ifdef TN_SGM_SUBGROUP_OPS
   // Lanes of the invocations holding the neighbouring disparities (the mapping of invocations to
   // subgroup lanes is the driver's, so it goes through shared memory once).
@@ -92,18 +100,18 @@ void main() {
   uint L[DPT];
   uint C[DPT];
   bool have_prev = false;
-  for (uint k = 0u; k < DPT; ++k) Lp[k] = kBig;
+  [[unroll]] for (uint k = 0u; k < DPT; ++k) Lp[k] = kBig;
   if (len > 0 && dy != 0 && syl == first_row && p.has_carry_in != 0u) {
     const int xq = sx - dx;
     if (xq >= 0 && xq < W) {
       have_prev = true;
       const uint base = (uint(xq) * p.dp + d0) >> 1;
-      for (uint j = 0u; j < DPT / 2u; ++j) {
+      [[unroll]] for (uint j = 0u; j < DPT / 2u; ++j) {
         const uint w = carry_in[base + j];
         Lp[2u * j] = w & 0xffffu;
         Lp[2u * j + 1u] = w >> 16;
       }
-      for (uint k = 0u; k < DPT; ++k) {
+      [[unroll]] for (uint k = 0u; k < DPT; ++k) {
         if (d0 + k >= p.num_disparities) Lp[k] = kBig;
       }
     }
@@ -113,7 +121,7 @@ void main() {
   for (int s = 0; s < steps; ++s) {
     const bool live = s < len;
     uint lmin = kBig;
-    for (uint k = 0u; k < DPT; ++k) lmin = min(lmin, Lp[k]);
+    [[unroll]] for (uint k = 0u; k < DPT; ++k) lmin = min(lmin, Lp[k]);
 #ifdef TN_SGM_SUBGROUP_OPS
     uint g_min = lmin, g_left = kBig, g_right = kBig;
     if (T > 1u && one_subgroup) {  // uniform: the whole workgroup is this subgroup
@@ -137,7 +145,7 @@ void main() {
       const int x = sx + s * dx;
       const int yl = syl + s * dy;
       const uint cbase = ((uint(yl) * p.width + uint(x)) * p.dp + d0) >> 2;
-      for (uint j = 0u; j < DPT / 4u; ++j) {
+      [[unroll]] for (uint j = 0u; j < DPT / 4u; ++j) {
         const uint w = cost[cbase + j];
         C[4u * j] = w & 0xffu;
         C[4u * j + 1u] = (w >> 8) & 0xffu;
@@ -170,27 +178,27 @@ void main() {
           p2e = max(p.p1 + 1u, (p.p2 * 16u) / (16u + diff));
         }
         const uint jump = m + p2e;
-        for (uint k = 0u; k < DPT; ++k) {
+        [[unroll]] for (uint k = 0u; k < DPT; ++k) {
           const uint lo = k == 0u ? left : Lp[k - 1u];
           const uint hi = k == DPT - 1u ? right : Lp[k + 1u];
           const uint best = min(min(Lp[k], jump), min(lo, hi) + p.p1);
           L[k] = C[k] + best - m;
         }
       } else {
-        for (uint k = 0u; k < DPT; ++k) L[k] = C[k];
+        [[unroll]] for (uint k = 0u; k < DPT; ++k) L[k] = C[k];
       }
-      for (uint k = 0u; k < DPT; ++k) {
+      [[unroll]] for (uint k = 0u; k < DPT; ++k) {
         if (d0 + k >= p.num_disparities) L[k] = kBig;
       }
       const uint sbase = ((uint(yl) * p.width + uint(x)) * p.dp + d0) >> 1;
       if (p.sum_mode == 1u) {
-        for (uint j = 0u; j < DPT / 2u; ++j) {
+        [[unroll]] for (uint j = 0u; j < DPT / 2u; ++j) {
           const uint lo = d0 + 2u * j < p.num_disparities ? L[2u * j] : 0u;
           const uint hi = d0 + 2u * j + 1u < p.num_disparities ? L[2u * j + 1u] : 0u;
           sum[sbase + j] = lo | (hi << 16);
         }
       } else if (p.sum_mode == 2u) {
-        for (uint j = 0u; j < DPT / 2u; ++j) {
+        [[unroll]] for (uint j = 0u; j < DPT / 2u; ++j) {
           const uint lo = d0 + 2u * j < p.num_disparities ? L[2u * j] : 0u;
           const uint hi = d0 + 2u * j + 1u < p.num_disparities ? L[2u * j + 1u] : 0u;
           const uint old = sum[sbase + j];
@@ -199,11 +207,11 @@ void main() {
       }
       if (p.write_carry_out != 0u && dy != 0 && yl == last_row) {
         const uint base = (uint(x) * p.dp + d0) >> 1;
-        for (uint j = 0u; j < DPT / 2u; ++j) {
+        [[unroll]] for (uint j = 0u; j < DPT / 2u; ++j) {
           carry_out[base + j] = (L[2u * j] & 0xffffu) | ((L[2u * j + 1u] & 0xffffu) << 16);
         }
       }
-      for (uint k = 0u; k < DPT; ++k) Lp[k] = L[k];
+      [[unroll]] for (uint k = 0u; k < DPT; ++k) Lp[k] = L[k];
       have_prev = true;
     }
     par ^= 1u;

@@ -9,13 +9,18 @@
 namespace terranav::stereo::vk {
 
 DisparityLayout MakeDisparityLayout(const gpu::Context& ctx, int num_disparities, int threads) {
-  TN_CHECK(
-      num_disparities >= 1 && num_disparities <= 256, InvalidArgument,
-      "vk::MakeDisparityLayout: num_disparities=" << num_disparities << ": must be in [1, 256]");
+  TN_CHECK(num_disparities >= 1 && num_disparities <= kMaxNumDisparities, InvalidArgument,
+           "vk::MakeDisparityLayout: num_disparities=" << num_disparities << ": must be in [1, "
+                                                       << kMaxNumDisparities << "]");
   TN_CHECK(threads >= 0, InvalidArgument,
            "vk::MakeDisparityLayout: threads=" << threads << ": must be >= 0 (0: subgroup size)");
   int t = threads > 0 ? threads : static_cast<int>(std::max(ctx.info().subgroup_size, 1u));
-  t = std::clamp(t, 1, (num_disparities + 3) / 4);
+  // At least ceil(D / kMaxDisparitiesPerThread) invocations, so that the per-invocation arrays of
+  // sgm_body.glsl stay register-sized at any D. The default, one subgroup per line (no workgroup
+  // barrier per step), holds D = 512 at lavapipe's subgroup of 8 with 64 per invocation.
+  const int min_threads =
+      (num_disparities + kMaxDisparitiesPerThread - 1) / kMaxDisparitiesPerThread;
+  t = std::clamp(std::max(t, min_threads), 1, (num_disparities + 3) / 4);
   const int per_thread = ((num_disparities + t - 1) / t + 3) / 4 * 4;
   DisparityLayout layout;
   layout.num_disparities = num_disparities;

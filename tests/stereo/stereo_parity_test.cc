@@ -17,6 +17,7 @@
 #include "parity_harness.h"
 #include "stereo/internal/matcher_factory.h"
 #include "stereo/internal/stages.h"
+#include "stereo_scenes.h"
 #include "testing/images.h"
 #include "testing/tolerances.h"
 #include "testing/vulkan_test.h"
@@ -118,11 +119,9 @@ TEST_F(StereoParity, CensusCostBitExact) {
     int w, h, min_d, num_d, strip_rows;
     std::ptrdiff_t code_stride;
   };
-  const Case cases[] = {{1, 1, 0, 16, 1, -1},
-                        {7, 5, -3, 16, 2, 9},
-                        {17, 9, 5, 20, 4, -1},
-                        {33, 9, -40, 37, 9, -1},
-                        {631, 479, -8, 64, 200, 640}};
+  const Case cases[] = {{1, 1, 0, 16, 1, -1},         {7, 5, -3, 16, 2, 9},
+                        {17, 9, 5, 20, 4, -1},        {33, 9, -40, 37, 9, -1},
+                        {631, 479, -8, 64, 200, 640}, {290, 3, 5, 288, 2, -1}};  // a span above 256
   for (const Case& c : cases) {
     const Image<uint8_t> left = TexturedImage(c.w, c.h, 11 + c.w);
     const Image<uint8_t> right = ShiftedRight(left, 3, 12);
@@ -321,6 +320,45 @@ TEST_F(StereoParity, SgmRejectsOverflowAndOversizedStrips) {
   EXPECT_THROW(sgm.MaxStripRows(too_wide, vk::kDefaultSumStripBytes), InvalidArgument);
 }
 
+// Layouts up to kMaxNumDisparities = 512: every invocation holds whole words and at most
+// kMaxDisparitiesPerThread disparities, whatever threads were asked for; 513 is refused.
+TEST_F(StereoParity, DisparityLayoutUpTo512) {
+  for (int nd : {16, 256, 272, 320, 512}) {
+    for (int threads : {0, 1, 3, 8}) {
+      const vk::DisparityLayout l = vk::MakeDisparityLayout(*ctx_, nd, threads);
+      EXPECT_GE(l.padded(), nd) << nd << " " << threads;
+      EXPECT_EQ(l.per_thread % 4, 0) << nd << " " << threads;
+      EXPECT_LE(l.per_thread, vk::kMaxDisparitiesPerThread) << nd << " " << threads;
+      EXPECT_LE(l.threads, (nd + 3) / 4) << nd << " " << threads;
+    }
+  }
+  try {
+    vk::MakeDisparityLayout(*ctx_, 513);
+    ADD_FAILURE() << "no throw";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("num_disparities=513: must be in [1, 512]"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// SGM at spans above 256, both kernels: 1024 px lines (more than 32 disparities per invocation
+// over a long line), strips of a few rows (the carried state), one requested thread raised to the
+// per-invocation limit, and a line of 10 invocations (more than lavapipe's subgroup of 8, not a
+// multiple of it).
+TEST_F(StereoParity, SgmSpanAbove256) {
+  const SgmCase cases[] = {{1024, 2, 320, 1, 2, 0, false, 8, 96},
+                           {19, 7, 320, 8, 3, 0, true, 8, 96},
+                           {11, 5, 512, 4, 2, 1, false, 8, 200},
+                           {23, 5, 80, 4, 2, 10, true, 8, 96}};
+  for (const SgmCase& c : cases) {
+    for (bool subgroup_ops : {true, false}) {
+      RunSgmCase(ctx_, c, {16, 8}, 62, 300 + c.w, subgroup_ops);
+      if (HasFatalFailure()) return;
+    }
+  }
+}
+
 // --- stages 4-6: WTA, uniqueness, sub-pixel, right map ---
 
 TEST_F(StereoParity, WtaAndRightMapBitExact) {
@@ -329,9 +367,15 @@ TEST_F(StereoParity, WtaAndRightMapBitExact) {
     bool subpixel;
   };
   // Small max_s makes ties and flat minima common (ties take the smallest d; den clamps to 1).
-  const Case cases[] = {{1, 1, 0, 16, 5, 300, true},       {7, 5, -3, 16, 0, 4, true},
-                        {17, 9, 2, 32, 10, 2000, true},    {9, 4, -12, 20, 15, 30, false},
-                        {33, 17, -40, 48, 5, 65535, true}, {631, 479, -8, 64, 5, 900, true}};
+  const Case cases[] = {{1, 1, 0, 16, 5, 300, true},
+                        {7, 5, -3, 16, 0, 4, true},
+                        {17, 9, 2, 32, 10, 2000, true},
+                        {9, 4, -12, 20, 15, 30, false},
+                        {33, 17, -40, 48, 5, 65535, true},
+                        {631, 479, -8, 64, 5, 900, true},
+                        // spans above 256: winners beyond d = 255 on both maps
+                        {41, 5, 9, 320, 0, 900, true},
+                        {23, 3, -300, 512, 5, 60, true}};
   for (const Case& c : cases) {
     CostSum sum(c.w, c.h, c.num_d);
     std::mt19937 rng(c.w + c.num_d);
@@ -573,6 +617,31 @@ TEST_F(StereoParity, HarnessRunsEveryBackendOnOneCase) {
     c.options.lr_check = true;
     ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, ctx_, kTunings));
   }
+}
+
+// Spans above 256 through every backend: a plane at 270 to 288 px (the lander's innermost ring
+// at 1024 px needs about 280 px), census 9x7 over [0, 320) with 8 paths through the harness
+// (ref::, fast:: at each SIMD level, vk:: over the tuning sweep), then census 5x5 over [16, 304)
+// with 4 paths in strips of 5 rows against the reference, whose winners beyond d = 255 must exist.
+TEST_F(StereoParity, SpanAbove256BitExactOnEveryBackend) {
+  const auto scene = scenes::SlantedPlane(352, 24, 270.0, 0.05, 0.02);
+  parity::ParityCase c{"span 320", scene.left, scene.right,
+                       Options(MatchingCost::kCensus9x7, 0, 320, 8)};
+  ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, ctx_, kTunings));
+
+  const StereoMatcherOptions o = Options(MatchingCost::kCensus5x5, 16, 288, 4);
+  const int w = scene.left.width(), h = scene.left.height();
+  Image<int16_t> exp_l(w, h), exp_r(w, h), act_l(w, h), act_r(w, h);
+  CreateStereoMatcherCpuReference(o)->Compute(scene.left, scene.right, exp_l, exp_r);
+  auto matcher = vk::CreateMatcher(o, ctx_, {16, 8}, 5);
+  matcher->Compute(scene.left, scene.right, act_l, act_r);
+  ASSERT_EQ(vk::MatcherStripRows(*matcher), 5);
+  ASSERT_TRUE(ImagesEqual<int16_t>(exp_l, act_l)) << "left map, d [16, +288), strips of 5 rows";
+  ASSERT_TRUE(ImagesEqual<int16_t>(exp_r, act_r)) << "right map, d [16, +288), strips of 5 rows";
+  int above = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) above += exp_l(x, y) != kInvalidQ4 && exp_l(x, y) > 16 * 260;
+  EXPECT_GT(above, 500);
 }
 
 TEST_F(StereoParity, CreateThroughTheFactoryReportsTheDevice) {

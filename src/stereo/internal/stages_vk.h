@@ -42,8 +42,12 @@ struct DisparityLayout {
   int per_thread = 4;
   int padded() const { return threads * per_thread; }
 };
-// threads = min(requested (0: the device's subgroup size), ceil(D / 4)); throws InvalidArgument
-// for num_disparities outside [1, 256].
+// The most disparities one SGM invocation holds (per_thread <= this): with one subgroup per line
+// (no workgroup barrier per step, which costs lavapipe several times the whole SGM) lavapipe's
+// subgroup of 8 reaches kMaxNumDisparities = 512.
+inline constexpr int kMaxDisparitiesPerThread = 64;
+// threads = min(max(requested (0: the device's subgroup size), ceil(D / kMaxDisparitiesPerThread)),
+// ceil(D / 4)); throws InvalidArgument for num_disparities outside [1, kMaxNumDisparities].
 DisparityLayout MakeDisparityLayout(const gpu::Context& ctx, int num_disparities, int threads = 0);
 // Bytes of a cost strip (uint8) and of an S strip (uint16) of `rows` rows.
 size_t CostStripBytes(const DisparityLayout& layout, int width, int rows);
