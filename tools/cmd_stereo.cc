@@ -253,7 +253,9 @@ void AddStereoCommand(CLI::App& app, Runner* run) {
   c->add_option("--min-disparity-px", a->min_disparity, "Smallest disparity [px]");
   AddDeprecatedAlias(c, "--min-disparity", "--min-disparity-px", a->min_disparity);
   c->add_option("--num-disparities", a->num_disparities,
-                "Number of disparities, multiple of 16 in [16, 256]");
+                "Number of disparities, multiple of 16 in [16, " +
+                    std::to_string(stereo::kMaxNumDisparities) + "]")
+      ->check(InRange(16, stereo::kMaxNumDisparities));  // the multiple: Validate()
   c->add_option("--cost", a->cost, "census9x7|census7x7|census5x5|ncc");
   c->add_option("--paths", a->paths, "SGM paths: 1, 4 or 8");
   c->add_option("--backend", a->backend, "auto|cpu|vulkan|cpu-reference");

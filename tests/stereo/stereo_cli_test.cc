@@ -101,6 +101,33 @@ TEST_F(StereoCli, WritesPfmPreviewAndJson) {
   EXPECT_GT(png.height(), 90);  // the legend below the map
 }
 
+// --num-disparities up to 512 (the lander's innermost ring at 1024 px spans about 280 px): a
+// plane at 270 to 288 px is matched over [0, 320); 528 is refused while parsing (exit 2).
+TEST_F(StereoCli, SpansAbove256) {
+  const auto wide = scenes::SlantedPlane(352, 24, 270.0, 0.05, 0.02);
+  WriteImage(dir_ + "/lw.png", wide.left);
+  WriteImage(dir_ + "/rw.png", wide.right);
+  const std::string pair = dir_ + "/lw.png " + dir_ + "/rw.png -o " + dir_ + "/dw.pfm";
+  CliRun r = Exec(pair + " --num-disparities 320 --backend cpu");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Image<float> d = ReadPfm(dir_ + "/dw.pfm");
+  ASSERT_EQ(d.width(), 352);
+  long long n = 0, good = 0;
+  for (int y = 5; y < 19; ++y)
+    for (int x = 300; x < 346; ++x) {
+      ++n;
+      good += std::abs(d(x, y) - wide.disparity(x, y)) <= 1.0f;
+    }
+  EXPECT_GT(static_cast<double>(good) / n, 0.95);
+  std::filesystem::remove(dir_ + "/dw.pfm");
+  r = Exec(pair + " --num-disparities 528 --backend cpu");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--num-disparities"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("528: must be in [16, 512]"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir_ + "/dw.pfm"));
+  EXPECT_NE(Exec("--help").out.find("multiple of 16 in [16, 512]"), std::string::npos);
+}
+
 TEST_F(StereoCli, ColourInputAndPointCloudThroughARig) {
   Image<uint8_t> lc(160, 90, 3), rc(160, 90, 3);
   for (int y = 0; y < 90; ++y)
