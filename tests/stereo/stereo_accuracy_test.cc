@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "stereo_scenes.h"
 #include "terranav/stereo/stereo_matcher.h"
@@ -128,6 +129,31 @@ TEST(StereoAccuracy, NegativeAndOffsetRanges) {
   const Stats s = Measure(Match(p, o), p.disparity, 6, 0, [](int x, int) { return x < 120; });
   EXPECT_GT(s.density(), 0.9);
   EXPECT_GT(s.one(), 0.99);
+}
+
+// Disparities beyond 256 (the lander's innermost ring at 1024 px spans about 280 px): a plane
+// from 270 to about 292 px, matched over [0, 320) and [16, 320) (spans of 320 and 304) and over
+// [256, 304) (a narrow span offset past 256), with the bounds of SlantedPlaneSubpixel. Columns
+// x >= 300 see the plane in both images (x - d >= 15).
+TEST(StereoAccuracy, DisparitiesBeyond256) {
+  const auto p = scenes::SlantedPlane(420, 40, 270.0, 0.05, 0.02);
+  struct Range {
+    int min_d, num_d;
+  };
+  for (const Range& r : {Range{0, 320}, Range{16, 304}, Range{256, 48}}) {
+    StereoMatcherOptions o;
+    o.min_disparity = r.min_d;
+    o.num_disparities = r.num_d;
+    const Stats s = Measure(Match(p, o), p.disparity, 6, 300, [](int, int) { return true; });
+    std::printf("beyond 256, d [%d, %d): density %.3f, |e|<=0.5 %.3f, |e|<=1 %.3f, mean |e| %.3f\n",
+                r.min_d, r.min_d + r.num_d, s.density(), s.half(), s.one(), s.mean_abs());
+    const std::string what =
+        "d [" + std::to_string(r.min_d) + ", " + std::to_string(r.min_d + r.num_d) + ")";
+    EXPECT_GT(s.density(), 0.95) << what;
+    EXPECT_GT(s.one(), 0.99) << what;  // bad-1 below 1 %
+    EXPECT_GT(s.half(), 0.90) << what;
+    EXPECT_LT(s.mean_abs(), 0.25) << what;
+  }
 }
 
 }  // namespace
