@@ -1,6 +1,7 @@
 // Dense stereo: terranav's CPU reference, fast CPU path and Vulkan matcher against OpenCV's
 // StereoBM, StereoSGBM MODE_SGBM_3WAY and MODE_SGBM, in one process on the same synthetic pair,
-// at 640x480x64, 1024x1024x128 (lander camera) and 1388x1038x128 (rover camera). Prints ms per
+// at 640x480x64, 1024x1024x128 (lander camera) and 1388x1038x128 (rover camera), and the lander
+// camera at 320 disparities (its innermost ring spans about 280 px at 1024 px). Prints ms per
 // frame, the ratio to SGBM_3WAY measured in the same run, and the peak resident memory each case
 // added (VmHWM reset through /proc/self/clear_refs before the case). terranav runs census 9x7,
 // 4 paths (the target configuration) with its default filters; a second case 8 paths.
@@ -184,7 +185,8 @@ void BM_OpenCvSGBM3Way(benchmark::State& s) { RunOpenCv(s, 1); }
 void BM_OpenCvSGBM(benchmark::State& s) { RunOpenCv(s, 2); }
 
 #define TN_SMALL ->Args({640, 480, 64})
-#define TN_ALL ->Args({640, 480, 64})->Args({1024, 1024, 128})->Args({1388, 1038, 128})
+#define TN_ALL \
+  ->Args({640, 480, 64})->Args({1024, 1024, 128})->Args({1388, 1038, 128})->Args({1024, 1024, 320})
 BENCHMARK(BM_TerranavReference)
 TN_SMALL->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->Iterations(1);
 BENCHMARK(BM_TerranavFast4)

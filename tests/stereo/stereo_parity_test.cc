@@ -621,23 +621,25 @@ TEST_F(StereoParity, HarnessRunsEveryBackendOnOneCase) {
 
 // Spans above 256 through every backend: a plane at 270 to 288 px (the lander's innermost ring
 // at 1024 px needs about 280 px), census 9x7 over [0, 320) with 8 paths through the harness
-// (ref::, fast:: at each SIMD level, vk:: over the tuning sweep), then census 5x5 over [16, 304)
-// with 4 paths in strips of 5 rows against the reference, whose winners beyond d = 255 must exist.
+// (ref::, fast:: at each SIMD level, vk:: at two tunings: a tuning changes only the pixel
+// kernels' shapes, swept in HarnessRunsEveryBackendOnOneCase), then over [16, 320) with 4 paths
+// in strips of 5 rows against the reference, whose winners beyond d = 255 must exist.
 TEST_F(StereoParity, SpanAbove256BitExactOnEveryBackend) {
   const auto scene = scenes::SlantedPlane(352, 24, 270.0, 0.05, 0.02);
   parity::ParityCase c{"span 320", scene.left, scene.right,
                        Options(MatchingCost::kCensus9x7, 0, 320, 8)};
-  ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, ctx_, kTunings));
+  const VulkanTuning tunings[] = {{16, 8}, {32, 4}};
+  ASSERT_NO_FATAL_FAILURE(parity::RunStereoParity(c, ctx_, tunings));
 
-  const StereoMatcherOptions o = Options(MatchingCost::kCensus5x5, 16, 288, 4);
+  const StereoMatcherOptions o = Options(MatchingCost::kCensus9x7, 16, 304, 4);
   const int w = scene.left.width(), h = scene.left.height();
   Image<int16_t> exp_l(w, h), exp_r(w, h), act_l(w, h), act_r(w, h);
   CreateStereoMatcherCpuReference(o)->Compute(scene.left, scene.right, exp_l, exp_r);
   auto matcher = vk::CreateMatcher(o, ctx_, {16, 8}, 5);
   matcher->Compute(scene.left, scene.right, act_l, act_r);
   ASSERT_EQ(vk::MatcherStripRows(*matcher), 5);
-  ASSERT_TRUE(ImagesEqual<int16_t>(exp_l, act_l)) << "left map, d [16, +288), strips of 5 rows";
-  ASSERT_TRUE(ImagesEqual<int16_t>(exp_r, act_r)) << "right map, d [16, +288), strips of 5 rows";
+  ASSERT_TRUE(ImagesEqual<int16_t>(exp_l, act_l)) << "left map, d [16, +304), strips of 5 rows";
+  ASSERT_TRUE(ImagesEqual<int16_t>(exp_r, act_r)) << "right map, d [16, +304), strips of 5 rows";
   int above = 0;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) above += exp_l(x, y) != kInvalidQ4 && exp_l(x, y) > 16 * 260;

@@ -24,8 +24,12 @@ namespace terranav::stereo {
 // Invalid disparity in the x16 fixed-point maps (occluded, not unique, filtered out).
 inline constexpr int16_t kInvalidDisparityQ4 = std::numeric_limits<int16_t>::min();
 
-// The widest disparity range, num_disparities <= kMaxNumDisparities: twice the about 280 px the
-// lander's innermost ring spans at 1024 px. Memory grows with W x H x D.
+// The widest disparity range, num_disparities <= kMaxNumDisparities: about twice the 280 px the
+// lander's innermost ring spans at 1024 px (the x16 maps alone would allow 2047 px). Memory grows
+// with W x H x D; at 1024 x 1024 x 512 with 8 paths: the reference holds the uint8 cost volume, S
+// and one path's L (uint16 each), 2.5 GiB; the fast CPU path 16-row blocks plus one row of state
+// per block for each upward path, about 370 MiB (about 170 MiB with 4 paths); Vulkan S strips of
+// at most 64 MiB (vk::kDefaultSumStripBytes), about 175 MiB on the device.
 inline constexpr int kMaxNumDisparities = 512;
 
 enum class MatchingCost { kCensus9x7, kCensus7x7, kCensus5x5, kNcc };
