@@ -1,2 +1,10 @@
 # Site module tests: ray casting (reference accuracy, fast CPU and Vulkan parity), the gridding
 # baseline, the lander DEM pipeline and CLI, the mesh and the DEM's pictures.
+add_library(terranav_site_testing STATIC analytic_scene.cc)
+target_include_directories(terranav_site_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings)
+
+terranav_add_test(site_raycast_test
+  SOURCES raycast_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS unit accuracy)

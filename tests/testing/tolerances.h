@@ -120,4 +120,13 @@ inline constexpr double kHierarchicalCostRel = 0.05;
 // values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
 inline constexpr double kCostMapTermAbs = 1e-6;
 
+// --- site: vertical-line ray casting (src/site/internal/raycast_stages.h) ---
+// A plane's disparity is affine in the image (1/Z of a plane is affine in u, v), so the bilinear
+// lookup and the linear refinement of the crossing are exact on it: what is left is float32
+// rounding. Coordinates of at most ~10 m carry 6e-7 m; disparities of at most ~100 px carry 1e-5
+// px through the dozen rounded operations of a sample, which the crossing turns into height
+// through 1/|dr/dz| <= 0.2 m per px in the test scenes (96 px, f = 80 px, ranges below 6 m), 2e-6
+// m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
+inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
+
 }  // namespace terranav::testing

@@ -16,12 +16,16 @@
 //     (behind it), searched from the top in steps of about step_px along L1; the crossing is
 //     refined to sub-sample precision by linear interpolation of r between the two samples;
 //  4. UNSEEN in that pair when no crossing exists, a sample next to the crossing has no valid
-//     disparity, D_L jumps across the crossing by more than max_jump_px (an occluding edge, not a
-//     surface: the cell is hidden from the left camera), or the right map at the crossing's right
-//     projection disagrees with d_line by more than max_lr_diff_px (hidden from the right camera);
-//  5. height sigma of the pair: disparity_sigma_px / |d d_line / dz| at the crossing, which grows
-//     with range squared; pairs are combined by inverse-variance weighting (count = pairs used,
-//     pair = the one with the smallest sigma).
+//     disparity, the disparity taps around the crossing span more than max_jump_px (an occluding
+//     edge, not a surface: the cell is hidden from the left camera), the crossing's right
+//     projection leaves the right image, or the right map there disagrees with d_line by more
+//     than max_lr_diff_px (hidden from the right camera);
+//  5. height sigma of the pair: the vertical error of the triangulated crossing for a disparity
+//     error of disparity_sigma_px on a locally level surface, disparity_sigma_px * Z * |z -
+//     z_camera| / (f B) (the range error Z^2 sigma / (f B) times the sine of the view's depression
+//     angle, so it grows with range squared times that sine: about linearly with range on ground
+//     seen from the mast); pairs are combined by inverse-variance weighting in pair order (count
+//     = pairs used, pair = the one with the smallest sigma).
 // The stage contract (sampling, interpolation, the exact order of float operations that the fast
 // CPU path and the Vulkan shader reproduce) is in src/site/internal/raycast_stages.h.
 #pragma once
@@ -46,9 +50,9 @@ namespace terranav::site {
 // One rectified stereo pair in the site frame. The rectified right camera has the left one's
 // orientation and sits baseline_m along its +x axis (stereo::RectifiedRig).
 struct RayCastPair {
-  int ring = 0, segment = 0;     // for messages and reports
-  stereo::RectifiedRig rig;      // rectified geometry (size, f, cx_left, cx_right, cy, baseline)
-  Rigid3d site_from_rect_left;   // pose of the rectified left camera
+  int ring = 0, segment = 0;        // for messages and reports
+  stereo::RectifiedRig rig;         // rectified geometry (size, f, cx_left, cx_right, cy, baseline)
+  Rigid3d site_from_rect_left;      // pose of the rectified left camera
   Image<float> disparity_left_px;   // left map [px], x_right = x_left - d; non-finite: invalid
   Image<float> disparity_right_px;  // right map [px], x_left = x_right + d; non-finite: invalid;
                                     // empty: no right-visibility check
@@ -62,11 +66,11 @@ struct RayCastOptions {
   double reference_height_m = 0;  // site z at which a cell must be in view of a pair
   double height_min_m = -4;       // search band along each vertical line, site z [m]
   double height_max_m = 4;
-  double step_px = 0.5;            // sample spacing along L1 in the left image [px], (0, 4]
-  double disparity_sigma_px = 0.3; // one disparity's standard deviation [px] > 0
-  double max_jump_px = 2;          // larger D_L steps across a crossing are occluding edges
-  double max_lr_diff_px = 1;       // right-map consistency at the crossing [px]
-  double border_px = 2;            // candidate test: this far inside both images [px] >= 0
+  double step_px = 0.5;             // sample spacing along L1 in the left image [px], (0, 4]
+  double disparity_sigma_px = 0.3;  // one disparity's standard deviation [px] > 0
+  double max_jump_px = 2;           // larger D_L steps across a crossing are occluding edges
+  double max_lr_diff_px = 1;        // right-map consistency at the crossing [px]
+  double border_px = 2;             // candidate test: this far inside both images [px] >= 0
   // Vulkan: device memory for the pairs' disparity maps; more pairs are streamed in batches.
   long long vulkan_budget_bytes = 512ll << 20;
   void Validate() const;
