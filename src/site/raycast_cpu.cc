@@ -28,7 +28,8 @@ Projection Project(const PairConstants& pc, const LineBase& b, float z_m) {
   const float cy = b.by + z_m * pc.r[5];
   const float cz = b.bz + z_m * pc.r[8];
   const float s = 1.0f / cz;
-  return {(pc.f_px * cx) * s + pc.cx_px, (pc.f_px * cy) * s + pc.cy_px, s, pc.fb_px_m * s + pc.dcx_px};
+  return {(pc.f_px * cx) * s + pc.cx_px, (pc.f_px * cy) * s + pc.cy_px, s,
+          pc.fb_px_m * s + pc.dcx_px};
 }
 
 struct Lookup {
@@ -154,17 +155,17 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
   const float len = std::sqrt(du * du + dv * dv);
   const int n = std::max(2, static_cast<int>(std::ceil(len / params.step_px)) + 1);
   const float dt = 1.0f / static_cast<float>(n - 1);
-  // Step 7: the first positive sample followed by a non-positive one.
-  bool prev_positive = false;
+  // Step 7: the first valid non-positive sample after a valid positive one.
+  int prev_k = -1;  // the last valid sample
   float prev_r = 0, prev_t = 0, prev_lo = 0, prev_hi = 0;
   for (int k = 0; k < n; ++k) {
     const float tk = static_cast<float>(k) * dt;
     const float uk = pa.u + tk * du, vk = pa.v + tk * dv, dlk = pa.dl + tk * ddl;
     const Lookup look = Bilinear(left_px, uk, vk);
-    const float rk = look.valid ? dlk - look.value : 0.0f;
-    const bool positive = look.valid && rk > 0;
-    if (prev_positive && !positive) {
-      if (!look.valid) {
+    if (!look.valid) continue;
+    const float rk = dlk - look.value;
+    if (prev_k >= 0 && prev_r > 0 && !(rk > 0)) {
+      if (prev_k != k - 1) {
         hit.outcome = LineOutcome::kInvalidDisparity;
         return hit;
       }
@@ -201,7 +202,7 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
                              kMinSigmaM);
       return hit;
     }
-    prev_positive = positive;
+    prev_k = k;
     prev_r = rk;
     prev_t = tk;
     prev_lo = look.lo;

@@ -25,8 +25,8 @@ struct Block {
 };
 
 // The samples [k0, k0 + n) of step 5 and their lookups (step 6) and residuals (step 7).
-void EvaluateBlock(ImageView<const float> map, int k0, int n, float dt, float uh,
-                   float du, float vh, float dv, float dlh, float ddl, Block& b) {
+void EvaluateBlock(ImageView<const float> map, int k0, int n, float dt, float uh, float du,
+                   float vh, float dv, float dlh, float ddl, Block& b) {
   const int xmax = map.width() - 2, ymax = map.height() - 2;
   for (int i = 0; i < n; ++i) {
     const float tk = static_cast<float>(k0 + i) * dt;
@@ -155,15 +155,16 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
   const float dt = 1.0f / static_cast<float>(n - 1);
 
   Block b;
-  bool prev_positive = false;
+  int prev_k = -1;  // the last valid sample
   float prev_r = 0, prev_t = 0, prev_lo = 0, prev_hi = 0;
   for (int k0 = 0; k0 < n; k0 += kBlock) {
     const int m = std::min(kBlock, n - k0);
     EvaluateBlock(left_px, k0, m, dt, uh, du, vh, dv, dlh, ddl, b);
     for (int i = 0; i < m; ++i) {
-      const bool positive = b.valid[i] && b.r[i] > 0;
-      if (prev_positive && !positive) {
-        if (!b.valid[i]) {
+      if (!b.valid[i]) continue;
+      const int k = k0 + i;
+      if (prev_k >= 0 && prev_r > 0 && !(b.r[i] > 0)) {
+        if (prev_k != k - 1) {
           hit.outcome = LineOutcome::kInvalidDisparity;
           return hit;
         }
@@ -196,12 +197,11 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
         const float depth = 1.0f / ss;
         hit.outcome = LineOutcome::kSeen;
         hit.height_m = zs;
-        hit.sigma_m = std::max(
-            ((params.sigma_px * depth) * std::abs(zs - pc.cam_z_m)) / pc.fb_px_m, kMinSigmaM);
+        hit.sigma_m = std::max(((params.sigma_px * depth) * std::abs(zs - pc.cam_z_m)) / pc.fb_px_m,
+                               kMinSigmaM);
         return hit;
       }
-      prev_positive = positive;
-      // Only a positive sample's values are read at a crossing (it is the sample before).
+      prev_k = k;
       prev_r = b.r[i];
       prev_t = b.t[i];
       prev_lo = b.lo[i];
@@ -230,8 +230,8 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
         const PairConstants& pc = consts[i];
         if (col < pc.col0 || col >= pc.col1) continue;
         if (!ref::IsCandidate(pc, params, x, y)) continue;
-        acc.Add(i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params,
-                            x, y));
+        acc.Add(
+            i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params, x, y));
       }
       acc.Store(dem, col, row);
     }

@@ -33,22 +33,40 @@ double HitSphere(const Eigen::Vector3d& c, double r, const Eigen::Vector3d& o,
   return kInf;
 }
 
+// Slab test; face_out: 2 axis + (0 low side, 1 high side) of the entry (or exit) face.
 double HitBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& o,
-              const Eigen::Vector3d& d) {
+              const Eigen::Vector3d& d, int& face_out) {
   double tmin = -kInf, tmax = kInf;
+  int fmin = 0, fmax = 0;
   for (int i = 0; i < 3; ++i) {
     if (d[i] == 0) {
       if (o[i] < lo[i] || o[i] > hi[i]) return kInf;
       continue;
     }
     double ta = (lo[i] - o[i]) / d[i], tb = (hi[i] - o[i]) / d[i];
-    if (ta > tb) std::swap(ta, tb);
-    tmin = std::max(tmin, ta);
-    tmax = std::min(tmax, tb);
+    int fa = 2 * i, fb = 2 * i + 1;
+    if (ta > tb) {
+      std::swap(ta, tb);
+      std::swap(fa, fb);
+    }
+    if (ta > tmin) {
+      tmin = ta;
+      fmin = fa;
+    }
+    if (tb < tmax) {
+      tmax = tb;
+      fmax = fb;
+    }
   }
   if (tmax < tmin) return kInf;
-  if (tmin > kMinT) return tmin;
-  if (tmax > kMinT) return tmax;
+  if (tmin > kMinT) {
+    face_out = fmin;
+    return tmin;
+  }
+  if (tmax > kMinT) {
+    face_out = fmax;
+    return tmax;
+  }
   return kInf;
 }
 
@@ -78,19 +96,59 @@ double AnalyticScene::Height(double x_m, double y_m) const {
   return z;
 }
 
-double AnalyticScene::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+double AnalyticScene::Intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                int* face) const {
   double t = HitPlane(*this, o, d);
-  for (const AnalyticRock& r : rocks) {
+  int f = std::isfinite(t) ? 0 : -1;
+  for (size_t i = 0; i < rocks.size(); ++i) {
+    const AnalyticRock& r = rocks[i];
+    const int base = 1 + 8 * static_cast<int>(i);
     if (r.kind == AnalyticRock::Kind::kHemisphere) {
-      t = std::min(t, HitSphere(Eigen::Vector3d(r.x_m, r.y_m, PlaneZ(r.x_m, r.y_m)), r.radius_m,
-                                o, d));
+      const double th =
+          HitSphere(Eigen::Vector3d(r.x_m, r.y_m, PlaneZ(r.x_m, r.y_m)), r.radius_m, o, d);
+      if (th < t) {
+        t = th;
+        f = base;
+      }
     } else {
       Eigen::Vector3d lo, hi;
       BoxBounds(*this, r, lo, hi);
-      t = std::min(t, HitBox(lo, hi, o, d));
+      int bf = 0;
+      const double tb = HitBox(lo, hi, o, d, bf);
+      if (tb < t) {
+        t = tb;
+        f = base + 1 + bf;
+      }
     }
   }
+  if (face) *face = f;
   return t;
+}
+
+int AnalyticScene::FaceAt(double x_m, double y_m) const {
+  int face = 0;
+  double z = PlaneZ(x_m, y_m);
+  for (size_t i = 0; i < rocks.size(); ++i) {
+    const AnalyticRock& r = rocks[i];
+    const int base = 1 + 8 * static_cast<int>(i);
+    if (r.kind == AnalyticRock::Kind::kHemisphere) {
+      const double rho2 = (x_m - r.x_m) * (x_m - r.x_m) + (y_m - r.y_m) * (y_m - r.y_m);
+      if (rho2 < r.radius_m * r.radius_m) {
+        const double zr = PlaneZ(r.x_m, r.y_m) + std::sqrt(r.radius_m * r.radius_m - rho2);
+        if (zr > z) {
+          z = zr;
+          face = base;
+        }
+      }
+    } else if (std::abs(x_m - r.x_m) <= r.radius_m && std::abs(y_m - r.y_m) <= r.radius_m) {
+      const double zr = PlaneZ(r.x_m, r.y_m) + r.height_m;
+      if (zr > z) {
+        z = zr;
+        face = base + 1 + 5;
+      }
+    }
+  }
+  return face;
 }
 
 bool AnalyticScene::Visible(const Eigen::Vector3d& camera_m, double x_m, double y_m) const {
@@ -144,11 +202,29 @@ site::RayCastPair RenderAnalyticPair(const AnalyticScene& scene, const stereo::R
   pair.disparity_left_px = RenderMap(scene, rig, site_from_rect_left, rig.cx_left_px, dcx);
   if (with_right) {
     const Rigid3d site_from_rect_right =
-        site_from_rect_left * Rigid3d(Eigen::Matrix3d::Identity(),
-                                      Eigen::Vector3d(rig.baseline_m, 0, 0));
+        site_from_rect_left *
+        Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(rig.baseline_m, 0, 0));
     pair.disparity_right_px = RenderMap(scene, rig, site_from_rect_right, rig.cx_right_px, dcx);
   }
   return pair;
+}
+
+Image<int> RenderFaces(const AnalyticScene& scene, const site::RayCastPair& pair, bool left) {
+  const stereo::RectifiedRig& rig = pair.rig;
+  const Rigid3d site_from_cam =
+      left ? pair.site_from_rect_left
+           : pair.site_from_rect_left *
+                 Rigid3d(Eigen::Matrix3d::Identity(), Eigen::Vector3d(rig.baseline_m, 0, 0));
+  const double cx = left ? rig.cx_left_px : rig.cx_right_px;
+  Image<int> faces(rig.width, rig.height, 1, -1);
+  const Eigen::Matrix3d rot = site_from_cam.RotationMatrix();
+  for (int v = 0; v < rig.height; ++v) {
+    for (int u = 0; u < rig.width; ++u) {
+      const Eigen::Vector3d ray((u - cx) / rig.f_px, (v - rig.cy_px) / rig.f_px, 1.0);
+      scene.Intersect(site_from_cam.translation(), (rot * ray).normalized(), &faces(u, v));
+    }
+  }
+  return faces;
 }
 
 Eigen::Vector3d LeftCentre(const site::RayCastPair& pair) {

@@ -27,8 +27,13 @@ struct AnalyticScene {
   double PlaneZ(double x_m, double y_m) const { return slope_x * x_m + slope_y * y_m + z0_m; }
   // The height field's top surface at (x, y).
   double Height(double x_m, double y_m) const;
-  // Distance along the unit ray to its first hit (> 1e-9 m), +inf when it hits nothing.
-  double Intersect(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir) const;
+  // Distance along the unit ray to its first hit (> 1e-9 m), +inf when it hits nothing; face:
+  // the surface hit (-1 sky, 0 the plane, 1 + 8 i a hemisphere, 1 + 8 i + 1 + k face k of box i,
+  // k in -x, +x, -y, +y, bottom, top).
+  double Intersect(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& dir,
+                   int* face = nullptr) const;
+  // The face of the top surface at (x, y), in Intersect's numbering.
+  int FaceAt(double x_m, double y_m) const;
   // True when the straight segment from the camera centre to the surface point at (x, y) meets no
   // surface before it (within 1e-6 m).
   bool Visible(const Eigen::Vector3d& camera_m, double x_m, double y_m) const;
@@ -42,6 +47,9 @@ stereo::RectifiedRig MakeRectifiedRig(int width, int height, double f_px, double
 // with_right false leaves the right map empty).
 site::RayCastPair RenderAnalyticPair(const AnalyticScene& scene, const stereo::RectifiedRig& rig,
                                      const Rigid3d& site_from_rect_left, bool with_right = true);
+
+// Per pixel of the left (right: false) rectified view, the face its ray hits (Intersect).
+Image<int> RenderFaces(const AnalyticScene& scene, const site::RayCastPair& pair, bool left);
 
 // The site positions of the pair's two camera centres.
 Eigen::Vector3d LeftCentre(const site::RayCastPair& pair);

@@ -48,17 +48,19 @@
 //     else a = m00 + fx*(m10 - m00), b = m01 + fx*(m11 - m01), value = a + fy*(b - a).
 //     The tap range of a lookup is [min, max] of its four taps.
 //  7. Residual r_k = dl_k - D_L(u_k, v_k) (> 0: the line point is in front of the surface the
-//     left camera sees). A sample is "positive" when its lookup is valid and r_k > 0. The crossing
-//     is at the first k such that sample k is positive and sample k+1 is not: then, in order,
-//     (a) sample k+1 invalid: UNSEEN (kInvalidDisparity); (b) max(tap max of k, k+1) - min(tap
-//     min of k, k+1) > max_jump_px: UNSEEN (kOccludedLeft: an occluding edge, not a surface);
-//     (c) refinement: alpha = r_k / (r_k - r_{k+1}), t* = t_k + alpha*(t_{k+1} - t_k), u* = ua +
-//     t*du, v* = va + t*dv, dl* = dla + t*ddl, s* = sa + t*ds, z* = ((za*sa)*(1 - t*) +
-//     (zb*sb)*t*) / s*; (d) uR* = u* - dl* outside [0, W-1]: UNSEEN (kOutsideRight); (e) when the
-//     pair has a right map: D_R(uR*, v*) invalid (kInvalidDisparity) or |D_R - dl*| >
-//     max_lr_diff_px (kOccludedRight): UNSEEN. No such k: UNSEEN (kNoCrossing). Samples before
-//     the first positive one (hidden or invalid) are passed over; the search ends at the first
-//     crossing whatever its outcome.
+//     left camera sees), defined where the lookup is valid. The crossing is at the first valid
+//     sample k with r_k <= 0 whose previous valid sample j < k has r_j > 0. Then, in order:
+//     (a) j != k - 1 (invalid samples between them: the line meets the surface inside invalid
+//     disparity): UNSEEN (kInvalidDisparity); (b) max(tap max of j, k) - min(tap min of j, k) >
+//     max_jump_px: UNSEEN (kOccludedLeft: an occluding edge, not a surface); (c) refinement:
+//     alpha = r_j / (r_j - r_k), t* = t_j + alpha*(t_k - t_j), u* = ua + t*du, v* = va + t*dv,
+//     dl* = dla + t*ddl, s* = sa + t*ds, z* = ((za*sa)*(1 - t*) + (zb*sb)*t*) / s*; (d) uR* = u*
+//     - dl* outside [0, W-1]: UNSEEN (kOutsideRight); (e) when the pair has a right map: D_R(uR*,
+//     v*) invalid (kInvalidDisparity) or |D_R - dl*| >
+//     max_lr_diff_px (kOccludedRight): UNSEEN. No such k: UNSEEN (kNoCrossing). Invalid samples
+//     between positive ones are passed over (a hole in the map above the surface hides nothing
+//     the line needs), so are non-positive samples before the first positive one (the line's top
+//     hidden); the search ends at the first crossing whatever its outcome.
 //  8. Sigma (the triangulated point's vertical error for a disparity error sigma_d, for a
 //     locally level surface: dP/dd = -Z^2/(f B) * ray, whose vertical part is Z*(z* - cam_z)/(f B)
 //     per pixel): Z* = 1 / s*, sigma = max(((sigma_d * Z*) * |z* - cam_z|) / fb, kMinSigmaM).
@@ -92,14 +94,14 @@ inline constexpr float kMinSigmaM = 1e-4f;
 
 // Per-pair constants of step 0, as the shader receives them.
 struct PairConstants {
-  float r[9];            // rotation of rect_left_from_site, row-major
-  float t[3];            // translation of rect_left_from_site [m]
+  float r[9];  // rotation of rect_left_from_site, row-major
+  float t[3];  // translation of rect_left_from_site [m]
   float f_px, cx_px, cy_px;
-  float fb_px_m;         // f_px * baseline_m
-  float dcx_px;          // cx_left_px - cx_right_px
-  float cam_z_m;         // site z of the rectified left camera centre
-  int width, height;     // [px]
-  int has_right;         // 1: the right map is checked (step 7e)
+  float fb_px_m;      // f_px * baseline_m
+  float dcx_px;       // cx_left_px - cx_right_px
+  float cam_z_m;      // site z of the rectified left camera centre
+  int width, height;  // [px]
+  int has_right;      // 1: the right map is checked (step 7e)
   // Cell box [col0, col1) x [row0, row1) outside which the candidate test (step 2) fails; empty
   // (col0 == col1) when no cell can pass.
   int col0, col1, row0, row1;
