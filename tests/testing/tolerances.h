@@ -129,4 +129,10 @@ inline constexpr double kCostMapTermAbs = 1e-6;
 // m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
 inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
 
+// Gridding vs a brute-force double evaluation of point2dem's rule over the same points: both
+// double sums, the brute force in a different order and through a pinhole without the offset
+// term (cx_left == cx_right in the scenes); stored as float32 (6e-8 of heights below 2 m, 1e-7
+// m). 1e-6 m leaves ten times that.
+inline constexpr double kGriddingBruteForceAbsM = 1e-6;
+
 }  // namespace terranav::testing
