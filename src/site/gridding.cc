@@ -75,9 +75,8 @@ std::vector<Point> Triangulate(const RayCastPair& pair, const GriddingOptions& o
 
 }  // namespace
 
-terrain::SiteDem GridPointsDem(const std::vector<RayCastPair>& pairs,
-                               const terrain::DemGrid& grid, const GriddingOptions& options,
-                               TimingReport* timing) {
+terrain::SiteDem GridPointsDem(const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
+                               const GriddingOptions& options, TimingReport* timing) {
   options.Validate();
   TN_CHECK(std::isfinite(grid.x0_m) && std::isfinite(grid.y0_m), InvalidArgument,
            "grid: origin (" << grid.x0_m << ", " << grid.y0_m << ") must be finite");
@@ -161,7 +160,8 @@ terrain::SiteDem GridPointsDem(const std::vector<RayCastPair>& pairs,
       s.ClosePair();
       const double mean = s.swz / s.sw;
       dem.height_m(col, row) = static_cast<float>(mean);
-      dem.sigma_m(col, row) = static_cast<float>(std::sqrt(std::max(0.0, s.swz2 / s.sw - mean * mean)));
+      dem.sigma_m(col, row) =
+          static_cast<float>(std::sqrt(std::max(0.0, s.swz2 / s.sw - mean * mean)));
       dem.count(col, row) = static_cast<float>(s.pairs);
       dem.pair(col, row) = static_cast<float>(s.best_pair);
     }

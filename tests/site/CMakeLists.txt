@@ -12,3 +12,7 @@ terranav_add_test(site_gridding_test
   SOURCES gridding_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+terranav_add_test(site_raycast_fast_parity_test
+  SOURCES raycast_fast_parity_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS parity)

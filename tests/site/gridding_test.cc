@@ -47,9 +47,8 @@ std::vector<Eigen::Vector3d> Points(const RayCastPair& pair) {
       const double d = pair.disparity_left_px(u, v);
       if (!(d > 0)) continue;
       const double z = rig.f_px * rig.baseline_m / d;
-      out.push_back(pair.site_from_rect_left *
-                    Eigen::Vector3d((u - rig.cx_left_px) * z / rig.f_px,
-                                    (v - rig.cy_px) * z / rig.f_px, z));
+      out.push_back(pair.site_from_rect_left * Eigen::Vector3d((u - rig.cx_left_px) * z / rig.f_px,
+                                                               (v - rig.cy_px) * z / rig.f_px, z));
     }
   }
   return out;
@@ -85,9 +84,8 @@ TEST(Gridding, MatchesBruteForcePoint2demRule) {
       for (int i = 0; i < 2; ++i) {
         double wi = 0;
         for (const Eigen::Vector3d& p : band[i]) {
-          const double d2 =
-              (std::pow(p.x() - grid.X(col), 2) + std::pow(p.y() - grid.Y(row), 2)) /
-              std::pow(grid.posting_m, 2);
+          const double d2 = (std::pow(p.x() - grid.X(col), 2) + std::pow(p.y() - grid.Y(row), 2)) /
+                            std::pow(grid.posting_m, 2);
           if (d2 > 1) continue;
           const double w = std::exp(-std::log(4.0) * d2);
           wi += w;
@@ -122,8 +120,8 @@ TEST(Gridding, MatchesBruteForcePoint2demRule) {
                   testing::kGriddingBruteForceAbsM);
     }
   }
-  std::printf("%lld cells seen, %lld gaps between seen cells, max |h - brute force| %.3g m\n",
-              seen, gaps_inside, max_diff);
+  std::printf("%lld cells seen, %lld gaps between seen cells, max |h - brute force| %.3g m\n", seen,
+              gaps_inside, max_diff);
   EXPECT_GT(seen, 2000);
   EXPECT_GT(gaps_inside, 20);
 }
@@ -162,9 +160,9 @@ TEST(Gridding, RangeCutAndThreadsAndBadInput) {
   SetNumThreads(3);
   const terrain::SiteDem three = GridPointsDem(pairs, grid);
   SetNumThreads(saved);
-  for (const auto& [a, b] : {std::pair(&one.height_m, &three.height_m),
-                             std::pair(&one.sigma_m, &three.sigma_m),
-                             std::pair(&one.count, &three.count), std::pair(&one.pair, &three.pair)}) {
+  for (const auto& [a, b] :
+       {std::pair(&one.height_m, &three.height_m), std::pair(&one.sigma_m, &three.sigma_m),
+        std::pair(&one.count, &three.count), std::pair(&one.pair, &three.pair)}) {
     for (int y = 0; y < a->height(); ++y) {
       EXPECT_EQ(std::memcmp(a->row(y), b->row(y), sizeof(float) * a->width()), 0) << y;
     }

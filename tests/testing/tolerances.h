@@ -135,4 +135,10 @@ inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
 // m). 1e-6 m leaves ten times that.
 inline constexpr double kGriddingBruteForceAbsM = 1e-6;
 
+// Fast CPU ray casting vs the reference: the same float32 operations in the same order (the
+// blocked loops only regroup independent samples; int truncation equals the contract's floor
+// where the lookup clamps, see raycast_fast.cc), no contraction, IEEE division and sqrt: the
+// same bits in every band and every line's outcome. Counted in differing cells.
+inline constexpr long long kRayCastFastHeightExact = 0;
+
 }  // namespace terranav::testing
