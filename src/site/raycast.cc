@@ -1,7 +1,6 @@
 // RayCastDem: validation, the per-pair preparation shared by every backend (double on the host,
 // rounded to float once: internal/raycast_stages.h, step 0) and the backend dispatch.
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <string>
 
@@ -61,79 +60,98 @@ void CheckGrid(const terrain::DemGrid& grid) {
            "grid: size " << grid.width << "x" << grid.height << " must be positive");
 }
 
-using Point2 = std::array<double, 2>;
-struct HalfPlane {
-  double a, b, c;  // a x + b y + c >= 0
+// a . p + c >= 0 for a site point p.
+struct HalfSpace {
+  Eigen::Vector3d a;
+  double c;
 };
 
-// Sutherland-Hodgman: the part of the convex polygon where the half-plane holds.
-std::vector<Point2> Clip(const std::vector<Point2>& poly, const HalfPlane& h) {
-  std::vector<Point2> out;
-  const size_t n = poly.size();
+// The [c0, c1) x [r0, r1) cell box of the bounded convex polytope {p: every half-space holds}:
+// the bounding box of its vertices, each the feasible solution of three of its planes (a bounded
+// polytope's extremes in x and y are at vertices), rounded outwards and widened by one cell.
+void PolytopeCellBox(const std::vector<HalfSpace>& hs, const terrain::DemGrid& grid, int& c0,
+                     int& c1, int& r0, int& r1) {
+  c0 = c1 = r0 = r1 = 0;
+  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+  const size_t n = hs.size();
   for (size_t i = 0; i < n; ++i) {
-    const Point2& p = poly[i];
-    const Point2& q = poly[(i + 1) % n];
-    const double gp = h.a * p[0] + h.b * p[1] + h.c;
-    const double gq = h.a * q[0] + h.b * q[1] + h.c;
-    if (gp >= 0) out.push_back(p);
-    if ((gp >= 0) != (gq >= 0)) {
-      const double s = gp / (gp - gq);
-      out.push_back({p[0] + s * (q[0] - p[0]), p[1] + s * (q[1] - p[1])});
+    for (size_t j = i + 1; j < n; ++j) {
+      for (size_t k = j + 1; k < n; ++k) {
+        Eigen::Matrix3d m;
+        m.row(0) = hs[i].a.transpose();
+        m.row(1) = hs[j].a.transpose();
+        m.row(2) = hs[k].a.transpose();
+        const double det = m.determinant();
+        if (std::abs(det) < 1e-12 * m.rowwise().norm().prod()) continue;  // parallel planes
+        const Eigen::Vector3d p = m.inverse() * Eigen::Vector3d(-hs[i].c, -hs[j].c, -hs[k].c);
+        bool feasible = p.allFinite();
+        for (size_t q = 0; q < n && feasible; ++q) {
+          const double g = hs[q].a.dot(p) + hs[q].c;
+          feasible = g >= -1e-9 * (hs[q].a.norm() * p.norm() + std::abs(hs[q].c) + 1);
+        }
+        if (!feasible) continue;
+        xmin = std::min(xmin, p.x());
+        xmax = std::max(xmax, p.x());
+        ymin = std::min(ymin, p.y());
+        ymax = std::max(ymax, p.y());
+      }
     }
   }
-  return out;
+  if (!(xmin <= xmax && ymin <= ymax)) return;
+  auto clamp_to = [](double v, int hi) {
+    return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(hi)));
+  };
+  c0 = clamp_to(std::floor(grid.Col(xmin)) - 1, grid.width);
+  c1 = clamp_to(std::ceil(grid.Col(xmax)) + 2, grid.width);
+  r0 = clamp_to(std::floor(grid.Row(ymax)) - 1, grid.height);
+  r1 = clamp_to(std::ceil(grid.Row(ymin)) + 2, grid.height);
+  if (c0 >= c1 || r0 >= r1) c0 = c1 = r0 = r1 = 0;
 }
 
-void CellBox(const RayCastPair& pair, const terrain::DemGrid& grid, const RayCastOptions& options,
-             PairConstants& pc) {
+void CellBoxes(const RayCastPair& pair, const terrain::DemGrid& grid, const RayCastOptions& options,
+               PairConstants& pc) {
   pc.col0 = pc.col1 = pc.row0 = pc.row1 = 0;
+  pc.fcol0 = pc.fcol1 = pc.frow0 = pc.frow1 = 0;
   if (pc.width < 2 || pc.height < 2) return;
   const Rigid3d rect_from_site = pair.site_from_rect_left.Inverse();
   const Eigen::Matrix3d rot = rect_from_site.RotationMatrix();
   const Eigen::Vector3d t = rect_from_site.translation();
   const stereo::RectifiedRig& rig = pair.rig;
-  const double z = options.reference_height_m, border = options.border_px;
   const double f = rig.f_px, fb = rig.f_px * rig.baseline_m;
-  const double umax = rig.width - 1 - border, vmax = rig.height - 1 - border;
-  // k1 Cx + k2 Cy + k3 Cz + k0 >= 0, with C = rot (x, y, z) + t.
-  auto plane = [&](double k1, double k2, double k3, double k0) {
+  // k . C + k0 >= 0 with C = rot p + t.
+  auto camera = [&](double k1, double k2, double k3, double k0) {
     const Eigen::Vector3d k(k1, k2, k3);
-    const Eigen::Vector3d g = rot.transpose() * k;
-    return HalfPlane{g.x(), g.y(), g.z() * z + k.dot(t) + k0};
+    return HalfSpace{rot.transpose() * k, k.dot(t) + k0};
   };
-  const HalfPlane planes[] = {
-      plane(0, 0, 1, -kMinDepthM),
-      plane(f, 0, rig.cx_left_px - border, 0),
-      plane(-f, 0, umax - rig.cx_left_px, 0),
-      plane(0, f, rig.cy_px - border, 0),
-      plane(0, -f, vmax - rig.cy_px, 0),
-      plane(f, 0, rig.cx_right_px - border, -fb),
-      plane(-f, 0, umax - rig.cx_right_px, fb),
+  auto site = [](double ax, double ay, double az, double c) {
+    return HalfSpace{Eigen::Vector3d(ax, ay, az), c};
   };
+  // The grid's prism, widened by one posting.
   const double xa = grid.X(-1), xb = grid.X(grid.width), ya = grid.Y(grid.height), yb = grid.Y(-1);
-  std::vector<Point2> poly = {{xa, ya}, {xb, ya}, {xb, yb}, {xa, yb}};
-  for (const HalfPlane& h : planes) {
-    poly = Clip(poly, h);
-    if (poly.empty()) return;
-  }
-  double xmin = poly[0][0], xmax = xmin, ymin = poly[0][1], ymax = ymin;
-  for (const Point2& p : poly) {
-    xmin = std::min(xmin, p[0]);
-    xmax = std::max(xmax, p[0]);
-    ymin = std::min(ymin, p[1]);
-    ymax = std::max(ymax, p[1]);
-  }
-  auto clamp_col = [&](double c) {
-    return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(grid.width)));
+  const std::vector<HalfSpace> prism = {site(1, 0, 0, -xa), site(-1, 0, 0, xb), site(0, 1, 0, -ya),
+                                        site(0, -1, 0, yb)};
+  auto left_view = [&](double border) {
+    const double umax = rig.width - 1 - border, vmax = rig.height - 1 - border;
+    return std::vector<HalfSpace>{
+        camera(0, 0, 1, -kMinDepthM), camera(f, 0, rig.cx_left_px - border, 0),
+        camera(-f, 0, umax - rig.cx_left_px, 0), camera(0, f, rig.cy_px - border, 0),
+        camera(0, -f, vmax - rig.cy_px, 0)};
   };
-  auto clamp_row = [&](double r) {
-    return static_cast<int>(std::clamp(r, 0.0, static_cast<double>(grid.height)));
-  };
-  pc.col0 = clamp_col(std::floor(grid.Col(xmin)) - 1);
-  pc.col1 = clamp_col(std::ceil(grid.Col(xmax)) + 2);
-  pc.row0 = clamp_row(std::floor(grid.Row(ymax)) - 1);
-  pc.row1 = clamp_row(std::ceil(grid.Row(ymin)) + 2);
-  if (pc.col0 >= pc.col1 || pc.row0 >= pc.row1) pc.col0 = pc.col1 = pc.row0 = pc.row1 = 0;
+  // First choice: the reference point in both views, border_px inside.
+  std::vector<HalfSpace> first = left_view(options.border_px);
+  const double border = options.border_px, umax = rig.width - 1 - border;
+  first.push_back(camera(f, 0, rig.cx_right_px - border, -fb));
+  first.push_back(camera(-f, 0, umax - rig.cx_right_px, fb));
+  first.push_back(site(0, 0, 1, -options.reference_height_m));
+  first.push_back(site(0, 0, -1, options.reference_height_m));
+  first.insert(first.end(), prism.begin(), prism.end());
+  PolytopeCellBox(first, grid, pc.col0, pc.col1, pc.row0, pc.row1);
+  // Any point of the line's band in the left view (the image clip of step 4 uses [0, W-1]).
+  std::vector<HalfSpace> line = left_view(0);
+  line.push_back(site(0, 0, 1, -options.height_min_m));
+  line.push_back(site(0, 0, -1, options.height_max_m));
+  line.insert(line.end(), prism.begin(), prism.end());
+  PolytopeCellBox(line, grid, pc.fcol0, pc.fcol1, pc.frow0, pc.frow1);
 }
 
 }  // namespace
@@ -168,7 +186,7 @@ std::vector<PairConstants> PreparePairs(const std::vector<RayCastPair>& pairs,
     pc.width = rig.width;
     pc.height = rig.height;
     pc.has_right = pair.disparity_right_px.empty() ? 0 : 1;
-    CellBox(pair, grid, options, pc);
+    CellBoxes(pair, grid, options, pc);
   }
   return out;
 }

@@ -215,6 +215,7 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
 void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairConstants>& consts,
                   const CastParams& params, terrain::SiteDem& dem) {
   const terrain::DemGrid& grid = dem.grid;
+  std::vector<char> first(pairs.size());
   for (int row = 0; row < grid.height; ++row) {
     const float y = static_cast<float>(grid.Y(row));
     for (int col = 0; col < grid.width; ++col) {
@@ -222,10 +223,18 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
       CellAccumulator acc;
       for (size_t i = 0; i < pairs.size(); ++i) {
         const PairConstants& pc = consts[i];
-        if (col < pc.col0 || col >= pc.col1 || row < pc.row0 || row >= pc.row1) continue;
-        if (!IsCandidate(pc, params, x, y)) continue;
+        first[i] = pc.InBox(col, row) && IsCandidate(pc, params, x, y);
+        if (!first[i]) continue;
         acc.Add(static_cast<int>(i), CastLine(pc, pairs[i].disparity_left_px,
                                               pairs[i].disparity_right_px, params, x, y));
+      }
+      if (acc.count == 0) {
+        for (size_t i = 0; i < pairs.size(); ++i) {
+          const PairConstants& pc = consts[i];
+          if (first[i] || pc.width < 2 || pc.height < 2 || !pc.InLineBox(col, row)) continue;
+          acc.Add(static_cast<int>(i), CastLine(pc, pairs[i].disparity_left_px,
+                                                pairs[i].disparity_right_px, params, x, y));
+        }
       }
       acc.Store(dem, col, row);
     }

@@ -219,20 +219,35 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
   pool.ParallelFor(0, grid.height, [&](int64_t row64, int) {
     const int row = static_cast<int>(row64);
     const float y = static_cast<float>(grid.Y(row));
-    std::vector<int> row_pairs;
+    // The pairs whose boxes reach this row: first-choice and line-in-view.
+    std::vector<int> row_first, row_line;
     for (size_t i = 0; i < consts.size(); ++i) {
-      if (row >= consts[i].row0 && row < consts[i].row1) row_pairs.push_back(static_cast<int>(i));
+      const PairConstants& pc = consts[i];
+      if (row >= pc.row0 && row < pc.row1) row_first.push_back(static_cast<int>(i));
+      if (pc.width >= 2 && pc.height >= 2 && row >= pc.frow0 && row < pc.frow1) {
+        row_line.push_back(static_cast<int>(i));
+      }
     }
+    std::vector<char> first(consts.size(), 0);
     for (int col = 0; col < grid.width; ++col) {
       const float x = static_cast<float>(grid.X(col));
       CellAccumulator acc;
-      for (int i : row_pairs) {
+      for (int i : row_first) {
         const PairConstants& pc = consts[i];
-        if (col < pc.col0 || col >= pc.col1) continue;
-        if (!ref::IsCandidate(pc, params, x, y)) continue;
+        first[i] = col >= pc.col0 && col < pc.col1 && ref::IsCandidate(pc, params, x, y);
+        if (!first[i]) continue;
         acc.Add(
             i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params, x, y));
       }
+      if (acc.count == 0) {
+        for (int i : row_line) {
+          const PairConstants& pc = consts[i];
+          if (first[i] || col < pc.fcol0 || col >= pc.fcol1) continue;
+          acc.Add(i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params,
+                              x, y));
+        }
+      }
+      for (int i : row_first) first[i] = 0;
       acc.Store(dem, col, row);
     }
   });

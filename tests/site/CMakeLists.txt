@@ -1,8 +1,11 @@
 # Site module tests: ray casting (reference accuracy, fast CPU and Vulkan parity), the gridding
 # baseline, the lander DEM pipeline and CLI, the mesh and the DEM's pictures.
-add_library(terranav_site_testing STATIC analytic_scene.cc)
+# Test and evaluation support: analytic scenes, and a simulated lander dataset's truth as
+# ray-casting input and reference (lander_truth.h), for every site test and the evaluation.
+add_library(terranav_site_testing STATIC analytic_scene.cc lander_truth.cc)
 target_include_directories(terranav_site_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings)
+target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings
+                      nlohmann_json::nlohmann_json)
 
 terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
@@ -16,3 +19,7 @@ terranav_add_test(site_raycast_fast_parity_test
   SOURCES raycast_fast_parity_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS parity)
+terranav_add_test(site_raycast_lander_accuracy_test
+  SOURCES raycast_lander_accuracy_test.cc
+  DEPS terranav_site terranav_site_testing terranav_sim
+  LABELS accuracy)

@@ -54,7 +54,8 @@ void ExpectSameBand(const Image<float>& ref, const Image<float>& fast, const cha
   }
   EXPECT_EQ(diff, testing::kRayCastFastHeightExact)
       << band << ": " << diff << " cells differ, first (" << fx << ", " << fy << "): ref "
-      << ref(std::max(fx, 0), std::max(fy, 0)) << " fast " << fast(std::max(fx, 0), std::max(fy, 0));
+      << ref(std::max(fx, 0), std::max(fy, 0)) << " fast "
+      << fast(std::max(fx, 0), std::max(fy, 0));
 }
 
 // Runs both implementations on a case: the chain (all bands) and the line stage for every
@@ -100,7 +101,8 @@ std::map<LineOutcome, long long> ExpectParity(const std::vector<RayCastPair>& pa
 }
 
 // Every candidate cell lies in its pair's cell box (the box only skips cells that would fail).
-void ExpectBoxesHoldCandidates(const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid) {
+void ExpectBoxesHoldCandidates(const std::vector<RayCastPair>& pairs,
+                               const terrain::DemGrid& grid) {
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, {});
   const CastParams params = MakeCastParams({});
   for (size_t i = 0; i < pairs.size(); ++i) {

@@ -361,59 +361,78 @@ TEST(RayCast, InvalidDisparityUnseen) {
   EXPECT_GE(kept, 500);
 }
 
-// Two overlapping pairs: where both see a cell, the inverse-variance mean of their heights with
-// sigma = (1/s1^2 + 1/s2^2)^-1/2 and the better pair named. One pair's disparities carry a bias
-// of 0.5 px, so its heights differ from the other's and the weighting shows.
+// Two overlapping pairs: a cell's height is the inverse-variance mean of the heights of the pairs
+// that saw it (the first-choice candidates, or where none did, the others: the contract's step
+// 9), with sigma = (sum 1/s_i^2)^-1/2 and the better pair named, here recomputed in double from
+// each pair's line stage. One pair's disparities carry a bias of 0.5 px, so the two pairs'
+// heights differ and the weighting shows.
 TEST(RayCast, TwoPairsCombinedByPrecision) {
   AnalyticScene scene;
   scene.slope_y = 0.03;
   RayCastPair a = MastPair(scene, 0);
   RayCastPair b = MastPair(scene, 25);
-  b.ring = 0;
   b.segment = 1;
   for (Image<float>* m : {&b.disparity_left_px, &b.disparity_right_px}) {
     for (int v = 0; v < m->height(); ++v) {
       for (int u = 0; u < m->width(); ++u) (*m)(u, v) += 0.5f;
     }
   }
+  const std::vector<RayCastPair> pairs = {a, b};
   const terrain::DemGrid grid = Grid(-2.0, 5.0, 0.1, 41, 46);
-  const terrain::SiteDem da = RayCastDem({a}, grid, {}, Backend::kCpuReference);
-  const terrain::SiteDem db = RayCastDem({b}, grid, {}, Backend::kCpuReference);
-  const terrain::SiteDem dab = RayCastDem({a, b}, grid, {}, Backend::kCpuReference);
-  long long both = 0;
+  const terrain::SiteDem dem = RayCastDem(pairs, grid, {}, Backend::kCpuReference);
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, {});
+  const CastParams params = MakeCastParams({});
+  long long both = 0, fallback = 0;
   for (int row = 0; row < grid.height; ++row) {
     for (int col = 0; col < grid.width; ++col) {
-      const bool sa = std::isfinite(da.height_m(col, row)),
-                 sb = std::isfinite(db.height_m(col, row));
-      const float h = dab.height_m(col, row);
-      if (!sa && !sb) {
+      const float x = static_cast<float>(grid.X(col)), y = static_cast<float>(grid.Y(row));
+      LineHit hits[2];
+      bool first[2];
+      for (int i = 0; i < 2; ++i) {
+        first[i] = ref::IsCandidate(consts[i], params, x, y);
+        hits[i] = ref::CastLine(consts[i], pairs[i].disparity_left_px, pairs[i].disparity_right_px,
+                                params, x, y);
+      }
+      std::vector<int> used;
+      for (int i = 0; i < 2; ++i) {
+        if (first[i] && hits[i].outcome == LineOutcome::kSeen) used.push_back(i);
+      }
+      if (used.empty()) {
+        for (int i = 0; i < 2; ++i) {
+          if (!first[i] && hits[i].outcome == LineOutcome::kSeen) used.push_back(i);
+        }
+        fallback += used.empty() ? 0 : 1;
+      }
+      const float h = dem.height_m(col, row);
+      EXPECT_EQ(dem.count(col, row), static_cast<float>(used.size())) << col << ", " << row;
+      if (used.empty()) {
         EXPECT_FALSE(std::isfinite(h));
-        EXPECT_EQ(dab.count(col, row), 0);
-        EXPECT_EQ(dab.pair(col, row), -1);
+        EXPECT_EQ(dem.pair(col, row), -1);
         continue;
       }
-      if (sa != sb) {
-        const terrain::SiteDem& one = sa ? da : db;
-        EXPECT_EQ(h, one.height_m(col, row));
-        EXPECT_EQ(dab.sigma_m(col, row), one.sigma_m(col, row));
-        EXPECT_EQ(dab.count(col, row), 1);
-        EXPECT_EQ(dab.pair(col, row), sa ? 0 : 1);
-        continue;
+      double sw = 0, swh = 0, best = INFINITY;
+      int best_pair = -1;
+      for (int i : used) {
+        const double w = 1 / std::pow(double(hits[i].sigma_m), 2);
+        sw += w;
+        swh += w * hits[i].height_m;
+        if (hits[i].sigma_m < best) {
+          best = hits[i].sigma_m;
+          best_pair = i;
+        }
       }
-      ++both;
-      const double ha = da.height_m(col, row), hb = db.height_m(col, row);
-      const double wa = 1 / std::pow(double(da.sigma_m(col, row)), 2);
-      const double wb = 1 / std::pow(double(db.sigma_m(col, row)), 2);
-      const double expected = (wa * ha + wb * hb) / (wa + wb);
-      // float32 sums of two terms: a few ulps of heights below 1 m.
-      EXPECT_NEAR(h, expected, 1e-6) << col << ", " << row;
-      EXPECT_NEAR(dab.sigma_m(col, row), 1 / std::sqrt(wa + wb), 1e-6 / std::sqrt(wa + wb));
-      EXPECT_EQ(dab.count(col, row), 2);
-      EXPECT_EQ(dab.pair(col, row), wa >= wb ? 0 : 1);
-      EXPECT_GT(std::abs(ha - hb), 1e-3);  // the bias shows, so the weights matter
+      // float32 sums of two terms: a few ulps of heights below 1 m, of sigmas.
+      EXPECT_NEAR(h, swh / sw, 1e-6) << col << ", " << row;
+      EXPECT_NEAR(dem.sigma_m(col, row), 1 / std::sqrt(sw), 1e-6 / std::sqrt(sw));
+      EXPECT_EQ(dem.pair(col, row), best_pair);
+      if (used.size() == 2) {
+        ++both;
+        EXPECT_GT(std::abs(hits[0].height_m - hits[1].height_m), 1e-3);  // the weights matter
+      }
     }
   }
   EXPECT_GE(both, 100);
+  EXPECT_GE(fallback, 10);
 }
 
 // The same input gives the same bits: twice, and on 1, 2 or 3 threads, for both CPU backends.

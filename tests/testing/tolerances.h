@@ -141,4 +141,10 @@ inline constexpr double kGriddingBruteForceAbsM = 1e-6;
 // same bits in every band and every line's outcome. Counted in differing cells.
 inline constexpr long long kRayCastFastHeightExact = 0;
 
+// Ray casting on a simulated lander acquisition with its true disparities: the issue's target
+// for the whole method (issue 12, "Accuracy": within 10 m RMS at most 5 cm), which with exact
+// disparities must hold by a wide margin (the only error left is the bilinear interpolation of
+// the maps over relief finer than a pixel's footprint).
+inline constexpr double kLanderTrueDisparityRmsM = 0.05;
+
 }  // namespace terranav::testing

@@ -6,6 +6,8 @@
 // Vertical-line ray casting, for each cell (x, y):
 //  1. candidate pairs: those in which the point (x, y, reference_height_m) projects inside both
 //     rectified images (SPEC 1.4: "the pair in which the cell would be visible at height 0");
+//     where none of them gives the cell a height, every other pair in whose left view the line
+//     comes (at short range a few decimetres of relief move a point by many pixels);
 //  2. in each candidate pair, the vertical line (x, y, z), z from height_max_m down to
 //     height_min_m, projects to the left line L1 (u_L(z), v(z)) and the right line L2
 //     (u_L(z) - d_line(z), v(z)), d_line(z) = f B / Z(z) + cx_left - cx_right, where Z(z) is the

@@ -18,12 +18,18 @@
 //     rows 1 and 2, and C(z) = b + z * (r[2], r[5], r[8]), i.e. Cx = bx + z*r[2] etc.
 //     Projection of a camera point with Cz > 0: s = 1 / Cz (inverse depth), u = (f*Cx)*s + cx,
 //     v = (f*Cy)*s + cy, line disparity dl = fb*s + dcx, right column uR = u - dl.
-//  2. Candidate: the pair is tried for the cell when C(ref) (ref = reference_height_m) has
-//     Cz >= kMinDepthM and border <= u <= W-1-border, border <= v <= H-1-border, border <= uR <=
-//     W-1-border. A pair whose W or H is below 2 is never a candidate (bilinear needs 2x2 taps).
-//     Candidates are taken in pair index order. The host's cell box of each pair (PairConstants::
-//     col0..row1, see PreparePairs) contains every cell for which the test can pass, so cells
-//     outside it skip the pair without changing any result.
+//  2. Candidates: the pair is a first-choice candidate for the cell when C(ref) (ref =
+//     reference_height_m) has Cz >= kMinDepthM and border <= u <= W-1-border, border <= v <=
+//     H-1-border, border <= uR <= W-1-border (SPEC.md 1.4: the pair in which the cell would be
+//     visible at the reference height). Where no first-choice candidate gives the cell a height
+//     (step 9), every other pair is tried in index order (steps 3-4 then tell whether the line is
+//     in its view at all): at the rings' short ranges a few decimetres of relief move a point by
+//     many pixels, so the pair that sees the cell at its true height is often not the one that
+//     would see it at the reference height. A pair whose W or H is below 2 is never a candidate
+//     (bilinear needs 2x2 taps). The host's cell boxes of each pair (PairConstants) contain every
+//     cell for which the first-choice test can pass (col0..row1), and every cell whose line
+//     between height_min_m and height_max_m can come into the left view (fcol0..frow1); cells
+//     outside a box skip the pair without changing any result.
 //  3. Near clip: with a = r[8] (dCz/dz), zh = height_max_m, zl = height_min_m: if a < 0, zh =
 //     min(zh, (kMinDepthM - bz) / a); if a > 0, zl = max(zl, (kMinDepthM - bz) / a); if a == 0
 //     and bz < kMinDepthM the line is out of view. Out of view also when zh <= zl.
@@ -64,7 +70,8 @@
 //  8. Sigma (the triangulated point's vertical error for a disparity error sigma_d, for a
 //     locally level surface: dP/dd = -Z^2/(f B) * ray, whose vertical part is Z*(z* - cam_z)/(f B)
 //     per pixel): Z* = 1 / s*, sigma = max(((sigma_d * Z*) * |z* - cam_z|) / fb, kMinSigmaM).
-//  9. Combination over the pairs that saw the cell, in pair index order: w = 1 / (sigma*sigma),
+//  9. Combination over the pairs that saw the cell (the first-choice ones, or where none did, the
+//     others), in pair index order: w = 1 / (sigma*sigma),
 //     sw = sw + w, swh = swh + w*z*, count = count + 1, pair = the first index of the smallest
 //     sigma (strict <); height = swh / sw, sigma = sqrt(1 / sw). No pair: UNSEEN (height and
 //     sigma NaN, count 0, pair -1).
@@ -102,9 +109,17 @@ struct PairConstants {
   float cam_z_m;      // site z of the rectified left camera centre
   int width, height;  // [px]
   int has_right;      // 1: the right map is checked (step 7e)
-  // Cell box [col0, col1) x [row0, row1) outside which the candidate test (step 2) fails; empty
-  // (col0 == col1) when no cell can pass.
+  // Cell box [col0, col1) x [row0, row1) outside which the first-choice test (step 2) fails, and
+  // the box [fcol0, fcol1) x [frow0, frow1) outside which the line is never in the left view;
+  // empty (col0 == col1) when no cell can pass.
   int col0, col1, row0, row1;
+  int fcol0, fcol1, frow0, frow1;
+  bool InBox(int col, int row) const {
+    return col >= col0 && col < col1 && row >= row0 && row < row1;
+  }
+  bool InLineBox(int col, int row) const {
+    return col >= fcol0 && col < fcol1 && row >= frow0 && row < frow1;
+  }
 };
 
 // Per-call float parameters (from RayCastOptions, rounded once).
@@ -132,10 +147,12 @@ struct LineHit {
 
 CastParams MakeCastParams(const RayCastOptions& options);
 
-// Step 0 for each pair, with its cell box: the grid rectangle (widened by one posting) clipped, in
-// double on the plane z = reference_height_m, by the half-planes of step 2 (Cz >= kMinDepthM and
-// the five image-border conditions, each linear in (x, y) once multiplied by Cz > 0), its bounding
-// box rounded outwards and widened by one cell (float rounding of the per-cell test).
+// Step 0 for each pair, with its cell boxes (double): the bounding box of the polytope {grid
+// prism widened by one posting, Cz >= kMinDepthM, the image-border conditions (each linear once
+// multiplied by Cz > 0)} with z = reference_height_m and the five first-choice borders (col0..),
+// or z in [height_min_m, height_max_m] and the left image's four edges (fcol0..), found from the
+// polytope's vertices (every feasible intersection of three of its planes); rounded outwards and
+// widened by one cell (float rounding of the per-cell tests).
 std::vector<PairConstants> PreparePairs(const std::vector<RayCastPair>& pairs,
                                         const terrain::DemGrid& grid,
                                         const RayCastOptions& options);
@@ -159,7 +176,8 @@ bool IsCandidate(const PairConstants& pc, const CastParams& params, float x_m, f
 // Steps 3-8 for one cell in one pair (the candidate test is not repeated).
 LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
                  ImageView<const float> right_px, const CastParams& params, float x_m, float y_m);
-// Steps 2-9 over the grid (cells in row-major order, pairs in index order).
+// Steps 2-9 over the grid (cells in row-major order, pairs in index order, first-choice
+// candidates, then where none saw the cell the others).
 void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairConstants>& consts,
                   const CastParams& params, terrain::SiteDem& dem);
 
