@@ -84,10 +84,33 @@ bool RightLookup(ImageView<const float> map, float u, float v, float& value) {
   return true;
 }
 
+// Slack for the bilinear value's float rounding beyond its taps' range (a few ulps).
+float Slack(float v) { return 1e-4f * (std::abs(v) + 1.0f); }
+
 }  // namespace
 
+TileBounds MakeTileBounds(ImageView<const float> map) {
+  TileBounds b;
+  const int t = TileBounds::kTilePx;
+  b.tiles_x = (map.width() + t - 1) / t;
+  b.tiles_y = (map.height() + t - 1) / t;
+  b.lo.assign(static_cast<size_t>(b.tiles_x) * b.tiles_y, INFINITY);
+  b.hi.assign(b.lo.size(), -INFINITY);
+  for (int y = 0; y < map.height(); ++y) {
+    const float* row = map.row(y);
+    for (int x = 0; x < map.width(); ++x) {
+      if (!std::isfinite(row[x])) continue;
+      const size_t i = static_cast<size_t>(y / t) * b.tiles_x + x / t;
+      b.lo[i] = std::min(b.lo[i], row[x]);
+      b.hi[i] = std::max(b.hi[i], row[x]);
+    }
+  }
+  return b;
+}
+
 LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
-                 ImageView<const float> right_px, const CastParams& params, float x_m, float y_m) {
+                 ImageView<const float> right_px, const CastParams& params, float x_m, float y_m,
+                 const TileBounds* bounds) {
   LineHit hit;
   const float bx = (pc.r[0] * x_m + pc.r[1] * y_m) + pc.t[0];
   const float by = (pc.r[3] * x_m + pc.r[4] * y_m) + pc.t[1];
@@ -157,8 +180,59 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
   Block b;
   int prev_k = -1;  // the last valid sample
   float prev_r = 0, prev_t = 0, prev_lo = 0, prev_hi = 0;
-  for (int k0 = 0; k0 < n; k0 += kBlock) {
+  const int xmax = pc.width - 2, ymax = pc.height - 2;
+  int k0 = 0;
+  while (k0 < n) {
     const int m = std::min(kBlock, n - k0);
+    // Spans of samples the tile bounds let the search pass over: four blocks, else one.
+    int skipped = 0;
+    for (int span_blocks = 4; bounds && span_blocks >= 1 && skipped == 0; span_blocks /= 4) {
+      const int span = std::min(span_blocks * kBlock, n - k0);
+      // The span's ends (u, v and dl are monotone in k, so they bound it), the tiles its taps
+      // can reach, and their disparity range.
+      const float ta = static_cast<float>(k0) * dt, tb = static_cast<float>(k0 + span - 1) * dt;
+      const float ua = uh + ta * du, ub = uh + tb * du, va = vh + ta * dv, vb = vh + tb * dv;
+      const float dla = dlh + ta * ddl, dlb = dlh + tb * ddl;
+      const int xa = std::min(std::max(static_cast<int>(std::min(ua, ub)), 0), xmax);
+      const int xb = std::min(std::max(static_cast<int>(std::max(ua, ub)), 0), xmax) + 1;
+      const int ya = std::min(std::max(static_cast<int>(std::min(va, vb)), 0), ymax);
+      const int yb = std::min(std::max(static_cast<int>(std::max(va, vb)), 0), ymax) + 1;
+      const int t = TileBounds::kTilePx;
+      float lo = INFINITY, hi = -INFINITY;
+      for (int ty = ya / t; ty <= yb / t; ++ty) {
+        for (int tx = xa / t; tx <= xb / t; ++tx) {
+          const size_t i = static_cast<size_t>(ty) * bounds->tiles_x + tx;
+          lo = std::min(lo, bounds->lo[i]);
+          hi = std::max(hi, bounds->hi[i]);
+        }
+      }
+      const bool prev_positive = prev_k >= 0 && prev_r > 0;
+      if (hi == -INFINITY) {
+        skipped = span;  // no valid sample in the span
+      } else if (std::min(dla, dlb) > hi + Slack(hi)) {
+        // Every valid sample is positive: only the last valid one matters (as the sample before a
+        // crossing after the span).
+        for (int k = k0 + span - 1; k >= k0; --k) {
+          EvaluateBlock(left_px, k, 1, dt, uh, du, vh, dv, dlh, ddl, b);
+          if (!b.valid[0]) continue;
+          prev_k = k;
+          prev_r = b.r[0];
+          prev_t = b.t[0];
+          prev_lo = b.lo[0];
+          prev_hi = b.hi[0];
+          break;
+        }
+        skipped = span;
+      } else if (!prev_positive && std::max(dla, dlb) < lo - Slack(lo)) {
+        // Every valid sample is non-positive and none follows a positive one: the search state
+        // stays "no positive sample before".
+        skipped = span;
+      }
+    }
+    if (skipped > 0) {
+      k0 += skipped;
+      continue;
+    }
     EvaluateBlock(left_px, k0, m, dt, uh, du, vh, dv, dlh, ddl, b);
     for (int i = 0; i < m; ++i) {
       if (!b.valid[i]) continue;
@@ -207,6 +281,7 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
       prev_lo = b.lo[i];
       prev_hi = b.hi[i];
     }
+    k0 += m;
   }
   hit.outcome = LineOutcome::kNoCrossing;
   return hit;
@@ -216,6 +291,9 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
                   const CastParams& params, terrain::SiteDem& dem, int num_threads) {
   const terrain::DemGrid grid = dem.grid;
   ThreadPool pool(num_threads);
+  std::vector<TileBounds> bounds(pairs.size());
+  pool.ParallelFor(0, static_cast<int64_t>(pairs.size()),
+                   [&](int64_t i, int) { bounds[i] = MakeTileBounds(pairs[i].disparity_left_px); });
   pool.ParallelFor(0, grid.height, [&](int64_t row64, int) {
     const int row = static_cast<int>(row64);
     const float y = static_cast<float>(grid.Y(row));
@@ -236,15 +314,15 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
         const PairConstants& pc = consts[i];
         first[i] = col >= pc.col0 && col < pc.col1 && ref::IsCandidate(pc, params, x, y);
         if (!first[i]) continue;
-        acc.Add(
-            i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params, x, y));
+        acc.Add(i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params, x,
+                            y, &bounds[i]));
       }
       if (acc.count == 0) {
         for (int i : row_line) {
           const PairConstants& pc = consts[i];
           if (first[i] || col < pc.fcol0 || col >= pc.fcol1) continue;
           acc.Add(i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params,
-                              x, y));
+                              x, y, &bounds[i]));
         }
       }
       for (int i : row_first) first[i] = 0;

@@ -64,8 +64,8 @@ TruthRaster ReadTruthRaster(const std::string& path) {
   terrain::DemReader reader(path);
   const terrain::DemInfo& info = reader.info();
   TN_CHECK(info.has_geotransform && info.geotransform[2] == 0 && info.geotransform[4] == 0 &&
-               info.geotransform[1] > 0 && std::abs(info.geotransform[5] + info.geotransform[1]) <
-                                               1e-9 * info.geotransform[1],
+               info.geotransform[1] > 0 &&
+               std::abs(info.geotransform[5] + info.geotransform[1]) < 1e-9 * info.geotransform[1],
            IoError, path << ": geotransform is not north-up with square posts");
   TruthRaster out;
   out.grid.posting_m = info.geotransform[1];
@@ -115,9 +115,8 @@ LanderTruth ReadLanderTruth(const std::string& dir, bool with_right) {
   const std::string truth_path = dir + "/truth.json";
   const nlohmann::json truth = ParseJsonText(Slurp(truth_path), truth_path);
   const nlohmann::json& rect = Field(truth, "rectified", truth_path);
-  const PinholeCamera cam =
-      CameraFromJsonText(Field(rect, "camera", truth_path + ": rectified").dump(),
-                         truth_path + ": rectified.camera");
+  const PinholeCamera cam = CameraFromJsonText(
+      Field(rect, "camera", truth_path + ": rectified").dump(), truth_path + ": rectified.camera");
   stereo::RectifiedRig rig;
   rig.width = cam.width;
   rig.height = cam.height;
@@ -142,18 +141,20 @@ LanderTruth ReadLanderTruth(const std::string& dir, bool with_right) {
     pair.disparity_left_px =
         ReadPfm(dir + "/" + Field(r, "disparity_left", where + ".rectified").get<std::string>());
     if (with_right) {
-      pair.disparity_right_px = ReadPfm(
-          dir + "/" + Field(r, "disparity_right", where + ".rectified").get<std::string>());
+      pair.disparity_right_px =
+          ReadPfm(dir + "/" + Field(r, "disparity_right", where + ".rectified").get<std::string>());
     }
     pair.Validate(where);
     out.pairs.push_back(std::move(pair));
   }
-  out.terrain = ReadTruthRaster(dir + "/" + Field(Field(truth, "terrain", truth_path), "file",
-                                                  truth_path + ": terrain")
-                                              .get<std::string>());
-  out.visibility = ReadTruthRaster(dir + "/" + Field(Field(truth, "visibility", truth_path),
-                                                     "file", truth_path + ": visibility")
-                                                   .get<std::string>());
+  out.terrain =
+      ReadTruthRaster(dir + "/" +
+                      Field(Field(truth, "terrain", truth_path), "file", truth_path + ": terrain")
+                          .get<std::string>());
+  out.visibility = ReadTruthRaster(
+      dir + "/" +
+      Field(Field(truth, "visibility", truth_path), "file", truth_path + ": visibility")
+          .get<std::string>());
   return out;
 }
 

@@ -74,6 +74,8 @@ std::map<LineOutcome, long long> ExpectParity(const std::vector<RayCastPair>& pa
   ExpectSameBand(r.count, f.count, "count");
   ExpectSameBand(r.pair, f.pair, "pair");
   long long lines = 0, mismatches = 0;
+  std::vector<fast::TileBounds> bounds;
+  for (const RayCastPair& p : pairs) bounds.push_back(fast::MakeTileBounds(p.disparity_left_px));
   for (size_t i = 0; i < pairs.size(); ++i) {
     for (int row = 0; row < grid.height; ++row) {
       for (int col = 0; col < grid.width; ++col) {
@@ -85,12 +87,18 @@ std::map<LineOutcome, long long> ExpectParity(const std::vector<RayCastPair>& pa
         ++outcomes[a.outcome];
         const LineHit b = fast::CastLine(consts[i], pairs[i].disparity_left_px,
                                          pairs[i].disparity_right_px, params, x, y);
+        // With the tile bounds: blocks passed over must not change a bit.
+        const LineHit c = fast::CastLine(consts[i], pairs[i].disparity_left_px,
+                                         pairs[i].disparity_right_px, params, x, y, &bounds[i]);
         if (a.outcome != b.outcome || std::memcmp(&a.height_m, &b.height_m, 4) != 0 ||
-            std::memcmp(&a.sigma_m, &b.sigma_m, 4) != 0) {
+            std::memcmp(&a.sigma_m, &b.sigma_m, 4) != 0 || a.outcome != c.outcome ||
+            std::memcmp(&a.height_m, &c.height_m, 4) != 0 ||
+            std::memcmp(&a.sigma_m, &c.sigma_m, 4) != 0) {
           if (mismatches++ == 0) {
             ADD_FAILURE() << "pair " << i << " cell (" << col << ", " << row << "): outcome "
                           << static_cast<int>(a.outcome) << " vs " << static_cast<int>(b.outcome)
-                          << ", height " << a.height_m << " vs " << b.height_m;
+                          << " / " << static_cast<int>(c.outcome) << ", height " << a.height_m
+                          << " vs " << b.height_m << " / " << c.height_m;
           }
         }
       }

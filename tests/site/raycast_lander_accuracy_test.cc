@@ -133,13 +133,14 @@ void Print(const char* method, const std::vector<BandStats>& bands, double ms, l
   const char* names[] = {"0-5 m", "5-10 m"};
   for (int i = 0; i < 2; ++i) {
     const BandStats& b = bands[i];
-    std::printf("%-10s %-6s rms %.4f m  p95 %.4f m  max %.4f m  complete %.1f %% (raw views %.1f "
-                "%%)  occluded %.1f %%  within sigma %.1f %%  (%zu heights)\n",
-                method, names[i], b.Rms(), b.Quantile(0.95), b.Quantile(1.0),
-                100.0 * b.complete_seen / std::max(1ll, b.complete_total),
-                100.0 * b.raw_seen / std::max(1ll, b.raw_total),
-                100.0 * b.hidden_unseen / std::max(1ll, b.hidden_total),
-                100.0 * b.within_sigma / std::max<size_t>(1, b.errors.size()), b.errors.size());
+    std::printf(
+        "%-10s %-6s rms %.4f m  p95 %.4f m  max %.4f m  complete %.1f %% (raw views %.1f "
+        "%%)  occluded %.1f %%  within sigma %.1f %%  (%zu heights)\n",
+        method, names[i], b.Rms(), b.Quantile(0.95), b.Quantile(1.0),
+        100.0 * b.complete_seen / std::max(1ll, b.complete_total),
+        100.0 * b.raw_seen / std::max(1ll, b.raw_total),
+        100.0 * b.hidden_unseen / std::max(1ll, b.hidden_total),
+        100.0 * b.within_sigma / std::max<size_t>(1, b.errors.size()), b.errors.size());
   }
   std::printf("%-10s %.0f ms for %lld cells (%.2f Mcells/s)\n", method, ms, cells,
               cells / ms / 1e3);
@@ -155,7 +156,8 @@ TEST(RayCastLanderAccuracy, TrueDisparitiesBeatTheTargetsByRangeBand) {
   terrain::DemGrid grid;
   grid.posting_m = truth.terrain.grid.posting_m;
   const int n = static_cast<int>(std::ceil(10 / grid.posting_m));
-  const double c0 = std::round(truth.terrain.grid.Col(0)), r0 = std::round(truth.terrain.grid.Row(0));
+  const double c0 = std::round(truth.terrain.grid.Col(0)),
+               r0 = std::round(truth.terrain.grid.Row(0));
   grid.x0_m = truth.terrain.grid.X(c0 - n);
   grid.y0_m = truth.terrain.grid.Y(r0 - n);
   grid.width = grid.height = 2 * n + 1;

@@ -185,11 +185,25 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
 
 namespace fast {
 
+// Per pair: the smallest and largest finite disparity of each kTilePx x kTilePx tile of the left
+// map (+inf / -inf where a tile has none). A block of samples whose line disparity lies above
+// every tap it can read (or, before any positive sample, below) cannot hold the crossing, and
+// CastLine passes over it evaluating only what the state of the search needs (its last valid
+// sample): the same samples decide, so the same bits come out.
+struct TileBounds {
+  static constexpr int kTilePx = 8;
+  int tiles_x = 0, tiles_y = 0;
+  std::vector<float> lo, hi;
+};
+TileBounds MakeTileBounds(ImageView<const float> map);
+
 // The same results as ref:: (tolerances.h, kRayCastFastHeightExact): rows of cells on the
 // library's ThreadPool (num_threads <= 0: NumThreads()), samples in blocks whose arithmetic the
 // compiler vectorises, pairs skipped by their cell box.
+// bounds: the left map's (null: every block evaluated).
 LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
-                 ImageView<const float> right_px, const CastParams& params, float x_m, float y_m);
+                 ImageView<const float> right_px, const CastParams& params, float x_m, float y_m,
+                 const TileBounds* bounds = nullptr);
 void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairConstants>& consts,
                   const CastParams& params, terrain::SiteDem& dem, int num_threads = 0);
 
