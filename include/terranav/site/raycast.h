@@ -93,7 +93,9 @@ terranav::terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
 // pixel of every pair triangulated into the site frame, each cell's height the Gaussian-weighted
 // mean of the points within one posting of its centre, weight exp(-ln 4 (d / posting)^2); sigma
 // the weighted standard deviation of those points' heights; count the number of pairs whose
-// points fell in; UNSEEN where no point fell. Same pairs, same grid, same thread pool.
+// points fell in; pair the one whose points weigh most there (ties: the lower index); UNSEEN
+// where no point fell. Points need d - (cx_left - cx_right) > 0 (the sky's d = 0 is at infinity).
+// Same pairs, same grid, same thread pool; deterministic for any thread count.
 struct GriddingOptions {
   double max_range_m = 0;  // points farther from their camera are dropped; 0: keep all
   void Validate() const;
