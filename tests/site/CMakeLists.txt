@@ -19,7 +19,10 @@ terranav_add_test(site_raycast_fast_parity_test
   SOURCES raycast_fast_parity_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS parity)
-terranav_add_test(site_raycast_lander_accuracy_test
-  SOURCES raycast_lander_accuracy_test.cc
-  DEPS terranav_site terranav_site_testing terranav_sim
-  LABELS accuracy)
+# The simulated acquisition is rendered by the simulator (EGL/OpenGL): only where it is built.
+if(TERRANAV_WITH_EGL)
+  terranav_add_test(site_raycast_lander_accuracy_test
+    SOURCES raycast_lander_accuracy_test.cc
+    DEPS terranav_site terranav_site_testing terranav_sim
+    LABELS accuracy)
+endif()
