@@ -139,4 +139,31 @@ inline constexpr double kHierarchicalCostRel = 0.05;
 // values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
 inline constexpr double kCostMapTermAbs = 1e-6;
 
+// --- site: vertical-line ray casting (src/site/internal/raycast_stages.h) ---
+// A plane's disparity is affine in the image (1/Z of a plane is affine in u, v), so the bilinear
+// lookup and the linear refinement of the crossing are exact on it: what is left is float32
+// rounding. Coordinates of at most ~10 m carry 6e-7 m; disparities of at most ~100 px carry 1e-5
+// px through the dozen rounded operations of a sample, which the crossing turns into height
+// through 1/|dr/dz| <= 0.2 m per px in the test scenes (96 px, f = 80 px, ranges below 6 m), 2e-6
+// m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
+inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
+
+// Gridding vs a brute-force double evaluation of point2dem's rule over the same points: both
+// double sums, the brute force in a different order and through a pinhole without the offset
+// term (cx_left == cx_right in the scenes); stored as float32 (6e-8 of heights below 2 m, 1e-7
+// m). 1e-6 m leaves ten times that.
+inline constexpr double kGriddingBruteForceAbsM = 1e-6;
+
+// Fast CPU ray casting vs the reference: the same float32 operations in the same order (the
+// blocked loops only regroup independent samples; int truncation equals the contract's floor
+// where the lookup clamps, see raycast_fast.cc), no contraction, IEEE division and sqrt: the
+// same bits in every band and every line's outcome. Counted in differing cells.
+inline constexpr long long kRayCastFastHeightExact = 0;
+
+// Ray casting on a simulated lander acquisition with its true disparities: the issue's target
+// for the whole method (issue 12, "Accuracy": within 10 m RMS at most 5 cm), which with exact
+// disparities must hold by a wide margin (the only error left is the bilinear interpolation of
+// the maps over relief finer than a pixel's footprint).
+inline constexpr double kLanderTrueDisparityRmsM = 0.05;
+
 }  // namespace terranav::testing
