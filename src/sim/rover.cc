@@ -1,6 +1,8 @@
 // Rover traverse: poses along a polyline at constant speed, attitude from the least-squares plane
 // through the four wheel contact heights (the gravity model of terranav/terrain/contact_plane.h),
-// wheel odometry with slip and drift.
+// wheel odometry (wheels with slip, a gyro with bias and noise) and a noisy accelerometer.
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -49,11 +51,20 @@ void RoverOptions::Validate() const {
   TN_CHECK_OPTION_GT(track_m, 0);
   TN_CHECK(max_tilt_rad > 0 && max_tilt_rad < M_PI / 2, InvalidArgument,
            "RoverOptions.max_tilt_rad=" << max_tilt_rad << ": must be in (0, pi/2)");
-  TN_CHECK_OPTION(slip_mean >= 0 && slip_mean < 0.9, slip_mean, "must be in [0, 0.9)");
-  TN_CHECK_OPTION_GE(slip_sigma, 0);
-  TN_CHECK_OPTION(std::isfinite(heading_drift_rad_per_m), heading_drift_rad_per_m,
-                  "must be finite");
-  TN_CHECK_OPTION_GE(heading_noise_rad, 0);
+  // Limits of the odometry model (the same as `terranav simulate traverse`'s): a mean slip of
+  // 80 % is a rover that barely moves (the per-step slip is clamped to 0.9, so the over-read
+  // stays finite); a gyro bias or angle random walk of 10 deg/s (per sqrt(s)) turns a full circle
+  // in 36 s at rest, no heading at all; 10 deg of gravity noise keeps it a small-angle model.
+  TN_CHECK_OPTION(slip_mean >= 0 && slip_mean <= 0.8, slip_mean, "must be in [0, 0.8]");
+  TN_CHECK_OPTION(slip_sigma >= 0 && slip_sigma <= 1, slip_sigma, "must be in [0, 1]");
+  TN_CHECK_OPTION(slip_slope_gain_per_deg >= 0 && slip_slope_gain_per_deg <= 1,
+                  slip_slope_gain_per_deg, "must be in [0, 1] per degree");
+  TN_CHECK_OPTION(gyro_bias_deg_per_s >= 0 && gyro_bias_deg_per_s <= 10, gyro_bias_deg_per_s,
+                  "must be in [0, 10]");
+  TN_CHECK_OPTION(gyro_noise_deg_per_sqrt_s >= 0 && gyro_noise_deg_per_sqrt_s <= 10,
+                  gyro_noise_deg_per_sqrt_s, "must be in [0, 10]");
+  TN_CHECK_OPTION(gravity_noise_deg >= 0 && gravity_noise_deg <= 10, gravity_noise_deg,
+                  "must be in [0, 10]");
   stereo.render.Validate();
   stereo.sensor.Validate();
   // The frame count, in double before anything is allocated: 1e-9 m/s asks for 1e10 frames.
@@ -112,6 +123,29 @@ Rigid3d SettleRover(const Terrain& terrain, double x, double y, double yaw, cons
   return r.site_from_rover;
 }
 
+double TraverseGyroBias(const RoverOptions& o) {
+  internal::Rng sign(o.seed ^ 0x6B1A5ull);
+  const double bias_rad_per_s = o.gyro_bias_deg_per_s * M_PI / 180;
+  return (sign.Next() & 1) ? bias_rad_per_s : -bias_rad_per_s;
+}
+
+namespace {
+
+// Yaw (counter-clockwise from east) of the rover's x axis, and its pitch (nose up positive).
+double YawOf(const Rigid3d& site_from_rover) {
+  const Eigen::Vector3d fx = site_from_rover.RotationMatrix().col(0);
+  return std::atan2(fx.y(), fx.x());
+}
+double PitchOf(const Rigid3d& site_from_rover) {
+  return std::asin(std::clamp(site_from_rover.RotationMatrix()(2, 0), -1.0, 1.0));
+}
+// The pitch the rover reads from its gravity direction (rover frame, towards the ground).
+double PitchFromGravity(const Eigen::Vector3d& g) {
+  return std::asin(std::clamp(-g.x(), -1.0, 1.0));
+}
+
+}  // namespace
+
 std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& o) {
   o.Validate();
   std::vector<double> cum = {0};
@@ -124,6 +158,9 @@ std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions&
   // At most max_frames (Validate counted them in double before any allocation).
   const int count = static_cast<int>(std::floor(duration * o.frame_rate_hz + 1e-9)) + 1;
   internal::Rng rng(o.seed ^ 0x0D0E7E11ull);
+  const double gyro_bias = TraverseGyroBias(o);
+  const double dt = 1 / o.frame_rate_hz;
+  const double gyro_noise_rad_per_sqrt_s = o.gyro_noise_deg_per_sqrt_s * M_PI / 180;
   const Rigid3d rover_from_left = RoverFromLeftCamera(o);
   std::vector<RoverFrame> frames;
   size_t seg = 0;
@@ -147,22 +184,47 @@ std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions&
     TN_CHECK(terrain.Contains(cam.x(), cam.y()) && cam.z() > terrain.HeightAt(cam.x(), cam.y()),
              InvalidArgument,
              "impossible path: the camera at t=" << t << " s is off or under the terrain");
-    if (k == 0) {
-      f.odometry = Eigen::Vector3d(p.x(), p.y(), yaw);
+    // The accelerometer: the true gravity direction turned by a roll and a pitch error.
+    const Eigen::Vector3d true_down =
+        f.site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1);
+    const double gravity_noise_rad = o.gravity_noise_deg * M_PI / 180;
+    const double roll_error = gravity_noise_rad * rng.Normal();
+    const double pitch_error = gravity_noise_rad * rng.Normal();
+    f.gravity_direction_rover =
+        (Eigen::AngleAxisd(roll_error, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(pitch_error, Eigen::Vector3d::UnitY()) * true_down)
+            .normalized();
+    if (k == 0) {  // the start pose is known
+      f.odometry = Eigen::Vector3d(f.site_from_rover.translation().x(),
+                                   f.site_from_rover.translation().y(), YawOf(f.site_from_rover));
     } else {
       const RoverFrame& prev = frames.back();
-      const double ds =
-          (f.site_from_rover.translation().head<2>() - prev.site_from_rover.translation().head<2>())
-              .norm();
-      const double dyaw = std::remainder(yaw - prev_yaw, 2 * M_PI);
-      const double slip = std::clamp(o.slip_mean + o.slip_sigma * rng.Normal(), 0.0, 0.9);
-      const double ds_odo = ds / (1 - slip);  // slipping wheels turn further than the rover moves
+      // The gyro: the true heading change, the bias over the step, the angle random walk.
+      const double dyaw =
+          std::remainder(YawOf(f.site_from_rover) - YawOf(prev.site_from_rover), 2 * M_PI);
       const double yaw0 = prev.odometry.z();
-      const double yaw1 =
-          yaw0 + dyaw + o.heading_drift_rad_per_m * ds + o.heading_noise_rad * rng.Normal();
-      const double mid = 0.5 * (yaw0 + yaw1);
-      f.odometry = Eigen::Vector3d(prev.odometry.x() + ds_odo * std::cos(mid),
-                                   prev.odometry.y() + ds_odo * std::sin(mid), yaw1);
+      const double yaw1 = std::remainder(
+          yaw0 + dyaw + gyro_bias * dt + gyro_noise_rad_per_sqrt_s * std::sqrt(dt) * rng.Normal(),
+          2 * M_PI);
+      // The wheels: the travelled distance over-read by slip, more uphill.
+      const double ds =
+          (f.site_from_rover.translation() - prev.site_from_rover.translation()).norm();
+      const double uphill_deg =
+          std::max(0.0, 0.5 * (PitchOf(prev.site_from_rover) + PitchOf(f.site_from_rover))) * 180 /
+          M_PI;
+      f.slip = std::clamp(
+          o.slip_mean + o.slip_slope_gain_per_deg * uphill_deg + o.slip_sigma * rng.Normal(), 0.0,
+          0.9);
+      const double ds_wheel = ds / (1 - f.slip);  // slipping wheels turn further than the rover
+      f.wheel_distance_m = prev.wheel_distance_m + ds_wheel;
+      // Dead reckoning: the wheel distance on the horizontal by the accelerometer's pitch, along
+      // the gyro's mean heading over the step.
+      const double pitch = 0.5 * (PitchFromGravity(prev.gravity_direction_rover) +
+                                  PitchFromGravity(f.gravity_direction_rover));
+      const double mid = yaw0 + 0.5 * std::remainder(yaw1 - yaw0, 2 * M_PI);
+      const double ds_h = ds_wheel * std::cos(pitch);
+      f.odometry = Eigen::Vector3d(prev.odometry.x() + ds_h * std::cos(mid),
+                                   prev.odometry.y() + ds_h * std::sin(mid), yaw1);
     }
     prev_yaw = yaw;
     frames.push_back(f);
@@ -194,19 +256,23 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
     const double odo_heading_deg =
         internal::HeadingDeg(std::cos(fr.odometry.z()), std::sin(fr.odometry.z()));
     const Eigen::Vector3d hpr = internal::HeadingPitchRollDeg(fr.site_from_rover);
-    const Eigen::Vector3d gravity_rover =
+    const Eigen::Vector3d true_gravity_rover =
         fr.site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1);
     nlohmann::json observed = {
         {"index", fr.index},
         {"time_s", fr.time_s},
         {"odometry",
          {{"x_m", fr.odometry.x()}, {"y_m", fr.odometry.y()}, {"heading_deg", odo_heading_deg}}},
-        {"gravity_direction_rover", internal::Vec3Json(gravity_rover)}};
+        {"gyro_heading_deg", odo_heading_deg},
+        {"wheel_distance_m", fr.wheel_distance_m},
+        {"gravity_direction_rover", internal::Vec3Json(fr.gravity_direction_rover)}};
     const Eigen::Vector3d p = fr.site_from_rover.translation();
     nlohmann::json truth = {
         {"index", fr.index},
         {"time_s", fr.time_s},
-        {"odometry", {{"x_m", p.x()}, {"y_m", p.y()}, {"heading_deg", hpr.x()}}}};
+        {"odometry", {{"x_m", p.x()}, {"y_m", p.y()}, {"heading_deg", hpr.x()}}},
+        {"gravity_direction_rover", internal::Vec3Json(true_gravity_rover)},
+        {"slip", fr.slip}};
     writer.WriteStereoFrame(stem, f, /*rectified_images=*/false, observed, truth);
     const Rigid3d site_from_right = fr.site_from_left * res.rig.right_from_left.Inverse();
     truth["poses"] = {{"site_from_rover", internal::PoseJson(fr.site_from_rover)},
@@ -233,9 +299,12 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
       {"odometry",
        "dead reckoning in the site frame from start_pose; heading of the rover's x axis, clockwise "
        "from north"},
+      {"gyro",
+       "gyro_heading_deg: the gyro's heading, integrated from start_pose's; the odometry's"},
+      {"wheels", "wheel_distance_m: the wheels' path length since the start, slip included"},
       {"gravity",
-       "gravity_direction_rover: unit vector towards the ground in the rover frame (a noiseless "
-       "accelerometer)"}};
+       "gravity_direction_rover: unit vector towards the ground in the rover frame, as the "
+       "accelerometer reads it (odometry_model.gravity_noise_deg in roll and pitch)"}};
   nlohmann::json& m = writer.manifest();
   m["frame_definitions"] = frame_definitions;
   m["rig"] = internal::RigJson(res.rig);
@@ -243,6 +312,13 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
   m["chassis"] = {{"wheelbase_m", o.wheelbase_m}, {"track_m", o.track_m}};
   m["frame_rate_hz"] = o.frame_rate_hz;
   m["start_pose"] = {{"site_from_rover", internal::PoseJson(res.frames.front().site_from_rover)}};
+  // The rover's specification of its sensors (what it knows, not what this traverse drew).
+  m["odometry_model"] = {{"slip_mean", o.slip_mean},
+                         {"slip_sigma", o.slip_sigma},
+                         {"slip_slope_gain_per_deg", o.slip_slope_gain_per_deg},
+                         {"gyro_bias_deg_per_s", o.gyro_bias_deg_per_s},
+                         {"gyro_noise_deg_per_sqrt_s", o.gyro_noise_deg_per_sqrt_s},
+                         {"gravity_noise_deg", o.gravity_noise_deg}};
   m["track_csv"] = writer.WriteText("odometry.csv", odometry_csv, /*is_truth=*/false);
   m["frames"] = frames;
   nlohmann::json& t = writer.truth();
@@ -250,10 +326,8 @@ TraverseResult RunTraverseScenario(Scene& scene, const RoverOptions& o, const st
   t["rig"] = internal::RigJson(res.rig);  // the rover's rig is not perturbed: true = nominal
   t["rover_from_left_camera"] = internal::PoseJson(RoverFromLeftCamera(o));
   t["path"] = {{"waypoints_xy_m", path}, {"speed_mps", o.speed_mps}};
-  t["odometry_model"] = {{"slip_mean", o.slip_mean},
-                         {"slip_sigma", o.slip_sigma},
-                         {"heading_drift_deg_per_m", o.heading_drift_rad_per_m * 180 / M_PI},
-                         {"heading_noise_deg", o.heading_noise_rad * 180 / M_PI}};
+  // What this traverse drew: the gyro's signed bias (frames[].slip holds each step's slip).
+  t["odometry_model"] = {{"gyro_bias_deg_per_s", TraverseGyroBias(o) * 180 / M_PI}};
   t["formats"] = {
       {"depth", "PFM, metres along the optical axis, +inf on sky"},
       {"disparity", "PFM, x_right = x_left - d, d = f * B / Z, 0 on sky (the rig is rectified)"},

@@ -245,7 +245,8 @@ TEST(SimGroundTruth, GravityModelRestsOnATiltedPlane) {
   // Odometry without slip, drift or noise integrates the true poses.
   o.path_xy_m = {Eigen::Vector2d(-5, -5), Eigen::Vector2d(3, -4), Eigen::Vector2d(4, 4)};
   o.slip_mean = o.slip_sigma = 0;
-  o.heading_drift_rad_per_m = o.heading_noise_rad = 0;
+  o.slip_slope_gain_per_deg = 0;
+  o.gyro_bias_deg_per_s = o.gyro_noise_deg_per_sqrt_s = o.gravity_noise_deg = 0;
   const std::vector<RoverFrame> frames = PlanTraverse(t, o);
   ASSERT_GT(frames.size(), 20u);
   double worst = 0;

@@ -120,4 +120,11 @@ inline constexpr double kHierarchicalCostRel = 0.05;
 // values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
 inline constexpr double kCostMapTermAbs = 1e-6;
 
+// --- simulated sensors (tests/sim/sim_odometry_test.cc) ---
+// A sample statistic of N draws of the odometry model against its stated value: within this many
+// standard errors (sigma / sqrt(N) for a mean, sigma / sqrt(2N) for a standard deviation, the
+// random walk's sigma sqrt(t) for an integrated error). 4 standard errors: a correct model fails
+// with probability 6e-5 per check, and the seeds are fixed, so a failure is a model change.
+inline constexpr double kSamplingStandardErrors = 4.0;
+
 }  // namespace terranav::testing

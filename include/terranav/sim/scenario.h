@@ -157,10 +157,30 @@ struct RoverOptions {
   // squares plane through their heights (a rocker-bogie averages them).
   double wheelbase_m = 0.8, track_m = 0.7;
   double max_tilt_rad = 25.0 * M_PI / 180;  // steeper contact planes make the path impossible
-  // Wheel odometry: distance over-read by slip ~ N(mean, sigma) per step; heading drift.
+  // Wheel odometry, dead-reckoned in the site frame from the start pose (README.md, "Simulated
+  // dataset", the odometry model; issue 15's defaults). Distance from the wheels: each step's
+  // travelled (3D) distance over-read as ds / (1 - s), slip s ~ N(slip_mean +
+  // slip_slope_gain_per_deg * max(0, uphill pitch [deg]), slip_sigma) clamped to [0, 0.9], then
+  // put on the horizontal with the accelerometer's pitch. Slip grows uphill only: a wheel
+  // climbing loose ground loses traction to the slope's component of gravity; downhill it is
+  // taken as on the level. The default gain, 0.01 per degree, takes the 5 % of level ground to
+  // 20 % at 15 deg and 30 % at max_tilt_rad's 25 deg, where the path is refused.
   double slip_mean = 0.05, slip_sigma = 0.03;
-  double heading_drift_rad_per_m = 0.3 * M_PI / 180;
-  double heading_noise_rad = 0.05 * M_PI / 180;  // per step
+  double slip_slope_gain_per_deg = 0.01;
+  // Heading from a yaw gyro integrated from the true start heading: the true heading change,
+  // plus a bias constant over a traverse (the limit of a slowly varying bias), of magnitude
+  // gyro_bias_deg_per_s and a sign drawn from the seed (the rover knows the magnitude, not the
+  // sign), plus white rate noise, an angle random walk of gyro_noise_deg_per_sqrt_s. Degrees, as
+  // the manifest records them (a rover's specification sheet's units).
+  // 0.01 deg/s (36 deg/h) is a MEMS gyro's uncompensated in-run bias, the class of README.md's
+  // odometry model (a fibre-optic gyro's, about 1 deg/h, would hold heading 36 times longer);
+  // 0.005 deg/sqrt(s) (0.3 deg/sqrt(h)) is the same MEMS class's angle random walk.
+  double gyro_bias_deg_per_s = 0.01;
+  double gyro_noise_deg_per_sqrt_s = 0.005;
+  // Gravity direction from an accelerometer: the true one turned by roll and pitch errors
+  // ~ N(0, gravity_noise_deg) each, per frame. 0.05 deg is about 1 mg (atan(0.001) = 0.057 deg),
+  // a MEMS accelerometer's noise and bias class after averaging over a frame.
+  double gravity_noise_deg = 0.05;
   StereoRenderOptions stereo;
   uint64_t seed = 1;
   RoverOptions();
@@ -172,11 +192,22 @@ struct RoverFrame {
   double time_s = 0;
   Rigid3d site_from_rover;  // rover frame: x forward, y left, z up; origin on the contact plane
   Rigid3d site_from_left;   // left camera
-  Eigen::Vector3d odometry{0, 0, 0};  // x_m, y_m, yaw_rad (CCW from east) in the site frame
+  // Observed: dead reckoning x_m, y_m and the gyro's yaw_rad (CCW from east) in the site frame;
+  // the wheels' odometer (path length since the start, slip included); the accelerometer's
+  // gravity direction (unit, towards the ground) in the rover frame.
+  Eigen::Vector3d odometry{0, 0, 0};
+  double wheel_distance_m = 0;
+  Eigen::Vector3d gravity_direction_rover{0, 0, -1};
+  // Truth: the slip of the step that ended at this frame (0 at frame 0).
+  double slip = 0;
 };
 // Ground-truth poses along the path (no rendering): throws InvalidArgument for an impossible path
 // (off the terrain, too steep, fewer than two distinct waypoints).
+// The odometry of every frame (RoverFrame's observed fields) is computed here, without images.
 std::vector<RoverFrame> PlanTraverse(const Terrain& terrain, const RoverOptions& options);
+// The gyro bias of a traverse with these options [rad/s]: +-gyro_bias_deg_per_s in rad/s, sign from
+// seed.
+double TraverseGyroBias(const RoverOptions& options);
 // The rover pose at (x, y, yaw) on the terrain (the gravity model); throws for impossible poses.
 Rigid3d SettleRover(const Terrain& terrain, double x_m, double y_m, double yaw_rad,
                     const RoverOptions& options);
