@@ -45,6 +45,12 @@ struct SimArgs {
   CLI::Option *path_opt = nullptr, *path_alias_opt = nullptr;
   std::string path_json, rover_json;  // traverse --path-json: drive a planned path
   bool no_render = false;
+  // traverse: the odometry model (sim::RoverOptions' defaults and reasons)
+  double slip_mean = sim::RoverOptions{}.slip_mean, slip_sigma = sim::RoverOptions{}.slip_sigma;
+  double slip_slope_gain_per_deg = sim::RoverOptions{}.slip_slope_gain_per_deg;
+  double gyro_bias_deg_per_s = sim::RoverOptions{}.gyro_bias_deg_per_s;
+  double gyro_noise_deg_per_sqrt_s = sim::RoverOptions{}.gyro_noise_deg_per_sqrt_s;
+  double gravity_noise_deg = sim::RoverOptions{}.gravity_noise_deg;
   // view
   double rover_x_m = 3, rover_y_m = 4, rover_heading_deg = 60;
   std::string rover_deprecated;  // old --rover "x,y,yaw_deg", yaw counter-clockwise from east
@@ -298,6 +304,30 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
                     "Most frames (path length / speed x 2 Hz + 1), a limit on the work")
         ->check(CLI::PositiveNumber)
         ->capture_default_str();
+    // The odometry model, in the limits of sim::RoverOptions::Validate (the reasons are there).
+    cmd->add_option("--slip-mean", a->slip_mean,
+                    "Wheel slip on level ground, mean fraction of the wheels' distance")
+        ->check(InRange(0, 0.8))
+        ->capture_default_str();
+    cmd->add_option("--slip-sigma", a->slip_sigma, "Wheel slip per step, standard deviation")
+        ->check(InRange(0, 1))
+        ->capture_default_str();
+    cmd->add_option("--slip-slope-gain-per-deg", a->slip_slope_gain_per_deg,
+                    "Mean slip added per degree of uphill pitch")
+        ->check(InRange(0, 1))
+        ->capture_default_str();
+    cmd->add_option("--gyro-bias-deg-per-s", a->gyro_bias_deg_per_s,
+                    "Gyro bias magnitude [deg/s] (its sign drawn from the seed)")
+        ->check(InRange(0, 10))
+        ->capture_default_str();
+    cmd->add_option("--gyro-noise-deg-per-sqrt-s", a->gyro_noise_deg_per_sqrt_s,
+                    "Gyro angle random walk [deg/sqrt(s)]")
+        ->check(InRange(0, 10))
+        ->capture_default_str();
+    cmd->add_option("--gravity-noise-deg", a->gravity_noise_deg,
+                    "Accelerometer gravity direction noise in roll and pitch [deg]")
+        ->check(InRange(0, 10))
+        ->capture_default_str();
     CLI::Option* path_alias = AddDeprecatedAlias(cmd, "--path", "--path-xy-m", &a->path);
     AddDeprecatedAlias(cmd, "--speed", "--speed-mps", &a->speed)->check(Positive());
     AddDeprecatedAlias(cmd, "--duration", "--duration-s", &a->duration)->check(NonNegative());
@@ -328,6 +358,12 @@ void AddSimulateCommand(CLI::App& app, Runner* run) {
         o.focal_px *= f_scale;
         o.seed = a->seed;
         o.max_frames = a->max_frames;
+        o.slip_mean = a->slip_mean;
+        o.slip_sigma = a->slip_sigma;
+        o.slip_slope_gain_per_deg = a->slip_slope_gain_per_deg;
+        o.gyro_bias_deg_per_s = a->gyro_bias_deg_per_s;
+        o.gyro_noise_deg_per_sqrt_s = a->gyro_noise_deg_per_sqrt_s;
+        o.gravity_noise_deg = a->gravity_noise_deg;
         o.stereo.render = RenderOf(*a, o.stereo.render);
         if (a->noise_dn >= 0) o.stereo.sensor.noise_sigma_dn = a->noise_dn;
         o.Validate();  // sizes and the frame count before the terrain is made

@@ -108,6 +108,12 @@ double HeadingDeg(const Node& n) {
   return deg;
 }
 
+double NonNegative(const Node& n) {
+  const double d = n.Number();
+  if (d < 0) n.Fail("must be >= 0");
+  return d;
+}
+
 DatasetAxis ReadAxis(const Node& n) {
   DatasetAxis a;
   a.direction = n["direction"].UnitVec3();
@@ -155,6 +161,19 @@ void ReadTraverse(const Node& root, DatasetManifest& m) {
   m.track_m = root["chassis"]["track_m"].Positive();
   m.frame_rate_hz = root["frame_rate_hz"].Positive();
   m.site_from_rover_start = root["start_pose"]["site_from_rover"].Pose();
+  const bool v3 = m.schema_version >= 3;
+  if (v3) {
+    const Node model = root["odometry_model"];
+    DatasetOdometryModel& om = m.odometry_model;
+    om.has_odometry_model = true;
+    om.slip_mean = NonNegative(model["slip_mean"]);
+    if (om.slip_mean >= 0.9) model["slip_mean"].Fail("must be in [0, 0.9)");
+    om.slip_sigma = NonNegative(model["slip_sigma"]);
+    om.slip_slope_gain_per_deg = NonNegative(model["slip_slope_gain_per_deg"]);
+    om.gyro_bias_rad_per_s = NonNegative(model["gyro_bias_deg_per_s"]) * kDeg;
+    om.gyro_noise_rad_per_sqrt_s = NonNegative(model["gyro_noise_deg_per_sqrt_s"]) * kDeg;
+    om.gravity_noise_rad = NonNegative(model["gravity_noise_deg"]) * kDeg;
+  }
   const Node frames = root["frames"];
   const size_t n = frames.ArraySize();
   if (n == 0) frames.Fail("must hold at least one frame");
@@ -174,6 +193,13 @@ void ReadTraverse(const Node& root, DatasetManifest& m) {
     fr.odometry.y_m = odo["y_m"].Number();
     fr.odometry.heading_rad = HeadingDeg(odo["heading_deg"]) * kDeg;
     fr.gravity_direction_rover = f["gravity_direction_rover"].UnitVec3();
+    if (v3) {
+      fr.gyro_heading_rad = HeadingDeg(f["gyro_heading_deg"]) * kDeg;
+      const Node wheel = f["wheel_distance_m"];
+      fr.wheel_distance_m = NonNegative(wheel);
+      if (i > 0 && fr.wheel_distance_m < m.frames.back().wheel_distance_m)
+        wheel.Fail("must not decrease from frame to frame");
+    }
     m.frames.push_back(fr);
   }
 }
@@ -214,8 +240,9 @@ DatasetManifest DatasetManifestFromJsonText(const std::string& text, const std::
   if (format.String() != "terranav-sim-dataset") format.Fail("expected \"terranav-sim-dataset\"");
   const Node version = root["schema_version"];
   m.schema_version = version.Int(0, 1 << 30);
-  if (m.schema_version != kDatasetSchemaVersion) {
-    version.Fail("this reader reads schema_version " + std::to_string(kDatasetSchemaVersion));
+  if (m.schema_version < kDatasetOldestSchemaVersion || m.schema_version > kDatasetSchemaVersion) {
+    version.Fail("this reader reads schema_version " + std::to_string(kDatasetOldestSchemaVersion) +
+                 " to " + std::to_string(kDatasetSchemaVersion));
   }
   const Node site = root["site_frame"];
   m.site_frame_definition = site["definition"].String();

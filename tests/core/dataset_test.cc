@@ -61,7 +61,8 @@ TEST(DatasetManifest, ReadsATraverse) {
   const std::string dir = MakeDataset(Traverse());
   const DatasetManifest m = ReadDatasetManifest(dir);
   EXPECT_EQ(m.scenario, "traverse");
-  EXPECT_EQ(m.schema_version, kDatasetSchemaVersion);
+  EXPECT_EQ(m.schema_version, 2);  // the previous version is still read, without the odometry model
+  EXPECT_FALSE(m.odometry_model.has_odometry_model);
   ASSERT_EQ(m.frames.size(), 1u);
   EXPECT_EQ(m.frames[0].left_image, dir + "/frames/f0000_left.png");
   EXPECT_NEAR(m.frames[0].odometry.heading_rad, M_PI / 2, 1e-15);  // east
@@ -105,6 +106,52 @@ TEST(DatasetManifest, ErrorsNameFileFieldAndValue) {
             std::string::npos)
       << e;
   EXPECT_THROW(ReadDatasetManifest(testing::TempDir()), IoError);  // no manifest.json
+}
+
+// Schema version 3: the traverse's odometry model (the rover's specification), the gyro's heading
+// and the wheels' distance per frame, each checked and named when wrong.
+std::string TraverseV3(const std::string& model_slip_mean = "0.05",
+                       const std::string& wheel_distance = "0") {
+  std::string m = Traverse();
+  m.replace(m.find("\"schema_version\": 2"), 19, "\"schema_version\": 3");
+  m.replace(m.find("\"frame_rate_hz\": 2"), 18,
+            "\"frame_rate_hz\": 2, \"odometry_model\": {\"slip_mean\": " + model_slip_mean +
+                ", \"slip_sigma\": 0.03, \"slip_slope_gain_per_deg\": 0.01, "
+                "\"gyro_bias_deg_per_s\": 0.01, \"gyro_noise_deg_per_sqrt_s\": 0.005, "
+                "\"gravity_noise_deg\": 0.05}");
+  m.replace(m.find("\"gravity_direction_rover\""), 25,
+            "\"gyro_heading_deg\": 45, \"wheel_distance_m\": " + wheel_distance +
+                ", \"gravity_direction_rover\"");
+  return m;
+}
+
+TEST(DatasetManifest, ReadsAVersion3TraverseWithItsOdometryModel) {
+  const DatasetManifest m = ReadDatasetManifest(MakeDataset(TraverseV3()));
+  EXPECT_EQ(m.schema_version, 3);
+  ASSERT_TRUE(m.odometry_model.has_odometry_model);
+  EXPECT_EQ(m.odometry_model.slip_mean, 0.05);
+  EXPECT_EQ(m.odometry_model.slip_slope_gain_per_deg, 0.01);
+  EXPECT_NEAR(m.odometry_model.gyro_bias_rad_per_s, 0.01 * M_PI / 180, 1e-18);
+  EXPECT_NEAR(m.odometry_model.gyro_noise_rad_per_sqrt_s, 0.005 * M_PI / 180, 1e-18);
+  EXPECT_NEAR(m.odometry_model.gravity_noise_rad, 0.05 * M_PI / 180, 1e-18);
+  ASSERT_EQ(m.frames.size(), 1u);
+  EXPECT_NEAR(m.frames[0].gyro_heading_rad, M_PI / 4, 1e-15);
+  EXPECT_EQ(m.frames[0].wheel_distance_m, 0);
+  std::string e = ErrorOf(TraverseV3("-0.1"));
+  EXPECT_NE(e.find("field 'odometry_model.slip_mean' = -0.1: must be >= 0"), std::string::npos)
+      << e;
+  e = ErrorOf(TraverseV3("0.05", "-1"));
+  EXPECT_NE(e.find("field 'frames[0].wheel_distance_m' = -1: must be >= 0"), std::string::npos)
+      << e;
+  std::string v3 = TraverseV3();
+  v3.replace(v3.find("\"odometry_model\""), 16, "\"odometry_mode_\"");
+  e = ErrorOf(v3);
+  EXPECT_NE(e.find("missing field 'odometry_model'"), std::string::npos) << e;
+  e = ErrorOf(
+      Traverse().replace(Traverse().find("\"schema_version\": 2"), 19, "\"schema_version\": 4"));
+  EXPECT_NE(e.find("field 'schema_version' = 4: this reader reads schema_version 2 to 3"),
+            std::string::npos)
+      << e;
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // datasets"), every truth file lives under truth/, and the dataset reader reads the manifest.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "terranav/stereo/rectify.h"
 #include "testing/data.h"
 #include "testing/egl_test.h"
+#include "testing/tolerances.h"
 
 namespace terranav::sim {
 namespace {
@@ -119,12 +121,29 @@ std::set<std::string> ObservationKeys(const std::string& scenario) {
     AddPose(k, "head.head_from_right_camera");
     AddRig(k, "head.rig");
   } else if (scenario == "traverse") {
-    for (const char* d : {"rover", "camera", "odometry", "gravity"})
+    for (const char* d : {"rover", "camera", "odometry", "gyro", "wheels", "gravity"})
       k.insert(std::string("frame_definitions.") + d);
-    for (const char* f : {"chassis.wheelbase_m", "chassis.track_m", "frame_rate_hz", "track_csv",
-                          "frames[].index", "frames[].time_s", "frames[].left.image",
-                          "frames[].right.image", "frames[].odometry.x_m", "frames[].odometry.y_m",
-                          "frames[].odometry.heading_deg", "frames[].gravity_direction_rover"}) {
+    // The odometry model is the rover's specification of its sensors, not this traverse's draws.
+    for (const char* f : {"chassis.wheelbase_m",
+                          "chassis.track_m",
+                          "frame_rate_hz",
+                          "track_csv",
+                          "odometry_model.slip_mean",
+                          "odometry_model.slip_sigma",
+                          "odometry_model.slip_slope_gain_per_deg",
+                          "odometry_model.gyro_bias_deg_per_s",
+                          "odometry_model.gyro_noise_deg_per_sqrt_s",
+                          "odometry_model.gravity_noise_deg",
+                          "frames[].index",
+                          "frames[].time_s",
+                          "frames[].left.image",
+                          "frames[].right.image",
+                          "frames[].odometry.x_m",
+                          "frames[].odometry.y_m",
+                          "frames[].odometry.heading_deg",
+                          "frames[].gyro_heading_deg",
+                          "frames[].wheel_distance_m",
+                          "frames[].gravity_direction_rover"}) {
       k.insert(f);
     }
     AddRig(k, "rig");
@@ -322,10 +341,39 @@ TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
     // The forward axis lies in the contact plane: its horizontal direction leaves the path's by
     // about sin(pitch) sin(roll), well under a degree on this terrain's slopes.
     EXPECT_NEAR(truth["frames"][i]["odometry"]["heading_deg"].get<double>(), 45, 1.0);
-    const Eigen::Vector3d down =
-        r.frames[i].site_from_rover.rotation() * read.frames[i].gravity_direction_rover;
-    EXPECT_LT((down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
+    // The gyro's heading is the odometry's; the wheels' distance grows.
+    EXPECT_EQ(read.frames[i].gyro_heading_rad, read.frames[i].odometry.heading_rad);
+    EXPECT_EQ(read.frames[i].wheel_distance_m, r.frames[i].wheel_distance_m);
+    if (i > 0) {
+      EXPECT_GT(read.frames[i].wheel_distance_m, read.frames[i - 1].wheel_distance_m);
+    }
+    // Gravity: the truth's is the true one, the manifest's the accelerometer's, off it by the
+    // roll and pitch noise (two N(0, sigma) angles).
+    const Eigen::Vector3d true_down =
+        r.frames[i].site_from_rover.rotation() *
+        Eigen::Vector3d(truth["frames"][i]["gravity_direction_rover"][0].get<double>(),
+                        truth["frames"][i]["gravity_direction_rover"][1].get<double>(),
+                        truth["frames"][i]["gravity_direction_rover"][2].get<double>());
+    EXPECT_LT((true_down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
+    const double off_rad = std::acos(std::clamp(
+        read.frames[i].gravity_direction_rover.dot(
+            r.frames[i].site_from_rover.rotation().conjugate() * Eigen::Vector3d(0, 0, -1)),
+        -1.0, 1.0));
+    EXPECT_GT(off_rad, 0) << "the observed gravity is noisy by default";
+    EXPECT_LT(off_rad,
+              testing::kSamplingStandardErrors * std::sqrt(2.0) * o.gravity_noise_deg * M_PI / 180);
   }
+  // The odometry model the rover knows, as given; the drawn gyro bias only in the truth.
+  EXPECT_TRUE(read.odometry_model.has_odometry_model);
+  EXPECT_EQ(read.odometry_model.slip_mean, o.slip_mean);
+  EXPECT_EQ(read.odometry_model.slip_sigma, o.slip_sigma);
+  EXPECT_EQ(read.odometry_model.slip_slope_gain_per_deg, o.slip_slope_gain_per_deg);
+  EXPECT_EQ(m["odometry_model"]["gyro_bias_deg_per_s"].get<double>(), o.gyro_bias_deg_per_s);
+  EXPECT_EQ(m["odometry_model"]["gyro_noise_deg_per_sqrt_s"].get<double>(),
+            o.gyro_noise_deg_per_sqrt_s);
+  EXPECT_EQ(m["odometry_model"]["gravity_noise_deg"].get<double>(), o.gravity_noise_deg);
+  EXPECT_DOUBLE_EQ(std::abs(truth["odometry_model"]["gyro_bias_deg_per_s"].get<double>()),
+                   o.gyro_bias_deg_per_s);
   EXPECT_LT(
       (read.site_from_rover_start.translation() - r.frames[0].site_from_rover.translation()).norm(),
       1e-12);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -13,8 +14,10 @@
 
 namespace terranav {
 
-// The manifest and truth schema this library writes and reads.
-inline constexpr int kDatasetSchemaVersion = 2;
+// The manifest and truth schema this library writes. Version 3 added the traverse's odometry
+// model, gyro heading and wheel distance; the reader also reads version 2 (without them).
+inline constexpr int kDatasetSchemaVersion = 3;
+inline constexpr int kDatasetOldestSchemaVersion = 2;
 
 struct DatasetAxis {
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit, site frame
@@ -43,12 +46,27 @@ struct DatasetOdometry {
   double heading_rad = 0;  // of the rover's forward axis, clockwise from north
 };
 
+// The rover's specification of its odometry sensors (README.md, "Simulated dataset"): per-step
+// wheel slip ~ N(slip_mean + slip_slope_gain_per_deg * uphill pitch [deg], slip_sigma), a gyro
+// bias of this magnitude (sign unknown) and angle random walk, the accelerometer's roll and
+// pitch noise. Schema version 2 has none (has_odometry_model false).
+struct DatasetOdometryModel {
+  bool has_odometry_model = false;
+  double slip_mean = 0, slip_sigma = 0, slip_slope_gain_per_deg = 0;
+  double gyro_bias_rad_per_s = 0, gyro_noise_rad_per_sqrt_s = 0;
+  double gravity_noise_rad = 0;
+};
+
 struct DatasetTraverseFrame {
   int index = 0;
   double time_s = 0;
   std::string left_image, right_image;
-  DatasetOdometry odometry;
-  Eigen::Vector3d gravity_direction_rover{0, 0, -1};  // unit vector, rover frame
+  DatasetOdometry odometry;  // its heading is the gyro's
+  // Schema version 3 (NaN in version 2): the gyro's heading (clockwise from north) and the
+  // wheels' path length since the start, slip included.
+  double gyro_heading_rad = std::numeric_limits<double>::quiet_NaN();
+  double wheel_distance_m = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector3d gravity_direction_rover{0, 0, -1};  // unit vector, rover frame, as measured
 };
 
 struct DatasetManifest {
@@ -69,6 +87,7 @@ struct DatasetManifest {
   double wheelbase_m = 0, track_m = 0;
   double frame_rate_hz = 0;
   Rigid3d site_from_rover_start;
+  DatasetOdometryModel odometry_model;
   std::vector<DatasetTraverseFrame> frames;
   // view
   DatasetOdometry rover_command;  // the commanded rover position and heading
