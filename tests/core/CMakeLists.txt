@@ -4,3 +4,6 @@ terranav_add_test(core_test
   DEPS terranav_core
   LABELS unit)
 target_link_libraries(core_test PRIVATE opencv_calib3d)
+# The dataset manifest fuzzer's seeds must stay valid manifests of the schema (dataset_test.cc).
+target_compile_definitions(core_test PRIVATE
+                           TN_DATASET_MANIFEST_SEEDS="${PROJECT_SOURCE_DIR}/tests/fuzz/seeds/dataset_manifest")

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <set>
 #include <string>
 
 #include "terranav/core/error.h"
@@ -152,6 +154,33 @@ TEST(DatasetManifest, ReadsAVersion3TraverseWithItsOdometryModel) {
   EXPECT_NE(e.find("field 'schema_version' = 4: this reader reads schema_version 2 to 3"),
             std::string::npos)
       << e;
+}
+
+// The fuzzer's seeds (tests/fuzz/seeds/dataset_manifest) are valid manifests, version 2 and 3: a
+// schema change that forgets them leaves the fuzzer starting from rejected inputs only.
+TEST(DatasetManifest, FuzzSeedsAreValidManifests) {
+  const std::string dir = testing::TempDir();
+  for (const char* f : {"pairs/r0_s00_left.png", "pairs/r0_s00_right.png", "frames/f0000_left.png",
+                        "frames/f0000_right.png", "frames/f0001_left.png", "frames/f0001_right.png",
+                        "operator_view.png"}) {
+    std::filesystem::create_directories(std::filesystem::path(dir + "/" + f).parent_path());
+    std::ofstream(dir + "/" + f) << "x";
+  }
+  std::set<int> versions;
+  int seeds = 0;
+  for (const auto& e : std::filesystem::directory_iterator(TN_DATASET_MANIFEST_SEEDS)) {
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    DatasetManifest m;
+    EXPECT_NO_THROW(m = DatasetManifestFromJsonText(text, e.path().string(), dir)) << e.path();
+    versions.insert(m.schema_version);
+    if (m.scenario == "traverse" && m.schema_version == kDatasetSchemaVersion)
+      EXPECT_TRUE(m.odometry_model.has_odometry_model) << e.path();
+    ++seeds;
+  }
+  EXPECT_GE(seeds, 5);
+  EXPECT_TRUE(versions.count(kDatasetSchemaVersion));
+  EXPECT_TRUE(versions.count(kDatasetOldestSchemaVersion));
 }
 
 }  // namespace
