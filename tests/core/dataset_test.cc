@@ -174,8 +174,9 @@ TEST(DatasetManifest, FuzzSeedsAreValidManifests) {
     DatasetManifest m;
     EXPECT_NO_THROW(m = DatasetManifestFromJsonText(text, e.path().string(), dir)) << e.path();
     versions.insert(m.schema_version);
-    if (m.scenario == "traverse" && m.schema_version == kDatasetSchemaVersion)
+    if (m.scenario == "traverse" && m.schema_version == kDatasetSchemaVersion) {
       EXPECT_TRUE(m.odometry_model.has_odometry_model) << e.path();
+    }
     ++seeds;
   }
   EXPECT_GE(seeds, 5);
