@@ -165,5 +165,11 @@ inline constexpr long long kRayCastFastHeightExact = 0;
 // disparities must hold by a wide margin (the only error left is the bilinear interpolation of
 // the maps over relief finer than a pixel's footprint).
 inline constexpr double kLanderTrueDisparityRmsM = 0.05;
+// --- simulated sensors (tests/sim/sim_odometry_test.cc) ---
+// A sample statistic of N draws of the odometry model against its stated value: within this many
+// standard errors (sigma / sqrt(N) for a mean, sigma / sqrt(2N) for a standard deviation, the
+// random walk's sigma sqrt(t) for an integrated error). 4 standard errors: a correct model fails
+// with probability 6e-5 per check, and the seeds are fixed, so a failure is a model change.
+inline constexpr double kSamplingStandardErrors = 4.0;
 
 }  // namespace terranav::testing
