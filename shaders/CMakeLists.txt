@@ -16,4 +16,5 @@ terranav_add_shaders(SOURCES
     horizon/detect_llr.comp
     horizon/detect_prefix.comp
     horizon/render_raycast.comp
+    site/raycast.comp
 )

@@ -19,6 +19,7 @@
 
 #include "gpu_abi.h"
 #include "horizon_abi.h"
+#include "site_abi.h"
 #include "stereo_abi.h"
 #include "terrain_abi.h"
 
