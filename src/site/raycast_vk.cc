@@ -121,7 +121,7 @@ std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
 terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
                             const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
                             const RayCastOptions& options, const VulkanTuning& tuning,
-                            TimingReport* timing) {
+                            TimingReport* timing, int max_strip_rows) {
   TN_CHECK(context != nullptr, DeviceUnavailableError,
            "RayCastDem: Vulkan requested without a device");
   const gpu::DeviceInfo& info = context->info();
@@ -157,8 +157,9 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
   const uint64_t row_bytes = static_cast<uint64_t>(w) * sizeof(abi::RayCastAccumGpu);
   const uint64_t rows_by_range = range / row_bytes;
   const uint64_t rows_by_groups = static_cast<uint64_t>(info.max_workgroup_count[1]) * tuning.local_y;
-  const int strip_rows = static_cast<int>(std::min<uint64_t>(
-      static_cast<uint64_t>(h), std::min(rows_by_range, rows_by_groups)));
+  uint64_t rows = std::min<uint64_t>(static_cast<uint64_t>(h), std::min(rows_by_range, rows_by_groups));
+  if (max_strip_rows > 0) rows = std::min<uint64_t>(rows, static_cast<uint64_t>(max_strip_rows));
+  const int strip_rows = static_cast<int>(rows);
   TN_CHECK(strip_rows >= 1, InvalidArgument,
            "RayCastDem: grid.width=" << w << ": one row of accumulators (" << row_bytes
                                      << " bytes) exceeds maxStorageBufferRange=" << range);

@@ -39,10 +39,11 @@ std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
 
 // The DEM of `pairs` on `grid` on the context's device. Expects validated options, pairs and
 // grid (site::RayCastDem checks them). Stage times (GPU timestamps: "raycast"; wall: "upload",
-// "gpu_wall") are added to *timing when given.
+// "gpu_wall") are added to *timing when given. max_strip_rows > 0 caps the rows of a grid strip
+// below what the device's limits allow (tests use it to exercise several strips on a small grid).
 terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
                             const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
                             const RayCastOptions& options, const VulkanTuning& tuning = {},
-                            TimingReport* timing = nullptr);
+                            TimingReport* timing = nullptr, int max_strip_rows = 0);
 
 }  // namespace terranav::site::vk
