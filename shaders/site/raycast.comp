@@ -1,6 +1,8 @@
 // Vertical-line ray casting (SPEC.md 1.4), one invocation per DEM cell over one batch of pairs.
-// CPU reference: site::ref::RayCastDem (src/site/raycast_cpu.cc), stage contract in
-// src/site/internal/raycast_stages.h. Parity class: kRayCastParity* (tests/testing/tolerances.h).
+// CPU reference: site::ref::RayCastCells (src/site/raycast_cpu.cc); stage contract, steps 1-9, in
+// src/site/internal/raycast_stages.h: the same float32 operations in the same order and grouping,
+// every one `precise` (no contraction into fma, no reassociation). Parity class:
+// kRayCastVulkanHeightM and kRayCastVulkanMaskMismatchFraction (tests/testing/tolerances.h).
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "abi.h"
@@ -8,103 +10,209 @@
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z_id = 2) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Pairs { RayCastPairGpu pairs[]; };
-layout(std430, set = 0, binding = 1) readonly buffer LeftMaps { float left_maps[]; };
-layout(std430, set = 0, binding = 2) readonly buffer RightMaps { float right_maps[]; };
-layout(std430, set = 0, binding = 3) buffer Accum { RayCastAccumGpu accum[]; };
+// float(grid.X(col)) for every column, then float(grid.Y(row)) for every row (step 0: rounded
+// from double on the host).
+layout(std430, set = 0, binding = 1) readonly buffer Coords { float coords[]; };
+layout(std430, set = 0, binding = 2) readonly buffer LeftMaps { float left_maps[]; };
+layout(std430, set = 0, binding = 3) readonly buffer RightMaps { float right_maps[]; };
+layout(std430, set = 0, binding = 4) buffer Accum { RayCastAccumGpu accum[]; };
 // Four planes of the strip's grid_width * strip_rows floats: height, sigma, count, pair.
-layout(std430, set = 0, binding = 4) writeonly buffer Dem { float dem[]; };
+layout(std430, set = 0, binding = 5) writeonly buffer Dem { float dem[]; };
 layout(push_constant) uniform Push { RayCastPush p; };
 
 #define TN_NAN uintBitsToFloat(0x7fc00000u)
 
-bool Finite(float v) { return !isnan(v) && !isinf(v); }
+// Not NaN nor infinite, from the bits (independent of the device's float controls).
+bool Finite(float v) { return (floatBitsToUint(v) & 0x7f800000u) != 0x7f800000u; }
 
-// Bilinear disparity at (u, v) of a map at `offset`; false outside or next to an invalid pixel.
-bool SampleLeft(RayCastPairGpu pr, float u, float v, out float d) {
-  if (!(u >= 0.0 && v >= 0.0 && u <= float(pr.width - 1) && v <= float(pr.height - 1))) return false;
-  const int x0 = min(int(floor(u)), pr.width - 2), y0 = min(int(floor(v)), pr.height - 2);
-  const uint base = pr.left_offset + uint(y0 * pr.width + x0);
-  const float d00 = left_maps[base], d10 = left_maps[base + 1u];
-  const float d01 = left_maps[base + uint(pr.width)], d11 = left_maps[base + uint(pr.width) + 1u];
-  if (!(Finite(d00) && Finite(d10) && Finite(d01) && Finite(d11))) return false;
-  precise const float ax = u - float(x0), ay = v - float(y0);
-  precise const float r = (1.0 - ay) * ((1.0 - ax) * d00 + ax * d10) + ay * ((1.0 - ax) * d01 + ax * d11);
-  d = r;
-  return true;
+// Step 1: the camera point of (x, y, z) is b + z * (r2, r5, r8).
+struct Projection {
+  float u, v, s, dl;
+};
+
+Projection Project(RayCastPairGpu pc, vec3 b, float z) {
+  precise float cx = b.x + z * pc.r2;
+  precise float cy = b.y + z * pc.r5;
+  precise float cz = b.z + z * pc.r8;
+  precise float s = 1.0 / cz;
+  precise float u = (pc.f_px * cx) * s + pc.cx_px;
+  precise float v = (pc.f_px * cy) * s + pc.cy_px;
+  precise float dl = pc.fb_px_m * s + pc.dcx_px;
+  Projection pr;
+  pr.u = u;
+  pr.v = v;
+  pr.s = s;
+  pr.dl = dl;
+  return pr;
 }
 
-bool SampleRight(RayCastPairGpu pr, float u, float v, out float d) {
-  if (!(u >= 0.0 && v >= 0.0 && u <= float(pr.width - 1) && v <= float(pr.height - 1))) return false;
-  const int x0 = min(int(floor(u)), pr.width - 2), y0 = min(int(floor(v)), pr.height - 2);
-  const uint base = pr.right_offset + uint(y0 * pr.width + x0);
-  const float d00 = right_maps[base], d10 = right_maps[base + 1u];
-  const float d01 = right_maps[base + uint(pr.width)], d11 = right_maps[base + uint(pr.width) + 1u];
-  if (!(Finite(d00) && Finite(d10) && Finite(d01) && Finite(d11))) return false;
-  precise const float ax = u - float(x0), ay = v - float(y0);
-  precise const float r = (1.0 - ay) * ((1.0 - ax) * d00 + ax * d10) + ay * ((1.0 - ax) * d01 + ax * d11);
-  d = r;
-  return true;
-}
+// Step 6: bilinear lookup in the map at `offset` (left or right buffer); valid, value, tap range.
+struct Lookup {
+  bool valid;
+  float value, lo, hi;
+};
 
-// The cell's vertical line in one pair: height and sigma where it meets the surface, or false.
-bool CastPair(RayCastPairGpu pr, float x, float y, out float h, out float sigma) {
-  // Camera point of (x, y, 0) and the line's direction in the camera.
-  precise const vec3 b = vec3(pr.r00 * x + pr.r01 * y + pr.t0, pr.r10 * x + pr.r11 * y + pr.t1,
-                              pr.r20 * x + pr.r21 * y + pr.t2);
-  const vec3 m = vec3(pr.r02, pr.r12, pr.r22);
-  // Candidate test at the reference height.
-  {
-    precise const vec3 q = b + p.reference_height_m * m;
-    if (!(q.z > 0.0)) return false;
-    precise const float u = pr.f_px * q.x / q.z + pr.cx_left_px;
-    precise const float v = pr.f_px * q.y / q.z + pr.cy_px;
-    precise const float ur = u - (pr.fb_px_m / q.z + pr.d_offset_px);
-    const float lo = p.border_px;
-    const float hx = float(pr.width - 1) - p.border_px, hy = float(pr.height - 1) - p.border_px;
-    if (!(u >= lo && u <= hx && ur >= lo && ur <= hx && v >= lo && v <= hy)) return false;
+Lookup Bilinear(bool right, uint offset, int w, int h, float u, float v) {
+  Lookup lk;
+  lk.valid = false;
+  lk.value = 0.0;
+  lk.lo = 0.0;
+  lk.hi = 0.0;
+  const int x0 = min(max(int(floor(u)), 0), w - 2);
+  const int y0 = min(max(int(floor(v)), 0), h - 2);
+  precise float fx = min(max(u - float(x0), 0.0), 1.0);
+  precise float fy = min(max(v - float(y0), 0.0), 1.0);
+  const uint i00 = offset + uint(y0 * w + x0);
+  const uint i01 = i00 + uint(w);
+  float m00, m10, m01, m11;
+  if (right) {
+    m00 = right_maps[i00];
+    m10 = right_maps[i00 + 1u];
+    m01 = right_maps[i01];
+    m11 = right_maps[i01 + 1u];
+  } else {
+    m00 = left_maps[i00];
+    m10 = left_maps[i00 + 1u];
+    m01 = left_maps[i01];
+    m11 = left_maps[i01 + 1u];
   }
-  precise const vec3 qt = b + p.height_max_m * m, qb = b + p.height_min_m * m;
-  if (!(qt.z > 0.0 && qb.z > 0.0)) return false;
-  precise const float dut = pr.f_px * qt.x / qt.z - pr.f_px * qb.x / qb.z;
-  precise const float dvt = pr.f_px * qt.y / qt.z - pr.f_px * qb.y / qb.z;
-  precise const float len = sqrt(dut * dut + dvt * dvt);
-  const int n = max(2, int(ceil(len / p.step_px)) + 1);
-  precise const float dz = (p.height_min_m - p.height_max_m) / float(n - 1);
-  bool prev_ok = false;
-  float prev_r = 0.0, prev_d = 0.0, prev_z = 0.0;
-  for (int k = 0; k < n; ++k) {
-    precise const float z = p.height_max_m + float(k) * dz;
-    precise const vec3 q = b + z * m;
-    precise const float u = pr.f_px * q.x / q.z + pr.cx_left_px;
-    precise const float v = pr.f_px * q.y / q.z + pr.cy_px;
-    precise const float dl = pr.fb_px_m / q.z + pr.d_offset_px;
-    float d;
-    const bool ok = SampleLeft(pr, u, v, d);
-    precise const float r = dl - d;
-    if (ok && prev_ok && prev_r > 0.0 && r <= 0.0) {
-      if (abs(d - prev_d) > p.max_jump_px) return false;
-      precise const float t = prev_r / (prev_r - r);
-      precise const float zc = prev_z + t * (z - prev_z);
-      precise const vec3 qc = b + zc * m;
-      precise const float uc = pr.f_px * qc.x / qc.z + pr.cx_left_px;
-      precise const float vc = pr.f_px * qc.y / qc.z + pr.cy_px;
-      precise const float dc = pr.fb_px_m / qc.z + pr.d_offset_px;
-      if (pr.has_right != 0u) {
-        float dr;
-        if (!SampleRight(pr, uc - dc, vc, dr)) return false;
-        if (abs(dr - dc) > p.max_lr_diff_px) return false;
+  if (!(Finite(m00) && Finite(m10) && Finite(m01) && Finite(m11))) return lk;
+  precise float a = m00 + fx * (m10 - m00);
+  precise float b = m01 + fx * (m11 - m01);
+  precise float value = a + fy * (b - a);
+  lk.valid = true;
+  lk.value = value;
+  lk.lo = min(min(m00, m10), min(m01, m11));
+  lk.hi = max(max(m00, m10), max(m01, m11));
+  return lk;
+}
+
+// Step 2.
+bool IsCandidate(RayCastPairGpu pc, vec3 b) {
+  if (pc.width < 2 || pc.height < 2) return false;
+  precise float cz = b.z + p.ref_z_m * pc.r8;
+  if (!(cz >= p.min_depth_m)) return false;
+  const Projection pr = Project(pc, b, p.ref_z_m);
+  precise float umax = float(pc.width - 1) - p.border_px;
+  precise float vmax = float(pc.height - 1) - p.border_px;
+  precise float ur = pr.u - pr.dl;
+  return pr.u >= p.border_px && pr.u <= umax && pr.v >= p.border_px && pr.v <= vmax &&
+         ur >= p.border_px && ur <= umax;
+}
+
+// Steps 3-8 for one cell in one pair: true and (height, sigma) when the line meets a surface
+// that both cameras see.
+bool CastLine(RayCastPairGpu pc, vec3 b, out float height_m, out float sigma_m) {
+  height_m = 0.0;
+  sigma_m = 0.0;
+  // Step 3: near clip.
+  precise float zh = p.z_max_m;
+  precise float zl = p.z_min_m;
+  const float a = pc.r8;
+  if (a < 0.0) {
+    precise float lim = (p.min_depth_m - b.z) / a;
+    zh = min(zh, lim);
+  } else if (a > 0.0) {
+    precise float lim = (p.min_depth_m - b.z) / a;
+    zl = max(zl, lim);
+  } else if (b.z < p.min_depth_m) {
+    return false;
+  }
+  if (!(zh > zl)) return false;
+  const Projection ph = Project(pc, b, zh);
+  const Projection pl = Project(pc, b, zl);
+  {
+    // Step 4: image clip (Liang-Barsky) of the unclipped segment, its ends put back on the line.
+    precise float du = pl.u - ph.u;
+    precise float dv = pl.v - ph.v;
+    precise float t0 = 0.0;
+    precise float t1 = 1.0;
+    precise float ps[4];
+    ps[0] = ph.u;
+    ps[1] = float(pc.width - 1) - ph.u;
+    ps[2] = ph.v;
+    ps[3] = float(pc.height - 1) - ph.v;
+    precise float qs[4];
+    qs[0] = du;
+    qs[1] = -du;
+    qs[2] = dv;
+    qs[3] = -dv;
+    for (int i = 0; i < 4; ++i) {
+      if (qs[i] == 0.0) {
+        if (ps[i] < 0.0) return false;
+      } else if (qs[i] > 0.0) {
+        precise float e = -ps[i] / qs[i];
+        t0 = max(t0, e);
+      } else {
+        precise float e = -ps[i] / qs[i];
+        t1 = min(t1, e);
       }
-      precise const float slope = pr.fb_px_m * abs(m.z) / (qc.z * qc.z);
-      h = zc;
-      sigma = p.disparity_sigma_px / slope;
+    }
+    if (!(t1 > t0)) return false;
+    precise float ds = pl.s - ph.s;
+    precise float za = ((zh * ph.s) * (1.0 - t0) + (zl * pl.s) * t0) / (ph.s + t0 * ds);
+    precise float zb = ((zh * ph.s) * (1.0 - t1) + (zl * pl.s) * t1) / (ph.s + t1 * ds);
+    zh = za;
+    zl = zb;
+  }
+  // From here on the segment runs between the projections of the clipped ends za (zh), zb (zl).
+  const Projection pa = Project(pc, b, zh);
+  const Projection pb = Project(pc, b, zl);
+  precise float du = pb.u - pa.u;
+  precise float dv = pb.v - pa.v;
+  precise float ds = pb.s - pa.s;
+  precise float ddl = pb.dl - pa.dl;
+  const float wm1 = float(pc.width - 1);
+  // Step 5: samples.
+  precise float len = sqrt(du * du + dv * dv);
+  precise float nsteps = ceil(len / p.step_px);
+  const int n = max(2, int(nsteps) + 1);
+  precise float dt = 1.0 / float(n - 1);
+  // Step 7: the first positive sample followed by a non-positive one.
+  bool prev_positive = false;
+  float prev_r = 0.0, prev_t = 0.0, prev_lo = 0.0, prev_hi = 0.0;
+  for (int k = 0; k < n; ++k) {
+    precise float tk = float(k) * dt;
+    precise float uk = pa.u + tk * du;
+    precise float vk = pa.v + tk * dv;
+    precise float dlk = pa.dl + tk * ddl;
+    const Lookup look = Bilinear(false, pc.left_offset, pc.width, pc.height, uk, vk);
+    precise float rk = look.valid ? dlk - look.value : 0.0;
+    const bool positive = look.valid && rk > 0.0;
+    if (prev_positive && !positive) {
+      if (!look.valid) return false;                                             // 7a
+      precise float span = max(prev_hi, look.hi) - min(prev_lo, look.lo);
+      if (span > p.max_jump_px) return false;  // 7b
+      // 7c: refinement.
+      precise float alpha = prev_r / (prev_r - rk);
+      precise float ts = prev_t + alpha * (tk - prev_t);
+      precise float us = pa.u + ts * du;
+      precise float vs = pa.v + ts * dv;
+      precise float dls = pa.dl + ts * ddl;
+      precise float ss = pa.s + ts * ds;
+      precise float zs = ((zh * pa.s) * (1.0 - ts) + (zl * pb.s) * ts) / ss;
+      precise float urs = us - dls;
+      if (!(urs >= 0.0 && urs <= wm1)) return false;  // 7d
+      if (pc.has_right != 0) {                        // 7e
+        const Lookup right = Bilinear(true, pc.right_offset, pc.width, pc.height, urs, vs);
+        if (!right.valid) return false;
+        precise float lr = abs(right.value - dls);
+        if (lr > p.max_lr_diff_px) return false;
+      }
+      // Step 8.
+      precise float depth = 1.0 / ss;
+      precise float sg = ((p.sigma_px * depth) * abs(zs - pc.cam_z_m)) / pc.fb_px_m;
+      height_m = zs;
+      sigma_m = max(sg, p.min_sigma_m);
       return true;
     }
-    prev_ok = ok;
-    prev_r = r;
-    prev_d = d;
-    prev_z = z;
+    prev_positive = positive;
+    prev_r = rk;
+    prev_t = tk;
+    prev_lo = look.lo;
+    prev_hi = look.hi;
   }
-  return false;
+  return false;  // no crossing
 }
 
 void main() {
@@ -113,47 +221,59 @@ void main() {
   if (col >= p.grid_width || local_row >= p.strip_rows) return;
   const uint row = p.row0 + local_row;
   const uint cell = local_row * p.grid_width + col;
-  precise const float x = p.x0_m + float(col) * p.posting_m;
-  precise const float y = p.y0_m - float(row) * p.posting_m;
-  RayCastAccumGpu a;
+  const float x = coords[col];
+  const float y = coords[p.grid_width + row];
+  RayCastAccumGpu acc;
   if (p.first_batch != 0u) {
-    a.sum_w = 0.0;
-    a.sum_wh = 0.0;
-    a.best_sigma_m = 0.0;
-    a.best_pair = -1;
-    a.count = 0u;
+    acc.sw = 0.0;
+    acc.swh = 0.0;
+    acc.best_sigma = 0.0;
+    acc.best_pair = -1;
+    acc.count = 0;
   } else {
-    a = accum[cell];
+    acc = accum[cell];
   }
   for (uint i = 0u; i < p.num_pairs; ++i) {
-    const RayCastPairGpu pr = pairs[i];
+    const RayCastPairGpu pc = pairs[i];
+    if (int(col) < pc.col0 || int(col) >= pc.col1 || int(row) < pc.row0 || int(row) >= pc.row1)
+      continue;
+    // Step 1: the base b = (r0 x + r1 y) + t0, likewise rows 1 and 2.
+    precise float bx = (pc.r0 * x + pc.r1 * y) + pc.t0;
+    precise float by = (pc.r3 * x + pc.r4 * y) + pc.t1;
+    precise float bz = (pc.r6 * x + pc.r7 * y) + pc.t2;
+    const vec3 b = vec3(bx, by, bz);
+    if (!IsCandidate(pc, b)) continue;
     float h, sigma;
-    if (!CastPair(pr, x, y, h, sigma)) continue;
-    precise const float w = 1.0 / (sigma * sigma);
-    a.sum_w = a.sum_w + w;
-    a.sum_wh = a.sum_wh + w * h;
-    a.count += 1u;
-    if (a.best_pair < 0 || sigma < a.best_sigma_m) {
-      a.best_sigma_m = sigma;
-      a.best_pair = pr.index;
+    if (!CastLine(pc, b, h, sigma)) continue;
+    // Step 9, CellAccumulator::Add.
+    precise float w = 1.0 / (sigma * sigma);
+    precise float sw = acc.sw + w;
+    precise float swh = acc.swh + w * h;
+    acc.sw = sw;
+    acc.swh = swh;
+    acc.count = acc.count + 1;
+    if (acc.best_pair < 0 || sigma < acc.best_sigma) {
+      acc.best_pair = pc.index;
+      acc.best_sigma = sigma;
     }
   }
   if (p.last_batch == 0u) {
-    accum[cell] = a;
+    accum[cell] = acc;
     return;
   }
+  // CellAccumulator::Store.
   const uint plane = p.grid_width * p.strip_rows;
-  if (a.count == 0u) {
+  if (acc.count == 0) {
     dem[cell] = TN_NAN;
     dem[plane + cell] = TN_NAN;
     dem[2u * plane + cell] = 0.0;
     dem[3u * plane + cell] = -1.0;
   } else {
-    precise const float hm = a.sum_wh / a.sum_w;
-    precise const float sm = 1.0 / sqrt(a.sum_w);
+    precise float hm = acc.swh / acc.sw;
+    precise float sm = sqrt(1.0 / acc.sw);
     dem[cell] = hm;
     dem[plane + cell] = sm;
-    dem[2u * plane + cell] = float(a.count);
-    dem[3u * plane + cell] = float(a.best_pair);
+    dem[2u * plane + cell] = float(acc.count);
+    dem[3u * plane + cell] = float(acc.best_pair);
   }
 }

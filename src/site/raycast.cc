@@ -7,6 +7,7 @@
 
 #include "site/internal/raycast_stages.h"
 #include "terranav/core/error.h"
+#include "terranav/gpu/context.h"
 
 namespace terranav::site {
 
@@ -200,10 +201,11 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs, const terrain
     consts = PreparePairs(pairs, grid, options);
   }
   const CastParams params = MakeCastParams(options);
-  // Until the Vulkan stage lands (branch wt-raycast-vk), kAuto is the fast CPU path.
-  if (backend == Backend::kVulkan) {
-    (void)context;
-    throw DeviceUnavailableError("RayCastDem: Vulkan ray casting not built yet");
+  // kAuto: Vulkan on a GPU, else the fast CPU path (gpu::ResolveBackend, logged once); kVulkan
+  // without a device throws DeviceUnavailableError.
+  if (gpu::ResolveBackend(backend, &context) == Backend::kVulkan) {
+    return vk::RayCastDem(pairs, consts, params, grid, options.vulkan_budget_bytes,
+                          std::move(context), &report);
   }
   terrain::SiteDem dem = UnseenDem(grid);
   ScopedStageTimer timer(report, "raycast");

@@ -13,6 +13,7 @@
 #include "gpu/buffer.h"
 #include "gpu/kernel.h"
 #include "gpu/recorder.h"
+#include "site/internal/raycast_stages.h"
 #include "site/internal/raycast_vk.h"
 #include "terranav/core/error.h"
 #include "terranav/gpu/context.h"
@@ -27,37 +28,29 @@ struct Strip {
   gpu::Buffer dem;    // four planes of rows * width floats
 };
 
-abi::RayCastPairGpu PairRecord(const RayCastPair& pair, int index, uint32_t left_offset,
+abi::RayCastPairGpu PairRecord(const PairConstants& pc, int index, uint32_t left_offset,
                                uint32_t right_offset) {
-  // The rectified left camera's point of a site point: rect_left_from_site * P.
-  const Rigid3d rect_from_site = pair.site_from_rect_left.Inverse();
-  const Eigen::Matrix3d r = rect_from_site.RotationMatrix();
-  const Eigen::Vector3d t = rect_from_site.translation();
-  const stereo::RectifiedRig& rig = pair.rig;
   abi::RayCastPairGpu g{};
-  g.r00 = static_cast<float>(r(0, 0));
-  g.r01 = static_cast<float>(r(0, 1));
-  g.r02 = static_cast<float>(r(0, 2));
-  g.t0 = static_cast<float>(t.x());
-  g.r10 = static_cast<float>(r(1, 0));
-  g.r11 = static_cast<float>(r(1, 1));
-  g.r12 = static_cast<float>(r(1, 2));
-  g.t1 = static_cast<float>(t.y());
-  g.r20 = static_cast<float>(r(2, 0));
-  g.r21 = static_cast<float>(r(2, 1));
-  g.r22 = static_cast<float>(r(2, 2));
-  g.t2 = static_cast<float>(t.z());
-  g.f_px = static_cast<float>(rig.f_px);
-  g.cx_left_px = static_cast<float>(rig.cx_left_px);
-  g.cx_right_px = static_cast<float>(rig.cx_right_px);
-  g.cy_px = static_cast<float>(rig.cy_px);
-  g.fb_px_m = static_cast<float>(rig.f_px * rig.baseline_m);
-  g.d_offset_px = static_cast<float>(rig.cx_left_px - rig.cx_right_px);
-  g.width = rig.width;
-  g.height = rig.height;
+  float* r[9] = {&g.r0, &g.r1, &g.r2, &g.r3, &g.r4, &g.r5, &g.r6, &g.r7, &g.r8};
+  for (int k = 0; k < 9; ++k) *r[k] = pc.r[k];
+  g.t0 = pc.t[0];
+  g.t1 = pc.t[1];
+  g.t2 = pc.t[2];
+  g.f_px = pc.f_px;
+  g.cx_px = pc.cx_px;
+  g.cy_px = pc.cy_px;
+  g.fb_px_m = pc.fb_px_m;
+  g.dcx_px = pc.dcx_px;
+  g.cam_z_m = pc.cam_z_m;
+  g.width = pc.width;
+  g.height = pc.height;
+  g.has_right = pc.has_right;
+  g.col0 = pc.col0;
+  g.col1 = pc.col1;
+  g.row0 = pc.row0;
+  g.row1 = pc.row1;
   g.left_offset = left_offset;
   g.right_offset = right_offset;
-  g.has_right = pair.disparity_right_px.empty() ? 0u : 1u;
   g.index = index;
   return g;
 }
@@ -86,6 +79,7 @@ size_t PairMapBytes(const RayCastPair& pair) {
 }
 
 std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
+                                       const std::vector<PairConstants>& consts,
                                        long long budget_bytes, uint64_t max_binding_bytes) {
   std::vector<PairBatch> batches;
   const uint64_t budget = budget_bytes > 0 ? static_cast<uint64_t>(budget_bytes) : 0;
@@ -94,6 +88,8 @@ std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
       std::min<uint64_t>(max_binding_bytes, uint64_t(std::numeric_limits<uint32_t>::max()));
   PairBatch cur;
   for (size_t i = 0; i < pairs.size(); ++i) {
+    const PairConstants& pc = consts[i];
+    if (pc.col0 >= pc.col1 || pc.row0 >= pc.row1) continue;  // sees no cell of the grid
     const RayCastPair& pr = pairs[i];
     const size_t map = static_cast<size_t>(pr.rig.width) * pr.rig.height * sizeof(float);
     const size_t right = pr.disparity_right_px.empty() ? 0 : map;
@@ -106,47 +102,52 @@ std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
                                    : std::string()));
     const bool fits = cur.left_bytes + cur.right_bytes + map + right <= budget &&
                       cur.left_bytes + map <= binding && cur.right_bytes + right <= binding;
-    if (cur.end > cur.begin && !fits) {
-      batches.push_back(cur);
-      cur = PairBatch{i, i, 0, 0};
+    if (!cur.pairs.empty() && !fits) {
+      batches.push_back(std::move(cur));
+      cur = PairBatch{};
     }
-    cur.end = i + 1;
+    cur.pairs.push_back(i);
     cur.left_bytes += map;
     cur.right_bytes += right;
   }
-  if (cur.end > cur.begin) batches.push_back(cur);
+  if (!cur.pairs.empty()) batches.push_back(std::move(cur));
   return batches;
 }
 
-terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
-                            const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
-                            const RayCastOptions& options, const VulkanTuning& tuning,
-                            TimingReport* timing, int max_strip_rows) {
+terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
+                            const std::vector<PairConstants>& consts, const CastParams& params,
+                            const terrain::DemGrid& grid, long long budget_bytes,
+                            std::shared_ptr<gpu::Context> context, TimingReport* timing) {
+  return RayCastDem(pairs, consts, params, grid, budget_bytes, context, timing, VulkanTuning{}, 0);
+}
+
+terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
+                            const std::vector<PairConstants>& consts, const CastParams& params,
+                            const terrain::DemGrid& grid, long long budget_bytes,
+                            const std::shared_ptr<gpu::Context>& context, TimingReport* timing,
+                            const VulkanTuning& tuning, int max_strip_rows) {
   TN_CHECK(context != nullptr, DeviceUnavailableError,
            "RayCastDem: Vulkan requested without a device");
+  TN_CHECK(consts.size() == pairs.size(), InvalidArgument,
+           "vk::RayCastDem: " << consts.size() << " pair constants for " << pairs.size()
+                              << " pairs");
   const gpu::DeviceInfo& info = context->info();
   const int w = grid.width, h = grid.height;
-  terrain::SiteDem dem;
-  dem.grid = grid;
-  dem.height_m = Image<float>(w, h, 1, std::numeric_limits<float>::quiet_NaN());
-  dem.sigma_m = Image<float>(w, h, 1, std::numeric_limits<float>::quiet_NaN());
-  dem.count = Image<float>(w, h, 1, 0.f);
-  dem.pair = Image<float>(w, h, 1, -1.f);
-  if (pairs.empty()) return dem;
-
+  terrain::SiteDem dem = UnseenDem(grid);
   const std::vector<PairBatch> batches =
-      PlanPairBatches(pairs, options.vulkan_budget_bytes, info.max_storage_buffer_range);
+      PlanPairBatches(pairs, consts, budget_bytes, info.max_storage_buffer_range);
+  if (batches.empty()) return dem;
   size_t max_left = 0, max_right = 0, max_pairs = 0;
   for (const PairBatch& b : batches) {
     max_left = std::max(max_left, b.left_bytes);
     max_right = std::max(max_right, b.right_bytes);
-    max_pairs = std::max(max_pairs, b.end - b.begin);
+    max_pairs = std::max(max_pairs, b.pairs.size());
   }
 
   gpu::KernelSpec spec;
   spec.local_x = tuning.local_x;
   spec.local_y = tuning.local_y;
-  spec.num_bindings = 5;
+  spec.num_bindings = 6;
   spec.push_bytes = sizeof(abi::RayCastPush);
   const std::shared_ptr<gpu::Kernel> kernel =
       gpu::Kernel::Get(context, "site/raycast.comp", spec);
@@ -155,14 +156,14 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
   // under maxStorageBufferRange, and its rows under the workgroup-count limit.
   const uint64_t range = info.max_storage_buffer_range;
   const uint64_t row_bytes = static_cast<uint64_t>(w) * sizeof(abi::RayCastAccumGpu);
-  const uint64_t rows_by_range = range / row_bytes;
-  const uint64_t rows_by_groups = static_cast<uint64_t>(info.max_workgroup_count[1]) * tuning.local_y;
-  uint64_t rows = std::min<uint64_t>(static_cast<uint64_t>(h), std::min(rows_by_range, rows_by_groups));
+  TN_CHECK(row_bytes <= range && static_cast<uint64_t>(w) + h <= range / sizeof(float),
+           InvalidArgument,
+           "grid.width=" << w << ": one row of accumulators (" << row_bytes
+                         << " bytes) exceeds the device's maxStorageBufferRange=" << range);
+  uint64_t rows = std::min<uint64_t>(static_cast<uint64_t>(h), range / row_bytes);
+  rows = std::min<uint64_t>(rows, static_cast<uint64_t>(info.max_workgroup_count[1]) * spec.local_y);
   if (max_strip_rows > 0) rows = std::min<uint64_t>(rows, static_cast<uint64_t>(max_strip_rows));
   const int strip_rows = static_cast<int>(rows);
-  TN_CHECK(strip_rows >= 1, InvalidArgument,
-           "RayCastDem: grid.width=" << w << ": one row of accumulators (" << row_bytes
-                                     << " bytes) exceeds maxStorageBufferRange=" << range);
   const bool multi = batches.size() > 1;
   std::vector<Strip> strips;
   for (int r0 = 0; r0 < h; r0 += strip_rows) {
@@ -175,6 +176,11 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
     s.dem = gpu::Buffer(context, 4 * cells * sizeof(float));
     strips.push_back(std::move(s));
   }
+  // Step 0's cell centres, rounded from double as the reference rounds them.
+  std::vector<float> coords(static_cast<size_t>(w) + h);
+  for (int c = 0; c < w; ++c) coords[static_cast<size_t>(c)] = static_cast<float>(grid.X(c));
+  for (int r = 0; r < h; ++r) coords[static_cast<size_t>(w) + r] = static_cast<float>(grid.Y(r));
+  gpu::Buffer d_coords(context, coords.size() * sizeof(float));
   gpu::Buffer d_pairs(context, max_pairs * sizeof(abi::RayCastPairGpu));
   gpu::Buffer d_left(context, max_left);
   gpu::Buffer d_right(context, std::max<size_t>(max_right, sizeof(float)));
@@ -182,29 +188,31 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
 
   abi::RayCastPush push{};
   push.grid_width = static_cast<uint32_t>(w);
-  push.x0_m = static_cast<float>(grid.x0_m);
-  push.y0_m = static_cast<float>(grid.y0_m);
-  push.posting_m = static_cast<float>(grid.posting_m);
-  push.reference_height_m = static_cast<float>(options.reference_height_m);
-  push.height_min_m = static_cast<float>(options.height_min_m);
-  push.height_max_m = static_cast<float>(options.height_max_m);
-  push.step_px = static_cast<float>(options.step_px);
-  push.disparity_sigma_px = static_cast<float>(options.disparity_sigma_px);
-  push.max_jump_px = static_cast<float>(options.max_jump_px);
-  push.max_lr_diff_px = static_cast<float>(options.max_lr_diff_px);
-  push.border_px = static_cast<float>(options.border_px);
+  push.grid_height = static_cast<uint32_t>(h);
+  push.min_depth_m = kMinDepthM;
+  push.min_sigma_m = kMinSigmaM;
+  push.ref_z_m = params.ref_z_m;
+  push.z_min_m = params.z_min_m;
+  push.z_max_m = params.z_max_m;
+  push.step_px = params.step_px;
+  push.sigma_px = params.sigma_px;
+  push.max_jump_px = params.max_jump_px;
+  push.max_lr_diff_px = params.max_lr_diff_px;
+  push.border_px = params.border_px;
 
   TimingReport local;
   for (size_t b = 0; b < batches.size(); ++b) {
     const PairBatch& batch = batches[b];
+    // One recording per batch, waited on before the next reuses the map buffers.
     gpu::Recorder rec(context);
     {
-      ScopedStageTimer t(local, "upload");
+      ScopedStageTimer t(local, "raycast upload");
+      if (b == 0) rec.UploadBytes(d_coords, coords.data(), coords.size() * sizeof(float));
       std::vector<abi::RayCastPairGpu> records;
       size_t left = 0, right = 0;
-      for (size_t i = batch.begin; i < batch.end; ++i) {
+      for (size_t i : batch.pairs) {
         const RayCastPair& pr = pairs[i];
-        records.push_back(PairRecord(pr, static_cast<int>(i), static_cast<uint32_t>(left),
+        records.push_back(PairRecord(consts[i], static_cast<int>(i), static_cast<uint32_t>(left),
                                      static_cast<uint32_t>(right)));
         UploadMap(rec, d_left, left, pr.disparity_left_px);
         left += static_cast<size_t>(pr.rig.width) * pr.rig.height;
@@ -215,7 +223,7 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
       }
       rec.UploadBytes(d_pairs, records.data(), records.size() * sizeof(abi::RayCastPairGpu));
     }
-    push.num_pairs = static_cast<uint32_t>(batch.end - batch.begin);
+    push.num_pairs = static_cast<uint32_t>(batch.pairs.size());
     push.first_batch = b == 0 ? 1u : 0u;
     push.last_batch = b + 1 == batches.size() ? 1u : 0u;
     {
@@ -225,7 +233,7 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
         push.strip_rows = static_cast<uint32_t>(s.rows);
         uint32_t groups[3];
         kernel->GroupsFor(push.grid_width, push.strip_rows, 1, groups);
-        rec.Dispatch(*kernel, {d_pairs, d_left, d_right}, {s.accum, s.dem},
+        rec.Dispatch(*kernel, {d_pairs, d_coords, d_left, d_right}, {s.accum, s.dem},
                      gpu::Groups{groups[0], groups[1], 1}, push);
       }
     }
@@ -236,20 +244,21 @@ terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
       }
     }
     {
-      ScopedStageTimer t(local, "gpu_wall");
+      ScopedStageTimer t(local, "raycast wait");
       rec.SubmitAndWait();
     }
     for (const StageTiming& st : rec.timing().stages()) local.Add(st.stage, st.ms);
   }
   for (size_t k = 0; k < strips.size(); ++k) {
     const size_t plane = static_cast<size_t>(strips[k].rows) * w;
+    const size_t row_size = static_cast<size_t>(w) * sizeof(float);
     for (int r = 0; r < strips[k].rows; ++r) {
       const size_t o = static_cast<size_t>(r) * w;
       const int row = strips[k].row0 + r;
-      std::memcpy(dem.height_m.view().row(row), bands[k].data() + o, w * sizeof(float));
-      std::memcpy(dem.sigma_m.view().row(row), bands[k].data() + plane + o, w * sizeof(float));
-      std::memcpy(dem.count.view().row(row), bands[k].data() + 2 * plane + o, w * sizeof(float));
-      std::memcpy(dem.pair.view().row(row), bands[k].data() + 3 * plane + o, w * sizeof(float));
+      std::memcpy(dem.height_m.row(row), bands[k].data() + o, row_size);
+      std::memcpy(dem.sigma_m.row(row), bands[k].data() + plane + o, row_size);
+      std::memcpy(dem.count.row(row), bands[k].data() + 2 * plane + o, row_size);
+      std::memcpy(dem.pair.row(row), bands[k].data() + 3 * plane + o, row_size);
     }
   }
   if (timing)

@@ -1,17 +1,22 @@
 // Parity: Vulkan vertical-line ray casting (shaders/site/raycast.comp) against the CPU reference
-// (site::ref, src/site/raycast_cpu.cc) on small analytic scenes, over a VulkanTuning sweep, and
-// the Vulkan path against itself with its pairs streamed in batches and its grid cut into strips
-// (the result must not depend on either), with zero validation errors (VulkanTest).
+// (site::ref::RayCastCells, src/site/raycast_cpu.cc) on small analytic scenes (a tilted plane
+// with hemisphere and box rocks seen from a mast: occlusions from the left and from the right,
+// sky, ring and segment overlaps), awkward grid and image sizes, with and without right maps,
+// over a VulkanTuning sweep; and the Vulkan path against itself with its pairs streamed in
+// batches and its grid cut into strips (the result must not depend on either). Zero validation
+// errors (VulkanTest).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
-#include <limits>
 #include <memory>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "analytic_scene.h"
+#include "site/internal/raycast_stages.h"
 #include "site/internal/raycast_vk.h"
 #include "terranav/core/error.h"
 #include "terranav/core/transform.h"
@@ -22,115 +27,67 @@
 namespace terranav::site {
 namespace {
 
-// --- analytic scenes: a smooth terrain with a hemispherical rock, seen by a mast's pairs ---
+using testing::AnalyticRock;
+using testing::AnalyticScene;
 
-struct Terrain {
-  double rock_x = 0.4, rock_y = 2.6, rock_z = -0.1, rock_r = 0.35;
-  double Height(double x, double y) const {
-    return 0.12 * std::sin(0.9 * x + 0.3) * std::cos(0.7 * y) + 0.03 * x;
-  }
-  // Lipschitz bound of Height (|grad| <= 0.12 * hypot(0.9, 0.7) + 0.03).
-  static constexpr double kSlope = 0.17;
-  // First hit of the ray c + t dir (dir unit) with the terrain or the rock; NaN when none within
-  // max_t. Terrain: Lipschitz stepping (never overshoots), then bisection; rock: exact sphere.
-  double Hit(const Eigen::Vector3d& c, const Eigen::Vector3d& dir, double max_t = 30) const {
-    double t_terrain = std::numeric_limits<double>::quiet_NaN();
-    {
-      const double rate = std::abs(dir.z()) + kSlope * std::hypot(dir.x(), dir.y());
-      double t = 0;
-      for (int it = 0; it < 4000 && t < max_t; ++it) {
-        const Eigen::Vector3d p = c + t * dir;
-        const double gap = p.z() - Height(p.x(), p.y());
-        if (gap < 1e-9) {
-          t_terrain = t;
-          break;
-        }
-        t += std::max(gap / rate, 1e-7);
-      }
-    }
-    const Eigen::Vector3d s(rock_x, rock_y, rock_z);
-    const Eigen::Vector3d oc = c - s;
-    const double b = oc.dot(dir), q = oc.squaredNorm() - rock_r * rock_r;
-    const double disc = b * b - q;
-    if (disc >= 0) {
-      const double t_s = -b - std::sqrt(disc);
-      if (t_s > 0 && !(t_s >= t_terrain)) return t_s;
-    }
-    return t_terrain;
-  }
-};
+AnalyticScene RockScene() {
+  AnalyticScene s;
+  s.slope_x = 0.04;
+  s.slope_y = -0.03;
+  s.z0_m = 0.02;
+  s.rocks.push_back({AnalyticRock::Kind::kHemisphere, 0.5, 2.6, 0.3, 0.3});
+  s.rocks.push_back({AnalyticRock::Kind::kBox, -0.9, 2.2, 0.2, 0.35});
+  s.rocks.push_back({AnalyticRock::Kind::kHemisphere, 1.6, 1.7, 0.15, 0.15});
+  return s;
+}
 
-struct PairSpec {
-  double heading_deg, pitch_deg;
-  int ring, segment;
-};
-
-// A rectified pair on a mast 1.6 m above the site origin, looking at heading / pitch; truth
-// disparities of both views from the analytic surface (no hit: NaN). cx differs between the
-// views so the disparity offset is exercised.
-RayCastPair MakePair(const Terrain& terrain, const PairSpec& spec, int width, int height,
-                     bool with_right) {
-  RayCastPair pair;
-  pair.ring = spec.ring;
-  pair.segment = spec.segment;
-  stereo::RectifiedRig& rig = pair.rig;
-  rig.width = width;
-  rig.height = height;
-  rig.f_px = 0.9 * width;
-  rig.cx_left_px = 0.5 * (width - 1) + 1.5;
-  rig.cx_right_px = 0.5 * (width - 1) - 2.0;
-  rig.cy_px = 0.5 * (height - 1);
-  rig.baseline_m = 0.3;
+// A pair on a mast 1.5 m above the site origin: left camera 0.25 m left of the mast axis,
+// looking at heading / pitch (rectified views share the orientation, ARCHITECTURE.md,
+// Conventions). cx_right differs from cx_left so the disparity offset dcx is exercised.
+RayCastPair MastPair(const AnalyticScene& scene, int width, int height, double heading_deg,
+                     double pitch_deg, bool with_right, int ring, int segment) {
+  stereo::RectifiedRig rig = testing::MakeRectifiedRig(width, height, 0.85 * width, 0.5);
+  rig.cx_right_px = rig.cx_left_px - 2.5;
   rig.UpdateQ();
   const double deg = M_PI / 180;
-  const Eigen::Matrix3d site_from_cam =
-      WorldFromCameraRotation(spec.heading_deg * deg, spec.pitch_deg * deg, 0.0);
-  const Eigen::Vector3d left_c = site_from_cam * Eigen::Vector3d(-0.5 * rig.baseline_m, 0, 0) +
-                                 Eigen::Vector3d(0, 0, 1.6);
-  pair.site_from_rect_left = Rigid3d(site_from_cam, left_c);
-  const Eigen::Vector3d right_c = left_c + site_from_cam.col(0) * rig.baseline_m;
-  const double offset = rig.cx_left_px - rig.cx_right_px;
-  auto render = [&](const Eigen::Vector3d& c, double cx) {
-    Image<float> d(width, height, 1, std::numeric_limits<float>::quiet_NaN());
-    for (int v = 0; v < height; ++v)
-      for (int u = 0; u < width; ++u) {
-        const Eigen::Vector3d ray_cam((u - cx) / rig.f_px, (v - rig.cy_px) / rig.f_px, 1.0);
-        const Eigen::Vector3d dir = (site_from_cam * ray_cam).normalized();
-        const double t = terrain.Hit(c, dir);
-        if (!std::isfinite(t)) continue;
-        const double z = (t * dir).dot(site_from_cam.col(2));
-        d(u, v) = static_cast<float>(rig.f_px * rig.baseline_m / z + offset);
-      }
-    return d;
-  };
-  pair.disparity_left_px = render(left_c, rig.cx_left_px);
-  if (with_right) pair.disparity_right_px = render(right_c, rig.cx_right_px);
+  const Eigen::Matrix3d rot = WorldFromCameraRotation(heading_deg * deg, pitch_deg * deg, 0.0);
+  const Eigen::Vector3d centre = Eigen::Vector3d(0, 0, 1.5) + rot.col(0) * -0.25;
+  RayCastPair pair = testing::RenderAnalyticPair(scene, rig, Rigid3d(rot, centre), with_right);
+  pair.ring = ring;
+  pair.segment = segment;
   return pair;
 }
 
-std::vector<RayCastPair> MastPairs(int width, int height, bool with_right) {
-  const Terrain terrain;
-  const PairSpec specs[] = {
-      {-25, -38, 0, 0}, {15, -38, 0, 1}, {55, -38, 0, 2}, {-5, -22, 1, 0}, {35, -22, 1, 1}};
+// Two rings of overlapping segments.
+std::vector<RayCastPair> MastPairs(const AnalyticScene& scene, int width, int height,
+                                   bool with_right) {
+  struct Spec {
+    double heading, pitch;
+    int ring, segment;
+  };
+  const Spec specs[] = {{-28, -40, 0, 0}, {0, -40, 0, 1}, {28, -40, 0, 2},
+                        {-14, -24, 1, 0}, {14, -24, 1, 1}};
   std::vector<RayCastPair> pairs;
-  for (const PairSpec& s : specs) pairs.push_back(MakePair(terrain, s, width, height, with_right));
+  for (const Spec& s : specs)
+    pairs.push_back(
+        MastPair(scene, width, height, s.heading, s.pitch, with_right, s.ring, s.segment));
   return pairs;
 }
 
-terrain::DemGrid SceneGrid(double posting_m) {
+terrain::DemGrid Grid(double x0, double y0, double posting, int w, int h) {
   terrain::DemGrid g;
-  g.posting_m = posting_m;
-  g.x0_m = -2.0;
-  g.y0_m = 4.4;
-  g.width = static_cast<int>(std::lround(4.0 / posting_m)) + 1;
-  g.height = static_cast<int>(std::lround(3.6 / posting_m)) + 1;
+  g.x0_m = x0;
+  g.y0_m = y0;
+  g.posting_m = posting;
+  g.width = w;
+  g.height = h;
   return g;
 }
 
 RayCastOptions SceneOptions() {
   RayCastOptions o;
-  o.height_min_m = -0.6;
-  o.height_max_m = 0.8;
+  o.height_min_m = -0.8;
+  o.height_max_m = 1.0;
   return o;
 }
 
@@ -143,42 +100,48 @@ long long Seen(const terrain::SiteDem& dem) {
   return n;
 }
 
+bool SameFloat(float a, float b) {
+  return std::memcmp(&a, &b, sizeof(float)) == 0 || (std::isnan(a) && std::isnan(b));
+}
+
 struct DemDiff {
-  long long cells = 0, seen_a = 0, seen_b = 0, mask_mismatch = 0, band_mismatch = 0;
+  long long cells = 0, seen = 0, mask_mismatch = 0, band_mismatch = 0, height_bits = 0;
   double max_height_m = 0, max_sigma_rel = 0;
-  std::string first;  // coordinates and values of the first mismatch
+  std::string first;  // the first mismatch of any kind, with its cell and values
 };
 
-[[maybe_unused]] DemDiff Compare(const terrain::SiteDem& a, const terrain::SiteDem& b) {
+DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual) {
   DemDiff d;
-  EXPECT_EQ(a.height_m.width(), b.height_m.width());
-  EXPECT_EQ(a.height_m.height(), b.height_m.height());
-  for (int r = 0; r < a.height_m.height(); ++r)
-    for (int c = 0; c < a.height_m.width(); ++c) {
+  EXPECT_EQ(expected.height_m.width(), actual.height_m.width());
+  EXPECT_EQ(expected.height_m.height(), actual.height_m.height());
+  for (int r = 0; r < expected.height_m.height(); ++r)
+    for (int c = 0; c < expected.height_m.width(); ++c) {
       ++d.cells;
-      const float ha = a.height_m(c, r), hb = b.height_m(c, r);
-      const bool sa = std::isfinite(ha), sb = std::isfinite(hb);
-      d.seen_a += sa;
-      d.seen_b += sb;
+      const float he = expected.height_m(c, r), ha = actual.height_m(c, r);
+      const bool se = std::isfinite(he), sa = std::isfinite(ha);
+      d.seen += se;
       auto note = [&](const char* what) {
-        if (d.first.empty()) {
-          std::ostringstream m;
-          m << what << " at cell (" << c << ", " << r << "): " << ha << " vs " << hb;
-          d.first = m.str();
-        }
+        if (!d.first.empty()) return;
+        std::ostringstream m;
+        m << what << " at cell (" << c << ", " << r << "): height " << he << " vs " << ha
+          << ", count " << expected.count(c, r) << " vs " << actual.count(c, r) << ", pair "
+          << expected.pair(c, r) << " vs " << actual.pair(c, r);
+        d.first = m.str();
       };
-      if (sa != sb) {
+      if (se != sa) {
         ++d.mask_mismatch;
         note("UNSEEN mask");
         continue;
       }
-      if (!sa) continue;
-      const double dh = std::abs(double(ha) - hb);
-      if (dh > d.max_height_m) d.max_height_m = dh;
-      const double ds =
-          std::abs(double(a.sigma_m(c, r)) - b.sigma_m(c, r)) / std::max(1e-30, double(a.sigma_m(c, r)));
-      if (ds > d.max_sigma_rel) d.max_sigma_rel = ds;
-      if (a.count(c, r) != b.count(c, r) || a.pair(c, r) != b.pair(c, r)) {
+      if (!se) continue;
+      if (!SameFloat(he, ha)) {
+        ++d.height_bits;
+        note("height");
+      }
+      d.max_height_m = std::max(d.max_height_m, std::abs(double(he) - ha));
+      const double s = expected.sigma_m(c, r);
+      d.max_sigma_rel = std::max(d.max_sigma_rel, std::abs(s - actual.sigma_m(c, r)) / s);
+      if (expected.count(c, r) != actual.count(c, r) || expected.pair(c, r) != actual.pair(c, r)) {
         ++d.band_mismatch;
         note("count or pair");
       }
@@ -199,7 +162,7 @@ void ExpectIdentical(const terrain::SiteDem& a, const terrain::SiteDem& b, const
     for (int r = 0; r < ba[k]->height(); ++r)
       for (int c = 0; c < ba[k]->width(); ++c) {
         const float x = (*ba[k])(c, r), y = (*bb[k])(c, r);
-        if (std::memcmp(&x, &y, sizeof(float)) == 0 || (std::isnan(x) && std::isnan(y))) continue;
+        if (SameFloat(x, y)) continue;
         if (mismatches++ == 0) {
           std::ostringstream m;
           m << "(" << c << ", " << r << "): " << x << " vs " << y;
@@ -210,37 +173,114 @@ void ExpectIdentical(const terrain::SiteDem& a, const terrain::SiteDem& b, const
   }
 }
 
+std::string TuningText(const VulkanTuning& t) {
+  return std::to_string(t.local_x) + "x" + std::to_string(t.local_y);
+}
+
+// The parity harness of ray casting: on one case the reference stage (ref::RayCastCells) and
+// the Vulkan stage over every tuning, on the same PairConstants and CastParams; heights within
+// kRayCastVulkanHeightM, the UNSEEN mask, counts and pairs within
+// kRayCastVulkanMaskMismatchFraction of the cells, sigmas within kRayCastVulkanSigmaRel.
+void RunRayCastParity(const std::string& name, const std::vector<RayCastPair>& pairs,
+                      const terrain::DemGrid& grid, const RayCastOptions& options,
+                      const std::shared_ptr<gpu::Context>& ctx,
+                      std::span<const VulkanTuning> tunings, long long min_seen) {
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, options);
+  const CastParams params = MakeCastParams(options);
+  terrain::SiteDem expected = UnseenDem(grid);
+  ref::RayCastCells(pairs, consts, params, expected);
+  for (const VulkanTuning& t : tunings) {
+    const terrain::SiteDem actual = vk::RayCastDem(pairs, consts, params, grid,
+                                                   options.vulkan_budget_bytes, ctx, nullptr, t);
+    const DemDiff d = Compare(expected, actual);
+    const std::string what = name + ", tuning " + TuningText(t);
+    EXPECT_GE(d.seen, min_seen) << what << ": the case must see cells";
+    EXPECT_LE(d.max_height_m, testing::kRayCastVulkanHeightM) << what << ": " << d.first;
+    EXPECT_LE(d.mask_mismatch + d.band_mismatch,
+              testing::kRayCastVulkanMaskMismatchFraction * d.cells)
+        << what << ": " << d.mask_mismatch << " UNSEEN mask and " << d.band_mismatch
+        << " count/pair mismatches of " << d.cells << " cells; " << d.first;
+    EXPECT_LE(d.max_sigma_rel, testing::kRayCastVulkanSigmaRel) << what;
+    if (d.height_bits > 0)
+      std::cout << what << ": " << d.height_bits << " of " << d.seen
+                << " heights differ in their bits, the largest by " << d.max_height_m << " m\n";
+  }
+}
+
 class RayCastVulkanParity : public testing::VulkanTest {};
+
+const VulkanTuning kTunings[] = {{16, 8}, {7, 3}, {64, 1}};
+
+TEST_F(RayCastVulkanParity, RocksSeenFromTwoRings) {
+  const AnalyticScene scene = RockScene();
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 80, 64, true);
+  RunRayCastParity("rocks, two rings, right maps", pairs, Grid(-2.0, 4.2, 0.05, 81, 67),
+                   SceneOptions(), ctx_, kTunings, 2000);
+}
+
+TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
+  const AnalyticScene scene = RockScene();
+  // Odd image sizes, no right maps (step 7e skipped), a grid one cell wider than a tile of 16
+  // and a 7 x 5 grid, and a single cell.
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 67, 45, false);
+  RunRayCastParity("left maps only, 67x45 px", pairs, Grid(-1.9, 4.0, 0.07, 17, 53),
+                   SceneOptions(), ctx_, kTunings, 300);
+  RunRayCastParity("7x5 grid", pairs, Grid(0.1, 2.9, 0.09, 7, 5), SceneOptions(), ctx_, kTunings,
+                   10);
+  RunRayCastParity("1x1 grid", pairs, Grid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings,
+                   1);
+}
 
 // Batches of pairs: streamed with a budget of two pairs' maps, the DEM is bit for bit the DEM
 // cast with every pair resident, and so is one cut into strips of 7 rows.
 TEST_F(RayCastVulkanParity, StreamedBatchesAndStripsMatchAllAtOnce) {
-  const std::vector<RayCastPair> pairs = MastPairs(72, 56, true);
-  const terrain::DemGrid grid = SceneGrid(0.08);
-  RayCastOptions o = SceneOptions();
-  const terrain::SiteDem all = vk::RayCastDem(ctx_, pairs, grid, o);
-  ASSERT_EQ(vk::PlanPairBatches(pairs, o.vulkan_budget_bytes, ctx_->info().max_storage_buffer_range)
-                .size(),
-            1u);
-  EXPECT_GT(Seen(all), grid.cells() / 4) << "the scene must be mostly seen";
-  o.vulkan_budget_bytes = static_cast<long long>(2 * vk::PairMapBytes(pairs[0]));
-  const auto batches =
-      vk::PlanPairBatches(pairs, o.vulkan_budget_bytes, ctx_->info().max_storage_buffer_range);
+  const AnalyticScene scene = RockScene();
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 64, 48, true);
+  const terrain::DemGrid grid = Grid(-2.0, 4.2, 0.06, 67, 61);
+  const RayCastOptions o = SceneOptions();
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, o);
+  const CastParams params = MakeCastParams(o);
+  const uint64_t range = ctx_->info().max_storage_buffer_range;
+  ASSERT_EQ(vk::PlanPairBatches(pairs, consts, o.vulkan_budget_bytes, range).size(), 1u);
+  const terrain::SiteDem all =
+      vk::RayCastDem(pairs, consts, params, grid, o.vulkan_budget_bytes, ctx_, nullptr, {});
+  EXPECT_GT(Seen(all), grid.cells() / 3) << "the scene must be mostly seen";
+
+  const long long two = static_cast<long long>(2 * vk::PairMapBytes(pairs[0]));
+  const std::vector<vk::PairBatch> batches = vk::PlanPairBatches(pairs, consts, two, range);
   ASSERT_EQ(batches.size(), 3u);
-  EXPECT_EQ(batches[0].end - batches[0].begin, 2u);
-  EXPECT_EQ(batches[2].end - batches[2].begin, 1u);
-  ExpectIdentical(all, vk::RayCastDem(ctx_, pairs, grid, o), "streamed (3 batches)");
-  o.vulkan_budget_bytes = static_cast<long long>(vk::PairMapBytes(pairs[0]));
-  ExpectIdentical(all, vk::RayCastDem(ctx_, pairs, grid, o, {}, nullptr, 7),
-                  "one pair per batch, strips of 7 rows");
+  EXPECT_EQ(batches[0].pairs, (std::vector<size_t>{0, 1}));
+  EXPECT_EQ(batches[2].pairs, (std::vector<size_t>{4}));
+  ExpectIdentical(all, vk::RayCastDem(pairs, consts, params, grid, two, ctx_, nullptr, {}),
+                  "streamed, 3 batches");
+  const long long one = static_cast<long long>(vk::PairMapBytes(pairs[0]));
+  ExpectIdentical(all, vk::RayCastDem(pairs, consts, params, grid, one, ctx_, nullptr, {7, 3}, 7),
+                  "one pair per batch, strips of 7 rows, tuning 7x3");
+}
+
+// The public entry point: Backend::kVulkan runs this stage (same bits as calling it directly).
+TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
+  const AnalyticScene scene = RockScene();
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
+  const terrain::DemGrid grid = Grid(-1.5, 3.6, 0.1, 31, 29);
+  const RayCastOptions o = SceneOptions();
+  const terrain::SiteDem direct =
+      vk::RayCastDem(pairs, PreparePairs(pairs, grid, o), MakeCastParams(o), grid,
+                     o.vulkan_budget_bytes, ctx_, nullptr, {});
+  TimingReport timing;
+  const terrain::SiteDem via = RayCastDem(pairs, grid, o, Backend::kVulkan, ctx_, &timing);
+  ExpectIdentical(direct, via, "RayCastDem(kVulkan)");
+  EXPECT_GT(timing.Get("raycast wait"), 0.0);
+  EXPECT_GT(Seen(via), 0);
 }
 
 TEST_F(RayCastVulkanParity, BudgetBelowOnePairIsAnError) {
-  const std::vector<RayCastPair> pairs = MastPairs(24, 16, true);
+  const AnalyticScene scene = RockScene();
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 24, 16, true);
   RayCastOptions o = SceneOptions();
   o.vulkan_budget_bytes = static_cast<long long>(vk::PairMapBytes(pairs[0])) - 4;
   try {
-    vk::RayCastDem(ctx_, pairs, SceneGrid(0.2), o);
+    RayCastDem(pairs, Grid(-1.5, 3.6, 0.2, 16, 16), o, Backend::kVulkan, ctx_);
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("RayCastOptions.vulkan_budget_bytes=" +

@@ -41,6 +41,16 @@ inline constexpr double kHorizonParityDistanceMismatchFraction = 0.02;
 // skipping only leaves out samples that cannot raise the horizon, and every sample it takes is the
 // reference's in the same double arithmetic, so the profiles are identical.
 inline constexpr double kHorizonFastExact = 0.0;
+// Vertical-line ray casting, Vulkan (shaders/site/raycast.comp) vs the reference
+// (src/site/internal/raycast_stages.h): the shader performs the contract's float32 operations in
+// its order and grouping, each `precise` (SPIR-V NoContraction: no fma, no reassociation), on the
+// same host-rounded pair constants and cell centres. On lavapipe each of them rounds to nearest
+// as on the CPU (LLVM's fdiv and sqrt are IEEE; floor, ceil, min, max and the int conversions are
+// exact; no value of the algorithm comes near the denormals that lavapipe flushes), so every band
+// is bit-identical: measured on every case of tests/site/raycast_parity_test.cc.
+inline constexpr double kRayCastVulkanHeightM = 0.0;
+inline constexpr double kRayCastVulkanMaskMismatchFraction = 0.0;
+inline constexpr double kRayCastVulkanSigmaRel = 0.0;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
 // Project(Unproject(p)) vs p: Unproject polishes its inverse to 1e-12 in normalised coordinates

@@ -1,9 +1,10 @@
-// The Vulkan implementation of vertical-line ray casting (shaders/site/raycast.comp): one
-// invocation per DEM cell; the pairs' disparity maps in device buffers within
-// RayCastOptions::vulkan_budget_bytes, streamed in batches of consecutive pairs when they do not
-// all fit, with each cell's inverse-variance sums carried between batches in a device buffer and
-// combined in pair order, so the result does not depend on the batching. Stage contract:
-// src/site/internal/raycast_stages.h.
+// The Vulkan stage of vertical-line ray casting beyond its declaration in raycast_stages.h
+// (vk::RayCastDem): the batch plan and the knobs the parity tests and the bench turn. One
+// invocation per DEM cell (shaders/site/raycast.comp); the pairs' disparity maps in device
+// buffers within RayCastOptions::vulkan_budget_bytes, streamed in batches of consecutive pairs
+// when they do not all fit, with each cell's accumulator (contract step 9) carried between
+// batches in a device buffer and extended in pair index order, so the result does not depend on
+// the batching; the grid in strips of rows under the device's buffer and workgroup limits.
 #pragma once
 
 #include <cstddef>
@@ -11,20 +12,18 @@
 #include <memory>
 #include <vector>
 
+#include "site/internal/raycast_stages.h"
 #include "terranav/core/backend.h"
 #include "terranav/core/timing.h"
 #include "terranav/site/raycast.h"
 #include "terranav/terrain/site_dem.h"
 
-namespace terranav::gpu {
-class Context;
-}
-
 namespace terranav::site::vk {
 
-// Consecutive pairs [begin, end) whose maps are resident together.
+// Pairs resident together, in index order; pairs whose cell box is empty (they see no cell of
+// the grid) are in no batch.
 struct PairBatch {
-  size_t begin = 0, end = 0;
+  std::vector<size_t> pairs;
   size_t left_bytes = 0, right_bytes = 0;  // of the batch's left and right maps
 };
 
@@ -35,15 +34,17 @@ size_t PairMapBytes(const RayCastPair& pair);
 // each of the two map buffers at most max_binding_bytes (maxStorageBufferRange). Throws
 // InvalidArgument naming RayCastOptions.vulkan_budget_bytes and the pair that does not fit alone.
 std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
+                                       const std::vector<PairConstants>& consts,
                                        long long budget_bytes, uint64_t max_binding_bytes);
 
-// The DEM of `pairs` on `grid` on the context's device. Expects validated options, pairs and
-// grid (site::RayCastDem checks them). Stage times (GPU timestamps: "raycast"; wall: "upload",
-// "gpu_wall") are added to *timing when given. max_strip_rows > 0 caps the rows of a grid strip
-// below what the device's limits allow (tests use it to exercise several strips on a small grid).
-terrain::SiteDem RayCastDem(const std::shared_ptr<gpu::Context>& context,
-                            const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
-                            const RayCastOptions& options, const VulkanTuning& tuning = {},
-                            TimingReport* timing = nullptr, int max_strip_rows = 0);
+// vk::RayCastDem with its workgroup shape (never changes results) and, when max_strip_rows > 0,
+// strips of at most that many rows (tests use it to exercise several strips on a small grid).
+// Stage times added to *timing: "raycast upload" and "raycast wait" (wall), "raycast" (GPU
+// timestamps of the dispatches, when the device has them).
+terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
+                            const std::vector<PairConstants>& consts, const CastParams& params,
+                            const terrain::DemGrid& grid, long long budget_bytes,
+                            const std::shared_ptr<gpu::Context>& context, TimingReport* timing,
+                            const VulkanTuning& tuning, int max_strip_rows = 0);
 
 }  // namespace terranav::site::vk
