@@ -104,13 +104,32 @@ bool SameFloat(float a, float b) {
   return std::memcmp(&a, &b, sizeof(float)) == 0 || (std::isnan(a) && std::isnan(b));
 }
 
-struct DemDiff {
-  long long cells = 0, seen = 0, mask_mismatch = 0, band_mismatch = 0, height_bits = 0;
-  double max_height_m = 0, max_sigma_rel = 0;
-  std::string first;  // the first mismatch of any kind, with its cell and values
+// Parity bounds of one device (tests/testing/tolerances.h).
+struct RayCastBounds {
+  double height_m, sigma_rel, flip_fraction;
 };
 
-DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual) {
+RayCastBounds BoundsFor(const gpu::Context& ctx) {
+  if (ctx.info().name.find("llvmpipe") != std::string::npos)
+    return {testing::kRayCastVulkanLavapipeExact, testing::kRayCastVulkanLavapipeExact,
+            testing::kRayCastVulkanLavapipeExact};
+  return {testing::kRayCastVulkanHeightM, testing::kRayCastVulkanSigmaRel,
+          testing::kRayCastVulkanFlipFraction};
+}
+
+struct DemDiff {
+  long long cells = 0, seen = 0;
+  // Cells where a pair's decision (crossing, jump, right check) went the other way: the UNSEEN
+  // mask, the count or the best pair differs, or the height by more than the bound.
+  long long mask_flips = 0, band_flips = 0, height_flips = 0;
+  long long height_bits = 0;  // cells within the bound whose heights still differ in their bits
+  double max_height_m = 0, max_sigma_rel = 0;  // over the cells that agree
+  std::string first;  // the first difference of any kind, with its cell and values
+  long long flips() const { return mask_flips + band_flips + height_flips; }
+};
+
+DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual,
+                double height_bound_m) {
   DemDiff d;
   EXPECT_EQ(expected.height_m.width(), actual.height_m.width());
   EXPECT_EQ(expected.height_m.height(), actual.height_m.height());
@@ -129,22 +148,26 @@ DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual
         d.first = m.str();
       };
       if (se != sa) {
-        ++d.mask_mismatch;
+        ++d.mask_flips;
         note("UNSEEN mask");
         continue;
       }
       if (!se) continue;
-      if (!SameFloat(he, ha)) {
-        ++d.height_bits;
-        note("height");
+      if (expected.count(c, r) != actual.count(c, r) || expected.pair(c, r) != actual.pair(c, r)) {
+        ++d.band_flips;
+        note("count or pair");
+        continue;
       }
-      d.max_height_m = std::max(d.max_height_m, std::abs(double(he) - ha));
+      const double dh = std::abs(double(he) - ha);
+      if (dh > height_bound_m) {
+        ++d.height_flips;
+        note("height");
+        continue;
+      }
+      if (!SameFloat(he, ha)) ++d.height_bits;
+      d.max_height_m = std::max(d.max_height_m, dh);
       const double s = expected.sigma_m(c, r);
       d.max_sigma_rel = std::max(d.max_sigma_rel, std::abs(s - actual.sigma_m(c, r)) / s);
-      if (expected.count(c, r) != actual.count(c, r) || expected.pair(c, r) != actual.pair(c, r)) {
-        ++d.band_mismatch;
-        note("count or pair");
-      }
     }
   return d;
 }
@@ -178,9 +201,8 @@ std::string TuningText(const VulkanTuning& t) {
 }
 
 // The parity harness of ray casting: on one case the reference stage (ref::RayCastCells) and
-// the Vulkan stage over every tuning, on the same PairConstants and CastParams; heights within
-// kRayCastVulkanHeightM, the UNSEEN mask, counts and pairs within
-// kRayCastVulkanMaskMismatchFraction of the cells, sigmas within kRayCastVulkanSigmaRel.
+// the Vulkan stage over every tuning, on the same PairConstants and CastParams, held to the
+// device's bounds (BoundsFor: bit-identical on lavapipe).
 void RunRayCastParity(const std::string& name, const std::vector<RayCastPair>& pairs,
                       const terrain::DemGrid& grid, const RayCastOptions& options,
                       const std::shared_ptr<gpu::Context>& ctx,
@@ -189,21 +211,21 @@ void RunRayCastParity(const std::string& name, const std::vector<RayCastPair>& p
   const CastParams params = MakeCastParams(options);
   terrain::SiteDem expected = UnseenDem(grid);
   ref::RayCastCells(pairs, consts, params, expected);
+  const RayCastBounds bounds = BoundsFor(*ctx);
   for (const VulkanTuning& t : tunings) {
     const terrain::SiteDem actual = vk::RayCastDem(pairs, consts, params, grid,
                                                    options.vulkan_budget_bytes, ctx, nullptr, t);
-    const DemDiff d = Compare(expected, actual);
+    const DemDiff d = Compare(expected, actual, bounds.height_m);
     const std::string what = name + ", tuning " + TuningText(t);
     EXPECT_GE(d.seen, min_seen) << what << ": the case must see cells";
-    EXPECT_LE(d.max_height_m, testing::kRayCastVulkanHeightM) << what << ": " << d.first;
-    EXPECT_LE(d.mask_mismatch + d.band_mismatch,
-              testing::kRayCastVulkanMaskMismatchFraction * d.cells)
-        << what << ": " << d.mask_mismatch << " UNSEEN mask and " << d.band_mismatch
-        << " count/pair mismatches of " << d.cells << " cells; " << d.first;
-    EXPECT_LE(d.max_sigma_rel, testing::kRayCastVulkanSigmaRel) << what;
-    if (d.height_bits > 0)
-      std::cout << what << ": " << d.height_bits << " of " << d.seen
-                << " heights differ in their bits, the largest by " << d.max_height_m << " m\n";
+    EXPECT_LE(d.flips(), bounds.flip_fraction * d.seen)
+        << what << ": " << d.mask_flips << " UNSEEN-mask, " << d.band_flips << " count/pair and "
+        << d.height_flips << " height (> " << bounds.height_m << " m) differences of " << d.seen
+        << " seen cells; first: " << d.first;
+    EXPECT_LE(d.max_sigma_rel, bounds.sigma_rel) << what;
+    if (bounds.height_m == 0) {
+      EXPECT_EQ(d.height_bits, 0) << what << ": " << d.first;
+    }
   }
 }
 
@@ -229,6 +251,25 @@ TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
                    10);
   RunRayCastParity("1x1 grid", pairs, Grid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings,
                    1);
+}
+
+// The harness's exactness check fails on one ulp: the top of the search band moved by one ulp
+// moves every sample, and the comparison must see it.
+TEST_F(RayCastVulkanParity, OneUlpOfInputIsDetected) {
+  const AnalyticScene scene = RockScene();
+  const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
+  const terrain::DemGrid grid = Grid(-1.5, 3.6, 0.1, 31, 29);
+  const RayCastOptions o = SceneOptions();
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, o);
+  CastParams params = MakeCastParams(o);
+  terrain::SiteDem expected = UnseenDem(grid);
+  ref::RayCastCells(pairs, consts, params, expected);
+  params.z_max_m = std::nextafter(params.z_max_m, 2 * params.z_max_m);
+  const terrain::SiteDem actual =
+      vk::RayCastDem(pairs, consts, params, grid, o.vulkan_budget_bytes, ctx_, nullptr, {});
+  const DemDiff d = Compare(expected, actual, testing::kRayCastVulkanLavapipeExact);
+  EXPECT_GT(d.seen, 300);
+  EXPECT_GT(d.flips(), 0) << "a one-ulp change of z_max went unnoticed";
 }
 
 // Batches of pairs: streamed with a budget of two pairs' maps, the DEM is bit for bit the DEM

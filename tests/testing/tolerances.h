@@ -47,10 +47,19 @@ inline constexpr double kHorizonFastExact = 0.0;
 // same host-rounded pair constants and cell centres. On lavapipe each of them rounds to nearest
 // as on the CPU (LLVM's fdiv and sqrt are IEEE; floor, ceil, min, max and the int conversions are
 // exact; no value of the algorithm comes near the denormals that lavapipe flushes), so every band
-// is bit-identical: measured on every case of tests/site/raycast_parity_test.cc.
-inline constexpr double kRayCastVulkanHeightM = 0.0;
-inline constexpr double kRayCastVulkanMaskMismatchFraction = 0.0;
-inline constexpr double kRayCastVulkanSigmaRel = 0.0;
+// of every cell is bit-identical: measured on every case of tests/site/raycast_parity_test.cc.
+inline constexpr double kRayCastVulkanLavapipeExact = 0.0;
+// Other devices: Vulkan only bounds x / y (1 / x too) to 2.5 ULP and sqrt to about 3, and the
+// algorithm divides a dozen times per line. A copy of ref::CastLine with every division and
+// square root moved by a random 1 to 3 ulps, run on the parity scenes (and on the rocks at
+// 256 px), gives heights within 4e-6 m (sigmas within 4e-6 relative) on every cell where all
+// decisions agree, while 0.26-0.57 % of the seen cells flip a decision (a sample's residual sign,
+// the jump or the right-map check on a rock's silhouette: the UNSEEN mask, the count, the best
+// pair, or a crossing on the other surface, centimetres away). Bounds: 1e-5 m and 1e-5 relative,
+// 2.5 times the measured; 2 % of the seen cells may flip, 3.5 times the measured.
+inline constexpr double kRayCastVulkanHeightM = 1e-5;
+inline constexpr double kRayCastVulkanSigmaRel = 1e-5;
+inline constexpr double kRayCastVulkanFlipFraction = 0.02;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
 // Project(Unproject(p)) vs p: Unproject polishes its inverse to 1e-12 in normalised coordinates
