@@ -8,6 +8,14 @@ terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+terranav_add_test(site_gridding_test
+  SOURCES gridding_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS unit accuracy)
+terranav_add_test(site_raycast_fast_parity_test
+  SOURCES raycast_fast_parity_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS parity)
 
 # Vulkan ray casting against the CPU reference and against itself batched and in strips.
 terranav_add_test(site_raycast_parity_test SOURCES raycast_parity_test.cc
