@@ -1,8 +1,9 @@
 // Vertical-line ray casting (SPEC.md 1.4), one invocation per DEM cell over one batch of pairs.
 // CPU reference: site::ref::RayCastCells (src/site/raycast_cpu.cc); stage contract, steps 1-9, in
 // src/site/internal/raycast_stages.h: the same float32 operations in the same order and grouping,
-// every one `precise` (no contraction into fma, no reassociation). Parity class:
-// kRayCastVulkanHeightM and kRayCastVulkanMaskMismatchFraction (tests/testing/tolerances.h).
+// every one `precise` (no contraction into fma, no reassociation). Parity class (tests/testing/
+// tolerances.h): kRayCastVulkanLavapipeExact (bit-identical) on lavapipe; elsewhere
+// kRayCastVulkanHeightM, kRayCastVulkanSigmaRel and kRayCastVulkanFlipFraction.
 #version 450
 #extension GL_GOOGLE_include_directive : require
 #include "abi.h"
@@ -168,8 +169,8 @@ bool CastLine(RayCastPairGpu pc, vec3 b, out float height_m, out float sigma_m) 
   precise float nsteps = ceil(len / p.step_px);
   const int n = max(2, int(nsteps) + 1);
   precise float dt = 1.0 / float(n - 1);
-  // Step 7: the first positive sample followed by a non-positive one.
-  bool prev_positive = false;
+  // Step 7: the first valid non-positive sample after a valid positive one.
+  int prev_k = -1;  // the last valid sample
   float prev_r = 0.0, prev_t = 0.0, prev_lo = 0.0, prev_hi = 0.0;
   for (int k = 0; k < n; ++k) {
     precise float tk = float(k) * dt;
@@ -177,10 +178,10 @@ bool CastLine(RayCastPairGpu pc, vec3 b, out float height_m, out float sigma_m) 
     precise float vk = pa.v + tk * dv;
     precise float dlk = pa.dl + tk * ddl;
     const Lookup look = Bilinear(false, pc.left_offset, pc.width, pc.height, uk, vk);
-    precise float rk = look.valid ? dlk - look.value : 0.0;
-    const bool positive = look.valid && rk > 0.0;
-    if (prev_positive && !positive) {
-      if (!look.valid) return false;                                             // 7a
+    if (!look.valid) continue;
+    precise float rk = dlk - look.value;
+    if (prev_k >= 0 && prev_r > 0.0 && !(rk > 0.0)) {
+      if (prev_k != k - 1) return false;  // 7a: the surface met inside invalid disparity
       precise float span = max(prev_hi, look.hi) - min(prev_lo, look.lo);
       if (span > p.max_jump_px) return false;  // 7b
       // 7c: refinement.
@@ -206,7 +207,7 @@ bool CastLine(RayCastPairGpu pc, vec3 b, out float height_m, out float sigma_m) 
       sigma_m = max(sg, p.min_sigma_m);
       return true;
     }
-    prev_positive = positive;
+    prev_k = k;
     prev_r = rk;
     prev_t = tk;
     prev_lo = look.lo;

@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
+#include <random>
 #include <span>
 #include <sstream>
 #include <string>
@@ -41,6 +43,20 @@ AnalyticScene RockScene() {
   return s;
 }
 
+// What a matcher leaves invalid (non-finite disparities): isolated pixels, 2 % of them, and a
+// block of 7 x 5 pixels, NaN and +inf, so that lines cross holes above the surface and meet the
+// surface inside one (contract steps 6, 7a and 7e).
+void PunchHoles(Image<float>& map, int seed) {
+  std::mt19937 rng(static_cast<uint32_t>(seed));
+  std::uniform_int_distribution<int> col(0, map.width() - 1), row(0, map.height() - 1);
+  const int isolated = map.width() * map.height() / 50;
+  for (int i = 0; i < isolated; ++i) map(col(rng), row(rng)) = std::nanf("");
+  const int c0 = col(rng) * 3 / 4, r0 = row(rng) * 3 / 4;
+  for (int r = r0; r < std::min(r0 + 5, map.height()); ++r)
+    for (int c = c0; c < std::min(c0 + 7, map.width()); ++c)
+      map(c, r) = (c + r) % 2 ? std::numeric_limits<float>::infinity() : std::nanf("");
+}
+
 // A pair on a mast 1.5 m above the site origin: left camera 0.25 m left of the mast axis,
 // looking at heading / pitch (rectified views share the orientation, ARCHITECTURE.md,
 // Conventions). cx_right differs from cx_left so the disparity offset dcx is exercised.
@@ -55,6 +71,8 @@ RayCastPair MastPair(const AnalyticScene& scene, int width, int height, double h
   RayCastPair pair = testing::RenderAnalyticPair(scene, rig, Rigid3d(rot, centre), with_right);
   pair.ring = ring;
   pair.segment = segment;
+  PunchHoles(pair.disparity_left_px, 11 * ring + segment);
+  if (with_right) PunchHoles(pair.disparity_right_px, 11 * ring + segment + 101);
   return pair;
 }
 
@@ -299,7 +317,8 @@ TEST_F(RayCastVulkanParity, StreamedBatchesAndStripsMatchAllAtOnce) {
                   "one pair per batch, strips of 7 rows, tuning 7x3");
 }
 
-// The public entry point: Backend::kVulkan runs this stage (same bits as calling it directly).
+// The public entry point: Backend::kVulkan runs this stage (same bits as calling it directly),
+// and its budget check.
 TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
   const AnalyticScene scene = RockScene();
   const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
@@ -313,23 +332,20 @@ TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
   ExpectIdentical(direct, via, "RayCastDem(kVulkan)");
   EXPECT_GT(timing.Get("raycast wait"), 0.0);
   EXPECT_GT(Seen(via), 0);
-}
-
-TEST_F(RayCastVulkanParity, BudgetBelowOnePairIsAnError) {
-  const AnalyticScene scene = RockScene();
-  const std::vector<RayCastPair> pairs = MastPairs(scene, 24, 16, true);
-  RayCastOptions o = SceneOptions();
-  o.vulkan_budget_bytes = static_cast<long long>(vk::PairMapBytes(pairs[0])) - 4;
+  // A budget below one pair's maps is refused, naming the field and its value.
+  RayCastOptions small = o;
+  small.vulkan_budget_bytes = static_cast<long long>(vk::PairMapBytes(pairs[0])) - 4;
   try {
-    RayCastDem(pairs, Grid(-1.5, 3.6, 0.2, 16, 16), o, Backend::kVulkan, ctx_);
-    FAIL() << "expected InvalidArgument";
+    RayCastDem(pairs, grid, small, Backend::kVulkan, ctx_);
+    ADD_FAILURE() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("RayCastOptions.vulkan_budget_bytes=" +
-                                         std::to_string(o.vulkan_budget_bytes)),
+                                         std::to_string(small.vulkan_budget_bytes)),
               std::string::npos)
         << e.what();
   }
 }
+
 
 }  // namespace
 }  // namespace terranav::site

@@ -51,14 +51,15 @@ inline constexpr double kHorizonFastExact = 0.0;
 inline constexpr double kRayCastVulkanLavapipeExact = 0.0;
 // Other devices: Vulkan only bounds x / y (1 / x too) to 2.5 ULP and sqrt to about 3, and the
 // algorithm divides a dozen times per line. A copy of ref::CastLine with every division and
-// square root moved by a random 1 to 3 ulps, run on the parity scenes (and on the rocks at
-// 256 px), gives heights within 4e-6 m (sigmas within 4e-6 relative) on every cell where all
-// decisions agree, while 0.26-0.57 % of the seen cells flip a decision (a sample's residual sign,
-// the jump or the right-map check on a rock's silhouette: the UNSEEN mask, the count, the best
-// pair, or a crossing on the other surface, centimetres away). Bounds: 1e-5 m and 1e-5 relative,
-// 2.5 times the measured; 2 % of the seen cells may flip, 3.5 times the measured.
-inline constexpr double kRayCastVulkanHeightM = 1e-5;
-inline constexpr double kRayCastVulkanSigmaRel = 1e-5;
+// square root moved by a random 1 to 3 ulps, run on the parity scenes (rocks, holes) and on the
+// rocks at 256 px, gives heights within 4.6e-6 m at 1-2 ulps and 1.1e-5 m at 3 (sigmas within
+// 9e-6 relative) on every cell whose decisions agree, while 0.23-0.43 % of the seen cells flip a
+// decision (a residual's sign, the jump or the right-map check, on rock silhouettes and hole
+// edges: the UNSEEN mask, the count, the best pair, or a crossing on another surface, centimetres
+// away). Bounds: 1e-4 m and 1e-4 relative, ten times the measured and far below a flip; 2 % of
+// the seen cells may flip, five times the measured.
+inline constexpr double kRayCastVulkanHeightM = 1e-4;
+inline constexpr double kRayCastVulkanSigmaRel = 1e-4;
 inline constexpr double kRayCastVulkanFlipFraction = 0.02;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
