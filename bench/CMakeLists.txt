@@ -17,3 +17,8 @@ terranav_add_bench(bench_horizon_render SOURCES bench_horizon_render.cc
 target_compile_definitions(bench_horizon_render PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 terranav_add_bench(bench_plan SOURCES bench_plan.cc DEPS terranav_plan)
 target_compile_definitions(bench_plan PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The lander DEM: ray casting (reference, fast CPU, Vulkan) beside the point-gridding baseline on
+# the analytic scenes of the site tests (their scene library, built with the tests).
+if(TARGET terranav_site_testing)
+  terranav_add_bench(bench_dem SOURCES bench_dem.cc DEPS terranav_site terranav_site_testing terranav_bench_common)
+endif()

@@ -2,6 +2,8 @@
 // device buffers, in batches of consecutive pairs within RayCastOptions::vulkan_budget_bytes; the
 // grid in strips of rows under the device's buffer and workgroup limits. Held against the CPU
 // reference by tests/site/raycast_parity_test.cc (kRayCastParity* in tests/testing/tolerances.h).
+#include "site/internal/raycast_vk.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -14,7 +16,6 @@
 #include "gpu/kernel.h"
 #include "gpu/recorder.h"
 #include "site/internal/raycast_stages.h"
-#include "site/internal/raycast_vk.h"
 #include "terranav/core/error.h"
 #include "terranav/gpu/context.h"
 
@@ -128,9 +129,9 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
                             const VulkanTuning& tuning, int max_strip_rows) {
   TN_CHECK(context != nullptr, DeviceUnavailableError,
            "RayCastDem: Vulkan requested without a device");
-  TN_CHECK(consts.size() == pairs.size(), InvalidArgument,
-           "vk::RayCastDem: " << consts.size() << " pair constants for " << pairs.size()
-                              << " pairs");
+  TN_CHECK(
+      consts.size() == pairs.size(), InvalidArgument,
+      "vk::RayCastDem: " << consts.size() << " pair constants for " << pairs.size() << " pairs");
   const gpu::DeviceInfo& info = context->info();
   const int w = grid.width, h = grid.height;
   terrain::SiteDem dem = UnseenDem(grid);
@@ -149,8 +150,7 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
   spec.local_y = tuning.local_y;
   spec.num_bindings = 6;
   spec.push_bytes = sizeof(abi::RayCastPush);
-  const std::shared_ptr<gpu::Kernel> kernel =
-      gpu::Kernel::Get(context, "site/raycast.comp", spec);
+  const std::shared_ptr<gpu::Kernel> kernel = gpu::Kernel::Get(context, "site/raycast.comp", spec);
 
   // Strips: the accumulators (20 B per cell) and the bands (16 B per cell) of a strip each stay
   // under maxStorageBufferRange, and its rows under the workgroup-count limit.
@@ -161,7 +161,8 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
            "grid.width=" << w << ": one row of accumulators (" << row_bytes
                          << " bytes) exceeds the device's maxStorageBufferRange=" << range);
   uint64_t rows = std::min<uint64_t>(static_cast<uint64_t>(h), range / row_bytes);
-  rows = std::min<uint64_t>(rows, static_cast<uint64_t>(info.max_workgroup_count[1]) * spec.local_y);
+  rows =
+      std::min<uint64_t>(rows, static_cast<uint64_t>(info.max_workgroup_count[1]) * spec.local_y);
   if (max_strip_rows > 0) rows = std::min<uint64_t>(rows, static_cast<uint64_t>(max_strip_rows));
   const int strip_rows = static_cast<int>(rows);
   const bool multi = batches.size() > 1;
@@ -171,8 +172,8 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
     s.row0 = r0;
     s.rows = std::min(strip_rows, h - r0);
     const size_t cells = static_cast<size_t>(s.rows) * w;
-    s.accum = gpu::Buffer(context, multi ? cells * sizeof(abi::RayCastAccumGpu)
-                                         : sizeof(abi::RayCastAccumGpu));
+    s.accum = gpu::Buffer(
+        context, multi ? cells * sizeof(abi::RayCastAccumGpu) : sizeof(abi::RayCastAccumGpu));
     s.dem = gpu::Buffer(context, 4 * cells * sizeof(float));
     strips.push_back(std::move(s));
   }

@@ -83,8 +83,8 @@ std::vector<RayCastPair> MastPairs(const AnalyticScene& scene, int width, int he
     double heading, pitch;
     int ring, segment;
   };
-  const Spec specs[] = {{-28, -40, 0, 0}, {0, -40, 0, 1}, {28, -40, 0, 2},
-                        {-14, -24, 1, 0}, {14, -24, 1, 1}};
+  const Spec specs[] = {
+      {-28, -40, 0, 0}, {0, -40, 0, 1}, {28, -40, 0, 2}, {-14, -24, 1, 0}, {14, -24, 1, 1}};
   std::vector<RayCastPair> pairs;
   for (const Spec& s : specs)
     pairs.push_back(
@@ -191,7 +191,8 @@ DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual
 }
 
 // Bitwise equality of every band (NaN == NaN): what batching and strips must keep.
-void ExpectIdentical(const terrain::SiteDem& a, const terrain::SiteDem& b, const std::string& what) {
+void ExpectIdentical(const terrain::SiteDem& a, const terrain::SiteDem& b,
+                     const std::string& what) {
   const Image<float>* ba[] = {&a.height_m, &a.sigma_m, &a.count, &a.pair};
   const Image<float>* bb[] = {&b.height_m, &b.sigma_m, &b.count, &b.pair};
   const char* names[] = {"height", "sigma", "count", "pair"};
@@ -231,8 +232,8 @@ void RunRayCastParity(const std::string& name, const std::vector<RayCastPair>& p
   ref::RayCastCells(pairs, consts, params, expected);
   const RayCastBounds bounds = BoundsFor(*ctx);
   for (const VulkanTuning& t : tunings) {
-    const terrain::SiteDem actual = vk::RayCastDem(pairs, consts, params, grid,
-                                                   options.vulkan_budget_bytes, ctx, nullptr, t);
+    const terrain::SiteDem actual =
+        vk::RayCastDem(pairs, consts, params, grid, options.vulkan_budget_bytes, ctx, nullptr, t);
     const DemDiff d = Compare(expected, actual, bounds.height_m);
     const std::string what = name + ", tuning " + TuningText(t);
     EXPECT_GE(d.seen, min_seen) << what << ": the case must see cells";
@@ -263,12 +264,11 @@ TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
   // Odd image sizes, no right maps (step 7e skipped), a grid one cell wider than a tile of 16
   // and a 7 x 5 grid, and a single cell.
   const std::vector<RayCastPair> pairs = MastPairs(scene, 67, 45, false);
-  RunRayCastParity("left maps only, 67x45 px", pairs, Grid(-1.9, 4.0, 0.07, 17, 53),
-                   SceneOptions(), ctx_, kTunings, 300);
+  RunRayCastParity("left maps only, 67x45 px", pairs, Grid(-1.9, 4.0, 0.07, 17, 53), SceneOptions(),
+                   ctx_, kTunings, 300);
   RunRayCastParity("7x5 grid", pairs, Grid(0.1, 2.9, 0.09, 7, 5), SceneOptions(), ctx_, kTunings,
                    10);
-  RunRayCastParity("1x1 grid", pairs, Grid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings,
-                   1);
+  RunRayCastParity("1x1 grid", pairs, Grid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings, 1);
 }
 
 // The harness's exactness check fails on one ulp: the top of the search band moved by one ulp
@@ -345,7 +345,6 @@ TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
         << e.what();
   }
 }
-
 
 }  // namespace
 }  // namespace terranav::site
