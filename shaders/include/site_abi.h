@@ -18,26 +18,32 @@ struct RayCastPairGpu {
   int width;      // [px] both maps
   int height;
   int has_right;  // 1: the right map is checked (contract step 7e)
-  int col0;       // cell box [col0, col1) x [row0, row1) (PairConstants)
+  int col0;       // first-choice cell box [col0, col1) x [row0, row1) (PairConstants)
   int col1;
   int row0;
   int row1;
+  int fcol0;  // line cell box [fcol0, fcol1) x [frow0, frow1) (PairConstants)
+  int fcol1;
+  int frow0;
+  int frow1;
   uint left_offset;   // first float of the left map in binding 2
   uint right_offset;  // first float of the right map in binding 3
   int index;          // the pair's index in the caller's list (SiteDem::pair)
 };
-TN_ABI_SIZE(RayCastPairGpu, 112)
+TN_ABI_SIZE(RayCastPairGpu, 128)
 
 // Per-cell state carried between batches of pairs (binding 4): the contract's CellAccumulator
-// (step 9) over the pairs so far, in pair index order. Five scalars (std430 array stride 20).
+// (step 9) over the pairs so far, in pair index order, and how many first-choice pairs gave a
+// height (a cell with none goes on to the second-choice pass). Six scalars (std430 stride 24).
 struct RayCastAccumGpu {
   float sw;          // sum of 1 / sigma^2
   float swh;         // sum of height / sigma^2
   float best_sigma;  // smallest sigma so far
   int best_pair;     // its pair index; -1: none yet
   int count;
+  int first_count;  // count after the first-choice pass
 };
-TN_ABI_SIZE(RayCastAccumGpu, 20)
+TN_ABI_SIZE(RayCastAccumGpu, 24)
 
 // The grid is cast in strips of whole rows; each strip's accumulators and bands are their own
 // buffers (under maxStorageBufferRange), its rows under maxComputeWorkGroupCount. Cells are
@@ -50,7 +56,9 @@ struct RayCastPush {
   uint num_pairs;    // pairs of this batch (binding 0 holds exactly these)
   uint first_batch;  // 1: the accumulators start empty (binding 4 is not read)
   uint last_batch;   // 1: write the DEM bands (binding 5: four planes of the strip's cells)
-  uint pad0;
+  // Contract steps 2 and 9: 1 first-choice candidates only (every batch in turn), 2 the other
+  // pairs for cells no first-choice pair saw (every batch again), 3 both (all pairs resident).
+  uint pass;
   // The contract's constants kMinDepthM and kMinSigmaM, from the C++ ones (a GLSL literal would
   // round through double and might land on another float).
   float min_depth_m;

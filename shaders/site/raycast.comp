@@ -216,6 +216,36 @@ bool CastLine(RayCastPairGpu pc, vec3 b, out float height_m, out float sigma_m) 
   return false;  // no crossing
 }
 
+bool InBox(RayCastPairGpu pc, int col, int row) {
+  return col >= pc.col0 && col < pc.col1 && row >= pc.row0 && row < pc.row1;
+}
+
+bool InLineBox(RayCastPairGpu pc, int col, int row) {
+  return col >= pc.fcol0 && col < pc.fcol1 && row >= pc.frow0 && row < pc.frow1;
+}
+
+// Step 1: the base b = (r0 x + r1 y) + t0, likewise rows 1 and 2.
+vec3 Base(RayCastPairGpu pc, float x, float y) {
+  precise float bx = (pc.r0 * x + pc.r1 * y) + pc.t0;
+  precise float by = (pc.r3 * x + pc.r4 * y) + pc.t1;
+  precise float bz = (pc.r6 * x + pc.r7 * y) + pc.t2;
+  return vec3(bx, by, bz);
+}
+
+// Step 9, CellAccumulator::Add.
+void Add(inout RayCastAccumGpu acc, int index, float h, float sigma) {
+  precise float w = 1.0 / (sigma * sigma);
+  precise float sw = acc.sw + w;
+  precise float swh = acc.swh + w * h;
+  acc.sw = sw;
+  acc.swh = swh;
+  acc.count = acc.count + 1;
+  if (acc.best_pair < 0 || sigma < acc.best_sigma) {
+    acc.best_pair = index;
+    acc.best_sigma = sigma;
+  }
+}
+
 void main() {
   const uint col = gl_GlobalInvocationID.x;
   const uint local_row = gl_GlobalInvocationID.y;
@@ -231,31 +261,35 @@ void main() {
     acc.best_sigma = 0.0;
     acc.best_pair = -1;
     acc.count = 0;
+    acc.first_count = 0;
   } else {
     acc = accum[cell];
   }
-  for (uint i = 0u; i < p.num_pairs; ++i) {
-    const RayCastPairGpu pc = pairs[i];
-    if (int(col) < pc.col0 || int(col) >= pc.col1 || int(row) < pc.row0 || int(row) >= pc.row1)
-      continue;
-    // Step 1: the base b = (r0 x + r1 y) + t0, likewise rows 1 and 2.
-    precise float bx = (pc.r0 * x + pc.r1 * y) + pc.t0;
-    precise float by = (pc.r3 * x + pc.r4 * y) + pc.t1;
-    precise float bz = (pc.r6 * x + pc.r7 * y) + pc.t2;
-    const vec3 b = vec3(bx, by, bz);
-    if (!IsCandidate(pc, b)) continue;
-    float h, sigma;
-    if (!CastLine(pc, b, h, sigma)) continue;
-    // Step 9, CellAccumulator::Add.
-    precise float w = 1.0 / (sigma * sigma);
-    precise float sw = acc.sw + w;
-    precise float swh = acc.swh + w * h;
-    acc.sw = sw;
-    acc.swh = swh;
-    acc.count = acc.count + 1;
-    if (acc.best_pair < 0 || sigma < acc.best_sigma) {
-      acc.best_pair = pc.index;
-      acc.best_sigma = sigma;
+  // Step 2, first-choice candidates (passes 1 and 3).
+  if (p.pass != 2u) {
+    for (uint i = 0u; i < p.num_pairs; ++i) {
+      const RayCastPairGpu pc = pairs[i];
+      if (!InBox(pc, int(col), int(row))) continue;
+      const vec3 b = Base(pc, x, y);
+      if (!IsCandidate(pc, b)) continue;
+      float h, sigma;
+      if (CastLine(pc, b, h, sigma)) Add(acc, pc.index, h, sigma);
+    }
+  }
+  if (p.pass == 1u) {
+    acc.first_count = acc.count;
+    accum[cell] = acc;
+    return;
+  }
+  // The other pairs where no first-choice pair gave a height (passes 2 and 3).
+  if ((p.pass == 3u && acc.count == 0) || (p.pass == 2u && acc.first_count == 0)) {
+    for (uint i = 0u; i < p.num_pairs; ++i) {
+      const RayCastPairGpu pc = pairs[i];
+      if (pc.width < 2 || pc.height < 2 || !InLineBox(pc, int(col), int(row))) continue;
+      const vec3 b = Base(pc, x, y);
+      if (InBox(pc, int(col), int(row)) && IsCandidate(pc, b)) continue;  // first choice
+      float h, sigma;
+      if (CastLine(pc, b, h, sigma)) Add(acc, pc.index, h, sigma);
     }
   }
   if (p.last_batch == 0u) {

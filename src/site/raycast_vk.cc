@@ -1,9 +1,9 @@
 // Vulkan vertical-line ray casting (shaders/site/raycast.comp): the pairs' disparity maps in
-// device buffers, in batches of consecutive pairs within RayCastOptions::vulkan_budget_bytes; the
-// grid in strips of rows under the device's buffer and workgroup limits. Held against the CPU
-// reference by tests/site/raycast_parity_test.cc (kRayCastParity* in tests/testing/tolerances.h).
-#include "site/internal/raycast_vk.h"
-
+// device buffers, in batches of consecutive pairs within RayCastOptions::vulkan_budget_bytes (the
+// two candidate passes of contract steps 2 and 9 in one dispatch when every pair is resident, one
+// after the other over the batches otherwise); the grid in strips of rows under the device's
+// buffer and workgroup limits. Held against the CPU reference by
+// tests/site/raycast_parity_test.cc (kRayCastVulkan* in tests/testing/tolerances.h).
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -50,6 +50,10 @@ abi::RayCastPairGpu PairRecord(const PairConstants& pc, int index, uint32_t left
   g.col1 = pc.col1;
   g.row0 = pc.row0;
   g.row1 = pc.row1;
+  g.fcol0 = pc.fcol0;
+  g.fcol1 = pc.fcol1;
+  g.frow0 = pc.frow0;
+  g.frow1 = pc.frow1;
   g.left_offset = left_offset;
   g.right_offset = right_offset;
   g.index = index;
@@ -90,7 +94,9 @@ std::vector<PairBatch> PlanPairBatches(const std::vector<RayCastPair>& pairs,
   PairBatch cur;
   for (size_t i = 0; i < pairs.size(); ++i) {
     const PairConstants& pc = consts[i];
-    if (pc.col0 >= pc.col1 || pc.row0 >= pc.row1) continue;  // sees no cell of the grid
+    const bool first = pc.col0 < pc.col1 && pc.row0 < pc.row1;
+    const bool line = pc.fcol0 < pc.fcol1 && pc.frow0 < pc.frow1;
+    if (!first && !line) continue;  // neither candidate for a cell of the grid nor in its view
     const RayCastPair& pr = pairs[i];
     const size_t map = static_cast<size_t>(pr.rig.width) * pr.rig.height * sizeof(float);
     const size_t right = pr.disparity_right_px.empty() ? 0 : map;
@@ -152,7 +158,7 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
   spec.push_bytes = sizeof(abi::RayCastPush);
   const std::shared_ptr<gpu::Kernel> kernel = gpu::Kernel::Get(context, "site/raycast.comp", spec);
 
-  // Strips: the accumulators (20 B per cell) and the bands (16 B per cell) of a strip each stay
+  // Strips: the accumulators (24 B per cell) and the bands (16 B per cell) of a strip each stay
   // under maxStorageBufferRange, and its rows under the workgroup-count limit.
   const uint64_t range = info.max_storage_buffer_range;
   const uint64_t row_bytes = static_cast<uint64_t>(w) * sizeof(abi::RayCastAccumGpu);
@@ -202,13 +208,27 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
   push.border_px = params.border_px;
 
   TimingReport local;
-  for (size_t b = 0; b < batches.size(); ++b) {
+  // Contract steps 2 and 9: with every pair resident one pass does both choices (pass 3);
+  // streamed, the first-choice pass runs over every batch, then the second-choice pass again.
+  struct Step {
+    size_t batch;
+    uint32_t pass;
+  };
+  std::vector<Step> steps;
+  if (batches.size() == 1) {
+    steps.push_back({0, 3u});
+  } else {
+    for (uint32_t pass : {1u, 2u})
+      for (size_t b = 0; b < batches.size(); ++b) steps.push_back({b, pass});
+  }
+  for (size_t st_index = 0; st_index < steps.size(); ++st_index) {
+    const size_t b = steps[st_index].batch;
     const PairBatch& batch = batches[b];
     // One recording per batch, waited on before the next reuses the map buffers.
     gpu::Recorder rec(context);
     {
       ScopedStageTimer t(local, "raycast upload");
-      if (b == 0) rec.UploadBytes(d_coords, coords.data(), coords.size() * sizeof(float));
+      if (st_index == 0) rec.UploadBytes(d_coords, coords.data(), coords.size() * sizeof(float));
       std::vector<abi::RayCastPairGpu> records;
       size_t left = 0, right = 0;
       for (size_t i : batch.pairs) {
@@ -225,8 +245,9 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
       rec.UploadBytes(d_pairs, records.data(), records.size() * sizeof(abi::RayCastPairGpu));
     }
     push.num_pairs = static_cast<uint32_t>(batch.pairs.size());
-    push.first_batch = b == 0 ? 1u : 0u;
-    push.last_batch = b + 1 == batches.size() ? 1u : 0u;
+    push.pass = steps[st_index].pass;
+    push.first_batch = st_index == 0 ? 1u : 0u;
+    push.last_batch = st_index + 1 == steps.size() ? 1u : 0u;
     {
       auto scope = rec.Time("raycast");
       for (Strip& s : strips) {
@@ -248,7 +269,7 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
       ScopedStageTimer t(local, "raycast wait");
       rec.SubmitAndWait();
     }
-    for (const StageTiming& st : rec.timing().stages()) local.Add(st.stage, st.ms);
+    for (const StageTiming& t : rec.timing().stages()) local.Add(t.stage, t.ms);
   }
   for (size_t k = 0; k < strips.size(); ++k) {
     const size_t plane = static_cast<size_t>(strips[k].rows) * w;

@@ -190,6 +190,22 @@ DemDiff Compare(const terrain::SiteDem& expected, const terrain::SiteDem& actual
   return d;
 }
 
+// Cells whose best pair is not a first-choice candidate there: they came from the second-choice
+// pass (contract steps 2 and 9), which the cases must exercise.
+long long SecondChoiceCells(const terrain::SiteDem& dem, const std::vector<PairConstants>& consts,
+                            const CastParams& params) {
+  long long n = 0;
+  for (int r = 0; r < dem.grid.height; ++r)
+    for (int c = 0; c < dem.grid.width; ++c) {
+      const int i = static_cast<int>(dem.pair(c, r));
+      if (i < 0) continue;
+      const PairConstants& pc = consts[static_cast<size_t>(i)];
+      n += !(pc.InBox(c, r) && ref::IsCandidate(pc, params, static_cast<float>(dem.grid.X(c)),
+                                                static_cast<float>(dem.grid.Y(r))));
+    }
+  return n;
+}
+
 // Bitwise equality of every band (NaN == NaN): what batching and strips must keep.
 void ExpectIdentical(const terrain::SiteDem& a, const terrain::SiteDem& b,
                      const std::string& what) {
@@ -231,6 +247,10 @@ void RunRayCastParity(const std::string& name, const std::vector<RayCastPair>& p
   terrain::SiteDem expected = UnseenDem(grid);
   ref::RayCastCells(pairs, consts, params, expected);
   const RayCastBounds bounds = BoundsFor(*ctx);
+  if (min_seen >= 300) {
+    EXPECT_GT(SecondChoiceCells(expected, consts, params), 0)
+        << name << ": the case must exercise the second-choice pass";
+  }
   for (const VulkanTuning& t : tunings) {
     const terrain::SiteDem actual =
         vk::RayCastDem(pairs, consts, params, grid, options.vulkan_budget_bytes, ctx, nullptr, t);
@@ -261,9 +281,16 @@ TEST_F(RayCastVulkanParity, RocksSeenFromTwoRings) {
 
 TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
   const AnalyticScene scene = RockScene();
-  // Odd image sizes, no right maps (step 7e skipped), a grid one cell wider than a tile of 16
-  // and a 7 x 5 grid, and a single cell.
-  const std::vector<RayCastPair> pairs = MastPairs(scene, 67, 45, false);
+  // Odd image sizes, no right maps (step 7e skipped), maps with padded row strides, a grid one
+  // cell wider than a tile of 16 and a 7 x 5 grid, and a single cell.
+  std::vector<RayCastPair> pairs = MastPairs(scene, 67, 45, false);
+  for (size_t i = 0; i < pairs.size(); i += 2) {
+    const Image<float>& m = pairs[i].disparity_left_px;
+    Image<float> padded(m.width(), m.height(), 1, -7.0f, m.width() + 5);
+    for (int r = 0; r < m.height(); ++r)
+      for (int c = 0; c < m.width(); ++c) padded(c, r) = m(c, r);
+    pairs[i].disparity_left_px = std::move(padded);
+  }
   RunRayCastParity("left maps only, 67x45 px", pairs, Grid(-1.9, 4.0, 0.07, 17, 53), SceneOptions(),
                    ctx_, kTunings, 300);
   RunRayCastParity("7x5 grid", pairs, Grid(0.1, 2.9, 0.09, 7, 5), SceneOptions(), ctx_, kTunings,
@@ -304,6 +331,7 @@ TEST_F(RayCastVulkanParity, StreamedBatchesAndStripsMatchAllAtOnce) {
   const terrain::SiteDem all =
       vk::RayCastDem(pairs, consts, params, grid, o.vulkan_budget_bytes, ctx_, nullptr, {});
   EXPECT_GT(Seen(all), grid.cells() / 3) << "the scene must be mostly seen";
+  EXPECT_GT(SecondChoiceCells(all, consts, params), 0) << "streamed second-choice pass untested";
 
   const long long two = static_cast<long long>(2 * vk::PairMapBytes(pairs[0]));
   const std::vector<vk::PairBatch> batches = vk::PlanPairBatches(pairs, consts, two, range);

@@ -1,10 +1,13 @@
 // The Vulkan stage of vertical-line ray casting beyond its declaration in raycast_stages.h
 // (vk::RayCastDem): the batch plan and the knobs the parity tests and the bench turn. One
 // invocation per DEM cell (shaders/site/raycast.comp); the pairs' disparity maps in device
-// buffers within RayCastOptions::vulkan_budget_bytes, streamed in batches of consecutive pairs
-// when they do not all fit, with each cell's accumulator (contract step 9) carried between
-// batches in a device buffer and extended in pair index order, so the result does not depend on
-// the batching; the grid in strips of rows under the device's buffer and workgroup limits.
+// buffers within RayCastOptions::vulkan_budget_bytes. When they all fit, one dispatch per strip
+// does both candidate passes of contract steps 2 and 9; otherwise the pairs are streamed in
+// batches of consecutive pairs, the first-choice pass over every batch and then the
+// second-choice pass over every batch again, with each cell's accumulator (step 9, and its
+// first-choice count) carried between batches in a device buffer and extended in pair index
+// order, so the result does not depend on the batching. The grid is cast in strips of rows
+// under the device's buffer and workgroup limits.
 #pragma once
 
 #include <cstddef>
@@ -20,8 +23,8 @@
 
 namespace terranav::site::vk {
 
-// Pairs resident together, in index order; pairs whose cell box is empty (they see no cell of
-// the grid) are in no batch.
+// Pairs resident together, in index order; pairs whose two cell boxes are empty (neither a
+// first-choice candidate for a cell of the grid nor with a line of it in view) are in no batch.
 struct PairBatch {
   std::vector<size_t> pairs;
   size_t left_bytes = 0, right_bytes = 0;  // of the batch's left and right maps
