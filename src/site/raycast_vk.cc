@@ -4,6 +4,8 @@
 // after the other over the batches otherwise); the grid in strips of rows under the device's
 // buffer and workgroup limits. Held against the CPU reference by
 // tests/site/raycast_parity_test.cc (kRayCastVulkan* in tests/testing/tolerances.h).
+#include "site/internal/raycast_vk.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
