@@ -14,6 +14,7 @@
 #include "analytic_scene.h"
 #include "site/internal/raycast_stages.h"
 #include "terranav/core/error.h"
+#include "terranav/gpu/context.h"
 #include "testing/tolerances.h"
 
 namespace terranav::site {
@@ -576,7 +577,13 @@ TEST(RayCast, BadInputNamesFieldAndValue) {
   bad.disparity_right_px = Image<float>(5, 5);
   EXPECT_NE(message({bad}, grid, {}, Backend::kCpuReference).find("disparity_right_px: 5x5x1"),
             std::string::npos);
-  EXPECT_NE(message({pair}, grid, {}, Backend::kVulkan).find("device: "), std::string::npos);
+  // kVulkan runs the Vulkan stage where a device exists (held to the reference by
+  // raycast_parity_test.cc) and throws DeviceUnavailableError where none does.
+  if (gpu::Context::Default()) {
+    EXPECT_EQ(message({pair}, grid, {}, Backend::kVulkan), "no error");
+  } else {
+    EXPECT_NE(message({pair}, grid, {}, Backend::kVulkan).find("device: "), std::string::npos);
+  }
   // No pair: every cell UNSEEN, not an error.
   const terrain::SiteDem empty = RayCastDem({}, grid, {}, Backend::kCpu);
   EXPECT_EQ(CountSeen(empty), 0);
