@@ -32,3 +32,7 @@ terranav_add_test(site_mesh_test
   DEPS terranav_site terranav_terrain GDAL::GDAL
   LABELS unit accuracy)
 target_include_directories(site_mesh_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
+# Vulkan ray casting against the CPU reference and against itself batched and in strips.
+terranav_add_test(site_raycast_parity_test SOURCES raycast_parity_test.cc
+  DEPS terranav_site terranav_site_testing LABELS gpu parity)
