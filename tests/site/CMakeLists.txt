@@ -1,2 +1,13 @@
 # Site module tests: ray casting (reference accuracy, fast CPU and Vulkan parity), the gridding
 # baseline, the lander DEM pipeline and CLI, the mesh and the DEM's pictures.
+
+# The DEM's accuracy as issue 12 defines it (dem_metrics.h): a test support library for the
+# accuracy and real-data tests and the table tool terranav_dem_eval (not installed).
+add_library(terranav_dem_metrics STATIC dem_metrics.cc)
+target_link_libraries(terranav_dem_metrics PUBLIC terranav_terrain
+                      PRIVATE terranav_core opencv_imgproc nlohmann_json::nlohmann_json
+                              terranav_warnings)
+terranav_add_test(dem_metrics_test
+  SOURCES dem_metrics_test.cc
+  DEPS terranav_dem_metrics
+  LABELS unit)
