@@ -9,9 +9,11 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "terranav/core/camera.h"
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/json_io.h"
+#include "terranav/core/transform.h"
 #include "terranav/terrain/dem_reader.h"
 
 namespace terranav::site::dem_eval {
@@ -88,12 +90,49 @@ DemTruth ReadDemTruth(const std::string& dir) {
   TN_CHECK(visible.width() == heights.width() && visible.height() == heights.height(), IoError,
            dir << "/truth: visibility " << visible.width() << "x" << visible.height()
                << " and terrain " << heights.width() << "x" << heights.height() << " differ");
-  truth.height_m = Image<float>(heights.width(), heights.height());
+  const int w = heights.width(), h = heights.height();
+  truth.height_m = Image<float>(w, h);
   truth.visible = Image<uint8_t>(heights.width(), heights.height());
   for (int r = 0; r < heights.height(); ++r) {
     for (int c = 0; c < heights.width(); ++c) {
       truth.height_m(c, r) = static_cast<float>(heights(c, r));
       truth.visible(c, r) = visible(c, r) > 0.5 ? 1 : 0;
+    }
+  }
+
+  // Imaged posts: the surface point inside either image of any pair (occlusion ignored).
+  const StereoRig rig = RigFromJsonText(t["head"].at("rig").dump(), truth_path + " head.rig");
+  truth.imaged = Image<uint8_t>(w, h, 1, 0);
+  auto pose = [&](const nlohmann::json& j) {
+    const nlohmann::json& q = j.at("rotation_wxyz");
+    const nlohmann::json& tr = j.at("translation_m");
+    return Rigid3d(
+        Eigen::Quaterniond(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(),
+                           q.at(3).get<double>())
+            .normalized(),
+        Eigen::Vector3d(tr.at(0).get<double>(), tr.at(1).get<double>(), tr.at(2).get<double>()));
+  };
+  auto inside = [](const PinholeCamera& cam, const Rigid3d& cam_from_site,
+                   const Eigen::Vector3d& p) {
+    const Eigen::Vector3d q = cam_from_site * p;
+    if (q.z() <= 0) return false;
+    const Eigen::Vector2d px = cam.Project(q);
+    return px.x() >= -0.5 && px.y() >= -0.5 && px.x() < cam.width - 0.5 &&
+           px.y() < cam.height - 0.5;
+  };
+  for (const nlohmann::json& pair : t.at("pairs")) {
+    const nlohmann::json& poses = pair.at("poses");
+    const Rigid3d left_from_site = pose(poses.at("site_from_left_camera")).Inverse();
+    const Rigid3d right_from_site = pose(poses.at("site_from_right_camera")).Inverse();
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        if (truth.imaged(c, r) || !std::isfinite(truth.height_m(c, r))) continue;
+        const Eigen::Vector3d p(truth.x0_m + c * truth.posting_m, truth.y0_m - r * truth.posting_m,
+                                truth.height_m(c, r));
+        if (inside(rig.left, left_from_site, p) || inside(rig.right, right_from_site, p)) {
+          truth.imaged(c, r) = 1;
+        }
+      }
     }
   }
   return truth;
@@ -145,19 +184,38 @@ DemMetrics EvaluateDem(const terrain::SiteDem& dem, const DemTruth& truth,
 
   // Distances on the truth grid: for visible posts to the nearest hidden one, for hidden posts to
   // the nearest visible one.
+  TN_CHECK(truth.imaged.empty() || (truth.imaged.width() == tw && truth.imaged.height() == th),
+           InvalidArgument,
+           "EvaluateDem: truth.imaged " << truth.imaged.width() << "x" << truth.imaged.height()
+                                        << " must be empty or " << tw << "x" << th);
   cv::Mat visible_mask(th, tw, CV_8U), hidden_mask(th, tw, CV_8U);
   DemMetrics out;
+  auto post_range = [&](int c, int r) {
+    return std::hypot(truth.x0_m + c * truth.posting_m - truth.mast_x_m,
+                      truth.y0_m - r * truth.posting_m - truth.mast_y_m);
+  };
+  // The simulator's visibility square, |x|, |y| <= reach about the site origin (src/sim/lander.cc),
+  // estimated by the visible post farthest from the origin in that norm.
+  double reach_m = 0;
   for (int r = 0; r < th; ++r) {
     for (int c = 0; c < tw; ++c) {
       const bool v = truth.visible(c, r) != 0;
       visible_mask.at<uint8_t>(r, c) = v ? 1 : 0;
       hidden_mask.at<uint8_t>(r, c) = v ? 0 : 1;
       if (v) {
-        out.field_radius_m = std::max(
-            out.field_radius_m, std::hypot(truth.x0_m + c * truth.posting_m - truth.mast_x_m,
-                                           truth.y0_m - r * truth.posting_m - truth.mast_y_m));
+        out.field_radius_m = std::max(out.field_radius_m, post_range(c, r));
+        reach_m = std::max({reach_m, std::abs(truth.x0_m + c * truth.posting_m),
+                            std::abs(truth.y0_m - r * truth.posting_m)});
       }
     }
+  }
+  auto in_field = [&](int c, int r) {
+    return std::abs(truth.x0_m + c * truth.posting_m) <= reach_m &&
+           std::abs(truth.y0_m - r * truth.posting_m) <= reach_m &&
+           post_range(c, r) <= out.field_radius_m && (truth.imaged.empty() || truth.imaged(c, r));
+  };
+  for (int r = 0; r < th; ++r) {
+    for (int c = 0; c < tw; ++c) out.field_posts += in_field(c, r);
   }
   const cv::Mat visible_to_hidden = DistanceToZero(visible_mask);
   const cv::Mat hidden_to_visible = DistanceToZero(hidden_mask);
@@ -204,7 +262,7 @@ DemMetrics EvaluateDem(const terrain::SiteDem& dem, const DemTruth& truth,
               ++a.n_visible_errors;
             }
           }
-        } else if (range_m <= out.field_radius_m) {
+        } else if (in_field(pc, pr)) {
           ++m.hidden_all;
           m.hidden_all_unseen += !seen;
           if (core) {
@@ -296,7 +354,9 @@ std::string DemMetricsJson(const DemMetrics& m) {
                      {"hidden_cells_all", b.hidden_all},
                      {"sigma_cells", b.sigma_cells}});
   }
-  return nlohmann::json{{"field_radius_m", m.field_radius_m}, {"bands", bands}}.dump();
+  return nlohmann::json{
+      {"field_radius_m", m.field_radius_m}, {"field_posts", m.field_posts}, {"bands", bands}}
+      .dump();
 }
 
 }  // namespace terranav::site::dem_eval

@@ -12,9 +12,15 @@
 //    (cv::distanceTransform, DIST_L2, DIST_MASK_PRECISE), in metres between post centres, read
 //    at the same nearest post. "Away from boundaries": visible posts at least visible_margin_m
 //    from any hidden post, hidden posts at least hidden_margin_m from any visible post;
-//  - the acquisition's field: the disc around the mast out to the farthest truly visible post
-//    (field_radius_m). Hidden cells count only inside it: beyond the farthest imaged range nothing
-//    was looked at, so leaving it UNSEEN says nothing about occlusion handling;
+//  - the acquisition's field: where a camera looked. A truth post is in it when (1) it lies in
+//    the disc around the mast out to the farthest truly visible post (field_radius_m, the
+//    farthest imaged range), (2) inside the square |x|, |y| <= reach about the site origin, reach
+//    the largest |x| or |y| of a visible post (the simulator computes visibility only within such
+//    a square, src/sim/lander.cc), and (3) its surface point projects inside the left or the
+//    right image of at least one pair (true poses; `imaged`). Hidden cells count only in the field:
+//    where no camera looked, UNSEEN says nothing about occlusion handling, and every cell the
+//    acquisition imaged but neither pair saw with both cameras (behind relief, or in one image
+//    only) does count;
 //  - range: horizontal distance of the cell centre from the mast; band [r0, r1).
 // Per band: height errors e = DEM - truth over every cell given a height (what the DEM claims,
 // visible or not): RMS, 95th percentile of |e| (nearest rank: the ceil(0.95 n)-th smallest) and
@@ -40,12 +46,14 @@ struct DemTruth {
   double x0_m = 0, y0_m = 0;          // post (0, 0) [m]
   double posting_m = 0.04;            // [m]
   double mast_x_m = 0, mast_y_m = 0;  // horizontal position of the pan axis [m]
+  Image<uint8_t> imaged;  // same posts: 1 = inside an image of some pair; empty: every post
   // The true surface at (x, y): the triangulated grid; NaN outside the posts or next to NaN.
   double HeightAt(double x_m, double y_m) const;
 };
 
-// truth/terrain.tif, truth/visibility.tif and the true pan axis (truth.json head.pan_axis) of a
-// lander dataset. Throws IoError naming the file and field when they are missing or disagree.
+// truth/terrain.tif, truth/visibility.tif, the true pan axis (truth.json head.pan_axis) and the
+// imaged posts (truth.json head.rig and pairs[i].poses) of a lander dataset. Throws IoError naming
+// the file and field when they are missing or disagree.
 DemTruth ReadDemTruth(const std::string& dataset_dir);
 
 struct DemMetricsOptions {
@@ -76,6 +84,7 @@ struct BandMetrics {
 
 struct DemMetrics {
   double field_radius_m = 0;       // farthest truly visible post from the mast
+  long long field_posts = 0;       // truth posts in the field
   std::vector<BandMetrics> bands;  // in the order of DemMetricsOptions::bands
   // The band with these edges; throws InvalidArgument when it was not measured.
   const BandMetrics& Band(double r0_m, double r1_m) const;

@@ -184,6 +184,35 @@ TEST(DemMetrics, HiddenCellsCountOnlyInsideTheField) {
   EXPECT_NEAR(m.bands.at(0).completeness_all(), 0.0, 1e-12);
   EXPECT_EQ(m.bands.at(0).height_cells, 0);
   EXPECT_TRUE(std::isnan(m.bands.at(0).rms_m));
+
+  // Posts no image covered are out of the field: here the inner disc's western half (x < 0).
+  t.imaged = Image<uint8_t>(101, 101, 1, 1);
+  long long inner_east = 0;
+  for (int r = 0; r < 101; ++r) {
+    for (int c = 0; c < 101; ++c) {
+      if (c < 50) t.imaged(c, r) = 0;
+      inner_east += c >= 50 && std::hypot(c - 50, r - 50) * 0.04 < 0.5;
+    }
+  }
+  EXPECT_EQ(EvaluateDem(d, t, o).bands.at(0).hidden_all, inner_east);
+}
+
+TEST(DemMetrics, TheFieldStaysInsideTheSimulatorsVisibilitySquare) {
+  // Visible: the square |x|, |y| <= 1 m about the origin less its centre post. Its corners make the
+  // field's radius sqrt(2) m, yet the hidden posts between the square and that circle lie outside
+  // the square visibility was computed in: only the centre post counts as hidden.
+  DemTruth t = PlaneTruth(0, 0, 0);
+  for (int r = 0; r < 101; ++r) {
+    for (int c = 0; c < 101; ++c)
+      t.visible(c, r) = std::abs(c - 50) <= 25 && std::abs(r - 50) <= 25;
+  }
+  t.visible(50, 50) = 0;
+  DemMetricsOptions o;
+  o.bands = {{0, 10}};
+  const DemMetrics m = EvaluateDem(UnseenDem(TruthAlignedGrid()), t, o);
+  EXPECT_NEAR(m.field_radius_m, std::sqrt(2.0), 1e-9);
+  EXPECT_EQ(m.field_posts, 51 * 51);
+  EXPECT_EQ(m.bands.at(0).hidden_all, 1);
 }
 
 TEST(DemMetrics, CellsOutsideTheTruthAreLeftOut) {
