@@ -1,16 +1,12 @@
 # Site module tests: ray casting (reference accuracy, fast CPU and Vulkan parity), the gridding
 # baseline, the lander DEM pipeline and CLI, the mesh and the DEM's pictures.
+add_library(terranav_site_testing STATIC analytic_scene.cc)
+target_include_directories(terranav_site_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings)
 
-# The DEM's accuracy as issue 12 defines it (dem_metrics.h): a test support library for the
-# accuracy and real-data tests and the table tool terranav_dem_eval (not installed).
-add_library(terranav_dem_metrics STATIC dem_metrics.cc)
-target_link_libraries(terranav_dem_metrics PUBLIC terranav_terrain
-                      PRIVATE terranav_core opencv_imgproc nlohmann_json::nlohmann_json
-                              terranav_warnings)
-terranav_add_test(dem_metrics_test
-  SOURCES dem_metrics_test.cc
-  DEPS terranav_dem_metrics
-  LABELS unit)
-add_executable(terranav_dem_eval dem_eval_main.cc)
-target_link_libraries(terranav_dem_eval PRIVATE terranav_dem_metrics terranav_terrain terranav_core
-                      nlohmann_json::nlohmann_json terranav_warnings)
+terranav_add_test(site_raycast_test
+  SOURCES raycast_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS unit accuracy)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/dem_eval.cmake)

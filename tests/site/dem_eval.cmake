@@ -1,0 +1,14 @@
+# The DEM's accuracy as issue 12 defines it (dem_metrics.h): a test support library for the
+# accuracy and real-data tests and the table tool terranav_dem_eval (not installed). Included from
+# CMakeLists.txt, kept apart so the module's other test lists merge cleanly.
+add_library(terranav_dem_metrics STATIC dem_metrics.cc)
+target_link_libraries(terranav_dem_metrics PUBLIC terranav_terrain
+                      PRIVATE terranav_core opencv_imgproc nlohmann_json::nlohmann_json
+                              terranav_warnings)
+terranav_add_test(dem_metrics_test
+  SOURCES dem_metrics_test.cc
+  DEPS terranav_dem_metrics
+  LABELS unit)
+add_executable(terranav_dem_eval dem_eval_main.cc)
+target_link_libraries(terranav_dem_eval PRIVATE terranav_dem_metrics terranav_terrain terranav_core
+                      nlohmann_json::nlohmann_json terranav_warnings)
