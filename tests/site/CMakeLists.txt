@@ -8,5 +8,9 @@ terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+terranav_add_test(site_gridding_test
+  SOURCES gridding_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS unit accuracy)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/dem_eval.cmake)
