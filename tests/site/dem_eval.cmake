@@ -12,3 +12,7 @@ terranav_add_test(dem_metrics_test
 add_executable(terranav_dem_eval dem_eval_main.cc)
 target_link_libraries(terranav_dem_eval PRIVATE terranav_dem_metrics terranav_terrain terranav_core
                       nlohmann_json::nlohmann_json terranav_warnings)
+terranav_add_test(dem_realdata_test
+  SOURCES dem_realdata_test.cc
+  DEPS terranav_dem_metrics terranav_site terranav_middlebury
+  LABELS realdata accuracy)

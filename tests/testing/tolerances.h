@@ -135,4 +135,18 @@ inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
 // m). 1e-6 m leaves ten times that.
 inline constexpr double kGriddingBruteForceAbsM = 1e-6;
 
+// --- site: the DEM's accuracy (tests/site/dem_metrics.h, dem_*_test.cc) ---
+// Real data (dem_realdata_test, Middlebury motorcycle as a depth grid): the median cell of the
+// depth grid cast on the ground-truth disparity against the mean depth of the ground-truth
+// pixels triangulated into that cell. Both are exact on a plane (the line's bilinear disparity is
+// exact where 1/Z is affine, the mean of points spread around the centre of a planar patch is the
+// centre's depth); what is left is curvature inside a cell. A sixteenth of a pixel of disparity,
+// the matcher's fixed-point step, converted to depth at the scene's middle depth, bounds it; an
+// error in the calibration's use (doffs, cx, the frame) moves every cell by a pixel or more.
+inline constexpr double kDepthGridGeometryMedianPx = 1.0 / 16;
+// The median cell of a depth grid from the matcher against the same method's grid from the
+// ground truth: within the standard bad-pixel threshold (data/README.md, bad-1: 1 px), converted
+// to depth at the scene's middle depth: the median cell is not a bad match.
+inline constexpr double kDepthGridMatcherMedianPx = 1.0;
+
 }  // namespace terranav::testing
