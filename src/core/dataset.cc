@@ -2,6 +2,7 @@
 #include "terranav/core/dataset.h"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -115,14 +116,36 @@ DatasetAxis ReadAxis(const Node& n) {
   return a;
 }
 
+// The head object of a manifest and of a head-model JSON: one parser for both.
+DatasetPanTiltHead ReadHead(const Node& head) {
+  DatasetPanTiltHead h;
+  h.mast_height_m = head["mast_height_m"].Number();
+  h.pan_axis = ReadAxis(head["pan_axis"]);
+  h.tilt_axis = ReadAxis(head["tilt_axis"]);
+  h.head_from_left_camera = head["head_from_left_camera"].Pose();
+  const Node right = head["head_from_right_camera"];
+  h.head_from_right_camera = right.Pose();
+  h.rig = head["rig"].Rig();
+  // The two cameras' mountings and the rig state one left-right transform twice; a head whose
+  // two statements disagree has no one geometry. 1e-6 rad and 1e-6 m: the unit-quaternion rule's
+  // tolerance, far above the rounding of the writers' 17 significant digits and far below any
+  // calibration's precision (the paper's rotation errors are 1e-3 rad).
+  const Rigid3d stated = h.head_from_right_camera.Inverse() * h.head_from_left_camera;
+  const double angle_rad = stated.rotation().angularDistance(h.rig.right_from_left.rotation());
+  const double offset_m = (stated.translation() - h.rig.right_from_left.translation()).norm();
+  if (!(angle_rad <= 1e-6 && offset_m <= 1e-6)) {
+    char what[200];
+    std::snprintf(what, sizeof(what),
+                  "head_from_right_camera^-1 * head_from_left_camera differs from "
+                  "rig.right_from_left by %.3g rad and %.3g m (must agree within 1e-6)",
+                  angle_rad, offset_m);
+    right.Fail(what);
+  }
+  return h;
+}
+
 void ReadLander(const Node& root, DatasetManifest& m) {
-  const Node head = root["head"];
-  m.head.mast_height_m = head["mast_height_m"].Number();
-  m.head.pan_axis = ReadAxis(head["pan_axis"]);
-  m.head.tilt_axis = ReadAxis(head["tilt_axis"]);
-  m.head.head_from_left_camera = head["head_from_left_camera"].Pose();
-  m.head.head_from_right_camera = head["head_from_right_camera"].Pose();
-  m.head.rig = head["rig"].Rig();
+  m.head = ReadHead(root["head"]);
   m.rig = m.head.rig;
   const Node sigma = root["encoder_sigma_deg"];
   m.encoder_sigma_rad = sigma.Number() * kDeg;
@@ -188,7 +211,58 @@ void ReadView(const Node& root, DatasetManifest& m) {
   m.operator_view_image = root["operator_view"]["image"].File(m.folder);
 }
 
+Rigid3d RotationAbout(const DatasetAxis& axis, double angle_rad) {
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(angle_rad, axis.direction.normalized()).toRotationMatrix();
+  // x -> point + R (x - point): a rotation about the line, not about the origin.
+  return Rigid3d(r, axis.point_m - r * axis.point_m);
+}
+
+json Vec3Json(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json PoseJson(const Rigid3d& pose) {
+  const Eigen::Quaterniond& q = pose.rotation();
+  return json{{"rotation_wxyz", json::array({q.w(), q.x(), q.y(), q.z()})},
+              {"translation_m", Vec3Json(pose.translation())}};
+}
+
+json AxisJson(const DatasetAxis& axis) {
+  return json{{"direction", Vec3Json(axis.direction)}, {"point_m", Vec3Json(axis.point_m)}};
+}
+
 }  // namespace
+
+Rigid3d SiteFromHead(const DatasetPanTiltHead& head, double pan_rad, double tilt_rad) {
+  const Rigid3d site_from_mast(Eigen::Quaterniond::Identity(),
+                               Eigen::Vector3d(0, 0, head.mast_height_m));
+  return site_from_mast * RotationAbout(head.pan_axis, pan_rad) *
+         RotationAbout(head.tilt_axis, tilt_rad);
+}
+
+DatasetPanTiltHead HeadModelFromJsonText(const std::string& text, const std::string& file) {
+  const json j = ParseJsonText(text, file);
+  const Node root{j, file, ""};
+  if (!j.is_object()) root.Fail("expected an object (the manifest's \"head\" schema)");
+  return ReadHead(root);
+}
+
+DatasetPanTiltHead ReadHeadModelJson(const std::string& path) {
+  return HeadModelFromJsonText(ReadFileToString(path), path);
+}
+
+std::string HeadModelToJsonText(const DatasetPanTiltHead& head) {
+  const json j{{"mast_height_m", head.mast_height_m},
+               {"pan_axis", AxisJson(head.pan_axis)},
+               {"tilt_axis", AxisJson(head.tilt_axis)},
+               {"head_from_left_camera", PoseJson(head.head_from_left_camera)},
+               {"head_from_right_camera", PoseJson(head.head_from_right_camera)},
+               {"rig", ParseJsonText(RigToJsonText(head.rig), "HeadModelToJsonText rig")}};
+  return j.dump(2) + "\n";
+}
+
+void WriteHeadModelJson(const std::string& path, const DatasetPanTiltHead& head) {
+  WriteFileAtomic(path, HeadModelToJsonText(head));
+}
 
 DatasetManifest ReadDatasetManifest(const std::string& folder_or_manifest) {
   namespace fs = std::filesystem;

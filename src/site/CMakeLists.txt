@@ -1,6 +1,6 @@
 # site: the lander's site model: vertical-line ray casting (reference, fast CPU, Vulkan), the
 # point-gridding baseline, the lander DEM pipeline, the textured mesh and the DEM's pictures.
 terranav_add_module(site
-  SOURCES pair.cc
+  SOURCES pair.cc lander_dem.cc
   DEPS terranav_core terranav_gpu terranav_stereo terranav_terrain
   PRIVATE_DEPS GDAL::GDAL nlohmann_json::nlohmann_json opencv_imgproc)

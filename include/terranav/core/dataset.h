@@ -21,14 +21,26 @@ struct DatasetAxis {
   Eigen::Vector3d point_m = Eigen::Vector3d::Zero();
 };
 
-// Nominal pan-tilt head (lander): site_from_head = site_from_mast * R(pan_axis, pan) *
-// R(tilt_axis, tilt); the mast frame is the site frame raised by mast_height_m.
+// Pan-tilt head (lander): site_from_head = site_from_mast * R(pan_axis, pan) *
+// R(tilt_axis, tilt); the mast frame is the site frame raised by mast_height_m. The manifest holds
+// the nominal one; a calibrated one comes in a head-model JSON of the same schema
+// (ReadHeadModelJson).
 struct DatasetPanTiltHead {
   double mast_height_m = 0;
   DatasetAxis pan_axis, tilt_axis;
+  // head_from_right_camera agrees with rig.right_from_left: right_from_left =
+  // head_from_right_camera^-1 * head_from_left_camera (the readers check it).
   Rigid3d head_from_left_camera, head_from_right_camera;
   StereoRig rig;
 };
+
+// The pan-tilt model of README.md, "Simulated dataset": site_from_head = site_from_mast *
+// R(pan_axis, pan_rad) * R(tilt_axis, tilt_rad), each R a rotation by the angle about the axis
+// line through point_m with direction `direction` (right-handed about it; the nominal pan axis
+// (0, 0, -1) makes pan clockwise from north), site_from_mast a translation by mast_height_m along
+// site z. A camera's pose is SiteFromHead(...) * head.head_from_left_camera; pipeline code feeds
+// it the encoder readings (DatasetLanderPair), never stored poses.
+Rigid3d SiteFromHead(const DatasetPanTiltHead& head, double pan_rad, double tilt_rad);
 
 struct DatasetLanderPair {
   int ring = 0, segment = 0;
@@ -84,5 +96,19 @@ DatasetManifest ReadDatasetManifest(const std::string& folder_or_manifest);
 // the image paths are relative to (and checked in).
 DatasetManifest DatasetManifestFromJsonText(const std::string& text, const std::string& file,
                                             const std::string& folder);
+
+// A head-model JSON (`terranav dem --head`; the calibration writes it): exactly the manifest's
+// "head" object at the top level (README.md, "Head model JSON"), read by the manifest's own
+// parser. Throws IoError naming the file, the field and its value for anything missing, mistyped,
+// non-finite or out of range: a zero baseline, an axis direction that is not a unit vector, a
+// quaternion that is not a rotation (|q| = 1 within 1e-6), head_from_right_camera disagreeing
+// with rig.right_from_left.
+DatasetPanTiltHead ReadHeadModelJson(const std::string& path);
+DatasetPanTiltHead HeadModelFromJsonText(const std::string& text, const std::string& file);
+// The same schema, written atomically (a temporary name renamed into place) with every double's
+// shortest round-trip digits, so ReadHeadModelJson gives the same head back (quaternions within
+// the rounding of their renormalisation).
+std::string HeadModelToJsonText(const DatasetPanTiltHead& head);
+void WriteHeadModelJson(const std::string& path, const DatasetPanTiltHead& head);
 
 }  // namespace terranav
