@@ -12,6 +12,10 @@ terranav_add_test(site_gridding_test
   SOURCES gridding_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+terranav_add_test(site_raycast_fast_parity_test
+  SOURCES raycast_fast_parity_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS parity)
 # gdaldem (gdal-bin, tools/install-deps.sh) is the hillshade's oracle; its test is left out, not
 # faked, where it is missing.
 find_program(TERRANAV_GDALDEM NAMES gdaldem)
