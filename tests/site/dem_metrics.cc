@@ -135,11 +135,41 @@ DemTruth ReadDemTruth(const std::string& dir) {
       }
     }
   }
+
+  // The rectified overlap (the simulator's rectified views share one camera: cx_left = cx_right).
+  const nlohmann::json& rect = t.at("rectified");
+  const PinholeCamera rect_cam =
+      CameraFromJsonText(rect.at("camera").dump(), truth_path + " rectified.camera");
+  const double fb = rect_cam.fx * rect.at("baseline_m").get<double>(), border = 2;
+  truth.rectified_overlap = Image<uint8_t>(w, h, 1, 0);
+  for (const nlohmann::json& pair : t.at("pairs")) {
+    const Rigid3d rect_from_site = pose(pair.at("poses").at("site_from_rect_left")).Inverse();
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        if (truth.rectified_overlap(c, r) || !std::isfinite(truth.height_m(c, r))) continue;
+        const Eigen::Vector3d q = rect_from_site * Eigen::Vector3d(truth.x0_m + c * truth.posting_m,
+                                                                   truth.y0_m - r * truth.posting_m,
+                                                                   truth.height_m(c, r));
+        if (q.z() <= 0) continue;
+        const double u = rect_cam.fx * q.x() / q.z() + rect_cam.cx;
+        const double v = rect_cam.fy * q.y() / q.z() + rect_cam.cy;
+        const double u_right = u - fb / q.z();
+        const double u_max = rect_cam.width - 1 - border, v_max = rect_cam.height - 1 - border;
+        if (u >= border && u <= u_max && u_right >= border && u_right <= u_max && v >= border &&
+            v <= v_max) {
+          truth.rectified_overlap(c, r) = 1;
+        }
+      }
+    }
+  }
   return truth;
 }
 
 double BandMetrics::completeness() const { return Share(visible_filled, visible); }
 double BandMetrics::completeness_all() const { return Share(visible_all_filled, visible_all); }
+double BandMetrics::completeness_overlap() const {
+  return Share(visible_overlap_filled, visible_overlap);
+}
 double BandMetrics::occlusion() const { return Share(hidden_unseen, hidden); }
 double BandMetrics::occlusion_all() const { return Share(hidden_all_unseen, hidden_all); }
 double BandMetrics::sigma_calibration() const { return Share(within_sigma, sigma_cells); }
@@ -184,6 +214,10 @@ DemMetrics EvaluateDem(const terrain::SiteDem& dem, const DemTruth& truth,
 
   // Distances on the truth grid: for visible posts to the nearest hidden one, for hidden posts to
   // the nearest visible one.
+  TN_CHECK(truth.rectified_overlap.empty() ||
+               (truth.rectified_overlap.width() == tw && truth.rectified_overlap.height() == th),
+           InvalidArgument,
+           "EvaluateDem: truth.rectified_overlap must be empty or " << tw << "x" << th);
   TN_CHECK(truth.imaged.empty() || (truth.imaged.width() == tw && truth.imaged.height() == th),
            InvalidArgument,
            "EvaluateDem: truth.imaged " << truth.imaged.width() << "x" << truth.imaged.height()
@@ -257,6 +291,10 @@ DemMetrics EvaluateDem(const terrain::SiteDem& dem, const DemTruth& truth,
           if (core) {
             ++m.visible;
             m.visible_filled += seen;
+            if (!truth.rectified_overlap.empty() && truth.rectified_overlap(pc, pr)) {
+              ++m.visible_overlap;
+              m.visible_overlap_filled += seen;
+            }
             if (seen) {
               a.sum_sq_visible += err * err;
               ++a.n_visible_errors;
@@ -318,7 +356,7 @@ std::string FormatDemTable(const std::string& method, const DemMetrics& m) {
   s << std::left << std::setw(9) << "band_m" << std::right << std::setw(9) << "cells"
     << std::setw(9) << "rms_cm" << std::setw(9) << "p95_cm" << std::setw(9) << "max_cm"
     << std::setw(9) << "compl%" << std::setw(10) << "compl_all" << std::setw(9) << "occl%"
-    << std::setw(10) << "occl_all" << std::setw(9) << "sigma%"
+    << std::setw(10) << "occl_all" << std::setw(9) << "sigma%" << std::setw(9) << "compl_ov"
     << "\n";
   for (const BandMetrics& b : m.bands) {
     std::ostringstream band;
@@ -327,7 +365,8 @@ std::string FormatDemTable(const std::string& method, const DemMetrics& m) {
       << std::setw(9) << cm(b.rms_m) << std::setw(9) << cm(b.p95_m) << std::setw(9) << cm(b.max_m)
       << std::setw(9) << pct(b.completeness()) << std::setw(10) << pct(b.completeness_all())
       << std::setw(9) << pct(b.occlusion()) << std::setw(10) << pct(b.occlusion_all())
-      << std::setw(9) << pct(b.sigma_calibration()) << "\n";
+      << std::setw(9) << pct(b.sigma_calibration()) << std::setw(9) << pct(b.completeness_overlap())
+      << "\n";
   }
   return s.str();
 }
@@ -345,6 +384,8 @@ std::string DemMetricsJson(const DemMetrics& m) {
                      {"rms_visible_m", num(b.rms_visible_m)},
                      {"completeness", num(b.completeness())},
                      {"completeness_all", num(b.completeness_all())},
+                     {"completeness_overlap", num(b.completeness_overlap())},
+                     {"visible_cells_overlap", b.visible_overlap},
                      {"occlusion", num(b.occlusion())},
                      {"occlusion_all", num(b.occlusion_all())},
                      {"sigma_calibration", num(b.sigma_calibration())},

@@ -47,12 +47,17 @@ struct DemTruth {
   double posting_m = 0.04;            // [m]
   double mast_x_m = 0, mast_y_m = 0;  // horizontal position of the pan axis [m]
   Image<uint8_t> imaged;  // same posts: 1 = inside an image of some pair; empty: every post
+  // Same posts: 1 = the surface point and its right match lie inside both RECTIFIED images of some
+  // pair, 2 px in (the ray caster's candidate border), with the true rectified poses: what a
+  // rectified pair can see at all; empty: not known (the overlap columns are then NaN).
+  Image<uint8_t> rectified_overlap;
   // The true surface at (x, y): the triangulated grid; NaN outside the posts or next to NaN.
   double HeightAt(double x_m, double y_m) const;
 };
 
-// truth/terrain.tif, truth/visibility.tif, the true pan axis (truth.json head.pan_axis) and the
-// imaged posts (truth.json head.rig and pairs[i].poses) of a lander dataset. Throws IoError naming
+// truth/terrain.tif, truth/visibility.tif, the true pan axis (truth.json head.pan_axis), the
+// imaged posts (truth.json head.rig and pairs[i].poses) and the rectified overlap (truth.json
+// rectified and pairs[i].poses.site_from_rect_left) of a lander dataset. Throws IoError naming
 // the file and field when they are missing or disagree.
 DemTruth ReadDemTruth(const std::string& dataset_dir);
 
@@ -69,14 +74,17 @@ struct BandMetrics {
   long long height_cells = 0;              // cells with a height (and a truth)
   double rms_m = 0, p95_m = 0, max_m = 0;  // NaN when height_cells == 0
   double rms_visible_m = 0;  // RMS on the visible cells away from boundaries (diagnostic)
-  long long visible = 0, visible_filled = 0;          // away from boundaries
-  long long visible_all = 0, visible_all_filled = 0;  // every truly visible cell
-  long long hidden = 0, hidden_unseen = 0;            // away from boundaries, in the field
-  long long hidden_all = 0, hidden_all_unseen = 0;    // every truly hidden cell in the field
+  long long visible = 0, visible_filled = 0;                  // away from boundaries
+  long long visible_all = 0, visible_all_filled = 0;          // every truly visible cell
+  long long visible_overlap = 0, visible_overlap_filled = 0;  // away from boundaries, and in
+                                                              // the rectified overlap
+  long long hidden = 0, hidden_unseen = 0;                    // away from boundaries, in the field
+  long long hidden_all = 0, hidden_all_unseen = 0;  // every truly hidden cell in the field
   long long sigma_cells = 0, within_sigma = 0;
   // Shares in [0, 1]; NaN when the denominator is 0.
   double completeness() const;
   double completeness_all() const;
+  double completeness_overlap() const;  // diagnostic: completeness on rectified-overlap cells
   double occlusion() const;
   double occlusion_all() const;
   double sigma_calibration() const;

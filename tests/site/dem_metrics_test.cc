@@ -156,8 +156,20 @@ TEST(DemMetrics, CompletenessAndOcclusionAwayFromAStraightEdge) {
   EXPECT_NEAR(b.completeness(), 30.0 / 49.0, 1e-12);
   EXPECT_NEAR(b.occlusion(), 39.0 / 49.0, 1e-12);
   EXPECT_NEAR(b.occlusion_all(), 41.0 / 51.0, 1e-12);
+  EXPECT_TRUE(std::isnan(b.completeness_overlap()));  // no overlap mask given
   EXPECT_EQ(b.height_cells, 40 * 101);
   EXPECT_NEAR(b.rms_m, 0.0, 1e-7);
+
+  // A rectified overlap of the columns 20..39: of its core visible cells (20..39, all <= 48),
+  // those below 30 are filled.
+  t.rectified_overlap = Image<uint8_t>(101, 101, 1, 0);
+  for (int r = 0; r < 101; ++r) {
+    for (int c = 20; c < 40; ++c) t.rectified_overlap(c, r) = 1;
+  }
+  const BandMetrics ov = EvaluateDem(d, t, o).bands.at(0);
+  EXPECT_EQ(ov.visible_overlap, 20 * 101);
+  EXPECT_EQ(ov.visible_overlap_filled, 10 * 101);
+  EXPECT_NEAR(ov.completeness_overlap(), 0.5, 1e-12);
 }
 
 TEST(DemMetrics, HiddenCellsCountOnlyInsideTheField) {
