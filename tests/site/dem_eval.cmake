@@ -19,7 +19,7 @@ terranav_add_test(dem_realdata_test
 if(TERRANAV_WITH_EGL)  # the acquisitions are simulated at test time (EGL renderer)
   terranav_add_test(dem_accuracy_test
     SOURCES dem_accuracy_test.cc
-    DEPS terranav_dem_metrics terranav_site
+    DEPS terranav_dem_metrics terranav_site terranav_site_testing
     LABELS accuracy slow)
   add_dependencies(dem_accuracy_test terranav)
   target_compile_definitions(dem_accuracy_test PRIVATE
