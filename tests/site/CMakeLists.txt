@@ -36,3 +36,5 @@ target_include_directories(site_mesh_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 # Vulkan ray casting against the CPU reference and against itself batched and in strips.
 terranav_add_test(site_raycast_parity_test SOURCES raycast_parity_test.cc
   DEPS terranav_site terranav_site_testing LABELS gpu parity)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/dem_eval.cmake)
