@@ -217,7 +217,7 @@ LanderDemPlan PlanLanderDem(const DatasetManifest& manifest, const DatasetPanTil
   plan.head = head;
   try {
     head.rig.Validate("head.rig");
-    plan.rectified = stereo::ComputeRectifiedRig(head.rig);
+    plan.rectified = stereo::ComputeRectifiedRig(head.rig, options.rectify);
   } catch (const InvalidArgument& e) {
     TN_THROW(InvalidArgument, "head model: " << e.what());
   }
@@ -288,7 +288,7 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
     if (progress) progress(line);
   };
   LanderDemResult res;
-  const stereo::StereoRectifier rectifier(plan.head.rig);  // built once for every pair
+  const stereo::StereoRectifier rectifier(plan.head.rig, options.rectify);  // built once for every pair
   const stereo::RectifiedRig& rect = rectifier.rectified();
   const int w = plan.head.rig.left.width, h = plan.head.rig.left.height;
   // One matcher per distinct range, kept for the pairs that share it (a Vulkan matcher builds its

@@ -8,3 +8,13 @@ terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+
+# The lander DEM pipeline on a small simulated acquisition (made with the CLI): poses from the
+# encoders against the true poses, disparity ranges against the true disparities, both methods'
+# heights against the true terrain near the mast.
+terranav_add_test(site_lander_dem_test
+  SOURCES lander_dem_test.cc
+  DEPS terranav_site nlohmann_json::nlohmann_json
+  LABELS accuracy)
+add_dependencies(site_lander_dem_test terranav)
+target_compile_definitions(site_lander_dem_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")

@@ -129,4 +129,25 @@ inline constexpr double kCostMapTermAbs = 1e-6;
 // m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
 inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
 
+// --- site: the lander DEM pipeline (tests/site/lander_dem_test.cc) ---
+// Poses from the true head and the true encoder angles vs the simulator's stored true poses: the
+// same double compositions from numbers that went through JSON with 17 significant digits (1e-16
+// relative) and a quaternion renormalisation; 1e-9 m and 1e-9 rad leave six orders of magnitude of
+// room and are far below the 1e-5 rad of the smallest encoder noise any test uses.
+inline constexpr double kPoseFromEncodersM = 1e-9;
+inline constexpr double kPoseFromEncodersRad = 1e-9;
+// Heights of the pipeline with the true head, 1.5-3 m from the mast, 128 px cameras (the test's
+// acquisition: rectified f = 363 px, B = 0.5 m, cameras 1.56 m up): one pixel of disparity moves a
+// height by Z h / (f B) = 1.6-2.9 cm there. Sanity bounds, not the accuracy table (the
+// evaluation's): the median within 2 cm (under one pixel of disparity at the far edge; SGM's
+// sub-pixel error is a few tenths), 90 % within 8 cm (three pixels: mismatches at rock edges and
+// the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells inside a
+// rectified overlap: at 128 px the matcher keeps about half of each overlap (its density is 25 %
+// of the image where the overlap is 45 %: the left-right check and uniqueness drop the columns
+// whose match lies at the right image's edge, the speckle filter small regions), so 40 % is the
+// floor below which the ray cast, not the matcher, would be losing cells.
+inline constexpr double kLanderDemNearMedianM = 0.02;
+inline constexpr double kLanderDemNearP90M = 0.08;
+inline constexpr double kLanderDemNearFilled = 0.4;
+
 }  // namespace terranav::testing

@@ -65,6 +65,7 @@ struct LanderDemOptions {
   // The matcher's settings (StereoMatcherOptions' defaults); min_disparity and num_disparities are
   // replaced per pair by the geometric range.
   stereo::StereoMatcherOptions stereo;
+  stereo::RectifyOptions rectify;  // of the head's rig, once for every pair
   RayCastOptions raycast;    // method kVerticalLine
   GriddingOptions gridding;  // method kGridding
   // Keep every pair's raw left image for the mesh texture (LanderDemResult::views).
