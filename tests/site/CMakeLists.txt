@@ -8,6 +8,14 @@ terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS unit accuracy)
+terranav_add_test(site_gridding_test
+  SOURCES gridding_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS unit accuracy)
+terranav_add_test(site_raycast_fast_parity_test
+  SOURCES raycast_fast_parity_test.cc
+  DEPS terranav_site terranav_site_testing
+  LABELS parity)
 
 # The lander DEM pipeline on a small simulated acquisition (made with the CLI): poses from the
 # encoders against the true poses, disparity ranges against the true disparities, both methods'

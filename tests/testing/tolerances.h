@@ -129,6 +129,18 @@ inline constexpr double kCostMapTermAbs = 1e-6;
 // m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
 inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
 
+// Gridding vs a brute-force double evaluation of point2dem's rule over the same points: both
+// double sums, the brute force in a different order and through a pinhole without the offset
+// term (cx_left == cx_right in the scenes); stored as float32 (6e-8 of heights below 2 m, 1e-7
+// m). 1e-6 m leaves ten times that.
+inline constexpr double kGriddingBruteForceAbsM = 1e-6;
+
+// Fast CPU ray casting vs the reference: the same float32 operations in the same order (the
+// blocked loops only regroup independent samples; int truncation equals the contract's floor
+// where the lookup clamps, see raycast_fast.cc), no contraction, IEEE division and sqrt: the
+// same bits in every band and every line's outcome. Counted in differing cells.
+inline constexpr long long kRayCastFastHeightExact = 0;
+
 // --- site: the lander DEM pipeline (tests/site/lander_dem_test.cc) ---
 // Poses from the true head and the true encoder angles vs the simulator's stored true poses: the
 // same double compositions from numbers that went through JSON with 17 significant digits (1e-16
