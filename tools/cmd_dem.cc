@@ -66,38 +66,6 @@ std::array<double, 4> ParseBounds(const std::string& text) {
   return b;
 }
 
-// WriteObj's three files under their final names (the OBJ refers to its .mtl, the .mtl to its
-// .png, by name) in a scratch folder beside the temporaries, then each renamed onto the temporary
-// the transaction declared for it; the scratch folder is removed whatever happens.
-void WriteObjStaged(const std::string& obj_path, const std::string& obj_tmp,
-                    const std::vector<std::string>& companion_tmps,
-                    const site::TriangleMesh& mesh) {
-  namespace fs = std::filesystem;
-  const fs::path scratch = obj_tmp + ".d";
-  struct Remove {
-    fs::path path;
-    ~Remove() {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
-  } remove{scratch};
-  std::error_code ec;
-  fs::create_directory(scratch, ec);
-  TN_CHECK(!ec, IoError, scratch.string() << ": cannot create the mesh's scratch folder: "
-                                          << ec.message());
-  const std::string inner = (scratch / fs::path(obj_path).filename()).string();
-  site::WriteObj(inner, mesh);
-  const std::vector<std::string> inner_companions = site::ObjCompanionPaths(inner);
-  TN_CHECK(inner_companions.size() == companion_tmps.size(), IoError,
-           obj_path << ": WriteObj's companion files changed while writing");
-  fs::rename(inner, obj_tmp);
-  for (size_t i = 0; i < companion_tmps.size(); ++i) {
-    TN_CHECK(fs::exists(inner_companions[i]), IoError,
-             obj_path << ": WriteObj did not write " << inner_companions[i]);
-    fs::rename(inner_companions[i], companion_tmps[i]);
-  }
-}
-
 nlohmann::json Report(const DemArgs& a, const site::LanderDemPlan& plan,
                       const site::LanderDemResult& r, const site::LanderDemOptions& o,
                       size_t vertices, size_t triangles, double wall_ms) {
@@ -198,11 +166,12 @@ int RunDem(const DemArgs& a) {
   std::vector<std::string> mesh_companion_tmps;
   if (!a.mesh.empty()) {
     mesh_tmp = txn.AddFile(a.mesh, "--mesh", {".obj"});
-    // The OBJ names its .mtl and the .mtl its texture by their final names, so the three are
-    // written together into a scratch folder under their final names and then moved onto their
-    // temporaries (WriteObjStaged).
+    // The OBJ names its .mtl and the .mtl its texture by their final names: the staged WriteObj
+    // writes the three temporaries with references to the final names.
     for (const std::string& companion : site::ObjCompanionPaths(a.mesh))
       mesh_companion_tmps.push_back(txn.AddFile(companion, "--mesh (its companion)"));
+    TN_CHECK(mesh_companion_tmps.size() == 2, InvalidArgument,
+             "--mesh " << a.mesh << ": expected an .mtl and a .png beside the OBJ");
   }
   if (!a.ply.empty()) ply_tmp = txn.AddFile(a.ply, "--ply", {".ply"});
   if (!a.hillshade.empty()) hillshade_tmp = txn.AddFile(a.hillshade, "--hillshade", {".png"});
@@ -232,7 +201,8 @@ int RunDem(const DemArgs& a) {
   {
     ScopedStageTimer t(r.timing, "write");
     terrain::WriteSiteDemGeoTiff(out_tmp, r.dem);
-    if (!mesh_tmp.empty()) WriteObjStaged(a.mesh, mesh_tmp, mesh_companion_tmps, mesh);
+    if (!mesh_tmp.empty())
+      site::WriteObj(a.mesh, mesh, mesh_tmp, mesh_companion_tmps[0], mesh_companion_tmps[1]);
     if (!ply_tmp.empty()) site::WritePly(ply_tmp, mesh);
     if (!hillshade_tmp.empty()) WriteImage(hillshade_tmp, site::HillshadeImage(r.dem));
     if (!relief_tmp.empty()) WriteImage(relief_tmp, site::ColourReliefImage(r.dem));

@@ -173,12 +173,12 @@ inline constexpr double kPoseFromEncodersRad = 1e-9;
 // evaluation's): the median within 2 cm (under one pixel of disparity at the far edge; SGM's
 // sub-pixel error is a few tenths), 90 % within 8 cm (three pixels: mismatches at rock edges and
 // the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells inside a
-// rectified overlap: at 128 px the matcher keeps about half of each overlap (its density is 25 %
-// of the image where the overlap is 45 %: the left-right check and uniqueness drop the columns
-// whose match lies at the right image's edge, the speckle filter small regions), so 40 % is the
-// floor below which the ray cast, not the matcher, would be losing cells.
+// rectified overlap (5 px from the borders) at least 80 %: the matcher's own holes there (its
+// density is 25 % of the image where the overlap is 45 %) are crossed by the vertical line, which
+// meets the surface in the valid disparities around them; the rest is left for visibility
+// boundaries within the 5 cm posting and occlusion edges behind rocks.
 inline constexpr double kLanderDemNearMedianM = 0.02;
 inline constexpr double kLanderDemNearP90M = 0.08;
-inline constexpr double kLanderDemNearFilled = 0.4;
+inline constexpr double kLanderDemNearFilled = 0.8;
 
 }  // namespace terranav::testing
