@@ -31,3 +31,14 @@ terranav_add_test(readers_cli_test
   LABELS unit)
 add_dependencies(readers_cli_test terranav)
 target_compile_definitions(readers_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+
+# terranav dem on a small simulated acquisition: the truth-free copy gives the same DEM and mesh,
+# the true and nominal heads both run, bad input exits with its code and writes nothing. About
+# 15 s (six pipeline runs): not a unit test (unit tests also run under ASan).
+terranav_add_test(dem_cli_test
+  SOURCES dem_cli_test.cc
+  DEPS terranav_core terranav_terrain nlohmann_json::nlohmann_json
+  LABELS cli accuracy)
+target_include_directories(dem_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(dem_cli_test terranav)
+target_compile_definitions(dem_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
