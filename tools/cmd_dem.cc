@@ -32,6 +32,7 @@ struct DemArgs {
   double max_range_m = site::LanderDemOptions{}.max_range_m;
   double band_min_m = site::LanderDemOptions{}.band_min_m;
   double band_max_m = site::LanderDemOptions{}.band_max_m;
+  double rectify_alpha = site::LanderDemOptions{}.rectify.alpha;
   std::string backend = "auto";
   std::string method = "vertical-line";
   // Most DEM cells (LanderDemOptions::max_cells and its reason): 2^26.
@@ -125,6 +126,7 @@ int RunDem(const DemArgs& a) {
   o.max_range_m = a.max_range_m;
   o.band_min_m = a.band_min_m;
   o.band_max_m = a.band_max_m;
+  o.rectify.alpha = a.rectify_alpha;
   TN_CHECK(a.max_cells >= 1 && a.max_cells <= static_cast<double>(1ll << 40), InvalidArgument,
            "--max-cells=" << a.max_cells << ": must be in [1, 2^40]");
   o.max_cells = static_cast<long long>(a.max_cells);
@@ -259,6 +261,10 @@ void AddDemCommand(CLI::App& app, Runner* run) {
   c->add_option("--band-max-m", a->band_max_m,
                 "Highest site height every pair's disparity range covers [m]")
       ->check(Finite())
+      ->capture_default_str();
+  c->add_option("--rectify-alpha", a->rectify_alpha,
+                "Rectification's alpha: 0 keeps only pixels valid in both views, 1 every pixel")
+      ->check(InRange(0, 1))
       ->capture_default_str();
   c->add_option("--mesh", a->mesh, "Textured mesh OBJ (+ its .mtl and .png beside it)");
   c->add_option("--ply", a->ply, "Mesh as binary PLY with vertex colours");

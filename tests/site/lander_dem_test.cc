@@ -120,6 +120,7 @@ TEST(LanderDem, DisparityRangesHoldTheTrueDisparities) {
   const nlohmann::json truth = Truth();
   const DatasetManifest m = WithTrueEncoders(ReadDatasetManifest(Dataset()), truth);
   LanderDemOptions o;
+  o.rectify.alpha = 0;  // the simulator's rectification, which its true disparity maps are in
   const LanderDemPlan plan = PlanLanderDem(m, TrueHead(truth), o);
   long long inside = 0, total = 0;
   for (size_t i = 0; i < plan.pairs.size(); ++i) {
@@ -172,6 +173,7 @@ TEST(LanderDem, InnermostRingAt1024PxSpansAbout280Px) {
   pair.tilt_encoder_rad = -(std::atan2(1.5, 1.3) - 11.5 * M_PI / 180);  // lower edge at 1.3 m
   m.pairs = {pair};
   LanderDemOptions o;
+  o.rectify.alpha = 0;   // views cropped inside the raw ones (the ranges below)
   o.band_min_m = -1e-3;  // level ground alone
   o.band_max_m = 1e-3;
   o.disparity_margin_px = 0;

@@ -168,15 +168,15 @@ inline constexpr long long kRayCastFastHeightExact = 0;
 inline constexpr double kPoseFromEncodersM = 1e-9;
 inline constexpr double kPoseFromEncodersRad = 1e-9;
 // Heights of the pipeline with the true head, 1.5-3 m from the mast, 128 px cameras (the test's
-// acquisition: rectified f = 363 px, B = 0.5 m, cameras 1.56 m up): one pixel of disparity moves a
-// height by Z h / (f B) = 1.6-2.9 cm there. Sanity bounds, not the accuracy table (the
-// evaluation's): the median within 2 cm (under one pixel of disparity at the far edge; SGM's
-// sub-pixel error is a few tenths), 90 % within 8 cm (three pixels: mismatches at rock edges and
-// the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells inside a
-// rectified overlap (5 px from the borders) at least 80 %: the matcher's own holes there (its
-// density is 25 % of the image where the overlap is 45 %) are crossed by the vertical line, which
-// meets the surface in the valid disparities around them; the rest is left for visibility
-// boundaries within the 5 cm posting and occlusion edges behind rocks.
+// acquisition: rectified f = 280 px at alpha 1, B = 0.5 m, cameras 1.56 m up): one pixel of
+// disparity moves a height by Z h / (f B) = 2.2-3.5 cm there. Sanity bounds, not the accuracy table
+// (the evaluation's): the median within 2 cm (under one pixel of disparity; SGM's sub-pixel error
+// is a few tenths), 90 % within 8 cm (over two pixels at the far edge: mismatches at rock edges
+// and the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells
+// inside a rectified overlap (5 px from the borders) at least 80 %: the matcher's own holes there
+// (at alpha 0 its density is 25 % of the image where the overlap is 45 %) are crossed by the
+// vertical line, which meets the surface in the valid disparities around them; the rest is left
+// for visibility boundaries within the 5 cm posting and occlusion edges behind rocks.
 inline constexpr double kLanderDemNearMedianM = 0.02;
 inline constexpr double kLanderDemNearP90M = 0.08;
 inline constexpr double kLanderDemNearFilled = 0.8;

@@ -65,7 +65,19 @@ struct LanderDemOptions {
   // The matcher's settings (StereoMatcherOptions' defaults); min_disparity and num_disparities are
   // replaced per pair by the geometric range.
   stereo::StereoMatcherOptions stereo;
-  stereo::RectifyOptions rectify;  // of the head's rig, once for every pair
+  // Rectification of the head's rig, once for every pair. Default alpha 1 (every raw pixel kept,
+  // black corners added) rather than the library's 0 (cropped to pixels valid in both views): the
+  // crop cuts the outer parts of each verged view, where the segment and ring overlaps are, and
+  // leaves wedges between segments and a ring between rings UNSEEN. Measured with the true head
+  // (tests/site/lander_dem_test.cc's acquisition, 128 px, 1 ring): 6591 cells 1.5-3 m from the
+  // mast instead of 3797 at the same median error (3.9 and 4.1 mm); a 256 px, 2-ring acquisition
+  // at 5 cm: 165 thousand cells seen instead of 105 thousand. The simulator's rect_* truth files
+  // are rendered at alpha 0.
+  stereo::RectifyOptions rectify = [] {
+    stereo::RectifyOptions r;
+    r.alpha = 1.0;
+    return r;
+  }();
   RayCastOptions raycast;    // method kVerticalLine
   GriddingOptions gridding;  // method kGridding
   // Keep every pair's raw left image for the mesh texture (LanderDemResult::views).
