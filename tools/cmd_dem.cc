@@ -33,6 +33,7 @@ struct DemArgs {
   double band_min_m = site::LanderDemOptions{}.band_min_m;
   double band_max_m = site::LanderDemOptions{}.band_max_m;
   double rectify_alpha = site::LanderDemOptions{}.rectify.alpha;
+  int texture_size_px = site::MeshOptions{}.texture_size_px;
   std::string backend = "auto";
   std::string method = "vertical-line";
   // Most DEM cells (LanderDemOptions::max_cells and its reason): 2^26.
@@ -145,6 +146,9 @@ int RunDem(const DemArgs& a) {
   }
   o.texture_views = !a.mesh.empty() || !a.ply.empty();
   o.Validate();
+  site::MeshOptions mesh_options;
+  mesh_options.texture_size_px = a.texture_size_px;
+  mesh_options.Validate();
 
   // 2. Inputs, then every output, declared before the heavy work.
   OutputTransaction txn;
@@ -194,7 +198,7 @@ int RunDem(const DemArgs& a) {
   site::TriangleMesh mesh;
   if (o.texture_views) {
     ScopedStageTimer t(r.timing, "mesh");
-    mesh = site::MeshFromDem(r.dem, r.views);
+    mesh = site::MeshFromDem(r.dem, r.views, mesh_options);
   }
   if (o.texture_views) {
     std::cerr << "dem: mesh " << mesh.vertices_m.size() << " vertices, " << mesh.triangles.size()
@@ -267,6 +271,10 @@ void AddDemCommand(CLI::App& app, Runner* run) {
       ->check(InRange(0, 1))
       ->capture_default_str();
   c->add_option("--mesh", a->mesh, "Textured mesh OBJ (+ its .mtl and .png beside it)");
+  c->add_option("--texture-size-px", a->texture_size_px,
+                "Side of the mesh's square texture atlas [px], in [256, 16384]")
+      ->check(InRange(256, 16384))
+      ->capture_default_str();
   c->add_option("--ply", a->ply, "Mesh as binary PLY with vertex colours");
   c->add_option("--hillshade", a->hillshade, "Hillshade PNG (UNSEEN overlaid)");
   c->add_option("--relief", a->relief, "Colour relief PNG with legend and scale bar");

@@ -22,8 +22,8 @@ step "simulator: operator view and a short rover traverse over generated terrain
 "$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration-s 1
 
 step "path planning on the simulated site's true terrain (travel cost map, hierarchical A*)"
-# The traverse's true terrain stands in for the lander's DEM (the DEM from the images is not
-# built yet): the simulator's rover from the lander to 4 m north-east, then driven over it (the
+# The traverse's true terrain stands in for the lander's DEM (the DEM step below maps a smaller
+# site): the simulator's rover from the lander to 4 m north-east, then driven over it (the
 # Nanokhod-class default, 3 cm of clearance, finds no way through this 5 cm, rock-strewn grid).
 PLAN_RC=0
 "$TN" plan --dem "$OUT/sim-traverse/truth/terrain.tif" --start 0,0,0 --goal 4,4,90 \
@@ -34,6 +34,24 @@ if [[ $PLAN_RC == 0 ]]; then
   "$TN" simulate traverse -o "$OUT/plan-drive" --terrain "$OUT/sim-traverse/truth/terrain.tif" \
     --path-json "$OUT/plan_path.json" --no-render || true
 fi
+
+step "lander site DEM: a simulated acquisition turned into a DEM, a hillshade and a textured mesh"
+# 256 px cameras, two rings out to about 14 m (38 pairs). The head calibration is not built yet:
+# the simulator's true head, cut out of truth.json in the head-model schema (README.md "Head
+# model JSON"), stands in for its output; `terranav dem` itself reads only the manifest and the
+# images. The second run uses the manifest's nominal head, to show what miscalibration costs.
+"$TN" simulate lander -o "$OUT/sim-lander" --seed 1 --image-size-px 256 --rings 2 --max-range-m 10 \
+  --extent-m 24
+awk '/^  "head": \{/ { p = 1; print "{"; next } p && /^  \}/ { print "}"; exit } p { print }' \
+  "$OUT/sim-lander/truth.json" > "$OUT/lander_head.json"
+"$TN" dem "$OUT/sim-lander" -o "$OUT/lander_dem.tif" --head "$OUT/lander_head.json" \
+  --resolution-m 0.05 --max-range-m 12 --hillshade "$OUT/lander_dem.png" \
+  --relief "$OUT/lander_relief.png" --mesh "$OUT/lander_mesh.obj"
+"$TN" dem "$OUT/sim-lander" -o "$OUT/lander_dem_nominal_head.tif" --resolution-m 0.05 \
+  --max-range-m 12 --hillshade "$OUT/lander_dem_nominal_head.png"
+echo "lander DEM: $OUT/lander_dem.tif (gdalinfo, QGIS), $OUT/lander_dem.png (hillshade, UNSEEN in"
+echo "  magenta), $OUT/lander_relief.png, $OUT/lander_mesh.obj (+ .mtl and .png: MeshLab opens it"
+echo "  textured); with the nominal head: $OUT/lander_dem_nominal_head.png"
 
 step "dense stereo"
 if [[ -f "$DATA/middlebury2003-cones/im2.png" ]]; then

@@ -119,7 +119,7 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
     const testing::CommandResult r =
         Exec(extra + "dem " + dataset + " -o " + out + "/dem.tif --mesh " + out + "/mesh.obj --ply " +
              out + "/mesh.ply --hillshade " + out + "/hillshade.png --relief " + out +
-             "/relief.png" + outputs);
+             "/relief.png --texture-size-px 512" + outputs);
     EXPECT_EQ(r.code, 0) << r.out;
     // A progress line per stage on stderr (merged into the output here).
     EXPECT_CONTAINS(r.out, "dem: rectified and matched 19 pairs");
