@@ -12,9 +12,12 @@ if(TERRANAV_GDALDEM)
   target_compile_definitions(site_mesh_test PRIVATE TERRANAV_GDALDEM="${TERRANAV_GDALDEM}")
 endif()
 
-add_library(terranav_site_testing STATIC analytic_scene.cc)
+# Test and evaluation support: analytic scenes, and a simulated lander dataset's truth as
+# ray-casting input and reference (lander_truth.h), for every site test and the evaluation.
+add_library(terranav_site_testing STATIC analytic_scene.cc lander_truth.cc)
 target_include_directories(terranav_site_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings)
+target_link_libraries(terranav_site_testing PUBLIC terranav_site PRIVATE terranav_warnings
+                      nlohmann_json::nlohmann_json)
 
 terranav_add_test(site_raycast_test
   SOURCES raycast_test.cc
@@ -28,6 +31,10 @@ terranav_add_test(site_raycast_fast_parity_test
   SOURCES raycast_fast_parity_test.cc
   DEPS terranav_site terranav_site_testing
   LABELS parity)
+terranav_add_test(site_raycast_lander_accuracy_test
+  SOURCES raycast_lander_accuracy_test.cc
+  DEPS terranav_site terranav_site_testing terranav_sim
+  LABELS accuracy)
 
 # The lander DEM pipeline on a small simulated acquisition (made with the CLI): poses from the
 # encoders against the true poses, disparity ranges against the true disparities, both methods'

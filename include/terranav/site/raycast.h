@@ -6,6 +6,8 @@
 // Vertical-line ray casting, for each cell (x, y):
 //  1. candidate pairs: those in which the point (x, y, reference_height_m) projects inside both
 //     rectified images (SPEC 1.4: "the pair in which the cell would be visible at height 0");
+//     where none of them gives the cell a height, every other pair in whose left view the line
+//     comes (at short range a few decimetres of relief move a point by many pixels);
 //  2. in each candidate pair, the vertical line (x, y, z), z from height_max_m down to
 //     height_min_m, projects to the left line L1 (u_L(z), v(z)) and the right line L2
 //     (u_L(z) - d_line(z), v(z)), d_line(z) = f B / Z(z) + cx_left - cx_right, where Z(z) is the
@@ -91,7 +93,9 @@ terranav::terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
 // pixel of every pair triangulated into the site frame, each cell's height the Gaussian-weighted
 // mean of the points within one posting of its centre, weight exp(-ln 4 (d / posting)^2); sigma
 // the weighted standard deviation of those points' heights; count the number of pairs whose
-// points fell in; UNSEEN where no point fell. Same pairs, same grid, same thread pool.
+// points fell in; pair the one whose points weigh most there (ties: the lower index); UNSEEN
+// where no point fell. Points need d - (cx_left - cx_right) > 0 (the sky's d = 0 is at infinity).
+// Same pairs, same grid, same thread pool; deterministic for any thread count.
 struct GriddingOptions {
   double max_range_m = 0;  // points farther from their camera are dropped; 0: keep all
   void Validate() const;
