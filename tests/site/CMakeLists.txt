@@ -31,6 +31,10 @@ terranav_add_test(site_raycast_lander_accuracy_test
   DEPS terranav_site terranav_site_testing terranav_sim
   LABELS accuracy)
 
+# Vulkan ray casting against the CPU reference and against itself batched and in strips.
+terranav_add_test(site_raycast_parity_test SOURCES raycast_parity_test.cc
+  DEPS terranav_site terranav_site_testing LABELS gpu parity)
+
 # The lander DEM pipeline on a small simulated acquisition (made with the CLI): poses from the
 # encoders against the true poses, disparity ranges against the true disparities, both methods'
 # heights against the true terrain near the mast.

@@ -41,6 +41,26 @@ inline constexpr double kHorizonParityDistanceMismatchFraction = 0.02;
 // skipping only leaves out samples that cannot raise the horizon, and every sample it takes is the
 // reference's in the same double arithmetic, so the profiles are identical.
 inline constexpr double kHorizonFastExact = 0.0;
+// Vertical-line ray casting, Vulkan (shaders/site/raycast.comp) vs the reference
+// (src/site/internal/raycast_stages.h): the shader performs the contract's float32 operations in
+// its order and grouping, each `precise` (SPIR-V NoContraction: no fma, no reassociation), on the
+// same host-rounded pair constants and cell centres. On lavapipe each of them rounds to nearest
+// as on the CPU (LLVM's fdiv and sqrt are IEEE; floor, ceil, min, max and the int conversions are
+// exact; no value of the algorithm comes near the denormals that lavapipe flushes), so every band
+// of every cell is bit-identical: measured on every case of tests/site/raycast_parity_test.cc.
+inline constexpr double kRayCastVulkanLavapipeExact = 0.0;
+// Other devices: Vulkan only bounds x / y (1 / x too) to 2.5 ULP and sqrt to about 3, and the
+// algorithm divides a dozen times per line. A copy of ref::CastLine with every division and
+// square root moved by a random 1 to 3 ulps, run on the parity scenes (rocks, holes) and on the
+// rocks at 256 px, gives heights within 4.6e-6 m at 1-2 ulps and 1.1e-5 m at 3 (sigmas within
+// 9e-6 relative) on every cell whose decisions agree, while 0.23-0.43 % of the seen cells flip a
+// decision (a residual's sign, the jump or the right-map check, on rock silhouettes and hole
+// edges: the UNSEEN mask, the count, the best pair, or a crossing on another surface, centimetres
+// away). Bounds: 1e-4 m and 1e-4 relative, ten times the measured and far below a flip; 2 % of
+// the seen cells may flip, five times the measured.
+inline constexpr double kRayCastVulkanHeightM = 1e-4;
+inline constexpr double kRayCastVulkanSigmaRel = 1e-4;
+inline constexpr double kRayCastVulkanFlipFraction = 0.02;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
 // Project(Unproject(p)) vs p: Unproject polishes its inverse to 1e-12 in normalised coordinates
