@@ -79,8 +79,8 @@ nlohmann::json Report(const DemArgs& a, const site::LanderDemPlan& plan,
   j["stereo_backend"] = std::string(BackendName(r.stereo_backend));
   j["stereo_device"] = r.stereo_device;
   const terrain::DemGrid& g = plan.grid;
-  j["grid"] = {{"x0_m", g.x0_m},       {"y0_m", g.y0_m},  {"posting_m", g.posting_m},
-               {"width", g.width},     {"height", g.height}, {"cells", g.cells()}};
+  j["grid"] = {{"x0_m", g.x0_m},   {"y0_m", g.y0_m},     {"posting_m", g.posting_m},
+               {"width", g.width}, {"height", g.height}, {"cells", g.cells()}};
   j["seen_cells"] = r.dem.seen_cells();
   j["rectified"] = {{"width_px", plan.rectified.width},
                     {"height_px", plan.rectified.height},
@@ -139,8 +139,8 @@ int RunDem(const DemArgs& a) {
     try {  // the extent's cell count, before anything is read
       terrain::DemGrid::FromBounds(b[0], b[1], b[2], b[3], o.posting_m, o.max_cells);
     } catch (const InvalidArgument& e) {
-      TN_THROW(InvalidArgument, "--bounds-m " << a.bounds << " at --resolution-m "
-                                              << a.resolution_m << ": " << e.what()
+      TN_THROW(InvalidArgument, "--bounds-m " << a.bounds << " at --resolution-m " << a.resolution_m
+                                              << ": " << e.what()
                                               << " (raise it with --max-cells)");
     }
   }
@@ -217,8 +217,8 @@ int RunDem(const DemArgs& a) {
   const double wall_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (a.json) {
-    PrintLine(Report(a, plan, r, o, mesh.vertices_m.size(), mesh.triangles.size(), wall_ms)
-                  .dump(2));
+    PrintLine(
+        Report(a, plan, r, o, mesh.vertices_m.size(), mesh.triangles.size(), wall_ms).dump(2));
   } else {
     char line[320];
     std::snprintf(line, sizeof(line),

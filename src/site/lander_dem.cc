@@ -51,8 +51,8 @@ Footprint FootprintOf(const Rigid3d& site_from_rect, const stereo::RectifiedRig&
     const double v = (r.height - 1) * static_cast<double>(iv) / steps;
     for (int iu = 0; iu <= steps; ++iu) {
       const double u = (r.width - 1) * static_cast<double>(iu) / steps;
-      const Eigen::Vector3d d = rot * Eigen::Vector3d((u - r.cx_left_px) / r.f_px,
-                                                      (v - r.cy_px) / r.f_px, 1.0);
+      const Eigen::Vector3d d =
+          rot * Eigen::Vector3d((u - r.cx_left_px) / r.f_px, (v - r.cy_px) / r.f_px, 1.0);
       // t is the depth along the rectified optical axis: the camera-frame direction has z = 1.
       double ta = 0, tb = kInf;
       if (std::abs(d.z()) < 1e-12) {
@@ -87,15 +87,16 @@ Footprint FootprintOf(const Rigid3d& site_from_rect, const stereo::RectifiedRig&
         if (tv > ta && tv < tb) nearest = std::min(nearest, GroundRange(o, d, tv));
       }
       fp.nearest_m = std::min(fp.nearest_m, nearest);
-      fp.farthest_m = std::max(fp.farthest_m, std::max(GroundRange(o, d, ta), GroundRange(o, d, tb)));
+      fp.farthest_m =
+          std::max(fp.farthest_m, std::max(GroundRange(o, d, ta), GroundRange(o, d, tb)));
     }
   }
   return fp;
 }
 
-// The matcher's largest span for images `width_px` wide: its options' own rule (16 to 256 before
-// the wider spans land; StereoMatcherOptions::Validate), asked rather than copied so that the
-// pipeline follows the matcher.
+// The matcher's largest span for images `width_px` wide: its options' own rule
+// (StereoMatcherOptions::Validate, up to stereo::kMaxNumDisparities), asked rather than copied so
+// that the pipeline follows the matcher.
 int LargestSpan(const stereo::StereoMatcherOptions& base, int width_px) {
   int best = 0;
   for (int n = 16; n <= width_px; n += 16) {
@@ -288,7 +289,8 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
     if (progress) progress(line);
   };
   LanderDemResult res;
-  const stereo::StereoRectifier rectifier(plan.head.rig, options.rectify);  // built once for every pair
+  const stereo::StereoRectifier rectifier(plan.head.rig,
+                                          options.rectify);  // built once for every pair
   const stereo::RectifiedRig& rect = rectifier.rectified();
   const int w = plan.head.rig.left.width, h = plan.head.rig.left.height;
   // One matcher per distinct range, kept for the pairs that share it (a Vulkan matcher builds its
@@ -304,9 +306,9 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
       left = ReadImage8(in.left_image);
       right = ReadImage8(in.right_image);
     }
-    for (const auto& [image, path] : {std::pair<const Image<uint8_t>*, const std::string*>{
-                                          &left, &in.left_image},
-                                      {&right, &in.right_image}}) {
+    for (const auto& [image, path] :
+         {std::pair<const Image<uint8_t>*, const std::string*>{&left, &in.left_image},
+          {&right, &in.right_image}}) {
       TN_CHECK(image->width() == w && image->height() == h, InvalidArgument,
                *path << ": " << image->width() << "x" << image->height()
                      << " px, but the head model's rig is calibrated for " << w << "x" << h);
@@ -326,8 +328,7 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
     Image<int16_t> disp_left(rect.width, rect.height), disp_right(rect.width, rect.height);
     {
       ScopedStageTimer t(res.timing, "stereo");
-      std::unique_ptr<stereo::StereoMatcher>& m =
-          matchers[{p.min_disparity_px, p.num_disparities}];
+      std::unique_ptr<stereo::StereoMatcher>& m = matchers[{p.min_disparity_px, p.num_disparities}];
       if (!m) {
         stereo::StereoMatcherOptions so = options.stereo;
         so.min_disparity = p.min_disparity_px;
@@ -370,8 +371,7 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
                   res.timing.Get("stereo"), res.stereo_device.c_str());
     say(line);
   }
-  const std::string stage =
-      options.method == DemMethod::kVerticalLine ? "raycast" : "gridding";
+  const std::string stage = options.method == DemMethod::kVerticalLine ? "raycast" : "gridding";
   {
     char line[200];
     std::snprintf(line, sizeof(line), "dem: %s on %dx%d cells at %.3f m", stage.c_str(),

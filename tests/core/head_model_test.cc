@@ -52,9 +52,9 @@ TEST(HeadModel, SiteFromHeadRotatesAboutTheAxisLines) {
             1e-15);
   // Tilt about a line through point_m: that point stays where it is (raised by the mast).
   const Rigid3d tilt = SiteFromHead(h, 0, 0.3);
-  EXPECT_LT((tilt * h.tilt_axis.point_m - (h.tilt_axis.point_m + Eigen::Vector3d(0, 0, 1.5)))
-                .norm(),
-            1e-15);
+  EXPECT_LT(
+      (tilt * h.tilt_axis.point_m - (h.tilt_axis.point_m + Eigen::Vector3d(0, 0, 1.5))).norm(),
+      1e-15);
   // A point off the axis moves: the model is not a rotation about the origin.
   EXPECT_GT((tilt * Eigen::Vector3d::Zero() - Eigen::Vector3d(0, 0, 1.5)).norm(), 1e-3);
   // Composition order: pan applied after tilt (site_from_mast * R(pan) * R(tilt)).
@@ -73,9 +73,9 @@ TEST(HeadModel, JsonRoundTripGivesTheSameHead) {
   EXPECT_EQ(back.mast_height_m, h.mast_height_m);
   EXPECT_EQ(back.tilt_axis.point_m, h.tilt_axis.point_m);
   EXPECT_EQ(back.pan_axis.direction, h.pan_axis.direction);
-  EXPECT_LT(back.head_from_left_camera.rotation().angularDistance(
-                h.head_from_left_camera.rotation()),
-            1e-15);
+  EXPECT_LT(
+      back.head_from_left_camera.rotation().angularDistance(h.head_from_left_camera.rotation()),
+      1e-15);
   EXPECT_EQ(back.head_from_right_camera.translation(), h.head_from_right_camera.translation());
   EXPECT_EQ(back.rig.left.fx, h.rig.left.fx);
   for (double pan : {0.0, 1.0, 4.0}) {

@@ -3,6 +3,8 @@
 // the footprint against the true disparities, and DEMs of both methods against the true terrain in
 // the near range (a sanity bound; the accuracy table is the evaluation's). The test reads the
 // truth; the pipeline never does.
+#include "terranav/site/lander_dem.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +19,6 @@
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
 #include "terranav/core/log.h"
-#include "terranav/site/lander_dem.h"
 #include "terranav/terrain/site_dem.h"
 #include "testing/data.h"
 #include "testing/tolerances.h"
@@ -48,11 +49,11 @@ const std::string& Dataset() {
   return dir;
 }
 
-#define REQUIRE_DATASET()                                                                 \
-  do {                                                                                    \
-    if (Dataset().empty()) {                                                              \
+#define REQUIRE_DATASET()                                                                  \
+  do {                                                                                     \
+    if (Dataset().empty()) {                                                               \
       GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)"; \
-    }                                                                                     \
+    }                                                                                      \
   } while (0)
 
 nlohmann::json Truth() { return nlohmann::json::parse(Bytes(Dataset() + "/truth.json")); }
@@ -95,8 +96,8 @@ TEST(LanderDem, PosesFromTrueHeadAndEncodersAreTheTruePoses) {
     const Rigid3d right = PoseFromJson(poses["site_from_right_camera"]);
     const Rigid3d rect = PoseFromJson(poses["site_from_rect_left"]);
     const Rigid3d head_pose = PoseFromJson(poses["site_from_head"]);
-    const Rigid3d direct = SiteFromHead(head, m.pairs[i].pan_encoder_rad,
-                                        m.pairs[i].tilt_encoder_rad);
+    const Rigid3d direct =
+        SiteFromHead(head, m.pairs[i].pan_encoder_rad, m.pairs[i].tilt_encoder_rad);
     for (const auto& [mine, theirs] :
          {std::pair{direct, head_pose}, std::pair{plan.pairs[i].site_from_left_camera, left},
           std::pair{plan.pairs[i].site_from_right_camera, right},
@@ -134,8 +135,8 @@ TEST(LanderDem, DisparityRangesHoldTheTrueDisparities) {
       for (int x = 0; x < d.width(); ++x) {
         if (!(d(x, y) > 0)) continue;  // sky
         ++total;
-        inside += d(x, y) >= p.min_disparity_px && d(x, y) <= p.min_disparity_px +
-                                                                   p.num_disparities - 1;
+        inside +=
+            d(x, y) >= p.min_disparity_px && d(x, y) <= p.min_disparity_px + p.num_disparities - 1;
       }
     }
   }
@@ -252,10 +253,10 @@ void ExpectNearRangeHeights(DemMethod method) {
       const int vc = static_cast<int>(std::lround(visible.grid.Col(x)));
       const int vr = static_cast<int>(std::lround(visible.grid.Row(y)));
       if (visible.height_m(vc, vr) == 1 &&
-          InStereoOverlap(plan, Eigen::Vector3d(x, y, t.height_m(static_cast<int>(std::lround(
-                                                                  t.grid.Col(x))),
-                                                              static_cast<int>(std::lround(
-                                                                  t.grid.Row(y))))))) {
+          InStereoOverlap(
+              plan, Eigen::Vector3d(x, y,
+                                    t.height_m(static_cast<int>(std::lround(t.grid.Col(x))),
+                                               static_cast<int>(std::lround(t.grid.Row(y))))))) {
         ++visible_cells;
         visible_filled += std::isfinite(z);
       }
@@ -263,8 +264,9 @@ void ExpectNearRangeHeights(DemMethod method) {
       const double tc = t.grid.Col(x), tr = t.grid.Row(y);
       const int c0 = static_cast<int>(std::floor(tc)), r0 = static_cast<int>(std::floor(tr));
       const double fx = tc - c0, fy = tr - r0;
-      const double truth_z = (1 - fy) * ((1 - fx) * t.height_m(c0, r0) + fx * t.height_m(c0 + 1, r0)) +
-                             fy * ((1 - fx) * t.height_m(c0, r0 + 1) + fx * t.height_m(c0 + 1, r0 + 1));
+      const double truth_z =
+          (1 - fy) * ((1 - fx) * t.height_m(c0, r0) + fx * t.height_m(c0 + 1, r0)) +
+          fy * ((1 - fx) * t.height_m(c0, r0 + 1) + fx * t.height_m(c0 + 1, r0 + 1));
       errors.push_back(std::abs(z - truth_z));
     }
   }
@@ -272,16 +274,18 @@ void ExpectNearRangeHeights(DemMethod method) {
   const double filled = static_cast<double>(visible_filled) / visible_cells;
   std::sort(errors.begin(), errors.end());
   const double median = errors[errors.size() / 2], p90 = errors[errors.size() * 9 / 10];
-  std::printf("%s: %lld cells 1.5-3 m, %lld truly visible in an overlap, %.1f%% of those filled, "
-              "%zu heights, "
-              "|error| median %.4f m, p90 %.4f m\n",
-              std::string(DemMethodName(method)).c_str(), cells, visible_cells, 100 * filled,
-              errors.size(), median, p90);
+  std::printf(
+      "%s: %lld cells 1.5-3 m, %lld truly visible in an overlap, %.1f%% of those filled, "
+      "%zu heights, "
+      "|error| median %.4f m, p90 %.4f m\n",
+      std::string(DemMethodName(method)).c_str(), cells, visible_cells, 100 * filled, errors.size(),
+      median, p90);
   EXPECT_GE(filled, testing::kLanderDemNearFilled);
   EXPECT_LE(median, testing::kLanderDemNearMedianM);
   EXPECT_LE(p90, testing::kLanderDemNearP90M);
   // Stage timings of the pipeline.
-  for (const char* stage : {"read", "rectify", "stereo"}) EXPECT_GT(r.timing.Get(stage), 0) << stage;
+  for (const char* stage : {"read", "rectify", "stereo"})
+    EXPECT_GT(r.timing.Get(stage), 0) << stage;
   EXPECT_GT(r.timing.Get(method == DemMethod::kVerticalLine ? "raycast" : "gridding"), 0);
   EXPECT_EQ(r.density.size(), m.pairs.size());
   EXPECT_TRUE(r.views.empty());
@@ -320,7 +324,8 @@ TEST(LanderDem, TextureViewsArePairsRawLeftImagesAndPoses) {
   // The DEM's pair band indexes the same pairs.
   float max_pair = -1;
   for (int row = 0; row < r.dem.grid.height; ++row)
-    for (int col = 0; col < r.dem.grid.width; ++col) max_pair = std::max(max_pair, r.dem.pair(col, row));
+    for (int col = 0; col < r.dem.grid.width; ++col)
+      max_pair = std::max(max_pair, r.dem.pair(col, row));
   EXPECT_GE(max_pair, 0);
   EXPECT_LT(max_pair, static_cast<float>(m.pairs.size()));
 }

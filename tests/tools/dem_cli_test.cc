@@ -47,10 +47,10 @@ const Data& Dataset() {
     Data d;
     d.base = testing::TempDir();
     d.dataset = d.base + "/lander";
-    const testing::CommandResult r =
-        Exec("simulate lander --seed 4 --extent-m 16 --posting-m 0.05 --image-size-px 128 "
-             "--rings 1 --max-range-m 6 -o " +
-             d.dataset);
+    const testing::CommandResult r = Exec(
+        "simulate lander --seed 4 --extent-m 16 --posting-m 0.05 --image-size-px 128 "
+        "--rings 1 --max-range-m 6 -o " +
+        d.dataset);
     const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
     if (r.code == 4 && !(require && std::string(require) == "1")) return Data{};
     EXPECT_EQ(r.code, 0) << r.out;
@@ -64,11 +64,11 @@ const Data& Dataset() {
   return data;
 }
 
-#define REQUIRE_DATASET()                                                                 \
-  do {                                                                                    \
-    if (Dataset().dataset.empty()) {                                                      \
+#define REQUIRE_DATASET()                                                                  \
+  do {                                                                                     \
+    if (Dataset().dataset.empty()) {                                                       \
       GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)"; \
-    }                                                                                     \
+    }                                                                                      \
   } while (0)
 
 // Every band of two DEM GeoTIFFs, sample by sample as bits (NaN == NaN).
@@ -78,9 +78,10 @@ void ExpectSameBands(const std::string& a, const std::string& b) {
   ASSERT_EQ(x.grid.height, y.grid.height);
   EXPECT_EQ(x.grid.x0_m, y.grid.x0_m);
   EXPECT_EQ(x.grid.y0_m, y.grid.y0_m);
-  const std::pair<const Image<float>*, const Image<float>*> bands[] = {
-      {&x.height_m, &y.height_m}, {&x.sigma_m, &y.sigma_m}, {&x.count, &y.count},
-      {&x.pair, &y.pair}};
+  const std::pair<const Image<float>*, const Image<float>*> bands[] = {{&x.height_m, &y.height_m},
+                                                                       {&x.sigma_m, &y.sigma_m},
+                                                                       {&x.count, &y.count},
+                                                                       {&x.pair, &y.pair}};
   const char* names[] = {"height", "sigma", "count", "pair"};
   for (int k = 0; k < 4; ++k) {
     long long differ = 0;
@@ -117,9 +118,9 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
   const std::string outputs = " --backend cpu --resolution-m 0.05 --head " + TrueHeadFile();
   auto run = [&](const std::string& dataset, const std::string& out, const std::string& extra) {
     const testing::CommandResult r =
-        Exec(extra + "dem " + dataset + " -o " + out + "/dem.tif --mesh " + out + "/mesh.obj --ply " +
-             out + "/mesh.ply --hillshade " + out + "/hillshade.png --relief " + out +
-             "/relief.png --texture-size-px 512" + outputs);
+        Exec(extra + "dem " + dataset + " -o " + out + "/dem.tif --mesh " + out +
+             "/mesh.obj --ply " + out + "/mesh.ply --hillshade " + out +
+             "/hillshade.png --relief " + out + "/relief.png --texture-size-px 512" + outputs);
     EXPECT_EQ(r.code, 0) << r.out;
     // A progress line per stage on stderr (merged into the output here).
     EXPECT_CONTAINS(r.out, "dem: rectified and matched 19 pairs");
@@ -130,8 +131,8 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
   run(d.observed, without, "");
   ExpectSameBands(with + "/dem.tif", without + "/dem.tif");
   EXPECT_TRUE(Bytes(with + "/dem.tif") == Bytes(without + "/dem.tif"));
-  for (const char* file : {"mesh.obj", "mesh.mtl", "mesh.png", "mesh.ply", "hillshade.png",
-                           "relief.png"}) {
+  for (const char* file :
+       {"mesh.obj", "mesh.mtl", "mesh.png", "mesh.ply", "hillshade.png", "relief.png"}) {
     const std::string a = Bytes(with + "/" + file);
     EXPECT_FALSE(a.empty()) << file;
     EXPECT_TRUE(a == Bytes(without + "/" + file)) << file << " differs without the truth";
@@ -139,8 +140,8 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
   // One thread gives the same bands as every core (deterministic reductions).
   const std::string one = d.base + "/out_one_thread";
   fs::create_directories(one);
-  const testing::CommandResult r = Exec("--threads 1 dem " + d.observed + " -o " + one +
-                                        "/dem.tif" + outputs);
+  const testing::CommandResult r =
+      Exec("--threads 1 dem " + d.observed + " -o " + one + "/dem.tif" + outputs);
   ASSERT_EQ(r.code, 0) << r.out;
   ExpectSameBands(with + "/dem.tif", one + "/dem.tif");
 }
@@ -198,8 +199,8 @@ TEST(DemCli, BadInputIsRefusedWithItsCodeAndNothingIsWritten) {
   const std::string terrain = dir + "/terrain";
   ASSERT_EQ(Exec("simulate terrain --seed 1 --extent-m 4 --posting-m 0.1 -o " + terrain).code, 0);
   // Heads: a zero baseline, a quaternion that is not a rotation.
-  const nlohmann::json head = nlohmann::json::parse(HeadModelToJsonText(
-      ReadDatasetManifest(d.observed).head));
+  const nlohmann::json head =
+      nlohmann::json::parse(HeadModelToJsonText(ReadDatasetManifest(d.observed).head));
   nlohmann::json zero = head;
   zero["rig"]["right_from_left"]["translation_m"] = {0, 0, 0};
   WriteText(dir + "/head_zero_baseline.json", zero.dump());
@@ -210,40 +211,58 @@ TEST(DemCli, BadInputIsRefusedWithItsCodeAndNothingIsWritten) {
   const std::string out = " -o " + dir + "/out/dem.tif";
   const std::string ds = d.observed;
   const std::vector<BadCase> cases = {
-      {"missing image", "dem " + missing + out, 3,
+      {"missing image",
+       "dem " + missing + out,
+       3,
        {"manifest.json", "'pairs[3].left.image'", "r0_s03_left.png", "no such file"}},
       {"no pair", "dem " + no_pair + out, 3, {"manifest.json", "'pairs'", "[]"}},
-      {"not a lander dataset", "dem " + terrain + out, 2,
+      {"not a lander dataset",
+       "dem " + terrain + out,
+       2,
        {"manifest.json", "'scenario'", "\"terrain\"", "lander"}},
-      {"zero baseline", "dem " + ds + out + " --head " + dir + "/head_zero_baseline.json", 3,
+      {"zero baseline",
+       "dem " + ds + out + " --head " + dir + "/head_zero_baseline.json",
+       3,
        {"head_zero_baseline.json", "right_from_left.translation_m", "baseline must be > 0"}},
-      {"not a rotation", "dem " + ds + out + " --head " + dir + "/head_not_rotation.json", 3,
+      {"not a rotation",
+       "dem " + ds + out + " --head " + dir + "/head_not_rotation.json",
+       3,
        {"head_not_rotation.json", "'head_from_left_camera.rotation_wxyz' = [1,1,0,0]",
         "unit quaternion"}},
-      {"missing head file", "dem " + ds + out + " --head " + dir + "/nothing.json", 3,
+      {"missing head file",
+       "dem " + ds + out + " --head " + dir + "/nothing.json",
+       3,
        {"nothing.json"}},
       {"resolution zero", "dem " + ds + out + " --resolution-m 0", 2, {"--resolution-m", "0"}},
       {"resolution nan", "dem " + ds + out + " --resolution-m nan", 2, {"--resolution-m", "nan"}},
-      {"a billion cells", "dem " + ds + out + " --bounds-m -316.3,-316.3,316.3,316.3", 2,
+      {"a billion cells",
+       "dem " + ds + out + " --bounds-m -316.3,-316.3,316.3,316.3",
+       2,
        {"--bounds-m -316.3,-316.3,316.3,316.3", "31631x31631", "1.00052e+09 cells",
         "more than the limit of 67108864", "--max-cells"}},
       {"bounds malformed", "dem " + ds + out + " --bounds-m 1,2,3", 2, {"--bounds-m=1,2,3"}},
-      {"bounds empty", "dem " + ds + out + " --bounds-m 1,2,1,3", 2, {"--bounds-m=1,2,1,3", "empty"}},
+      {"bounds empty",
+       "dem " + ds + out + " --bounds-m 1,2,1,3",
+       2,
+       {"--bounds-m=1,2,1,3", "empty"}},
       {"method unknown", "dem " + ds + out + " --method kriging", 2, {"--method=kriging"}},
       {"backend unknown", "dem " + ds + out + " --backend gpu", 2, {"--backend", "gpu"}},
       {"output extension", "dem " + ds + " -o " + dir + "/out/dem.png", 2, {"-o", "dem.png"}},
       {"output is an input",
-       "dem " + ds + out + " --hillshade " + ds + "/pairs/r0_s00_left.png", 2,
+       "dem " + ds + out + " --hillshade " + ds + "/pairs/r0_s00_left.png",
+       2,
        {"--hillshade", "r0_s00_left.png"}},
-      {"mesh folder missing", "dem " + ds + out + " --mesh " + dir + "/no/such/mesh.obj", 2,
+      {"mesh folder missing",
+       "dem " + ds + out + " --mesh " + dir + "/no/such/mesh.obj",
+       2,
        {"--mesh", "no/such"}},
   };
   for (const BadCase& c : cases) {
     const testing::CommandResult r = Exec(c.args);
     EXPECT_EQ(r.code, c.code) << c.name << ": " << r.out;
     for (const std::string& needle : c.needles)
-      EXPECT_NE(r.out.find(needle), std::string::npos) << c.name << ": '" << needle << "' not in "
-                                                       << r.out;
+      EXPECT_NE(r.out.find(needle), std::string::npos)
+          << c.name << ": '" << needle << "' not in " << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << c.name << ": " << r.out;
     EXPECT_TRUE(fs::is_empty(dir + "/out")) << c.name << ": a file was left behind";
   }
@@ -262,8 +281,9 @@ TEST(DemCli, BadInputIsRefusedWithItsCodeAndNothingIsWritten) {
   const testing::CommandResult r =
       Exec("dem " + ds + " -o " + keep + " --head " + dir + "/head_64px.json");
   EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_CONTAINS(r.out, "r0_s00_left.png: 128x128 px, but the head model's rig is calibrated "
-                         "for 64x64");
+  EXPECT_CONTAINS(r.out,
+                  "r0_s00_left.png: 128x128 px, but the head model's rig is calibrated "
+                  "for 64x64");
   EXPECT_EQ(Bytes(keep), "previous");
   for (const auto& entry : fs::directory_iterator(dir))
     EXPECT_EQ(entry.path().filename().string().find(".keep.tmp"), std::string::npos)

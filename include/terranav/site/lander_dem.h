@@ -2,8 +2,8 @@
 // stereo pair's camera poses from its encoder readings through the pan-tilt head model
 // (SiteFromHead in terranav/core/dataset.h, never stored poses), rectification, a disparity search
 // range from the pair's ground footprint, left and right disparity maps, then vertical-line ray
-// casting (RayCastDem) or the point-gridding baseline (GridPointsDem) on one top-view grid. It reads
-// only what a lander has: the manifest's raw images and encoder readings and a head model.
+// casting (RayCastDem) or the point-gridding baseline (GridPointsDem) on one top-view grid. It
+// reads only what a lander has: the manifest's raw images and encoder readings and a head model.
 #pragma once
 
 #include <array>
