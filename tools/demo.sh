@@ -36,7 +36,7 @@ if [[ $PLAN_RC == 0 ]]; then
 fi
 
 step "lander site DEM: a simulated acquisition turned into a DEM, a hillshade and a textured mesh"
-# 256 px cameras, two rings out to about 14 m (38 pairs). The head calibration is not built yet:
+# 256 px cameras, two rings (38 pairs), the DEM out to 12 m. The head calibration is not built yet:
 # the simulator's true head, cut out of truth.json in the head-model schema (README.md "Head
 # model JSON"), stands in for its output; `terranav dem` itself reads only the manifest and the
 # images. The second run uses the manifest's nominal head, to show what miscalibration costs.
