@@ -32,6 +32,8 @@ struct DemArgs {
   double max_range_m = site::LanderDemOptions{}.max_range_m;
   double band_min_m = site::LanderDemOptions{}.band_min_m;
   double band_max_m = site::LanderDemOptions{}.band_max_m;
+  double rectify_alpha = site::LanderDemOptions{}.rectify.alpha;
+  int texture_size_px = site::MeshOptions{}.texture_size_px;
   std::string backend = "auto";
   std::string method = "vertical-line";
   // Most DEM cells (LanderDemOptions::max_cells and its reason): 2^26.
@@ -66,38 +68,6 @@ std::array<double, 4> ParseBounds(const std::string& text) {
   return b;
 }
 
-// WriteObj's three files under their final names (the OBJ refers to its .mtl, the .mtl to its
-// .png, by name) in a scratch folder beside the temporaries, then each renamed onto the temporary
-// the transaction declared for it; the scratch folder is removed whatever happens.
-void WriteObjStaged(const std::string& obj_path, const std::string& obj_tmp,
-                    const std::vector<std::string>& companion_tmps,
-                    const site::TriangleMesh& mesh) {
-  namespace fs = std::filesystem;
-  const fs::path scratch = obj_tmp + ".d";
-  struct Remove {
-    fs::path path;
-    ~Remove() {
-      std::error_code ec;
-      fs::remove_all(path, ec);
-    }
-  } remove{scratch};
-  std::error_code ec;
-  fs::create_directory(scratch, ec);
-  TN_CHECK(!ec, IoError, scratch.string() << ": cannot create the mesh's scratch folder: "
-                                          << ec.message());
-  const std::string inner = (scratch / fs::path(obj_path).filename()).string();
-  site::WriteObj(inner, mesh);
-  const std::vector<std::string> inner_companions = site::ObjCompanionPaths(inner);
-  TN_CHECK(inner_companions.size() == companion_tmps.size(), IoError,
-           obj_path << ": WriteObj's companion files changed while writing");
-  fs::rename(inner, obj_tmp);
-  for (size_t i = 0; i < companion_tmps.size(); ++i) {
-    TN_CHECK(fs::exists(inner_companions[i]), IoError,
-             obj_path << ": WriteObj did not write " << inner_companions[i]);
-    fs::rename(inner_companions[i], companion_tmps[i]);
-  }
-}
-
 nlohmann::json Report(const DemArgs& a, const site::LanderDemPlan& plan,
                       const site::LanderDemResult& r, const site::LanderDemOptions& o,
                       size_t vertices, size_t triangles, double wall_ms) {
@@ -109,8 +79,8 @@ nlohmann::json Report(const DemArgs& a, const site::LanderDemPlan& plan,
   j["stereo_backend"] = std::string(BackendName(r.stereo_backend));
   j["stereo_device"] = r.stereo_device;
   const terrain::DemGrid& g = plan.grid;
-  j["grid"] = {{"x0_m", g.x0_m},       {"y0_m", g.y0_m},  {"posting_m", g.posting_m},
-               {"width", g.width},     {"height", g.height}, {"cells", g.cells()}};
+  j["grid"] = {{"x0_m", g.x0_m},   {"y0_m", g.y0_m},     {"posting_m", g.posting_m},
+               {"width", g.width}, {"height", g.height}, {"cells", g.cells()}};
   j["seen_cells"] = r.dem.seen_cells();
   j["rectified"] = {{"width_px", plan.rectified.width},
                     {"height_px", plan.rectified.height},
@@ -157,6 +127,7 @@ int RunDem(const DemArgs& a) {
   o.max_range_m = a.max_range_m;
   o.band_min_m = a.band_min_m;
   o.band_max_m = a.band_max_m;
+  o.rectify.alpha = a.rectify_alpha;
   TN_CHECK(a.max_cells >= 1 && a.max_cells <= static_cast<double>(1ll << 40), InvalidArgument,
            "--max-cells=" << a.max_cells << ": must be in [1, 2^40]");
   o.max_cells = static_cast<long long>(a.max_cells);
@@ -168,13 +139,16 @@ int RunDem(const DemArgs& a) {
     try {  // the extent's cell count, before anything is read
       terrain::DemGrid::FromBounds(b[0], b[1], b[2], b[3], o.posting_m, o.max_cells);
     } catch (const InvalidArgument& e) {
-      TN_THROW(InvalidArgument, "--bounds-m " << a.bounds << " at --resolution-m "
-                                              << a.resolution_m << ": " << e.what()
+      TN_THROW(InvalidArgument, "--bounds-m " << a.bounds << " at --resolution-m " << a.resolution_m
+                                              << ": " << e.what()
                                               << " (raise it with --max-cells)");
     }
   }
   o.texture_views = !a.mesh.empty() || !a.ply.empty();
   o.Validate();
+  site::MeshOptions mesh_options;
+  mesh_options.texture_size_px = a.texture_size_px;
+  mesh_options.Validate();
 
   // 2. Inputs, then every output, declared before the heavy work.
   OutputTransaction txn;
@@ -198,11 +172,12 @@ int RunDem(const DemArgs& a) {
   std::vector<std::string> mesh_companion_tmps;
   if (!a.mesh.empty()) {
     mesh_tmp = txn.AddFile(a.mesh, "--mesh", {".obj"});
-    // The OBJ names its .mtl and the .mtl its texture by their final names, so the three are
-    // written together into a scratch folder under their final names and then moved onto their
-    // temporaries (WriteObjStaged).
+    // The OBJ names its .mtl and the .mtl its texture by their final names: the staged WriteObj
+    // writes the three temporaries with references to the final names.
     for (const std::string& companion : site::ObjCompanionPaths(a.mesh))
       mesh_companion_tmps.push_back(txn.AddFile(companion, "--mesh (its companion)"));
+    TN_CHECK(mesh_companion_tmps.size() == 2, InvalidArgument,
+             "--mesh " << a.mesh << ": expected an .mtl and a .png beside the OBJ");
   }
   if (!a.ply.empty()) ply_tmp = txn.AddFile(a.ply, "--ply", {".ply"});
   if (!a.hillshade.empty()) hillshade_tmp = txn.AddFile(a.hillshade, "--hillshade", {".png"});
@@ -223,7 +198,7 @@ int RunDem(const DemArgs& a) {
   site::TriangleMesh mesh;
   if (o.texture_views) {
     ScopedStageTimer t(r.timing, "mesh");
-    mesh = site::MeshFromDem(r.dem, r.views);
+    mesh = site::MeshFromDem(r.dem, r.views, mesh_options);
   }
   if (o.texture_views) {
     std::cerr << "dem: mesh " << mesh.vertices_m.size() << " vertices, " << mesh.triangles.size()
@@ -232,7 +207,8 @@ int RunDem(const DemArgs& a) {
   {
     ScopedStageTimer t(r.timing, "write");
     terrain::WriteSiteDemGeoTiff(out_tmp, r.dem);
-    if (!mesh_tmp.empty()) WriteObjStaged(a.mesh, mesh_tmp, mesh_companion_tmps, mesh);
+    if (!mesh_tmp.empty())
+      site::WriteObj(a.mesh, mesh, mesh_tmp, mesh_companion_tmps[0], mesh_companion_tmps[1]);
     if (!ply_tmp.empty()) site::WritePly(ply_tmp, mesh);
     if (!hillshade_tmp.empty()) WriteImage(hillshade_tmp, site::HillshadeImage(r.dem));
     if (!relief_tmp.empty()) WriteImage(relief_tmp, site::ColourReliefImage(r.dem));
@@ -241,8 +217,8 @@ int RunDem(const DemArgs& a) {
   const double wall_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (a.json) {
-    PrintLine(Report(a, plan, r, o, mesh.vertices_m.size(), mesh.triangles.size(), wall_ms)
-                  .dump(2));
+    PrintLine(
+        Report(a, plan, r, o, mesh.vertices_m.size(), mesh.triangles.size(), wall_ms).dump(2));
   } else {
     char line[320];
     std::snprintf(line, sizeof(line),
@@ -290,7 +266,15 @@ void AddDemCommand(CLI::App& app, Runner* run) {
                 "Highest site height every pair's disparity range covers [m]")
       ->check(Finite())
       ->capture_default_str();
+  c->add_option("--rectify-alpha", a->rectify_alpha,
+                "Rectification's alpha: 0 keeps only pixels valid in both views, 1 every pixel")
+      ->check(InRange(0, 1))
+      ->capture_default_str();
   c->add_option("--mesh", a->mesh, "Textured mesh OBJ (+ its .mtl and .png beside it)");
+  c->add_option("--texture-size-px", a->texture_size_px,
+                "Side of the mesh's square texture atlas [px], in [256, 16384]")
+      ->check(InRange(256, 16384))
+      ->capture_default_str();
   c->add_option("--ply", a->ply, "Mesh as binary PLY with vertex colours");
   c->add_option("--hillshade", a->hillshade, "Hillshade PNG (UNSEEN overlaid)");
   c->add_option("--relief", a->relief, "Colour relief PNG with legend and scale bar");

@@ -206,4 +206,25 @@ inline constexpr double kDepthGridGeometryMedianPx = 1.0 / 16;
 // to depth at the scene's middle depth: the median cell is not a bad match.
 inline constexpr double kDepthGridMatcherMedianPx = 1.0;
 
+// --- site: the lander DEM pipeline (tests/site/lander_dem_test.cc) ---
+// Poses from the true head and the true encoder angles vs the simulator's stored true poses: the
+// same double compositions from numbers that went through JSON with 17 significant digits (1e-16
+// relative) and a quaternion renormalisation; 1e-9 m and 1e-9 rad leave six orders of magnitude of
+// room and are far below the 1e-5 rad of the smallest encoder noise any test uses.
+inline constexpr double kPoseFromEncodersM = 1e-9;
+inline constexpr double kPoseFromEncodersRad = 1e-9;
+// Heights of the pipeline with the true head, 1.5-3 m from the mast, 128 px cameras (the test's
+// acquisition: rectified f = 280 px at alpha 1, B = 0.5 m, cameras 1.56 m up): one pixel of
+// disparity moves a height by Z h / (f B) = 2.2-3.5 cm there. Sanity bounds, not the accuracy table
+// (the evaluation's): the median within 2 cm (under one pixel of disparity; SGM's sub-pixel error
+// is a few tenths), 90 % within 8 cm (over two pixels at the far edge: mismatches at rock edges
+// and the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells
+// inside a rectified overlap (5 px from the borders) at least 80 %: the matcher's own holes there
+// (at alpha 0 its density is 25 % of the image where the overlap is 45 %) are crossed by the
+// vertical line, which meets the surface in the valid disparities around them; the rest is left
+// for visibility boundaries within the 5 cm posting and occlusion edges behind rocks.
+inline constexpr double kLanderDemNearMedianM = 0.02;
+inline constexpr double kLanderDemNearP90M = 0.08;
+inline constexpr double kLanderDemNearFilled = 0.8;
+
 }  // namespace terranav::testing
