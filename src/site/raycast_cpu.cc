@@ -121,23 +121,8 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
   {
     // Step 4: image clip of the unclipped segment.
     const float du = pl.u - ph.u, dv = pl.v - ph.v;
-    float t0 = 0, t1 = 1;
-    const float ps[4] = {ph.u, static_cast<float>(pc.width - 1) - ph.u, ph.v,
-                         static_cast<float>(pc.height - 1) - ph.v};
-    const float qs[4] = {du, -du, dv, -dv};
-    for (int i = 0; i < 4; ++i) {
-      if (qs[i] == 0) {
-        if (ps[i] < 0) {
-          hit.outcome = LineOutcome::kOutOfView;
-          return hit;
-        }
-      } else if (qs[i] > 0) {
-        t0 = std::max(t0, -ps[i] / qs[i]);
-      } else {
-        t1 = std::min(t1, -ps[i] / qs[i]);
-      }
-    }
-    if (!(t1 > t0)) {
+    float t0, t1;
+    if (!ClipToImage(ph.u, ph.v, du, dv, pc.width, pc.height, t0, t1)) {
       hit.outcome = LineOutcome::kOutOfView;
       return hit;
     }

@@ -138,23 +138,8 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
   float vl = (pc.f_px * (by + zl * pc.r[5])) * sl + pc.cy_px;
   {
     const float cu = ul - uh, cv = vl - vh;
-    float t0 = 0, t1 = 1;
-    const float ps[4] = {uh, static_cast<float>(pc.width - 1) - uh, vh,
-                         static_cast<float>(pc.height - 1) - vh};
-    const float qs[4] = {cu, -cu, cv, -cv};
-    for (int i = 0; i < 4; ++i) {
-      if (qs[i] == 0) {
-        if (ps[i] < 0) {
-          hit.outcome = LineOutcome::kOutOfView;
-          return hit;
-        }
-      } else if (qs[i] > 0) {
-        t0 = std::max(t0, -ps[i] / qs[i]);
-      } else {
-        t1 = std::min(t1, -ps[i] / qs[i]);
-      }
-    }
-    if (!(t1 > t0)) {
+    float t0, t1;
+    if (!ClipToImage(uh, vh, cu, cv, pc.width, pc.height, t0, t1)) {
       hit.outcome = LineOutcome::kOutOfView;
       return hit;
     }

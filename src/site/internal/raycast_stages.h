@@ -77,6 +77,7 @@
 //     sigma NaN, count 0, pair -1).
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -168,6 +169,28 @@ struct CellAccumulator {
   // Writes the cell's four bands (UNSEEN when count == 0).
   void Store(terrain::SiteDem& dem, int col, int row) const;
 };
+
+// Step 4's clip (Liang-Barsky) of p(t) = (u0 + t*du, v0 + t*dv), t in [0, 1], to the image
+// [0, width-1] x [0, height-1]: false when the segment is out of view, else [t0, t1] inside it.
+// The one clip of the CPU paths (the shader writes the same operations).
+inline bool ClipToImage(float u0, float v0, float du, float dv, int width, int height, float& t0,
+                        float& t1) {
+  t0 = 0;
+  t1 = 1;
+  const float ps[4] = {u0, static_cast<float>(width - 1) - u0, v0,
+                       static_cast<float>(height - 1) - v0};
+  const float qs[4] = {du, -du, dv, -dv};
+  for (int i = 0; i < 4; ++i) {
+    if (qs[i] == 0) {
+      if (ps[i] < 0) return false;
+    } else if (qs[i] > 0) {
+      t0 = std::max(t0, -ps[i] / qs[i]);
+    } else {
+      t1 = std::min(t1, -ps[i] / qs[i]);
+    }
+  }
+  return t1 > t0;
+}
 
 namespace ref {
 
