@@ -235,4 +235,14 @@ Eigen::Vector3d RightCentre(const site::RayCastPair& pair) {
   return pair.site_from_rect_left * Eigen::Vector3d(pair.rig.baseline_m, 0, 0);
 }
 
+terrain::DemGrid MakeGrid(double x0_m, double y0_m, double posting_m, int w, int h) {
+  terrain::DemGrid g;
+  g.x0_m = x0_m;
+  g.y0_m = y0_m;
+  g.posting_m = posting_m;
+  g.width = w;
+  g.height = h;
+  return g;
+}
+
 }  // namespace terranav::testing

@@ -41,6 +41,9 @@ struct AnalyticScene {
 
 // A rectified rig of width x height px with focal length f_px, centred principal point (cx_left
 // == cx_right) and the baseline.
+// The grid whose cell (0, 0) is centred at (x0_m, y0_m), of posting_m and w x h cells.
+terrain::DemGrid MakeGrid(double x0_m, double y0_m, double posting_m, int w, int h);
+
 stereo::RectifiedRig MakeRectifiedRig(int width, int height, double f_px, double baseline_m);
 
 // The pair's exact left and right disparity maps (sky: 0, the d = f B / Z of infinite depth;

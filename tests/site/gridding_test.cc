@@ -16,19 +16,11 @@
 namespace terranav::site {
 namespace {
 
+using testing::MakeGrid;
+
 using testing::AnalyticScene;
 
 constexpr double kDeg = std::numbers::pi / 180;
-
-terrain::DemGrid Grid(double xmin, double ymax, double posting, int w, int h) {
-  terrain::DemGrid g;
-  g.x0_m = xmin;
-  g.y0_m = ymax;
-  g.posting_m = posting;
-  g.width = w;
-  g.height = h;
-  return g;
-}
 
 RayCastPair MastPair(const AnalyticScene& scene, double heading_deg, int size_px = 64,
                      double f_px = 54) {
@@ -65,7 +57,7 @@ TEST(Gridding, MatchesBruteForcePoint2demRule) {
   scene.rocks = {rock};
   const std::vector<RayCastPair> pairs = {MastPair(scene, 0), MastPair(scene, 20)};
   // 4 cm posting: finer than the points' spacing far out (gaps), coarser near the mast.
-  const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.04, 76, 111);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.04, 76, 111);
   const terrain::SiteDem dem = GridPointsDem(pairs, grid);
   std::vector<std::vector<Eigen::Vector3d>> pts = {Points(pairs[0]), Points(pairs[1])};
   long long seen = 0, gaps_inside = 0;
@@ -134,7 +126,7 @@ TEST(Gridding, PlaneHeightsWithinTheRulesBound) {
     AnalyticScene scene;
     scene.slope_y = slope;
     scene.z0_m = 0.05;
-    const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.1, 31, 46);
+    const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.1, 31, 46);
     const terrain::SiteDem dem = GridPointsDem({MastPair(scene, 0)}, grid);
     const double bound = slope * grid.posting_m + testing::kRayCastPlaneHeightAbsM;
     long long seen = 0;
@@ -152,7 +144,7 @@ TEST(Gridding, PlaneHeightsWithinTheRulesBound) {
 
 TEST(Gridding, RangeCutAndThreadsAndBadInput) {
   AnalyticScene scene;
-  const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.05, 61, 91);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.05, 61, 91);
   const std::vector<RayCastPair> pairs = {MastPair(scene, 0), MastPair(scene, 15)};
   const int saved = NumThreads();
   SetNumThreads(1);

@@ -16,20 +16,12 @@
 namespace terranav::site {
 namespace {
 
+using testing::MakeGrid;
+
 using testing::AnalyticRock;
 using testing::AnalyticScene;
 
 constexpr double kDeg = std::numbers::pi / 180;
-
-terrain::DemGrid Grid(double xmin, double ymax, double posting, int w, int h) {
-  terrain::DemGrid g;
-  g.x0_m = xmin;
-  g.y0_m = ymax;
-  g.posting_m = posting;
-  g.width = w;
-  g.height = h;
-  return g;
-}
 
 RayCastPair Pair(const AnalyticScene& scene, double heading_deg, int w, int h, bool right) {
   const stereo::RectifiedRig rig = testing::MakeRectifiedRig(w, h, 0.8 * w, 0.5);
@@ -148,7 +140,7 @@ TEST(RayCastFastParity, AnalyticScenes) {
   scene.rocks = {box, dome};
   const std::vector<RayCastPair> pairs = {Pair(scene, 0, 64, 48, true),
                                           Pair(scene, 22, 61, 47, false)};
-  const terrain::DemGrid grid = Grid(-1.6, 4.0, 0.05, 57, 63);
+  const terrain::DemGrid grid = MakeGrid(-1.6, 4.0, 0.05, 57, 63);
   ExpectParity(pairs, grid);
   ExpectBoxesHoldCandidates(pairs, grid);
   RayCastOptions coarse;
@@ -173,7 +165,7 @@ TEST(RayCastFastParity, RoughRandomMapsWithHoles) {
     }
   }
   const std::map<LineOutcome, long long> outcomes =
-      ExpectParity({pair}, Grid(-1.5, 4.5, 0.07, 43, 61));
+      ExpectParity({pair}, MakeGrid(-1.5, 4.5, 0.07, 43, 61));
   for (LineOutcome o : {LineOutcome::kSeen, LineOutcome::kInvalidDisparity,
                         LineOutcome::kOccludedLeft, LineOutcome::kOccludedRight}) {
     EXPECT_GT(outcomes.count(o) ? outcomes.at(o) : 0, 0) << "outcome " << static_cast<int>(o);
@@ -184,9 +176,9 @@ TEST(RayCastFastParity, AwkwardGrids) {
   AnalyticScene scene;
   scene.slope_y = 0.05;
   const std::vector<RayCastPair> pairs = {Pair(scene, 0, 33, 17, true)};
-  ExpectParity(pairs, Grid(0.1, 2.0, 0.05, 1, 1));
-  ExpectParity(pairs, Grid(-0.3, 2.2, 0.11, 7, 5));
-  ExpectParity(pairs, Grid(30, 30, 0.1, 3, 2));  // far outside the footprint: all UNSEEN
+  ExpectParity(pairs, MakeGrid(0.1, 2.0, 0.05, 1, 1));
+  ExpectParity(pairs, MakeGrid(-0.3, 2.2, 0.11, 7, 5));
+  ExpectParity(pairs, MakeGrid(30, 30, 0.1, 3, 2));  // far outside the footprint: all UNSEEN
 }
 
 }  // namespace

@@ -29,6 +29,8 @@
 namespace terranav::site {
 namespace {
 
+using testing::MakeGrid;
+
 using testing::AnalyticRock;
 using testing::AnalyticScene;
 
@@ -90,16 +92,6 @@ std::vector<RayCastPair> MastPairs(const AnalyticScene& scene, int width, int he
     pairs.push_back(
         MastPair(scene, width, height, s.heading, s.pitch, with_right, s.ring, s.segment));
   return pairs;
-}
-
-terrain::DemGrid Grid(double x0, double y0, double posting, int w, int h) {
-  terrain::DemGrid g;
-  g.x0_m = x0;
-  g.y0_m = y0;
-  g.posting_m = posting;
-  g.width = w;
-  g.height = h;
-  return g;
 }
 
 RayCastOptions SceneOptions() {
@@ -275,7 +267,7 @@ const VulkanTuning kTunings[] = {{16, 8}, {7, 3}, {64, 1}};
 TEST_F(RayCastVulkanParity, RocksSeenFromTwoRings) {
   const AnalyticScene scene = RockScene();
   const std::vector<RayCastPair> pairs = MastPairs(scene, 80, 64, true);
-  RunRayCastParity("rocks, two rings, right maps", pairs, Grid(-2.0, 4.2, 0.05, 81, 67),
+  RunRayCastParity("rocks, two rings, right maps", pairs, MakeGrid(-2.0, 4.2, 0.05, 81, 67),
                    SceneOptions(), ctx_, kTunings, 2000);
 }
 
@@ -291,11 +283,12 @@ TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
       for (int c = 0; c < m.width(); ++c) padded(c, r) = m(c, r);
     pairs[i].disparity_left_px = std::move(padded);
   }
-  RunRayCastParity("left maps only, 67x45 px", pairs, Grid(-1.9, 4.0, 0.07, 17, 53), SceneOptions(),
-                   ctx_, kTunings, 300);
-  RunRayCastParity("7x5 grid", pairs, Grid(0.1, 2.9, 0.09, 7, 5), SceneOptions(), ctx_, kTunings,
-                   10);
-  RunRayCastParity("1x1 grid", pairs, Grid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings, 1);
+  RunRayCastParity("left maps only, 67x45 px", pairs, MakeGrid(-1.9, 4.0, 0.07, 17, 53),
+                   SceneOptions(), ctx_, kTunings, 300);
+  RunRayCastParity("7x5 grid", pairs, MakeGrid(0.1, 2.9, 0.09, 7, 5), SceneOptions(), ctx_,
+                   kTunings, 10);
+  RunRayCastParity("1x1 grid", pairs, MakeGrid(0.2, 2.0, 0.1, 1, 1), SceneOptions(), ctx_, kTunings,
+                   1);
 }
 
 // The harness's exactness check fails on one ulp: the top of the search band moved by one ulp
@@ -303,7 +296,7 @@ TEST_F(RayCastVulkanParity, LeftMapsOnlyAwkwardSizes) {
 TEST_F(RayCastVulkanParity, OneUlpOfInputIsDetected) {
   const AnalyticScene scene = RockScene();
   const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
-  const terrain::DemGrid grid = Grid(-1.5, 3.6, 0.1, 31, 29);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 3.6, 0.1, 31, 29);
   const RayCastOptions o = SceneOptions();
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, o);
   CastParams params = MakeCastParams(o);
@@ -322,7 +315,7 @@ TEST_F(RayCastVulkanParity, OneUlpOfInputIsDetected) {
 TEST_F(RayCastVulkanParity, StreamedBatchesAndStripsMatchAllAtOnce) {
   const AnalyticScene scene = RockScene();
   const std::vector<RayCastPair> pairs = MastPairs(scene, 64, 48, true);
-  const terrain::DemGrid grid = Grid(-2.0, 4.2, 0.06, 67, 61);
+  const terrain::DemGrid grid = MakeGrid(-2.0, 4.2, 0.06, 67, 61);
   const RayCastOptions o = SceneOptions();
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, o);
   const CastParams params = MakeCastParams(o);
@@ -350,7 +343,7 @@ TEST_F(RayCastVulkanParity, StreamedBatchesAndStripsMatchAllAtOnce) {
 TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
   const AnalyticScene scene = RockScene();
   const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
-  const terrain::DemGrid grid = Grid(-1.5, 3.6, 0.1, 31, 29);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 3.6, 0.1, 31, 29);
   const RayCastOptions o = SceneOptions();
   const terrain::SiteDem direct =
       vk::RayCastDem(pairs, PreparePairs(pairs, grid, o), MakeCastParams(o), grid,

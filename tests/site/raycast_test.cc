@@ -20,20 +20,12 @@
 namespace terranav::site {
 namespace {
 
+using testing::MakeGrid;
+
 using testing::AnalyticRock;
 using testing::AnalyticScene;
 
 constexpr double kDeg = std::numbers::pi / 180;
-
-terrain::DemGrid Grid(double xmin, double ymax, double posting, int w, int h) {
-  terrain::DemGrid g;
-  g.x0_m = xmin;
-  g.y0_m = ymax;
-  g.posting_m = posting;
-  g.width = w;
-  g.height = h;
-  return g;
-}
 
 // A pair on a 1.5 m mast looking north and 35 degrees down: 96 px, f = 80 px (62 degrees), the
 // lander head's 0.5 m baseline.
@@ -50,7 +42,7 @@ TEST(RayCast, TiltedPlaneHeightsExact) {
   scene.slope_y = -0.08;
   scene.z0_m = 0.1;
   const std::vector<RayCastPair> pairs = {MastPair(scene)};
-  const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.1, 31, 46);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.1, 31, 46);
   for (Backend backend : {Backend::kCpuReference, Backend::kCpu}) {
     const terrain::SiteDem dem = RayCastDem(pairs, grid, {}, backend);
     long long seen = 0;
@@ -268,7 +260,7 @@ TEST(RayCast, BoxRockOcclusionsFromEitherCamera) {
   box.height_m = 0.6;
   scene.rocks = {box};
   const RayCastPair pair = MastPair(scene);
-  const terrain::DemGrid grid = Grid(-0.8, 3.6, 0.025, 65, 100);
+  const terrain::DemGrid grid = MakeGrid(-0.8, 3.6, 0.025, 65, 100);
   const SceneCounts n = CheckScene(scene, pair, grid, false);
   EXPECT_GT(n.clear, 3000);
   EXPECT_GE(n.hidden_left, 20);
@@ -288,7 +280,7 @@ TEST(RayCast, HemisphereRockHeightsAndShadows) {
   rock.radius_m = 0.4;
   scene.rocks = {rock};
   const RayCastPair pair = MastPair(scene);
-  const terrain::DemGrid grid = Grid(-0.8, 3.6, 0.025, 65, 100);
+  const terrain::DemGrid grid = MakeGrid(-0.8, 3.6, 0.025, 65, 100);
   const SceneCounts n = CheckScene(scene, pair, grid, true);
   EXPECT_GT(n.clear, 3000);
   EXPECT_GE(n.hidden_both, 100);
@@ -322,7 +314,7 @@ TEST(RayCast, InvalidDisparityUnseen) {
   AnalyticScene scene;
   scene.slope_x = 0.02;
   RayCastPair pair = MastPair(scene);
-  const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.1, 31, 46);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.1, 31, 46);
   const terrain::SiteDem clean = RayCastDem({pair}, grid, {}, Backend::kCpuReference);
   // A block of invalid pixels in the middle of the ground, and the sky (d = 0) made invalid.
   for (int v = 40; v < 56; ++v) {
@@ -379,7 +371,7 @@ TEST(RayCast, TwoPairsCombinedByPrecision) {
     }
   }
   const std::vector<RayCastPair> pairs = {a, b};
-  const terrain::DemGrid grid = Grid(-2.0, 5.0, 0.1, 41, 46);
+  const terrain::DemGrid grid = MakeGrid(-2.0, 5.0, 0.1, 41, 46);
   const terrain::SiteDem dem = RayCastDem(pairs, grid, {}, Backend::kCpuReference);
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, {});
   const CastParams params = MakeCastParams({});
@@ -446,7 +438,7 @@ TEST(RayCast, DeterministicAcrossRunsAndThreads) {
   rock.radius_m = 0.3;
   scene.rocks = {rock};
   const std::vector<RayCastPair> pairs = {MastPair(scene, 0), MastPair(scene, 20)};
-  const terrain::DemGrid grid = Grid(-1.5, 4.5, 0.05, 61, 81);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 4.5, 0.05, 61, 81);
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, {});
   const CastParams params = MakeCastParams({});
   terrain::SiteDem ref1 = UnseenDem(grid), ref2 = UnseenDem(grid);
@@ -506,7 +498,7 @@ void AddCorrelatedNoise(Image<float>& map, double sigma_px, uint32_t seed) {
 // Gaussian). Test seeds 9101-9108; development runs used seeds 1-8 (not these).
 TEST(RayCast, SigmaCalibratedOnNoisyDisparities) {
   AnalyticScene scene;  // the level plane z = 0
-  const terrain::DemGrid grid = Grid(-1.5, 5.0, 0.05, 61, 91);
+  const terrain::DemGrid grid = MakeGrid(-1.5, 5.0, 0.05, 61, 91);
   RayCastOptions options;
   options.disparity_sigma_px = 0.3;
   long long within = 0, total = 0;
@@ -538,7 +530,7 @@ TEST(RayCast, SigmaCalibratedOnNoisyDisparities) {
 TEST(RayCast, BadInputNamesFieldAndValue) {
   AnalyticScene scene;
   const RayCastPair pair = MastPair(scene);
-  const terrain::DemGrid grid = Grid(-1, 3, 0.1, 10, 10);
+  const terrain::DemGrid grid = MakeGrid(-1, 3, 0.1, 10, 10);
   auto message = [&](const std::vector<RayCastPair>& pairs, const terrain::DemGrid& g,
                      const RayCastOptions& o, Backend backend) -> std::string {
     try {
