@@ -18,6 +18,22 @@
 namespace terranav::site {
 namespace {
 
+// Disparities (x16) of `own` invalid where its view has no raw pixel under it (coverage below
+// full) or where its match, x + sign * d in the other view, has none.
+void InvalidateUncovered(const Image<uint8_t>& own, const Image<uint8_t>& other, int sign,
+                         Image<int16_t>& disparity_q4) {
+  const int w = disparity_q4.width(), h = disparity_q4.height();
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      int16_t& d = disparity_q4(x, y);
+      if (d == stereo::kInvalidDisparityQ4) continue;
+      const int xm = static_cast<int>(std::lround(x + sign * (d / 16.0)));
+      if (own(x, y) < 255 || xm < 0 || xm >= w || other(xm, y) < 255)
+        d = stereo::kInvalidDisparityQ4;
+    }
+  }
+}
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -296,6 +312,15 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
   // One matcher per distinct range, kept for the pairs that share it (a Vulkan matcher builds its
   // kernels when it is created).
   std::map<std::pair<int, int>, std::unique_ptr<stereo::StereoMatcher>> matchers;
+  // Where each rectified view has raw pixels under it: with alpha > 0 the rectified images carry
+  // borders that no raw pixel covers, uniform black that the matcher would match with anything
+  // (outliers of metres in both methods). Disparities there, or whose match falls there, are
+  // invalid.
+  Image<uint8_t> covered_left, covered_right;
+  if (!rectifier.passthrough()) {
+    const Image<uint8_t> full(w, h, 1, 255);
+    rectifier.Rectify(full, full, covered_left, covered_right);
+  }
   std::vector<RayCastPair> pairs(plan.pairs.size());
   for (size_t i = 0; i < plan.pairs.size(); ++i) {
     const LanderPairPlan& p = plan.pairs[i];
@@ -336,6 +361,10 @@ LanderDemResult ComputeLanderDem(const DatasetManifest& manifest, const LanderDe
         m = stereo::StereoMatcher::Create(so, backend, context);
       }
       m->Compute(rect_left, rect_right, disp_left, disp_right.view());
+      if (!covered_left.empty()) {
+        InvalidateUncovered(covered_left, covered_right, -1, disp_left);
+        InvalidateUncovered(covered_right, covered_left, +1, disp_right);
+      }
       res.stereo_backend = m->backend();
       res.stereo_device = m->device_name();
     }

@@ -65,19 +65,14 @@ struct LanderDemOptions {
   // The matcher's settings (StereoMatcherOptions' defaults); min_disparity and num_disparities are
   // replaced per pair by the geometric range.
   stereo::StereoMatcherOptions stereo;
-  // Rectification of the head's rig, once for every pair. Default alpha 1 (every raw pixel kept,
-  // black corners added) rather than the library's 0 (cropped to pixels valid in both views): the
-  // crop cuts the outer parts of each verged view, where the segment and ring overlaps are, and
-  // leaves wedges between segments and a ring between rings UNSEEN. Measured with the true head
-  // (tests/site/lander_dem_test.cc's acquisition, 128 px, 1 ring): 6591 cells 1.5-3 m from the
-  // mast instead of 3797 at the same median error (3.9 and 4.1 mm); a 256 px, 2-ring acquisition
-  // at 5 cm: 165 thousand cells seen instead of 105 thousand. The simulator's rect_* truth files
-  // are rendered at alpha 0.
-  stereo::RectifyOptions rectify = [] {
-    stereo::RectifyOptions r;
-    r.alpha = 1.0;
-    return r;
-  }();
+  // Rectification of the head's rig, once for every pair, at the library's alpha 0 (views cropped
+  // to pixels valid in both). Alpha 1 keeps every raw pixel and the segment and ring overlaps that
+  // the crop cuts (the 256 px, 2-ring acquisition at 5 cm: 165 thousand cells seen instead of 105
+  // thousand), but measured on dev_seed 101 of tests/site/dem_accuracy_test.cc (256 px, 2 rings,
+  // 2 cm) it brings outliers of metres at 5-10 m in both methods even with the uncovered borders
+  // masked (vertical line within 10 m: RMS 5.9 cm, occlusion correctness 89 %, both over the
+  // issue's targets), so it stays an option (--rectify-alpha) until their cause is found.
+  stereo::RectifyOptions rectify;
   RayCastOptions raycast;    // method kVerticalLine
   GriddingOptions gridding;  // method kGridding
   // Keep every pair's raw left image for the mesh texture (LanderDemResult::views).
