@@ -253,12 +253,7 @@ LineHit CastLine(const PairConstants& pc, ImageView<const float> left_px,
             return hit;
           }
         }
-        const float depth = 1.0f / ss;
-        hit.outcome = LineOutcome::kSeen;
-        hit.height_m = zs;
-        hit.sigma_m = std::max(((params.sigma_px * depth) * std::abs(zs - pc.cam_z_m)) / pc.fb_px_m,
-                               kMinSigmaM);
-        return hit;
+        return SeenHit(pc, params, zs, ss);  // step 8
       }
       prev_k = k;
       prev_r = b.r[i];

@@ -78,6 +78,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -190,6 +191,18 @@ inline bool ClipToImage(float u0, float v0, float du, float dv, int width, int h
     }
   }
   return t1 > t0;
+}
+
+// Step 8: the hit of a crossing seen in the pair, at height z_m and inverse depth s (1 / Z);
+// the one sigma formula of the CPU paths (the shader writes the same operations).
+inline LineHit SeenHit(const PairConstants& pc, const CastParams& params, float z_m, float s) {
+  const float depth = 1.0f / s;
+  LineHit hit;
+  hit.outcome = LineOutcome::kSeen;
+  hit.height_m = z_m;
+  hit.sigma_m =
+      std::max(((params.sigma_px * depth) * std::abs(z_m - pc.cam_z_m)) / pc.fb_px_m, kMinSigmaM);
+  return hit;
 }
 
 namespace ref {
