@@ -54,10 +54,13 @@ function(terranav_add_test name)
   gtest_discover_tests(${name} TEST_PREFIX ${prefix} DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT ${ARG_TIMEOUT})
   set(labels "${ARG_LABELS}")
-  # A sanitizer build runs only the unit and parity labels (the asan test preset): the accuracy,
-  # realdata and slow-only binaries are left out of its `all` to save CI build time. Their tests
-  # then show as NOT_BUILT placeholders without labels, which the preset's label filter skips.
-  if(TERRANAV_SANITIZE AND NOT "${labels}" MATCHES "(^|;| )(unit|parity)(;| |$)")
+  # A sanitizer build runs only the unit and parity labels, less the cli label (the asan test
+  # preset): the accuracy, realdata and slow-only binaries, and the tests of the terranav binary
+  # (which the sanitizer build does not link: tools/CMakeLists.txt), are left out of its `all` to
+  # save CI build time. Their tests then show as NOT_BUILT placeholders without labels, which the
+  # preset's label filter skips.
+  if(TERRANAV_SANITIZE AND (NOT "${labels}" MATCHES "(^|;| )(unit|parity)(;| |$)"
+                            OR "${labels}" MATCHES "(^|;| )cli(;| |$)"))
     set_target_properties(${name} PROPERTIES EXCLUDE_FROM_ALL TRUE)
   endif()
   set(script "${CMAKE_CURRENT_BINARY_DIR}/${name}_props.cmake")

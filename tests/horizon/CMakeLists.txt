@@ -16,7 +16,7 @@ foreach(_case bad-path bad-args mars)
   add_test(NAME horizon_cli_view_${_case}
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/view_cli_test.sh ${_case} $<TARGET_FILE:terranav>
                    ${PROJECT_SOURCE_DIR}/../shared/data ${CMAKE_CURRENT_BINARY_DIR}/cli_view_${_case})
-  set_tests_properties(horizon_cli_view_${_case} PROPERTIES LABELS "unit" TIMEOUT 120 SKIP_RETURN_CODE 77)
+  set_tests_properties(horizon_cli_view_${_case} PROPERTIES LABELS "unit;cli" TIMEOUT 120 SKIP_RETURN_CODE 77)
 endforeach()
 
 # Horizon rendering: analytic accuracy, CPU paths, seams, bad input, Vulkan parity,

@@ -16,7 +16,7 @@ terranav_add_test(plan_planner_test
 terranav_add_test(plan_cli_test
   SOURCES plan_cli_test.cc
   DEPS terranav_terrain GDAL::GDAL
-  LABELS unit)
+  LABELS unit cli)
 add_dependencies(plan_cli_test terranav)
 target_compile_definitions(plan_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>"
                            TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

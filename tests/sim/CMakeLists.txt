@@ -26,7 +26,7 @@ foreach(_bad "--slip-mean;-0.1" "--slip-mean;0.9" "--slip-sigma;nan" "--slip-slo
   list(GET _bad 1 _value)
   string(MAKE_C_IDENTIFIER "${_flag}_${_value}" _id)
   add_test(NAME sim_cli_bad_odometry${_id} COMMAND sh -c "$<TARGET_FILE:terranav> simulate traverse -o ${_sim_cli_out}/bad_odo --extent-m 16 ${_flag} ${_value} 2>${_sim_cli_out}/bad_odo${_id}.err; rc=$?; test $rc -eq 2 && grep -q -- '${_flag}' ${_sim_cli_out}/bad_odo${_id}.err && test ! -e ${_sim_cli_out}/bad_odo")
-  set_tests_properties(sim_cli_bad_odometry${_id} PROPERTIES LABELS "unit" TIMEOUT 60)
+  set_tests_properties(sim_cli_bad_odometry${_id} PROPERTIES LABELS "unit;cli" TIMEOUT 60)
 endforeach()
 # Bad input exits with the documented codes: 2 for an impossible path or no output, 3 for an unreadable DEM.
 add_test(NAME sim_cli_impossible_path COMMAND sh -c "$<TARGET_FILE:terranav> simulate traverse -o ${_sim_cli_out}/bad --extent-m 16 --path-xy-m '0,0;40,0'; test $? -eq 2")
@@ -36,4 +36,4 @@ add_test(NAME sim_cli_unknown_dem COMMAND sh -c "$<TARGET_FILE:terranav> simulat
 add_test(NAME cli_threads_option COMMAND sh -c "$<TARGET_FILE:terranav> --threads 1 simulate terrain -o ${_sim_cli_out}/threads1 --seed 2 --extent-m 8 && $<TARGET_FILE:terranav> simulate terrain -o ${_sim_cli_out}/threads2 --seed 2 --extent-m 8 --threads 2 && cmp ${_sim_cli_out}/threads1/truth/terrain.tif ${_sim_cli_out}/threads2/truth/terrain.tif && { $<TARGET_FILE:terranav> --threads -1 devices; test $? -eq 2; }")
 set_tests_properties(sim_cli_lander sim_cli_traverse sim_cli_traverse_odometry_model sim_cli_view sim_cli_terrain sim_cli_deprecated_flags
                      sim_cli_impossible_path sim_cli_no_output sim_cli_unknown_dem cli_threads_option
-                     PROPERTIES LABELS "unit" TIMEOUT 120)
+                     PROPERTIES LABELS "unit;cli" TIMEOUT 120)

@@ -51,6 +51,6 @@ terranav_add_test(rectify_point_cloud_test
 terranav_add_test(stereo_cli_test
   SOURCES stereo_cli_test.cc
   DEPS terranav_core
-  LABELS unit)
+  LABELS unit cli)
 add_dependencies(stereo_cli_test terranav)
 target_compile_definitions(stereo_cli_test PRIVATE TERRANAV_BINARY_DIR_DEFAULT="${PROJECT_BINARY_DIR}")

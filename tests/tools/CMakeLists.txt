@@ -2,7 +2,7 @@
 terranav_add_test(cli_test
   SOURCES cli_test.cc
   DEPS terranav_core
-  LABELS unit)
+  LABELS unit cli)
 add_dependencies(cli_test terranav)
 target_compile_definitions(cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 
@@ -10,7 +10,7 @@ target_compile_definitions(cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav
 terranav_add_test(dataset_cli_test
   SOURCES dataset_cli_test.cc
   DEPS terranav_core
-  LABELS unit)
+  LABELS unit cli)
 add_dependencies(dataset_cli_test terranav)
 target_compile_definitions(dataset_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 
@@ -19,7 +19,7 @@ target_compile_definitions(dataset_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:
 terranav_add_test(bad_input_cli_test
   SOURCES bad_input_cli_test.cc
   DEPS terranav_core terranav_terrain GDAL::GDAL
-  LABELS unit)
+  LABELS unit cli)
 target_include_directories(bad_input_cli_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 add_dependencies(bad_input_cli_test terranav)
 target_compile_definitions(bad_input_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
@@ -28,7 +28,7 @@ target_compile_definitions(bad_input_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FIL
 terranav_add_test(readers_cli_test
   SOURCES readers_cli_test.cc
   DEPS terranav_core
-  LABELS unit)
+  LABELS unit cli)
 add_dependencies(readers_cli_test terranav)
 target_compile_definitions(readers_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 
