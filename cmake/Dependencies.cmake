@@ -15,6 +15,8 @@ terranav_require(nlohmann_json nlohmann-json3-dev)
 terranav_require(CLI11 libcli11-dev)
 # GDAL: the simulator and the tile pyramid read elevation models through it.
 terranav_require(GDAL libgdal-dev)
+# Ceres: the visual odometry's refinement and its covariance (nav).
+terranav_require(Ceres libceres-dev)
 
 terranav_require(Vulkan "libvulkan-dev glslang-tools" COMPONENTS glslangValidator)
 find_program(TERRANAV_SPIRV_VAL spirv-val)
