@@ -17,3 +17,5 @@ terranav_add_bench(bench_horizon_render SOURCES bench_horizon_render.cc
 target_compile_definitions(bench_horizon_render PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 terranav_add_bench(bench_plan SOURCES bench_plan.cc DEPS terranav_plan)
 target_compile_definitions(bench_plan PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+terranav_add_bench(bench_nav SOURCES bench_nav.cc DEPS terranav_nav terranav_stereo opencv_imgcodecs opencv_imgproc)
+target_compile_definitions(bench_nav PRIVATE TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -11,6 +11,7 @@ add_executable(terranav
   cmd_horizon_render.cc
   cmd_horizon_view.cc
   cmd_plan.cc
+  cmd_odometry.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
 # The shipped rover JSONs (cmd_plan.cc finds them beside the installed binary, else here).

@@ -35,6 +35,7 @@ void AddStereoCommand(CLI::App& app, Runner* run);
 void AddSimulateCommand(CLI::App& app, Runner* run);
 void AddTilesCommand(CLI::App& app, Runner* run);
 void AddPlanCommand(CLI::App& app, Runner* run);
+void AddOdometryCommand(CLI::App& app, Runner* run);
 // `simulate traverse --path-json` (cmd_plan.cc): drives a planned path over a terrain with the
 // contact-plane model, prints the report (and writes it to report_path unless empty); exit 1 on a
 // tip-over, collision or tether overrun.

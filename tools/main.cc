@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     cli::AddTilesCommand(app, &run);
     cli::AddHorizonCommand(app, &run);
     cli::AddPlanCommand(app, &run);
+    cli::AddOdometryCommand(app, &run);
   } catch (const std::exception& e) {  // a CLI definition error is a bug; still no abort
     std::cerr << "terranav: internal error while setting up the command line: " << e.what() << '\n';
     return cli::kExitFailed;

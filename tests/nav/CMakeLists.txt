@@ -5,3 +5,21 @@ terranav_add_test(nav_kitti_test
   SOURCES nav_kitti_test.cc
   DEPS terranav_nav
   LABELS accuracy realdata)
+terranav_add_test(nav_vo_test
+  SOURCES nav_vo_test.cc
+  DEPS terranav_nav opencv_imgproc
+  LABELS unit)
+terranav_add_test(nav_cli_test
+  SOURCES nav_cli_test.cc
+  DEPS terranav_nav opencv_imgcodecs opencv_imgproc
+  LABELS unit realdata)
+add_dependencies(nav_cli_test terranav)
+target_compile_definitions(nav_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+if(TERRANAV_WITH_EGL)
+  terranav_add_test(nav_traverse_test
+    SOURCES nav_traverse_test.cc
+    DEPS terranav_nav
+    LABELS accuracy)
+  add_dependencies(nav_traverse_test terranav)
+  target_compile_definitions(nav_traverse_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
+endif()

@@ -120,11 +120,28 @@ inline constexpr double kHierarchicalCostRel = 0.05;
 // values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
 inline constexpr double kCostMapTermAbs = 1e-6;
 
+// Kabsch on exact synthetic correspondences (tests/nav/nav_vo_test.cc): an SVD of a 3x3 matrix
+// of sums of ~20 products of 10 m coordinates rounds at ~1e-14; 1e-9 (rad, m) leaves room.
+inline constexpr double kKabschExact = 1e-9;
+// RANSAC's re-fit on 70 inliers with 5 mm Gaussian noise: the centroid's error is 5 mm / sqrt(70)
+// = 0.6 mm, plus the rotation's lever arm at 10 m; 5 mm is several times that.
+inline constexpr double kRansacNoisyM = 0.005;
+// Odometry on the rendered textured plane at 4 m (320x240, f 270 px, 0.3 m baseline): disparity
+// 20 px, one disparity sigma (0.1-0.3 px after bilinear rendering) is 2-6 cm of depth per point,
+// averaged over hundreds of points to ~2-3 mm; 1 cm and 0.1 degree bound a working estimate and
+// fail on any convention error (a sign or frame mistake moves the 0.15 m step by centimetres).
+inline constexpr double kVoPlaneTranslationM = 0.01;
+inline constexpr double kVoPlaneRotationRad = 0.1 * 3.14159265358979 / 180;
 // Visual odometry on KITTI (tests/nav/nav_kitti_test.cc), mean per-frame-pair errors. MEASURED on
 // the development sequence 06 (see that test); the bounds are asserted on the held-out sequence 01.
 inline constexpr double kKittiOrbTranslationPct = 99;
 inline constexpr double kKittiOrbRotationDegPerM = 99;
 inline constexpr double kKittiSiftTranslationPct = 99;
 inline constexpr double kKittiSiftRotationDegPerM = 99;
+
+// Simulated traverse drift (tests/nav/nav_traverse_test.cc): the issue's target, 1.5 % of the
+// distance driven (issue 15; the paper's localizer beats wheel odometry by 60 %), RMS position
+// error after a rigid alignment.
+inline constexpr double kTraverseDriftPct = 1.5;
 
 }  // namespace terranav::testing
