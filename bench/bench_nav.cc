@@ -1,6 +1,7 @@
 // Visual odometry per frame at the rover camera's 1388x1038 and at half size (694x519), ORB and
 // SIFT, with its stages as counters (ms), next to the dense stereo matcher (fast CPU path) on the
-// same pair. Frames: KITTI sequence 06 frames 0-1 of ../shared/data resampled to each size (the
+// same pair. Cases: width, height, features (0 ORB, 1 SIFT), depth (0 disparity map, 1 left-right
+// keypoint matching). Frames: KITTI sequence 06 frames 0-1 of ../shared/data resampled to each size (the
 // intrinsics scaled with them), so that the texture is a real scene's.
 #include <benchmark/benchmark.h>
 
@@ -24,6 +25,7 @@ std::string DataDir() {
 struct Frames {
   StereoRig rig;
   Image<uint8_t> left[2], right[2];
+  Image<float> disparity_px[2];  // the dense matcher's maps, made before any timing
 };
 
 Frames Load(int width, int height) {
@@ -49,15 +51,25 @@ Frames Load(int width, int height) {
       (side ? f.right : f.left)[i] = Image<uint8_t>::FromView(FromCvMat<const uint8_t>(dst));
     }
   }
+  stereo::StereoMatcherOptions so;
+  so.num_disparities = 128;
+  auto m = stereo::StereoMatcher::Create(so, Backend::kCpu);
+  for (int i = 0; i < 2; ++i) {
+    Image<int16_t> q4(width, height);
+    m->Compute(f.left[i], f.right[i], q4);
+    f.disparity_px[i] = stereo::DisparityQ4ToFloat(q4);
+  }
   return f;
 }
 
 void BM_VisualOdometry(benchmark::State& state) {
   const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
   const FeatureType features = state.range(2) ? FeatureType::kSift : FeatureType::kOrb;
+  const DepthSource depth = state.range(3) ? DepthSource::kStereoMatch : DepthSource::kDisparityMap;
   const Frames f = Load(width, height);
   VisualOdometryOptions o;
   o.features = features;
+  o.depth = depth;
   VisualOdometry vo(f.rig, o);
   TimingReport stages;
   int frames = 0, tracked = 0;
@@ -66,6 +78,7 @@ void BM_VisualOdometry(benchmark::State& state) {
     StereoFrameInput in;
     in.left = f.left[k % 2];
     in.right = f.right[k % 2];
+    in.disparity_px = f.disparity_px[k % 2];
     in.time_s = 0.1 * k;
     const VisualOdometryResult r = vo.Process(in);
     ++k;
@@ -78,7 +91,8 @@ void BM_VisualOdometry(benchmark::State& state) {
     state.counters[s.stage + "_ms"] = s.ms / std::max(1, frames);
   }
   state.counters["tracked_share"] = frames ? static_cast<double>(tracked) / frames : 0;
-  state.SetLabel(FeatureTypeName(features) + " cpu");
+  state.SetLabel(FeatureTypeName(features) + ", depth " + DepthSourceName(depth) +
+                 (depth == DepthSource::kDisparityMap ? " (matcher time not included)" : ""));
 }
 
 void BM_StereoMatcher(benchmark::State& state) {
@@ -94,10 +108,12 @@ void BM_StereoMatcher(benchmark::State& state) {
 }
 
 BENCHMARK(BM_VisualOdometry)
-    ->Args({1388, 1038, 0})
-    ->Args({694, 519, 0})
-    ->Args({1388, 1038, 1})
-    ->Args({694, 519, 1})
+    ->Args({1388, 1038, 0, 0})
+    ->Args({694, 519, 0, 0})
+    ->Args({1388, 1038, 0, 1})
+    ->Args({694, 519, 0, 1})
+    ->Args({1388, 1038, 1, 0})
+    ->Args({694, 519, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0);
 BENCHMARK(BM_StereoMatcher)

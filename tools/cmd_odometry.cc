@@ -22,7 +22,7 @@ namespace {
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
 struct OdometryArgs {
-  std::string manifest, kitti, out, png, features = "orb", depth = "stereo-match";
+  std::string manifest, kitti, out, png, features = "orb", depth = "disparity-map";
 };
 
 // The level camera's rover frame (x forward = camera z, y left = -camera x, z up = -camera y):

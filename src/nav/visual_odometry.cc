@@ -204,6 +204,28 @@ struct ReprojectionCost {
   double ul, vl, ur;
 };
 
+// The same residuals the other way: a current point, moved into the reference frame by
+// reference_from_current, against its reference observations. Used with `symmetric_refinement`.
+struct ReverseReprojectionCost {
+  ReverseReprojectionCost(const Intrinsics& intrinsics, const Eigen::Vector3d& point,
+                          double u_left, double v_left, double u_right)
+      : k(intrinsics), cur_point(point), ul(u_left), vl(v_left), ur(u_right) {}
+  template <typename T>
+  bool operator()(const T* rotation, const T* translation, T* residual) const {
+    const T c[3] = {T(cur_point.x()), T(cur_point.y()), T(cur_point.z())};
+    T p[3];
+    ceres::AngleAxisRotatePoint(rotation, c, p);
+    for (int i = 0; i < 3; ++i) p[i] += translation[i];
+    residual[0] = T(k.f) * p[0] / p[2] + T(k.cx) - T(ul);
+    residual[1] = T(k.fy) * p[1] / p[2] + T(k.cy) - T(vl);
+    residual[2] = T(k.f) * (p[0] - T(k.baseline_m)) / p[2] + T(k.cx) - T(ur);
+    return true;
+  }
+  Intrinsics k;
+  Eigen::Vector3d cur_point;
+  double ul, vl, ur;
+};
+
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d s;
   s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
@@ -307,6 +329,7 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
     ScopedStageTimer t(diag.timing, "detect");
     left_kps = Bucket(m.Detect(left, *m.detector), cam.width, cam.height, o);
     if (!left_kps.empty()) m.detector->compute(left, left_kps, left_desc);
+    diag.features_left = static_cast<int>(left_kps.size());
   }
   {
     ScopedStageTimer t(diag.timing, "stereo");
@@ -547,6 +570,12 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
       auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 3, 3, 3>(
           new ReprojectionCost(m.k, a[i], cur_px[i].x, cur_px[i].y, cur_px[i].x - cur_d[i]));
       problem.AddResidualBlock(cost, new ceres::HuberLoss(o.huber_px), w, tr);
+      if (o.symmetric_refinement) {
+        const cv::Point2f& rp = ref.left_px[ri[i]];
+        auto* back = new ceres::AutoDiffCostFunction<ReverseReprojectionCost, 3, 3, 3>(
+            new ReverseReprojectionCost(m.k, b[i], rp.x, rp.y, rp.x - ref.disparity_px[ri[i]]));
+        problem.AddResidualBlock(back, new ceres::HuberLoss(o.huber_px), w, tr);
+      }
     }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
@@ -578,7 +607,7 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
       // A posteriori: residuals in pixels of unknown sigma; scale by their variance factor.
       double cost_value = 0;
       problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost_value, nullptr, nullptr, nullptr);
-      const double dof = 3.0 * rr.inliers.size() - 6;
+      const double dof = (o.symmetric_refinement ? 6.0 : 3.0) * rr.inliers.size() - 6;
       const double s2 = dof > 0 ? 2 * cost_value / dof : 1.0;
       cov = c * s2;
     } else if (!ok) {

@@ -1,10 +1,16 @@
 # Nav module tests: the rigid fit and its RANSAC, the odometry's covariance and lost-frame
 # behaviour (unit), KITTI relative errors (realdata accuracy), a simulated traverse's drift against
 # the truth and the wheel odometry (accuracy), the CLI (outputs, truth-free copy, bad input).
+# KITTI with ORB (a few seconds) in CI; SIFT (2-3 s a frame on 2 cores) with the slow label.
 terranav_add_test(nav_kitti_test
   SOURCES nav_kitti_test.cc
-  DEPS terranav_nav
+  DEPS terranav_nav terranav_stereo
   LABELS accuracy realdata)
+terranav_add_test(nav_kitti_sift_test
+  SOURCES nav_kitti_test.cc
+  DEPS terranav_nav terranav_stereo
+  LABELS accuracy realdata slow)
+target_compile_definitions(nav_kitti_sift_test PRIVATE TN_KITTI_SIFT=1)
 terranav_add_test(nav_vo_test
   SOURCES nav_vo_test.cc
   DEPS terranav_nav opencv_imgproc
@@ -19,7 +25,7 @@ if(TERRANAV_WITH_EGL)
   terranav_add_test(nav_traverse_test
     SOURCES nav_traverse_test.cc
     DEPS terranav_nav
-    LABELS accuracy)
+    LABELS accuracy slow)
   add_dependencies(nav_traverse_test terranav)
   target_compile_definitions(nav_traverse_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 endif()

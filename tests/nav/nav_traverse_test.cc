@@ -1,7 +1,10 @@
 // A simulated traverse (a minute of driving at 0.8 m/s, 320x240 at 2 Hz: 120 frames) through
 // `terranav simulate traverse` and `terranav odometry`: drift, the RMS position error after a
 // rigid alignment as a share of the distance driven, of the visual odometry against the truth,
-// and against the wheel odometry's drift (README.md, "Visual odometry").
+// and against the wheel odometry's drift (README.md, "Visual odometry"). The corner is rounded in
+// 22.5 degree steps: the simulator turns the rover on the spot at a waypoint, and a 90 degree turn
+// between two frames leaves no view in common (every frame then is lost). Simulating takes about a
+// minute on 2 cores: the slow label.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -33,7 +36,7 @@ TEST(SimulatedTraverse, VisualOdometryDriftsLessThanWheelOdometry) {
   const std::string dir = base + "/traverse";
   const auto sim = Exec(
       "simulate traverse --seed 5 --width-px 320 --height-px 240 --duration-s 59.5 "
-      "--path-xy-m '-14,-14;14,-14;14,14' -o " + dir);
+      "--path-xy-m '-14,-14;8,-14;10.3,-13.54;12.24,-12.24;13.54,-10.3;14,-8;14,14' -o " + dir);
   const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
   if (sim.code == 4 && !(require && std::string(require) == "1")) {
     GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 makes this a failure)";

@@ -78,6 +78,13 @@ TEST(RansacRigid, FindsTheInliersAmongThirtyPercentOutliers) {
 // ---- the whole odometry on a textured plane ----
 constexpr int kW = 320, kH = 240;
 
+// The rendered pairs come without a disparity map: depth by left-right keypoint matching.
+VisualOdometryOptions MatchOptions() {
+  VisualOdometryOptions o;
+  o.depth = DepthSource::kStereoMatch;
+  return o;
+}
+
 StereoRig TestRig() {
   StereoRig rig;
   rig.left = PinholeCamera{kW, kH, 270, 270, 159.5, 119.5, {}};
@@ -141,7 +148,7 @@ Rigid3d Step(int k) {  // the k-th pose: forward 0.15 m a frame, turning 1 degre
 
 TEST(VisualOdometry, TracksAKnownMotionWithASaneCovariance) {
   const cv::Mat tex = Texture();
-  VisualOdometry vo(TestRig());
+  VisualOdometry vo(TestRig(), MatchOptions());
   const VisualOdometryResult r0 = Feed(vo, RenderPair(tex, Step(0)), 0);
   EXPECT_EQ(r0.status, FrameStatus::kFirst);
   for (int k = 1; k <= 2; ++k) {
@@ -171,7 +178,7 @@ TEST(VisualOdometry, NoisierImagesGiveALargerCovariance) {
   const cv::Mat tex = Texture();
   double trace[2] = {0, 0};
   for (int noisy = 0; noisy < 2; ++noisy) {
-    VisualOdometry vo(TestRig());
+    VisualOdometry vo(TestRig(), MatchOptions());
     for (int k = 0; k <= 1; ++k) {
       Views v = RenderPair(tex, Step(k));
       if (noisy) {
@@ -197,7 +204,7 @@ TEST(VisualOdometry, NoisierImagesGiveALargerCovariance) {
 
 TEST(VisualOdometry, BlackFrameIsLostAndTheNextFrameRestartsFromTheLastGoodOne) {
   const cv::Mat tex = Texture();
-  VisualOdometry vo(TestRig());
+  VisualOdometry vo(TestRig(), MatchOptions());
   ASSERT_EQ(Feed(vo, RenderPair(tex, Step(0)), 0).status, FrameStatus::kFirst);
   const VisualOdometryResult good = Feed(vo, RenderPair(tex, Step(1)), 0.5);
   ASSERT_EQ(good.status, FrameStatus::kTracked);
@@ -217,7 +224,7 @@ TEST(VisualOdometry, BlackFrameIsLostAndTheNextFrameRestartsFromTheLastGoodOne) 
 
 TEST(VisualOdometry, BlurredFrameIsLostOrTrackedNeverAJump) {
   const cv::Mat tex = Texture();
-  VisualOdometry vo(TestRig());
+  VisualOdometry vo(TestRig(), MatchOptions());
   ASSERT_EQ(Feed(vo, RenderPair(tex, Step(0)), 0).status, FrameStatus::kFirst);
   Views v = RenderPair(tex, Step(1));
   for (Image<uint8_t>* img : {&v.left, &v.right}) {
@@ -235,7 +242,7 @@ TEST(VisualOdometry, BlurredFrameIsLostOrTrackedNeverAJump) {
 
 TEST(VisualOdometry, OneFrameAndWrongSizes) {
   const cv::Mat tex = Texture();
-  VisualOdometry vo(TestRig());
+  VisualOdometry vo(TestRig(), MatchOptions());
   const VisualOdometryResult r = Feed(vo, RenderPair(tex, Step(0)), 0);
   EXPECT_EQ(r.status, FrameStatus::kFirst);
   EXPECT_EQ(r.first_from_current.translation().norm(), 0.0);
@@ -250,7 +257,7 @@ TEST(VisualOdometry, OneFrameAndWrongSizes) {
   o.depth = DepthSource::kDisparityMap;
   VisualOdometry needs_map(TestRig(), o);
   EXPECT_THROW(Feed(needs_map, RenderPair(tex, Step(0)), 0), InvalidArgument);
-  o = {};
+  o = MatchOptions();
   o.per_bucket = 0;
   EXPECT_THROW(VisualOdometry(TestRig(), o), InvalidArgument);
   StereoRig verged = TestRig();

@@ -32,7 +32,10 @@ DepthSource ParseDepthSource(const std::string& s);    // throws InvalidArgument
 
 struct VisualOdometryOptions {
   FeatureType features = FeatureType::kOrb;  // ORB for speed (README.md, "Visual odometry")
-  DepthSource depth = DepthSource::kStereoMatch;
+  // Depth from the dense disparity map by default: on KITTI seq06 with ORB, 3.35 % translation
+  // error against 4.16 % for left-right keypoint matching (tests/nav/nav_kitti_test.cc,
+  // DepthSourcesCompared), and the rover computes that map anyway for its terrain (SPEC.md 2.1).
+  DepthSource depth = DepthSource::kDisparityMap;
   // Bucketing: the image is cut into buckets_x x buckets_y cells and the keypoints of strongest
   // response are kept, at most per_bucket in each, so that motion is constrained from every part
   // of the view rather than from the one most textured patch.
@@ -70,6 +73,10 @@ struct VisualOdometryOptions {
   // Ceres refinement: Huber loss scale [px], iterations.
   double huber_px = 1.0;          // (0, 100]
   int refine_max_iterations = 20;  // [0, 1000]; 0: no refinement (RANSAC's Kabsch pose)
+  // Also the reprojection of the current frame's points into the reference images (both frames'
+  // depth errors then weigh alike). Off: no gain measured on KITTI seq06 (4.23 % against 4.16 %
+  // translation error with ORB), at twice the residuals.
+  bool symmetric_refinement = false;
   double max_depth_m = 80;         // points farther than this carry no translation [m] (0, 1e4]
   // Lost-frame rules.
   int min_features = 30;   // keypoints with depth a frame needs [3, 100000]
