@@ -1,8 +1,8 @@
 // Visual odometry per frame at the rover camera's 1388x1038 and at half size (694x519), ORB and
 // SIFT, with its stages as counters (ms), next to the dense stereo matcher (fast CPU path) on the
 // same pair. Cases: width, height, features (0 ORB, 1 SIFT), depth (0 disparity map, 1 left-right
-// keypoint matching). Frames: KITTI sequence 06 frames 0-1 of ../shared/data resampled to each size (the
-// intrinsics scaled with them), so that the texture is a real scene's.
+// keypoint matching). Frames: KITTI sequence 06 frames 0-1 of ../shared/data resampled to each size
+// (the intrinsics scaled with them), so that the texture is a real scene's.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -44,8 +44,8 @@ Frames Load(int width, int height) {
   f.rig.right_from_left = seq.rig.right_from_left;
   for (int i = 0; i < 2; ++i) {
     for (int side = 0; side < 2; ++side) {
-      const cv::Mat src = cv::imread(side ? seq.right_images[i] : seq.left_images[i],
-                                     cv::IMREAD_GRAYSCALE);
+      const cv::Mat src =
+          cv::imread(side ? seq.right_images[i] : seq.left_images[i], cv::IMREAD_GRAYSCALE);
       cv::Mat dst;
       cv::resize(src, dst, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
       (side ? f.right : f.left)[i] = Image<uint8_t>::FromView(FromCvMat<const uint8_t>(dst));

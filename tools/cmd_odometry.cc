@@ -77,8 +77,8 @@ int RunOdometry(const OdometryArgs& a) {
 
   // What the rover has: the rig, the start pose, the images (never the truth).
   StereoRig rig;
-  Rigid3d site_from_first;       // the first left camera in the site frame
-  Rigid3d camera_from_rover;     // the rover origin seen from the left camera
+  Rigid3d site_from_first;    // the first left camera in the site frame
+  Rigid3d camera_from_rover;  // the rover origin seen from the left camera
   std::vector<FrameSource> frames;
   std::vector<nav::TrackRow> wheel;  // the rover's own wheel odometry, for the drawing
   std::string dataset_folder;
@@ -127,7 +127,8 @@ int RunOdometry(const OdometryArgs& a) {
   for (size_t i = 0; i < frames.size(); ++i) {
     const Image<uint8_t> left = ReadGray8(frames[i].left);
     const Image<uint8_t> right = ReadGray8(frames[i].right);
-    for (const auto& [img, path] : {std::pair{&left, &frames[i].left}, {&right, &frames[i].right}}) {
+    for (const auto& [img, path] :
+         {std::pair{&left, &frames[i].left}, {&right, &frames[i].right}}) {
       TN_CHECK(img->width() == rig.left.width && img->height() == rig.left.height, IoError,
                *path << ": image is " << img->width() << "x" << img->height()
                      << ", the rig's cameras are " << rig.left.width << "x" << rig.left.height);
@@ -170,7 +171,8 @@ int RunOdometry(const OdometryArgs& a) {
     std::error_code ec;
     if (!kitti && std::filesystem::exists(dataset_folder + "/truth.json", ec)) {
       plots.push_back({"truth (evaluation only)",
-                       nav::ReadTrackCsv(dataset_folder + "/truth/track.csv"), {40, 160, 40}});
+                       nav::ReadTrackCsv(dataset_folder + "/truth/track.csv"),
+                       {40, 160, 40}});
     } else if (kitti && std::filesystem::exists(a.kitti + "/poses.txt", ec)) {
       std::vector<nav::TrackRow> truth;
       const std::vector<Rigid3d> poses = nav::ReadKittiPoses(a.kitti + "/poses.txt");
@@ -181,8 +183,9 @@ int RunOdometry(const OdometryArgs& a) {
       }
       plots.push_back({"truth, poses.txt (evaluation only)", truth, {40, 160, 40}});
     }
-    nav::WriteTrackPng(png_tmp, plots, "terranav odometry: " + std::to_string(frames.size()) +
-                                           " frames, " + std::to_string(lost) + " lost");
+    nav::WriteTrackPng(png_tmp, plots,
+                       "terranav odometry: " + std::to_string(frames.size()) + " frames, " +
+                           std::to_string(lost) + " lost");
   }
   txn.Commit();
   std::ostringstream line;

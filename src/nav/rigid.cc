@@ -45,9 +45,9 @@ bool EstimateRigidKabsch(const std::vector<Eigen::Vector3d>& a,
 
 namespace {
 double DistanceError(const Rigid3d& b_from_a, int i, const void* context) {
-  const auto* ab =
-      static_cast<const std::pair<const std::vector<Eigen::Vector3d>*,
-                                  const std::vector<Eigen::Vector3d>*>*>(context);
+  const auto* ab = static_cast<
+      const std::pair<const std::vector<Eigen::Vector3d>*, const std::vector<Eigen::Vector3d>*>*>(
+      context);
   return ((*ab->second)[i] - b_from_a * (*ab->first)[i]).norm();
 }
 }  // namespace
@@ -65,8 +65,8 @@ RigidRansacResult RansacRigid(const std::vector<Eigen::Vector3d>& a,
   RigidRansacResult best;
   const int n = static_cast<int>(a.size());
   if (n < 3) return best;
-  const std::pair<const std::vector<Eigen::Vector3d>*, const std::vector<Eigen::Vector3d>*> ab{
-      &a, &b};
+  const std::pair<const std::vector<Eigen::Vector3d>*, const std::vector<Eigen::Vector3d>*> ab{&a,
+                                                                                               &b};
   if (error == nullptr) {
     error = &DistanceError;
     context = &ab;

@@ -91,8 +91,8 @@ std::vector<TrackRow> ReadTrackCsv(const std::string& path) {
   const std::vector<std::string> header = SplitCsv(line);
   const std::vector<std::string> want = SplitCsv(kTrackCsvHeader);
   TN_CHECK(header.size() >= want.size() && std::equal(want.begin(), want.end(), header.begin()),
-           IoError, path << ": line 1: header '" << line << "' must begin with '" << kTrackCsvHeader
-                         << "'");
+           IoError,
+           path << ": line 1: header '" << line << "' must begin with '" << kTrackCsvHeader << "'");
   std::vector<TrackRow> rows;
   int line_no = 1;
   while (std::getline(in, line)) {
@@ -103,7 +103,8 @@ std::vector<TrackRow> ReadTrackCsv(const std::string& path) {
              path << ": line " << line_no << ": " << f.size() << " fields, need " << want.size());
     auto num = [&](size_t c, bool required) -> double {
       if (f[c].empty()) {
-        TN_CHECK(!required, IoError, path << ": line " << line_no << ": " << want[c] << " is empty");
+        TN_CHECK(!required, IoError,
+                 path << ": line " << line_no << ": " << want[c] << " is empty");
         return NAN;
       }
       size_t used = 0;
@@ -238,8 +239,9 @@ KittiSequence ReadKittiSequence(const std::string& dir) {
     ++line_no;
     std::vector<double> v = ReadNumbersLine(calib, line, line_no);
     if (v.empty()) continue;
-    TN_CHECK(v.size() == 12, IoError,
-             calib << ": line " << line_no << ": " << v.size() << " numbers, a projection row has 12");
+    TN_CHECK(
+        v.size() == 12, IoError,
+        calib << ": line " << line_no << ": " << v.size() << " numbers, a projection row has 12");
     rows.push_back(v);
   }
   TN_CHECK(rows.size() == 2, IoError,
@@ -277,8 +279,8 @@ KittiSequence ReadKittiSequence(const std::string& dir) {
   cam.cx = p0[2];
   cam.cy = p0[6];
   seq.rig.left = seq.rig.right = cam;
-  seq.rig.right_from_left = Rigid3d(Eigen::Quaterniond::Identity(),
-                                    Eigen::Vector3d(p1[3] / p1[0], 0, 0));
+  seq.rig.right_from_left =
+      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(p1[3] / p1[0], 0, 0));
   try {
     seq.rig.Validate("calib.txt");
   } catch (const InvalidArgument& e) {

@@ -108,8 +108,7 @@ std::vector<cv::KeyPoint> Bucket(std::vector<cv::KeyPoint> kps, int width, int h
   std::vector<cv::KeyPoint> kept;
   for (const cv::KeyPoint& kp : kps) {
     const int bx = std::clamp(static_cast<int>(kp.pt.x * o.buckets_x / width), 0, o.buckets_x - 1);
-    const int by =
-        std::clamp(static_cast<int>(kp.pt.y * o.buckets_y / height), 0, o.buckets_y - 1);
+    const int by = std::clamp(static_cast<int>(kp.pt.y * o.buckets_y / height), 0, o.buckets_y - 1);
     int& c = count[static_cast<size_t>(by) * o.buckets_x + bx];
     if (c >= o.per_bucket) continue;
     ++c;
@@ -207,8 +206,8 @@ struct ReprojectionCost {
 // The same residuals the other way: a current point, moved into the reference frame by
 // reference_from_current, against its reference observations. Used with `symmetric_refinement`.
 struct ReverseReprojectionCost {
-  ReverseReprojectionCost(const Intrinsics& intrinsics, const Eigen::Vector3d& point,
-                          double u_left, double v_left, double u_right)
+  ReverseReprojectionCost(const Intrinsics& intrinsics, const Eigen::Vector3d& point, double u_left,
+                          double v_left, double u_right)
       : k(intrinsics), cur_point(point), ul(u_left), vl(v_left), ur(u_right) {}
   template <typename T>
   bool operator()(const T* rotation, const T* translation, T* residual) const {
@@ -241,7 +240,7 @@ constexpr int kOrbLevels = 3;
 
 struct VisualOdometry::Impl {
   Intrinsics k;
-  cv::Ptr<cv::Feature2D> detector;       // left image, before bucketing
+  cv::Ptr<cv::Feature2D> detector;        // left image, before bucketing
   cv::Ptr<cv::Feature2D> right_detector;  // right image (kStereoMatch)
   bool hamming = true;
   bool has_reference = false;
@@ -285,8 +284,8 @@ VisualOdometry::VisualOdometry(const StereoRig& rig, const VisualOdometryOptions
     // Four times the kept number before bucketing, so that weak cells keep their best points.
     impl_->detector = cv::ORB::create(4 * n, 1.2f, kOrbLevels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31,
                                       options_.fast_threshold);
-    impl_->right_detector = cv::ORB::create(2 * n, 1.2f, kOrbLevels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31,
-                                            options_.fast_threshold);
+    impl_->right_detector = cv::ORB::create(2 * n, 1.2f, kOrbLevels, 31, 0, 2,
+                                            cv::ORB::HARRIS_SCORE, 31, options_.fast_threshold);
     impl_->hamming = true;
   } else {
     impl_->detector = cv::SIFT::create(4 * n);
@@ -357,16 +356,16 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
       const double max_dist = m.hamming ? o.max_descriptor_distance : o.max_sift_distance;
       for (size_t i = 0; i < left_kps.size(); ++i) {
         const cv::Point2f pl = left_kps[i].pt;
-        const auto lo = std::lower_bound(rows.begin(), rows.end(),
-                                         static_cast<float>(pl.y - o.row_band_px));
+        const auto lo =
+            std::lower_bound(rows.begin(), rows.end(), static_cast<float>(pl.y - o.row_band_px));
         double best = std::numeric_limits<double>::infinity(), second = best;
         int best_j = -1;
         for (auto it = lo; it != rows.end() && *it <= pl.y + o.row_band_px; ++it) {
           const int j = order[it - rows.begin()];
           const double d = pl.x - right_kps[j].pt.x;
           if (d < o.min_disparity_px || d > o.max_disparity_px) continue;
-          const double dist = DescriptorDistance(left_desc, static_cast<int>(i), right_desc, j,
-                                                 m.hamming);
+          const double dist =
+              DescriptorDistance(left_desc, static_cast<int>(i), right_desc, j, m.hamming);
           if (dist < best) {
             second = best;
             best = dist;
@@ -482,9 +481,8 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
         b.push_back(cur.left_px[ci[i]]);
       }
       std::vector<uchar> mask;
-      const cv::Mat h =
-          cv::findHomography(a, b, cv::RANSAC, o.homography_threshold_frac * cam.width, mask,
-                             2000, 0.995);
+      const cv::Mat h = cv::findHomography(
+          a, b, cv::RANSAC, o.homography_threshold_frac * cam.width, mask, 2000, 0.995);
       // A degenerate set (no homography) is left to the 3D stages.
       if (!h.empty() && mask.size() == ri.size()) keep(mask);
     }
@@ -591,9 +589,9 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
     if (ok) {
       const Eigen::Vector3d wv = Eigen::Map<Eigen::Vector3d>(w);
       const double angle = wv.norm();
-      const Eigen::Matrix3d rot =
-          angle > 0 ? Eigen::AngleAxisd(angle, wv / angle).toRotationMatrix()
-                    : Eigen::Matrix3d::Identity();
+      const Eigen::Matrix3d rot = angle > 0
+                                      ? Eigen::AngleAxisd(angle, wv / angle).toRotationMatrix()
+                                      : Eigen::Matrix3d::Identity();
       ref_from_cur = Rigid3d(rot, Eigen::Map<Eigen::Vector3d>(tr));
     }
     ceres::Covariance::Options co;
@@ -642,8 +640,8 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
   Mat6 j_rel = Mat6::Zero();
   j_rel.block<3, 3>(0, 0) = first_from_cur.RotationMatrix();
   j_rel.block<3, 3>(3, 3) = r_prev;
-  const Mat6 acc = j_prev * m.reference_covariance * j_prev.transpose() +
-                   j_rel * cov * j_rel.transpose();
+  const Mat6 acc =
+      j_prev * m.reference_covariance * j_prev.transpose() + j_rel * cov * j_rel.transpose();
 
   res.status = FrameStatus::kTracked;
   res.frames_since_reference = m.frames_since_reference + 1;

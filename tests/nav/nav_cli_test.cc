@@ -51,8 +51,8 @@ TEST(OdometryCli, KittiTrackCsvAndPng) {
   const std::string dir = KittiCopy("k5", 5);
   fs::copy_file(Kitti() + "/poses.txt", dir + "/poses.txt");
   const std::string out = TempDir();
-  const auto r = Exec("odometry --kitti " + dir + " -o " + out + "/track.csv --png " + out +
-                      "/track.png");
+  const auto r =
+      Exec("odometry --kitti " + dir + " -o " + out + "/track.csv --png " + out + "/track.png");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("5 frames, 4 tracked, 0 lost"), std::string::npos) << r.out;
   const auto rows = terranav::nav::ReadTrackCsv(out + "/track.csv");
@@ -126,7 +126,8 @@ TEST(OdometryCli, TruthFreeCopyGivesTheSameTrack) {
   const std::string dir = base + "/traverse";
   const auto sim = Exec(
       "simulate traverse --seed 4 --extent-m 16 --posting-m 0.05 --width-px 192 --height-px 144 "
-      "--duration-s 2 --path-xy-m '0,-3;1,0' -o " + dir);
+      "--duration-s 2 --path-xy-m '0,-3;1,0' -o " +
+      dir);
   const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
   if (sim.code == 4 && !(require && std::string(require) == "1")) {
     GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 makes this a failure)";
@@ -137,8 +138,8 @@ TEST(OdometryCli, TruthFreeCopyGivesTheSameTrack) {
   fs::remove(copy + "/truth.json");
   fs::remove_all(copy + "/truth");
   const auto a = Exec("odometry " + dir + " -o " + base + "/a.csv --png " + base + "/a.png");
-  const auto b = Exec("odometry " + copy + "/manifest.json -o " + base + "/b.csv --png " + base +
-                      "/b.png");
+  const auto b =
+      Exec("odometry " + copy + "/manifest.json -o " + base + "/b.csv --png " + base + "/b.png");
   ASSERT_EQ(a.code, 0) << a.out;
   ASSERT_EQ(b.code, 0) << b.out;
   EXPECT_FALSE(Bytes(base + "/a.csv").empty());

@@ -68,11 +68,12 @@ SequenceErrors RunSequence(const std::string& folder, FeatureType features,
     for (const StageTiming& st : res.diagnostics.timing.stages()) stage_ms[st.stage] += st.ms;
     if (std::getenv("TERRANAV_NAV_VERBOSE") != nullptr) {
       const VisualOdometryDiagnostics& d = res.diagnostics;
-      std::printf("  frame %zu %s %s: left %d right %d depth %d temporal %d homography %d "
-                  "rigidity %d ransac %d final %d rms %.2f px\n",
-                  i, FrameStatusName(res.status).c_str(), res.reason.c_str(), d.features_left,
-                  d.features_right, d.stereo_points, d.temporal_matches, d.after_homography,
-                  d.after_rigidity, d.ransac_inliers, d.final_inliers, d.reprojection_rms_px);
+      std::printf(
+          "  frame %zu %s %s: left %d right %d depth %d temporal %d homography %d "
+          "rigidity %d ransac %d final %d rms %.2f px\n",
+          i, FrameStatusName(res.status).c_str(), res.reason.c_str(), d.features_left,
+          d.features_right, d.stereo_points, d.temporal_matches, d.after_homography,
+          d.after_rigidity, d.ransac_inliers, d.final_inliers, d.reprojection_rms_px);
     }
     estimate.push_back(res.first_from_current);
   }
@@ -102,10 +103,11 @@ SequenceErrors RunSequence(const std::string& folder, FeatureType features,
   }
   std::printf("  mean stage times [ms]:%s\n", stages.c_str());
   if (matcher) std::printf("(depth from the dense disparity map) ");
-  std::printf("%s %s: %d pairs, %d lost, translation error mean %.3f %% (max %.3f %%), rotation "
-              "error mean %.5f deg/m, %.1f ms a frame\n",
-              folder.c_str(), FeatureTypeName(features).c_str(), s.pairs, s.lost,
-              s.mean_translation_pct, s.max_translation_pct, s.mean_rotation_deg_per_m, s.mean_ms);
+  std::printf(
+      "%s %s: %d pairs, %d lost, translation error mean %.3f %% (max %.3f %%), rotation "
+      "error mean %.5f deg/m, %.1f ms a frame\n",
+      folder.c_str(), FeatureTypeName(features).c_str(), s.pairs, s.lost, s.mean_translation_pct,
+      s.max_translation_pct, s.mean_rotation_deg_per_m, s.mean_ms);
   return s;
 }
 

@@ -36,7 +36,8 @@ TEST(SimulatedTraverse, VisualOdometryDriftsLessThanWheelOdometry) {
   const std::string dir = base + "/traverse";
   const auto sim = Exec(
       "simulate traverse --seed 5 --width-px 320 --height-px 240 --duration-s 59.5 "
-      "--path-xy-m '-14,-14;8,-14;10.3,-13.54;12.24,-12.24;13.54,-10.3;14,-8;14,14' -o " + dir);
+      "--path-xy-m '-14,-14;8,-14;10.3,-13.54;12.24,-12.24;13.54,-10.3;14,-8;14,14' -o " +
+      dir);
   const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
   if (sim.code == 4 && !(require && std::string(require) == "1")) {
     GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 makes this a failure)";
@@ -55,11 +56,11 @@ TEST(SimulatedTraverse, VisualOdometryDriftsLessThanWheelOdometry) {
   for (const TrackRow& r : est) lost += r.status == "vo_lost";
   const double distance_m = terranav::nav::PathLengthM(Xy(truth));
   const double vo_pct = 100 * terranav::nav::RigidAlignedRmsM(Xy(est), Xy(truth)) / distance_m;
-  const double wheel_pct =
-      100 * terranav::nav::RigidAlignedRmsM(Xy(wheel), Xy(truth)) / distance_m;
-  std::printf("simulated traverse: %.1f m, %d lost frames; drift (aligned RMS / distance): visual "
-              "odometry %.3f %%, wheel odometry %.3f %%\n",
-              distance_m, lost, vo_pct, wheel_pct);
+  const double wheel_pct = 100 * terranav::nav::RigidAlignedRmsM(Xy(wheel), Xy(truth)) / distance_m;
+  std::printf(
+      "simulated traverse: %.1f m, %d lost frames; drift (aligned RMS / distance): visual "
+      "odometry %.3f %%, wheel odometry %.3f %%\n",
+      distance_m, lost, vo_pct, wheel_pct);
   EXPECT_EQ(lost, 0);
   EXPECT_LT(vo_pct, terranav::testing::kTraverseDriftPct);
   EXPECT_LT(vo_pct, wheel_pct / 3);

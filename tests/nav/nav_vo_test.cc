@@ -19,8 +19,8 @@ namespace terranav::nav {
 namespace {
 
 Rigid3d Motion(double yaw_rad, const Eigen::Vector3d& t) {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d(0.2, 1, 0.1).normalized())),
-                 t);
+  return Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d(0.2, 1, 0.1).normalized())), t);
 }
 
 TEST(Kabsch, RecoversAKnownMotion) {
@@ -108,11 +108,12 @@ cv::Mat Texture() {
 Image<uint8_t> Render(const cv::Mat& texture, const Rigid3d& first_from_camera, double offset_x_m) {
   const StereoRig rig = TestRig();
   cv::Mat map_x(kH, kW, CV_32F), map_y(kH, kW, CV_32F);
-  const Rigid3d cam = first_from_camera * Rigid3d(Eigen::Quaterniond::Identity(),
-                                                  Eigen::Vector3d(offset_x_m, 0, 0));
+  const Rigid3d cam = first_from_camera *
+                      Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(offset_x_m, 0, 0));
   for (int v = 0; v < kH; ++v) {
     for (int u = 0; u < kW; ++u) {
-      const Eigen::Vector3d ray((u - rig.left.cx) / rig.left.fx, (v - rig.left.cy) / rig.left.fy, 1);
+      const Eigen::Vector3d ray((u - rig.left.cx) / rig.left.fx, (v - rig.left.cy) / rig.left.fy,
+                                1);
       const Eigen::Vector3d dir = cam.rotation() * ray;
       const Eigen::Vector3d c = cam.translation();
       const double s = (4.0 - c.z()) / dir.z();
@@ -261,8 +262,9 @@ TEST(VisualOdometry, OneFrameAndWrongSizes) {
   o.per_bucket = 0;
   EXPECT_THROW(VisualOdometry(TestRig(), o), InvalidArgument);
   StereoRig verged = TestRig();
-  verged.right_from_left = Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
-                                   Eigen::Vector3d(-0.3, 0, 0));
+  verged.right_from_left =
+      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
+              Eigen::Vector3d(-0.3, 0, 0));
   EXPECT_THROW(VisualOdometry(verged, {}), InvalidArgument);
 }
 

@@ -23,12 +23,12 @@ FeatureType ParseFeatureType(const std::string& s);  // throws InvalidArgument
 
 // Where a keypoint's depth comes from.
 enum class DepthSource {
-  kStereoMatch,    // descriptor match in the right image along the row band, then a sub-pixel
-                   // SAD refinement of the disparity
-  kDisparityMap,   // the dense disparity map given with the frame (StereoMatcher output)
+  kStereoMatch,   // descriptor match in the right image along the row band, then a sub-pixel
+                  // SAD refinement of the disparity
+  kDisparityMap,  // the dense disparity map given with the frame (StereoMatcher output)
 };
-std::string DepthSourceName(DepthSource source);       // "stereo-match", "disparity-map"
-DepthSource ParseDepthSource(const std::string& s);    // throws InvalidArgument
+std::string DepthSourceName(DepthSource source);     // "stereo-match", "disparity-map"
+DepthSource ParseDepthSource(const std::string& s);  // throws InvalidArgument
 
 struct VisualOdometryOptions {
   FeatureType features = FeatureType::kOrb;  // ORB for speed (README.md, "Visual odometry")
@@ -46,9 +46,9 @@ struct VisualOdometryOptions {
   // disparity in [min_disparity_px, max_disparity_px]; the best descriptor distance must be below
   // max_descriptor_distance (ORB: Hamming bits of 256) or max_sift_distance (SIFT: L2), and
   // beat the second best by ratio (Lowe's ratio test).
-  double row_band_px = 2.0;         // [0, 10]
-  double min_disparity_px = 0.5;    // [0, max)
-  double max_disparity_px = 192;    // (min, 4096]
+  double row_band_px = 2.0;          // [0, 10]
+  double min_disparity_px = 0.5;     // [0, max)
+  double max_disparity_px = 192;     // (min, 4096]
   int max_descriptor_distance = 64;  // [1, 256]
   double max_sift_distance = 250;    // (0, 1000]
   double ratio = 0.95;               // (0, 1]
@@ -67,20 +67,20 @@ struct VisualOdometryOptions {
   double rigidity_min_share = 0.5;  // (0, 1]
   // 3D-3D RANSAC: inlier when the reprojection into both current images is within
   // inlier_threshold_px.
-  int ransac_iterations = 300;        // [1, 100000]
-  double inlier_threshold_px = 2.0;   // (0, 100]
+  int ransac_iterations = 300;       // [1, 100000]
+  double inlier_threshold_px = 2.0;  // (0, 100]
   uint64_t random_seed = 1;
   // Ceres refinement: Huber loss scale [px], iterations.
-  double huber_px = 1.0;          // (0, 100]
+  double huber_px = 1.0;           // (0, 100]
   int refine_max_iterations = 20;  // [0, 1000]; 0: no refinement (RANSAC's Kabsch pose)
   // Also the reprojection of the current frame's points into the reference images (both frames'
   // depth errors then weigh alike). Off: no gain measured on KITTI seq06 (4.23 % against 4.16 %
   // translation error with ORB), at twice the residuals.
   bool symmetric_refinement = false;
-  double max_depth_m = 80;         // points farther than this carry no translation [m] (0, 1e4]
+  double max_depth_m = 80;  // points farther than this carry no translation [m] (0, 1e4]
   // Lost-frame rules.
-  int min_features = 30;   // keypoints with depth a frame needs [3, 100000]
-  int min_inliers = 12;    // inliers a motion needs [3, 100000]
+  int min_features = 30;  // keypoints with depth a frame needs [3, 100000]
+  int min_inliers = 12;   // inliers a motion needs [3, 100000]
   // After this many lost frames in a row, the current frame becomes the reference (the track
   // holds the last good pose across the gap) [0, 1000].
   int max_lost_before_reset = 3;
@@ -99,7 +99,7 @@ struct StereoFrameInput {
 enum class FrameStatus {
   kFirst,  // the first frame (or the first after a reset): the reference, identity motion
   kTracked,
-  kLost,   // no motion estimate: `reason` says why; the accumulated pose is held
+  kLost,  // no motion estimate: `reason` says why; the accumulated pose is held
 };
 std::string FrameStatusName(FrameStatus status);  // "first", "tracked", "lost"
 
@@ -117,7 +117,7 @@ struct VisualOdometryDiagnostics {
 
 struct VisualOdometryResult {
   FrameStatus status = FrameStatus::kLost;
-  std::string reason;  // why lost; empty otherwise
+  std::string reason;              // why lost; empty otherwise
   int frames_since_reference = 0;  // 1 normally; more after lost frames
   // Motion of the left camera from the reference (the last good frame) to this frame:
   // reference_from_current maps current camera points into the reference camera frame. For
@@ -159,12 +159,12 @@ class VisualOdometry {
 
 // Least-squares rigid motion (no scale) with b_i ~ R a_i + t: Kabsch/Umeyama through the SVD of
 // the cross-covariance. Needs >= 3 points not all on a line; returns false otherwise.
-bool EstimateRigidKabsch(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b,
-                         Rigid3d* b_from_a);
+bool EstimateRigidKabsch(const std::vector<Eigen::Vector3d>& a,
+                         const std::vector<Eigen::Vector3d>& b, Rigid3d* b_from_a);
 
 struct RigidRansacOptions {
-  int iterations = 300;        // [1, 100000]
-  double threshold = 0.05;     // inlier bound on the score function's value (caller's unit)
+  int iterations = 300;     // [1, 100000]
+  double threshold = 0.05;  // inlier bound on the score function's value (caller's unit)
   uint64_t random_seed = 1;
 };
 struct RigidRansacResult {
