@@ -41,6 +41,26 @@ inline constexpr double kHorizonParityDistanceMismatchFraction = 0.02;
 // skipping only leaves out samples that cannot raise the horizon, and every sample it takes is the
 // reference's in the same double arithmetic, so the profiles are identical.
 inline constexpr double kHorizonFastExact = 0.0;
+// Vertical-line ray casting, Vulkan (shaders/site/raycast.comp) vs the reference
+// (src/site/internal/raycast_stages.h): the shader performs the contract's float32 operations in
+// its order and grouping, each `precise` (SPIR-V NoContraction: no fma, no reassociation), on the
+// same host-rounded pair constants and cell centres. On lavapipe each of them rounds to nearest
+// as on the CPU (LLVM's fdiv and sqrt are IEEE; floor, ceil, min, max and the int conversions are
+// exact; no value of the algorithm comes near the denormals that lavapipe flushes), so every band
+// of every cell is bit-identical: measured on every case of tests/site/raycast_parity_test.cc.
+inline constexpr double kRayCastVulkanLavapipeExact = 0.0;
+// Other devices: Vulkan only bounds x / y (1 / x too) to 2.5 ULP and sqrt to about 3, and the
+// algorithm divides a dozen times per line. A copy of ref::CastLine with every division and
+// square root moved by a random 1 to 3 ulps, run on the parity scenes (rocks, holes) and on the
+// rocks at 256 px, gives heights within 4.6e-6 m at 1-2 ulps and 1.1e-5 m at 3 (sigmas within
+// 9e-6 relative) on every cell whose decisions agree, while 0.23-0.43 % of the seen cells flip a
+// decision (a residual's sign, the jump or the right-map check, on rock silhouettes and hole
+// edges: the UNSEEN mask, the count, the best pair, or a crossing on another surface, centimetres
+// away). Bounds: 1e-4 m and 1e-4 relative, ten times the measured and far below a flip; 2 % of
+// the seen cells may flip, five times the measured.
+inline constexpr double kRayCastVulkanHeightM = 1e-4;
+inline constexpr double kRayCastVulkanSigmaRel = 1e-4;
+inline constexpr double kRayCastVulkanFlipFraction = 0.02;
 
 // --- accuracy (against analytic truth or an independent oracle) ---
 // Project(Unproject(p)) vs p: Unproject polishes its inverse to 1e-12 in normalised coordinates
@@ -81,6 +101,25 @@ inline constexpr double kRHorizonReplicaDeg = 1e-4;
 // and bilinear heights differ by at most 1/2 |h''| (cell / sqrt 2)^2 = 0.25 m, 0.03 deg at
 // 500 m; the median over horizons at least 10 posts away is held to 0.05 deg.
 inline constexpr double kRHorizonSmoothBilinearDeg = 0.05;
+
+// --- site mesh and DEM pictures (tests/site/mesh_test.cc) ---
+// Mesh heights interpolated at cell centres vs the original heights, beyond the stated
+// simplification bound: vertices are float32 (x, y of ~1 m carry 6e-8 m of rounding, times
+// slopes below 2 on the test DEMs, ~1e-7 m); 1e-6 m is that with room and 5000 times below the
+// tested bound (5 mm), so a surface that exceeds the bound cannot pass.
+inline constexpr double kMeshInterpolationSlackM = 1e-6;
+// Orthophoto atlas vs the analytic texture I(x, y) = 128 + 90 sin(2 pi x / L) cos(2 pi y / L),
+// L = 0.8 m, rendered into a 320x240 view and sampled back: bilinear sampling of a smooth
+// function errs by at most h^2 / 8 (|I_xx| + |I_yy|) = 0.55 DN at the view's ground footprint
+// h <= 2 cm; the view's uint8 rounding adds 0.5 DN and the atlas's own rounding 0.5 DN: 1.55,
+// so 2 DN. A texel taken from a wrong 3D point (a height error of 5 cm shifts the sample by
+// ~3 cm on the ground) or from the wrong view (255 - I) misses by tens of DN.
+inline constexpr double kMeshTextureDn = 2.0;
+// Hillshade vs gdaldem: both round one float formula to a byte, but gdaldem divides by an
+// approximate square root (_mm_rsqrt_ss and one Newton step, relative error ~1e-7, 3e-5 DN);
+// values within 1e-4 DN of a rounding boundary (x.5) may round either way and are not compared
+// (the test counts them; on its surfaces they are a handful at most), all others must be equal.
+inline constexpr double kHillshadeRoundingGuardDn = 1e-4;
 
 // --- simulator / renderer (tests/render, tests/sim) ---
 // Rendered depth vs the analytic plane: GL carries float32 positions and depth (2^-24 = 6e-8
@@ -150,5 +189,72 @@ inline constexpr double kKittiSiftRotationDegPerM = 0.11;
 // distance driven (issue 15; the paper's localizer beats wheel odometry by 60 %), RMS position
 // error after a rigid alignment.
 inline constexpr double kTraverseDriftPct = 1.5;
+// --- site: vertical-line ray casting (src/site/internal/raycast_stages.h) ---
+// A plane's disparity is affine in the image (1/Z of a plane is affine in u, v), so the bilinear
+// lookup and the linear refinement of the crossing are exact on it: what is left is float32
+// rounding. Coordinates of at most ~10 m carry 6e-7 m; disparities of at most ~100 px carry 1e-5
+// px through the dozen rounded operations of a sample, which the crossing turns into height
+// through 1/|dr/dz| <= 0.2 m per px in the test scenes (96 px, f = 80 px, ranges below 6 m), 2e-6
+// m. 1e-5 m is four times their sum and far below the 1 mm any terrain model resolves.
+inline constexpr double kRayCastPlaneHeightAbsM = 1e-5;
+
+// Gridding vs a brute-force double evaluation of point2dem's rule over the same points: both
+// double sums, the brute force in a different order and through a pinhole without the offset
+// term (cx_left == cx_right in the scenes); stored as float32 (6e-8 of heights below 2 m, 1e-7
+// m). 1e-6 m leaves ten times that.
+inline constexpr double kGriddingBruteForceAbsM = 1e-6;
+
+// Fast CPU ray casting vs the reference: the same float32 operations in the same order (the
+// blocked loops only regroup independent samples; int truncation equals the contract's floor
+// where the lookup clamps, see raycast_fast.cc), no contraction, IEEE division and sqrt: the
+// same bits in every band and every line's outcome. Counted in differing cells.
+inline constexpr long long kRayCastFastHeightExact = 0;
+
+// Ray casting on a simulated lander acquisition with its true disparities: the issue's target
+// for the whole method (issue 12, "Accuracy": within 10 m RMS at most 5 cm), which with exact
+// disparities must hold by a wide margin (the only error left is the bilinear interpolation of
+// the maps over relief finer than a pixel's footprint).
+inline constexpr double kLanderTrueDisparityRmsM = 0.05;
+// --- simulated sensors (tests/sim/sim_odometry_test.cc) ---
+// A sample statistic of N draws of the odometry model against its stated value: within this many
+// standard errors (sigma / sqrt(N) for a mean, sigma / sqrt(2N) for a standard deviation, the
+// random walk's sigma sqrt(t) for an integrated error). 4 standard errors: a correct model fails
+// with probability 6e-5 per check, and the seeds are fixed, so a failure is a model change.
+inline constexpr double kSamplingStandardErrors = 4.0;
+
+// --- site: the DEM's accuracy (tests/site/dem_metrics.h, dem_*_test.cc) ---
+// Real data (dem_realdata_test, Middlebury motorcycle as a depth grid): the median cell of the
+// depth grid cast on the ground-truth disparity against the mean depth of the ground-truth
+// pixels triangulated into that cell. Both are exact on a plane (the line's bilinear disparity is
+// exact where 1/Z is affine, the mean of points spread around the centre of a planar patch is the
+// centre's depth); what is left is curvature inside a cell. A sixteenth of a pixel of disparity,
+// the matcher's fixed-point step, converted to depth at the scene's middle depth, bounds it; an
+// error in the calibration's use (doffs, cx, the frame) moves every cell by a pixel or more.
+inline constexpr double kDepthGridGeometryMedianPx = 1.0 / 16;
+// The median cell of a depth grid from the matcher against the same method's grid from the
+// ground truth: within the standard bad-pixel threshold (data/README.md, bad-1: 1 px), converted
+// to depth at the scene's middle depth: the median cell is not a bad match.
+inline constexpr double kDepthGridMatcherMedianPx = 1.0;
+
+// --- site: the lander DEM pipeline (tests/site/lander_dem_test.cc) ---
+// Poses from the true head and the true encoder angles vs the simulator's stored true poses: the
+// same double compositions from numbers that went through JSON with 17 significant digits (1e-16
+// relative) and a quaternion renormalisation; 1e-9 m and 1e-9 rad leave six orders of magnitude of
+// room and are far below the 1e-5 rad of the smallest encoder noise any test uses.
+inline constexpr double kPoseFromEncodersM = 1e-9;
+inline constexpr double kPoseFromEncodersRad = 1e-9;
+// Heights of the pipeline with the true head, 1.5-3 m from the mast, 128 px cameras (the test's
+// acquisition: rectified f = 280 px at alpha 1, B = 0.5 m, cameras 1.56 m up): one pixel of
+// disparity moves a height by Z h / (f B) = 2.2-3.5 cm there. Sanity bounds, not the accuracy table
+// (the evaluation's): the median within 2 cm (under one pixel of disparity; SGM's sub-pixel error
+// is a few tenths), 90 % within 8 cm (over two pixels at the far edge: mismatches at rock edges
+// and the 5 cm posting's sampling of rock flanks). Completeness over the truly visible cells
+// inside a rectified overlap (5 px from the borders) at least 80 %: the matcher's own holes there
+// (at alpha 0 its density is 25 % of the image where the overlap is 45 %) are crossed by the
+// vertical line, which meets the surface in the valid disparities around them; the rest is left
+// for visibility boundaries within the 5 cm posting and occlusion edges behind rocks.
+inline constexpr double kLanderDemNearMedianM = 0.02;
+inline constexpr double kLanderDemNearP90M = 0.08;
+inline constexpr double kLanderDemNearFilled = 0.8;
 
 }  // namespace terranav::testing
