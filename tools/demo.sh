@@ -117,6 +117,22 @@ JSON
 "$TN" horizon render --dem "$DEM" --at "$AT" --body "$BODY" --camera "$OUT/camera_640x480.json" \
   --azimuth-deg 45 -o "$OUT/horizon_camera.csv" --png "$OUT/horizon_camera.png"
 
+step "visual odometry: a simulated 20 s traverse, its track against the truth and the wheel odometry"
+# A traverse of its own at 320x240 (the one above is a second long, at full size): 41 frames along
+# a corner rounded in 22.5 degree steps (a turn on the spot between two frames leaves no view in
+# common), with the default odometry model (slip, gyro bias). `terranav odometry` reads the images,
+# the rig and the start pose; the truth is only drawn (and compared here, at the end point).
+"$TN" simulate traverse -o "$OUT/sim-traverse-vo" --seed 1 --width-px 320 --height-px 240 \
+  --duration-s 20 --path-xy-m '-8,-8;0,-8;1.15,-7.77;2.12,-7.12;2.77,-6.15;3,-5;3,8' > /dev/null
+"$TN" odometry "$OUT/sim-traverse-vo" -o "$OUT/odometry_track.csv" --png "$OUT/odometry_track.png"
+# End-point error of the visual and the wheel odometry against the truth (track CSVs: x_m, y_m in
+# columns 3 and 4).
+awk -F, 'FNR == 1 { f++; next } { x[f] = $3; y[f] = $4 }
+         END { printf "odometry end-point error: visual %.2f m, wheel %.2f m\n",
+                 sqrt((x[1] - x[3]) ^ 2 + (y[1] - y[3]) ^ 2), sqrt((x[2] - x[3]) ^ 2 + (y[2] - y[3]) ^ 2) }' \
+  "$OUT/odometry_track.csv" "$OUT/sim-traverse-vo/odometry.csv" "$OUT/sim-traverse-vo/truth/track.csv"
+echo "odometry track: $OUT/odometry_track.png (visual odometry, wheel odometry, truth)"
+
 echo
 echo "demo outputs are in $OUT:"
 ls -1 "$OUT"

@@ -1,7 +1,9 @@
 # Nav module tests: the rigid fit and its RANSAC, the odometry's covariance and lost-frame
 # behaviour (unit), KITTI relative errors (realdata accuracy), a simulated traverse's drift against
 # the truth and the wheel odometry (accuracy), the CLI (outputs, truth-free copy, bad input).
-# KITTI with ORB (a few seconds) in CI; SIFT (2-3 s a frame on 2 cores) with the slow label.
+# KITTI with ORB (a few seconds) in CI; SIFT (2-3 s a frame on 2 cores, minutes for the binary)
+# and the depth-source comparison with the long label, which CI never runs (README.md, "Visual
+# odometry", has the command); the held-out simulated traverse (about 20 s of CPU) with slow.
 terranav_add_test(nav_kitti_test
   SOURCES nav_kitti_test.cc
   DEPS terranav_nav terranav_stereo
@@ -9,7 +11,7 @@ terranav_add_test(nav_kitti_test
 terranav_add_test(nav_kitti_sift_test
   SOURCES nav_kitti_test.cc
   DEPS terranav_nav terranav_stereo
-  LABELS accuracy realdata slow)
+  LABELS accuracy realdata long)
 target_compile_definitions(nav_kitti_sift_test PRIVATE TN_KITTI_SIFT=1)
 terranav_add_test(nav_vo_test
   SOURCES nav_vo_test.cc

@@ -3,8 +3,16 @@
 // rigid alignment as a share of the distance driven, of the visual odometry against the truth,
 // and against the wheel odometry's drift (README.md, "Visual odometry"). The corner is rounded in
 // 22.5 degree steps: the simulator turns the rover on the spot at a waypoint, and a 90 degree turn
-// between two frames leaves no view in common (every frame then is lost). Simulating takes about a
-// minute on 2 cores: the slow label.
+// between two frames leaves no view in common (every frame then is lost). The traverse carries the
+// simulator's default odometry model (dataset schema 3: wheel slip mean 5 %, sigma 3 %, gyro bias
+// 0.01 deg/s), which the visual odometry never reads (it reads images, rig and start pose).
+//
+// Seeds: seed 5 is the development traverse, on which the module was built and its figures first
+// measured (visual odometry 0.260 %, wheel odometry 1.467 % of 47.6 m); seed 11 is the held-out
+// traverse asserted here, chosen before it was ever run (0.271 % against 1.722 %). The terrain,
+// the rocks and the sensor noise all come from the seed. About 14 s of CPU to simulate and 5 s for
+// the odometry on 2 cores (a minute of wall time on a loaded machine): the slow label. The 300 m
+// runs are documented commands (README.md, "Visual odometry").
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -21,6 +29,8 @@ namespace {
 using terranav::nav::ReadTrackCsv;
 using terranav::nav::TrackRow;
 
+constexpr int kHeldOutSeed = 11;  // the test traverse (seed 5 was the development one, above)
+
 terranav::testing::CommandResult Exec(const std::string& args) {
   return terranav::testing::RunCommand(std::string(TERRANAV_CLI) + " " + args);
 }
@@ -34,10 +44,11 @@ std::vector<Eigen::Vector3d> Xy(const std::vector<TrackRow>& rows) {
 TEST(SimulatedTraverse, VisualOdometryDriftsLessThanWheelOdometry) {
   const std::string base = terranav::testing::TempDir();
   const std::string dir = base + "/traverse";
-  const auto sim = Exec(
-      "simulate traverse --seed 5 --width-px 320 --height-px 240 --duration-s 59.5 "
-      "--path-xy-m '-14,-14;8,-14;10.3,-13.54;12.24,-12.24;13.54,-10.3;14,-8;14,14' -o " +
-      dir);
+  const auto sim =
+      Exec("simulate traverse --seed " + std::to_string(kHeldOutSeed) +
+           " --width-px 320 --height-px 240 --duration-s 59.5 "
+           "--path-xy-m '-14,-14;8,-14;10.3,-13.54;12.24,-12.24;13.54,-10.3;14,-8;14,14' -o " +
+           dir);
   const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
   if (sim.code == 4 && !(require && std::string(require) == "1")) {
     GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 makes this a failure)";
