@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <sstream>
@@ -70,6 +71,7 @@ void VisualOdometryOptions::Validate() const {
                   "must be in (0, 100]");
   TN_CHECK_OPTION(huber_px > 0 && huber_px <= 100, huber_px, "must be in (0, 100]");
   TN_CHECK_OPTION_IN(refine_max_iterations, 0, 1000);
+  TN_CHECK_OPTION_IN(refine_rounds, 1, 20);
   TN_CHECK_OPTION(max_depth_m > 0 && max_depth_m <= 1e4, max_depth_m, "must be in (0, 1e4]");
   TN_CHECK_OPTION_IN(min_features, 3, 100000);
   TN_CHECK_OPTION_IN(min_inliers, 3, 100000);
@@ -561,20 +563,6 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
       w[c] = w0[c];
       tr[c] = t0[c];
     }
-    ceres::Problem::Options po;
-    po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
-    ceres::Problem problem(po);
-    for (int i : rr.inliers) {
-      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 3, 3, 3>(
-          new ReprojectionCost(m.k, a[i], cur_px[i].x, cur_px[i].y, cur_px[i].x - cur_d[i]));
-      problem.AddResidualBlock(cost, new ceres::HuberLoss(o.huber_px), w, tr);
-      if (o.symmetric_refinement) {
-        const cv::Point2f& rp = ref.left_px[ri[i]];
-        auto* back = new ceres::AutoDiffCostFunction<ReverseReprojectionCost, 3, 3, 3>(
-            new ReverseReprojectionCost(m.k, b[i], rp.x, rp.y, rp.x - ref.disparity_px[ri[i]]));
-        problem.AddResidualBlock(back, new ceres::HuberLoss(o.huber_px), w, tr);
-      }
-    }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = o.refine_max_iterations;
@@ -582,30 +570,60 @@ VisualOdometryResult VisualOdometry::Process(const StereoFrameInput& frame) {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     bool ok = true;
-    if (o.refine_max_iterations > 0) {
-      ceres::Solve(so, &problem, &summary);
-      ok = summary.IsSolutionUsable() && std::isfinite(summary.final_cost);
-    }
-    if (ok) {
+    // Rounds: refine on the inliers, then take as inliers every match the refined pose reprojects
+    // within the threshold (RANSAC's consensus comes from a fit to three points) and refine again,
+    // until the set no longer changes or refine_rounds is reached.
+    std::vector<int> inliers = rr.inliers;
+    std::unique_ptr<ceres::Problem> problem;
+    for (int round = 0;; ++round) {
+      ceres::Problem::Options po;
+      po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
+      problem = std::make_unique<ceres::Problem>(po);
+      for (int i : inliers) {
+        auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 3, 3, 3>(
+            new ReprojectionCost(m.k, a[i], cur_px[i].x, cur_px[i].y, cur_px[i].x - cur_d[i]));
+        problem->AddResidualBlock(cost, new ceres::HuberLoss(o.huber_px), w, tr);
+        if (o.symmetric_refinement) {
+          const cv::Point2f& rp = ref.left_px[ri[i]];
+          auto* back = new ceres::AutoDiffCostFunction<ReverseReprojectionCost, 3, 3, 3>(
+              new ReverseReprojectionCost(m.k, b[i], rp.x, rp.y, rp.x - ref.disparity_px[ri[i]]));
+          problem->AddResidualBlock(back, new ceres::HuberLoss(o.huber_px), w, tr);
+        }
+      }
+      if (o.refine_max_iterations > 0) {
+        ceres::Solve(so, problem.get(), &summary);
+        ok = summary.IsSolutionUsable() && std::isfinite(summary.final_cost);
+      }
+      if (!ok) break;
       const Eigen::Vector3d wv = Eigen::Map<Eigen::Vector3d>(w);
       const double angle = wv.norm();
       const Eigen::Matrix3d rot = angle > 0
                                       ? Eigen::AngleAxisd(angle, wv / angle).toRotationMatrix()
                                       : Eigen::Matrix3d::Identity();
       ref_from_cur = Rigid3d(rot, Eigen::Map<Eigen::Vector3d>(tr));
+      if (round + 1 >= o.refine_rounds || o.refine_max_iterations == 0) break;
+      const Rigid3d cur_from_ref = ref_from_cur.Inverse();
+      std::vector<int> next;
+      for (size_t i = 0; i < a.size(); ++i) {
+        if (ReprojectionError(cur_from_ref, static_cast<int>(i), &ctx) < o.inlier_threshold_px) {
+          next.push_back(static_cast<int>(i));
+        }
+      }
+      if (next == inliers || static_cast<int>(next.size()) < o.min_inliers) break;
+      inliers.swap(next);
     }
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;
     co.null_space_rank = -1;  // drop directions the data does not constrain instead of failing
     ceres::Covariance covariance(co);
     std::vector<std::pair<const double*, const double*>> blocks = {{w, w}, {w, tr}, {tr, tr}};
-    if (ok && covariance.Compute(blocks, &problem)) {
+    if (ok && covariance.Compute(blocks, problem.get())) {
       Eigen::Matrix<double, 6, 6, Eigen::RowMajor> c;
       covariance.GetCovarianceMatrix({w, tr}, c.data());
       // A posteriori: residuals in pixels of unknown sigma; scale by their variance factor.
       double cost_value = 0;
-      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost_value, nullptr, nullptr, nullptr);
-      const double dof = (o.symmetric_refinement ? 6.0 : 3.0) * rr.inliers.size() - 6;
+      problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost_value, nullptr, nullptr, nullptr);
+      const double dof = (o.symmetric_refinement ? 6.0 : 3.0) * inliers.size() - 6;
       const double s2 = dof > 0 ? 2 * cost_value / dof : 1.0;
       cov = c * s2;
     } else if (!ok) {

@@ -121,9 +121,10 @@ TEST(KittiOdometry, OrbOnTestSequence) {
   EXPECT_EQ(s.pairs, 14);
   EXPECT_LT(s.mean_rotation_deg_per_m, testing::kKittiOrbRotationDegPerM);
 }
-// Measured 7.8 % on the held-out highway sequence, above the bound from the development sequence:
-// a known shortfall (README.md, "Visual odometry"), kept visible as a disabled test rather than a
-// loosened bound. Run with --gtest_also_run_disabled_tests.
+// Measured 4.90 % on the held-out highway sequence (7.8 % before the refinement rounds), above the
+// bound from the development sequence: a known shortfall (README.md, "Visual odometry"), kept
+// visible as a disabled test rather than a loosened bound. Run with
+// --gtest_also_run_disabled_tests.
 TEST(KittiOdometry, DISABLED_OrbTranslationOnTestSequence) {
   TN_REQUIRE_DATA_DIR();
   const SequenceErrors s = RunSequence("kitti-odometry-seq01-vs2", FeatureType::kOrb);

@@ -8,8 +8,9 @@
 // 0.01 deg/s), which the visual odometry never reads (it reads images, rig and start pose).
 //
 // Seeds: seed 5 is the development traverse, on which the module was built and its figures first
-// measured (visual odometry 0.260 %, wheel odometry 1.467 % of 47.6 m); seed 11 is the held-out
-// traverse asserted here, chosen before it was ever run (0.271 % against 1.722 %). The terrain,
+// measured (visual odometry 0.40 %, 0.26 % with one refinement round; wheel odometry 1.47 % of
+// 47.6 m); seed 11 is the held-out traverse asserted here, chosen before it was ever run (0.15 %,
+// 0.27 % with one round, against 1.72 %). The terrain,
 // the rocks and the sensor noise all come from the seed. About 14 s of CPU to simulate and 5 s for
 // the odometry on 2 cores (a minute of wall time on a loaded machine): the slow label. The 300 m
 // runs are documented commands (README.md, "Visual odometry").
@@ -74,7 +75,7 @@ TEST(SimulatedTraverse, VisualOdometryDriftsLessThanWheelOdometry) {
       distance_m, lost, vo_pct, wheel_pct);
   EXPECT_EQ(lost, 0);
   EXPECT_LT(vo_pct, terranav::testing::kTraverseDriftPct);
-  EXPECT_LT(vo_pct, wheel_pct / 3);
+  EXPECT_LT(vo_pct, terranav::testing::kTraverseDriftShareOfWheel * wheel_pct);
 }
 
 }  // namespace

@@ -172,23 +172,27 @@ inline constexpr double kRansacNoisyM = 0.005;
 inline constexpr double kVoPlaneTranslationM = 0.01;
 inline constexpr double kVoPlaneRotationRad = 0.1 * 3.14159265358979 / 180;
 // Visual odometry on KITTI (tests/nav/nav_kitti_test.cc), mean per-frame-pair errors over the 14
-// pairs of a sequence, default options (depth from the dense disparity map). Measured on the
-// development sequence 06: ORB 3.35 % (standard error of the 14-pair mean 0.69 %) and
-// 0.094 deg/m (0.010). Bound = development mean + 2.5 standard errors, rounded up: a regression of
-// half fails it. Asserted on the development sequence; on the held-out sequence 01 (highway) ORB
-// measures 7.8 %, above the bound: that assertion is DISABLED_ with the figure (README.md,
-// "Visual odometry"), its rotation bound holds (0.060 deg/m).
-inline constexpr double kKittiOrbTranslationPct = 5.1;
-inline constexpr double kKittiOrbRotationDegPerM = 0.12;
-// SIFT, the same rule: development 2.99 % (0.42) and 0.083 deg/m (0.010); held out 5.45 %
-// (DISABLED_, as ORB's) and 0.057 deg/m.
+// pairs of a sequence, default options (depth from the dense disparity map, 5 refinement rounds).
+// Measured on the development sequence 06: ORB 1.33 % (standard error of the 14-pair mean 0.22 %)
+// and 0.085 deg/m (0.009). Bound = development mean + 2.5 standard errors, rounded up: a
+// regression of half fails it. Asserted on the development sequence; on the held-out sequence 01
+// (highway) ORB measures 4.90 % (7.8 % with one refinement round), above the bound: that
+// assertion is DISABLED_ with the figure (README.md, "Visual odometry"), its rotation bound holds
+// (0.049 deg/m).
+inline constexpr double kKittiOrbTranslationPct = 1.9;
+inline constexpr double kKittiOrbRotationDegPerM = 0.11;
+// SIFT, the same rule, measured with one refinement round (before refine_rounds; the SIFT binary
+// has the long label and was not re-measured): development 2.99 % (0.42) and 0.083 deg/m (0.010);
+// held out 5.45 % (DISABLED_, as ORB's) and 0.057 deg/m.
 inline constexpr double kKittiSiftTranslationPct = 4.1;
 inline constexpr double kKittiSiftRotationDegPerM = 0.11;
 
 // Simulated traverse drift (tests/nav/nav_traverse_test.cc): the issue's target, 1.5 % of the
 // distance driven (issue 15; the paper's localizer beats wheel odometry by 60 %), RMS position
-// error after a rigid alignment.
+// error after a rigid alignment; and below this share of the wheel odometry's drift on the same
+// traverse (issue 15: "below a third of wheel odometry's").
 inline constexpr double kTraverseDriftPct = 1.5;
+inline constexpr double kTraverseDriftShareOfWheel = 1.0 / 3;
 // --- site: vertical-line ray casting (src/site/internal/raycast_stages.h) ---
 // A plane's disparity is affine in the image (1/Z of a plane is affine in u, v), so the bilinear
 // lookup and the linear refinement of the crossing are exact on it: what is left is float32

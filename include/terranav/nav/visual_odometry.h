@@ -73,6 +73,13 @@ struct VisualOdometryOptions {
   // Ceres refinement: Huber loss scale [px], iterations.
   double huber_px = 1.0;           // (0, 100]
   int refine_max_iterations = 20;  // [0, 1000]; 0: no refinement (RANSAC's Kabsch pose)
+  // Refinement rounds [1, 20]: after each, the inliers are re-selected with the refined pose (every
+  // match it reprojects within inlier_threshold_px) and the pose refined again, until the set is
+  // stable. RANSAC's consensus comes from a Kabsch fit to three points, whose depth noise leaves
+  // good matches out. 1: RANSAC's inliers only. 5 chosen on the development data: KITTI seq06 with
+  // ORB 1.33 % translation error against 3.35 % with one round; the development traverse (seed 5)
+  // 0.40 % against 0.26 %, still within its targets (README.md, "Visual odometry").
+  int refine_rounds = 5;
   // Also the reprojection of the current frame's points into the reference images (both frames'
   // depth errors then weigh alike). Off: no gain measured on KITTI seq06 (4.23 % against 4.16 %
   // translation error with ORB), at twice the residuals.
