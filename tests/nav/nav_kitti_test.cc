@@ -146,8 +146,8 @@ TEST(KittiOdometry, SiftOnTestSequence) {
   EXPECT_EQ(s.pairs, 14);
   EXPECT_LT(s.mean_rotation_deg_per_m, testing::kKittiSiftRotationDegPerM);
 }
-// Measured 5.45 % on the held-out sequence, above the development bound: as for ORB, disabled and
-// visible rather than loosened.
+// Measured 3.17 % on the held-out sequence (5.45 % before the refinement rounds), above the
+// development bound: as for ORB, disabled and visible rather than loosened.
 TEST(KittiOdometry, DISABLED_SiftTranslationOnTestSequence) {
   TN_REQUIRE_DATA_DIR();
   const SequenceErrors s = RunSequence("kitti-odometry-seq01-vs2", FeatureType::kSift);

@@ -181,10 +181,9 @@ inline constexpr double kVoPlaneRotationRad = 0.1 * 3.14159265358979 / 180;
 // (0.049 deg/m).
 inline constexpr double kKittiOrbTranslationPct = 1.9;
 inline constexpr double kKittiOrbRotationDegPerM = 0.11;
-// SIFT, the same rule, measured with one refinement round (before refine_rounds; the SIFT binary
-// has the long label and was not re-measured): development 2.99 % (0.42) and 0.083 deg/m (0.010);
-// held out 5.45 % (DISABLED_, as ORB's) and 0.057 deg/m.
-inline constexpr double kKittiSiftTranslationPct = 4.1;
+// SIFT, the same rule: development 0.79 % (0.06) and 0.081 deg/m (0.009); held out 3.17 % (5.45 %
+// with one refinement round; DISABLED_, as ORB's) and 0.050 deg/m.
+inline constexpr double kKittiSiftTranslationPct = 0.95;
 inline constexpr double kKittiSiftRotationDegPerM = 0.11;
 
 // Simulated traverse drift (tests/nav/nav_traverse_test.cc): the target, 1.5 % of the

@@ -32,9 +32,10 @@ DepthSource ParseDepthSource(const std::string& s);  // throws InvalidArgument
 
 struct VisualOdometryOptions {
   FeatureType features = FeatureType::kOrb;  // ORB for speed (README.md, "Visual odometry")
-  // Depth from the dense disparity map by default: on KITTI seq06 with ORB, 3.35 % translation
-  // error against 4.16 % for left-right keypoint matching (tests/nav/nav_kitti_test.cc,
-  // DepthSourcesCompared), and the rover computes that map anyway for its terrain (SPEC.md 2.1).
+  // Depth from the dense disparity map by default: on KITTI seq06 with ORB, 1.33 % translation
+  // error against 2.22 % for left-right keypoint matching (one refinement round: 3.35 % against
+  // 4.16 %; tests/nav/nav_kitti_test.cc, DepthSourcesCompared), and the rover computes that map
+  // anyway for its terrain (SPEC.md 2.1).
   DepthSource depth = DepthSource::kDisparityMap;
   // Bucketing: the image is cut into buckets_x x buckets_y cells and the keypoints of strongest
   // response are kept, at most per_bucket in each, so that motion is constrained from every part
