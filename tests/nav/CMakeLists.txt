@@ -1,7 +1,7 @@
 # Nav module tests: the rigid fit and its RANSAC, the odometry's covariance and lost-frame
 # behaviour (unit), KITTI relative errors (realdata accuracy), a simulated traverse's drift against
 # the truth and the wheel odometry (accuracy), the CLI (outputs, truth-free copy, bad input).
-# KITTI with ORB (a few seconds) in CI; SIFT (2-3 s a frame on 2 cores, minutes for the binary)
+# KITTI with ORB (a few seconds) in CI; SIFT (about 1 s a frame on 2 cores, 34 s for the binary)
 # and the depth-source comparison with the long label, which CI never runs (README.md, "Visual
 # odometry", has the command); the held-out simulated traverse (about 20 s of CPU) with slow.
 terranav_add_test(nav_kitti_test
