@@ -11,6 +11,7 @@ add_executable(terranav
   cmd_horizon_render.cc
   cmd_horizon_view.cc
   cmd_plan.cc
+  cmd_odometry.cc
   cmd_dem.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
