@@ -20,7 +20,7 @@ terranav_add_test(nav_vo_test
 terranav_add_test(nav_cli_test
   SOURCES nav_cli_test.cc
   DEPS terranav_nav opencv_imgcodecs opencv_imgproc
-  LABELS unit realdata)
+  LABELS unit realdata cli)
 add_dependencies(nav_cli_test terranav)
 target_compile_definitions(nav_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 if(TERRANAV_WITH_EGL)
