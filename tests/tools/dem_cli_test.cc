@@ -38,30 +38,55 @@ void WriteText(const std::string& path, const std::string& text) {
 }
 
 // The dataset (128 px, the innermost ring of 19 pairs, a 16 m terrain) and its copy without the
-// truth, made once; empty when there is no EGL context to simulate with.
+// truth, simulated once for the whole binary's tests: ctest runs every test in its own process, so
+// the first test (DemCliSetup.SimulatesTheDataset, a ctest fixture the others require:
+// tests/tools/CMakeLists.txt) writes it under the build tree (TERRANAV_DEM_CLI_DATA) and the
+// others read it there. The tests never write into it (their outputs go to a fresh TempDir).
+// A marker tells the readers how the simulation went: "ready", or "no-egl" when there was no EGL
+// context to simulate with. Run by hand without the setup test, a test simulates it itself.
 struct Data {
-  std::string base, dataset, observed;
+  std::string dataset, observed;
 };
+const std::string kDataDir = TERRANAV_DEM_CLI_DATA;
+const std::string kMarker = kDataDir + "/status.txt";
+
+// Simulates the dataset and its truth-free copy into kDataDir (from scratch) and writes the
+// marker; a failure to simulate fails the calling test.
+void SimulateDataset() {
+  fs::remove_all(kDataDir);
+  fs::create_directories(kDataDir);
+  const std::string dataset = kDataDir + "/lander", observed = kDataDir + "/lander_observed";
+  const testing::CommandResult r = Exec(
+      "simulate lander --seed 4 --extent-m 16 --posting-m 0.05 --image-size-px 128 "
+      "--rings 1 --max-range-m 6 -o " +
+      dataset);
+  const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
+  if (r.code == 4 && !(require && std::string(require) == "1")) {
+    std::ofstream(kMarker) << "no-egl";
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.out;
+  fs::copy(dataset, observed, fs::copy_options::recursive);
+  fs::remove(observed + "/truth.json");
+  fs::remove_all(observed + "/truth");
+  std::ofstream(kMarker) << "ready";
+}
+
+// The shared dataset; empty when there is no EGL context to simulate with.
 const Data& Dataset() {
   static const Data data = [] {
-    Data d;
-    d.base = testing::TempDir();
-    d.dataset = d.base + "/lander";
-    const testing::CommandResult r = Exec(
-        "simulate lander --seed 4 --extent-m 16 --posting-m 0.05 --image-size-px 128 "
-        "--rings 1 --max-range-m 6 -o " +
-        d.dataset);
-    const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
-    if (r.code == 4 && !(require && std::string(require) == "1")) return Data{};
-    EXPECT_EQ(r.code, 0) << r.out;
-    if (r.code != 0) return Data{};
-    d.observed = d.base + "/lander_observed";
-    fs::copy(d.dataset, d.observed, fs::copy_options::recursive);
-    fs::remove(d.observed + "/truth.json");
-    fs::remove_all(d.observed + "/truth");
-    return d;
+    if (!fs::exists(kMarker)) SimulateDataset();
+    if (Bytes(kMarker) != "ready") return Data{};
+    return Data{kDataDir + "/lander", kDataDir + "/lander_observed"};
   }();
   return data;
+}
+
+// The ctest fixture that simulates the dataset once (declared first: run by hand, gtest runs it
+// before the tests that read it).
+TEST(DemCliSetup, SimulatesTheDataset) {
+  SimulateDataset();
+  if (Bytes(kMarker) != "ready") GTEST_SKIP() << "no EGL context to simulate with";
 }
 
 #define REQUIRE_DATASET()                                                                  \
@@ -101,7 +126,8 @@ void ExpectSameBands(const std::string& a, const std::string& b) {
 // this size, which would make the comparisons below weak). It lies outside both datasets.
 std::string TrueHeadFile() {
   const Data& d = Dataset();
-  const std::string path = d.base + "/true_head.json";
+  static const std::string dir = testing::TempDir();
+  const std::string path = dir + "/true_head.json";
   if (!fs::exists(path)) {
     const nlohmann::json truth = nlohmann::json::parse(Bytes(d.dataset + "/truth.json"));
     WriteHeadModelJson(path, HeadModelFromJsonText(truth["head"].dump(), "truth.json (head)"));
@@ -112,7 +138,8 @@ std::string TrueHeadFile() {
 TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
   REQUIRE_DATASET();
   const Data& d = Dataset();
-  const std::string with = d.base + "/out_with", without = d.base + "/out_without";
+  const std::string base = testing::TempDir();
+  const std::string with = base + "/out_with", without = base + "/out_without";
   fs::create_directories(with);
   fs::create_directories(without);
   const std::string outputs = " --backend cpu --resolution-m 0.05 --head " + TrueHeadFile();
@@ -138,7 +165,7 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
     EXPECT_TRUE(a == Bytes(without + "/" + file)) << file << " differs without the truth";
   }
   // One thread gives the same bands as every core (deterministic reductions).
-  const std::string one = d.base + "/out_one_thread";
+  const std::string one = base + "/out_one_thread";
   fs::create_directories(one);
   const testing::CommandResult r =
       Exec("--threads 1 dem " + d.observed + " -o " + one + "/dem.tif" + outputs);
@@ -149,7 +176,7 @@ TEST(DemCli, TruthFreeCopyGivesTheSameDemAndMesh) {
 TEST(DemCli, TrueAndNominalHeadsBothRun) {
   REQUIRE_DATASET();
   const Data& d = Dataset();
-  const std::string out = d.base + "/heads";
+  const std::string out = testing::TempDir() + "/heads";
   fs::create_directories(out);
   fs::copy_file(TrueHeadFile(), out + "/true_head.json");
   const std::string common = " --backend cpu --resolution-m 0.1 --method ";
@@ -185,7 +212,7 @@ struct BadCase {
 TEST(DemCli, BadInputIsRefusedWithItsCodeAndNothingIsWritten) {
   REQUIRE_DATASET();
   const Data& d = Dataset();
-  const std::string dir = d.base + "/bad";
+  const std::string dir = testing::TempDir() + "/bad";
   fs::create_directories(dir + "/out");
   // A dataset with a missing image, one with no pair, a terrain (not lander) dataset.
   const std::string missing = dir + "/missing";
