@@ -72,7 +72,8 @@ struct RayCastPush {
   float max_jump_px;
   float max_lr_diff_px;
   float border_px;
+  uint second_choice;  // CastParams::second_choice: 1 the second-choice pairs are tried
 };
-TN_ABI_SIZE(RayCastPush, 72)
+TN_ABI_SIZE(RayCastPush, 76)
 
 TN_ABI_END

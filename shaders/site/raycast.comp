@@ -282,7 +282,8 @@ void main() {
     return;
   }
   // The other pairs where no first-choice pair gave a height (passes 2 and 3).
-  if ((p.pass == 3u && acc.count == 0) || (p.pass == 2u && acc.first_count == 0)) {
+  if (p.second_choice != 0u &&
+      ((p.pass == 3u && acc.count == 0) || (p.pass == 2u && acc.first_count == 0))) {
     for (uint i = 0u; i < p.num_pairs; ++i) {
       const RayCastPairGpu pc = pairs[i];
       if (pc.width < 2 || pc.height < 2 || !InLineBox(pc, int(col), int(row))) continue;

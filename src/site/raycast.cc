@@ -33,6 +33,13 @@ namespace terranav::site {
 //    (StereoMatcherOptions::lr_max_diff_px = 1, terranav/stereo/stereo_matcher.h).
 //  border_px = 2: the candidate test keeps the reference point two pixels inside both images so
 //    that its bilinear taps (and those of the samples around it) stay inside the maps.
+//  second_choice_pairs = false: measured on the development seed of dem_accuracy_test (seed 101,
+//    256 px, pipeline from images, true head, 2 cm, within 10 m), the second-choice pairs filled
+//    1.9 points more of the visible cells (58.1 vs 56.2 %) but brought gross outliers: RMS 4.26 vs
+//    1.74 cm, maximum 300 vs 20 cm. A consistency check (a cell's second-choice heights kept only
+//    where at least two second-choice pairs agreed within 2, 3 or 5 sigma) gave exactly the
+//    figures of no second choice there: no cell was seen by two second-choice pairs, so no other
+//    pair can vouch for one. Off until a check against the neighbouring lines exists.
 //  vulkan_budget_bytes = 512 MiB: the disparity maps of a full acquisition at 1024 px (two
 //    float maps of 4 MiB per pair, ~60 pairs) fit in 512 MiB, within lavapipe's and any discrete
 //    GPU's memory; bigger acquisitions are streamed.
@@ -158,10 +165,15 @@ void CellBoxes(const RayCastPair& pair, const terrain::DemGrid& grid, const RayC
 }  // namespace
 
 CastParams MakeCastParams(const RayCastOptions& o) {
-  return {static_cast<float>(o.reference_height_m), static_cast<float>(o.height_min_m),
-          static_cast<float>(o.height_max_m),       static_cast<float>(o.step_px),
-          static_cast<float>(o.disparity_sigma_px), static_cast<float>(o.max_jump_px),
-          static_cast<float>(o.max_lr_diff_px),     static_cast<float>(o.border_px)};
+  return {static_cast<float>(o.reference_height_m),
+          static_cast<float>(o.height_min_m),
+          static_cast<float>(o.height_max_m),
+          static_cast<float>(o.step_px),
+          static_cast<float>(o.disparity_sigma_px),
+          static_cast<float>(o.max_jump_px),
+          static_cast<float>(o.max_lr_diff_px),
+          static_cast<float>(o.border_px),
+          o.second_choice_pairs ? 1 : 0};
 }
 
 std::vector<PairConstants> PreparePairs(const std::vector<RayCastPair>& pairs,

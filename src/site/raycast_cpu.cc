@@ -207,7 +207,7 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
         acc.Add(static_cast<int>(i), CastLine(pc, pairs[i].disparity_left_px,
                                               pairs[i].disparity_right_px, params, x, y));
       }
-      if (acc.count == 0) {
+      if (acc.count == 0 && params.second_choice != 0) {
         for (size_t i = 0; i < pairs.size(); ++i) {
           const PairConstants& pc = consts[i];
           if (first[i] || pc.width < 2 || pc.height < 2 || !pc.InLineBox(col, row)) continue;

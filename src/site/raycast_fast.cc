@@ -297,7 +297,7 @@ void RayCastCells(const std::vector<RayCastPair>& pairs, const std::vector<PairC
         acc.Add(i, CastLine(pc, pairs[i].disparity_left_px, pairs[i].disparity_right_px, params, x,
                             y, &bounds[i]));
       }
-      if (acc.count == 0) {
+      if (acc.count == 0 && params.second_choice != 0) {
         for (int i : row_line) {
           const PairConstants& pc = consts[i];
           if (first[i] || col < pc.fcol0 || col >= pc.fcol1) continue;

@@ -208,6 +208,7 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs,
   push.max_jump_px = params.max_jump_px;
   push.max_lr_diff_px = params.max_lr_diff_px;
   push.border_px = params.border_px;
+  push.second_choice = static_cast<uint32_t>(params.second_choice);
 
   TimingReport local;
   // Contract steps 2 and 9: with every pair resident one pass does both choices (pass 3);

@@ -50,21 +50,26 @@ void ExpectSameBand(const Image<float>& ref, const Image<float>& fast, const cha
       << fast(std::max(fx, 0), std::max(fy, 0));
 }
 
-// Runs both implementations on a case: the chain (all bands) and the line stage for every
-// candidate cell of every pair (outcome, height and sigma bits).
+// Runs both implementations on a case: the chain (all bands, with and without the second-choice
+// pairs) and the line stage for every candidate cell of every pair (outcome, height and sigma
+// bits).
 std::map<LineOutcome, long long> ExpectParity(const std::vector<RayCastPair>& pairs,
                                               const terrain::DemGrid& grid,
                                               const RayCastOptions& options = {}) {
   std::map<LineOutcome, long long> outcomes;
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, options);
   const CastParams params = MakeCastParams(options);
-  terrain::SiteDem r = UnseenDem(grid), f = UnseenDem(grid);
-  ref::RayCastCells(pairs, consts, params, r);
-  fast::RayCastCells(pairs, consts, params, f, 2);
-  ExpectSameBand(r.height_m, f.height_m, "height");
-  ExpectSameBand(r.sigma_m, f.sigma_m, "sigma");
-  ExpectSameBand(r.count, f.count, "count");
-  ExpectSameBand(r.pair, f.pair, "pair");
+  for (int second_choice : {0, 1}) {
+    CastParams chain = params;
+    chain.second_choice = second_choice;
+    terrain::SiteDem r = UnseenDem(grid), f = UnseenDem(grid);
+    ref::RayCastCells(pairs, consts, chain, r);
+    fast::RayCastCells(pairs, consts, chain, f, 2);
+    ExpectSameBand(r.height_m, f.height_m, "height");
+    ExpectSameBand(r.sigma_m, f.sigma_m, "sigma");
+    ExpectSameBand(r.count, f.count, "count");
+    ExpectSameBand(r.pair, f.pair, "pair");
+  }
   long long lines = 0, mismatches = 0;
   std::vector<fast::TileBounds> bounds;
   for (const RayCastPair& p : pairs) bounds.push_back(fast::MakeTileBounds(p.disparity_left_px));

@@ -94,10 +94,13 @@ std::vector<RayCastPair> MastPairs(const AnalyticScene& scene, int width, int he
   return pairs;
 }
 
+// With the second-choice pairs (off by default): the cases exercise both candidate passes
+// (DispatcherRunsTheVulkanStage checks the default).
 RayCastOptions SceneOptions() {
   RayCastOptions o;
   o.height_min_m = -0.8;
   o.height_max_m = 1.0;
+  o.second_choice_pairs = true;
   return o;
 }
 
@@ -353,6 +356,16 @@ TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
   ExpectIdentical(direct, via, "RayCastDem(kVulkan)");
   EXPECT_GT(timing.Get("raycast wait"), 0.0);
   EXPECT_GT(Seen(via), 0);
+  // The default, without the second-choice pairs: the reference's bits, and no cell from them.
+  RayCastOptions first_only = o;
+  first_only.second_choice_pairs = false;
+  const terrain::SiteDem reference = RayCastDem(pairs, grid, first_only, Backend::kCpuReference);
+  ExpectIdentical(reference, RayCastDem(pairs, grid, first_only, Backend::kVulkan, ctx_),
+                  "RayCastDem(kVulkan), first-choice pairs only");
+  EXPECT_EQ(SecondChoiceCells(reference, PreparePairs(pairs, grid, first_only),
+                              MakeCastParams(first_only)),
+            0);
+  EXPECT_LT(Seen(reference), Seen(via));
   // A budget below one pair's maps is refused, naming the field and its value.
   RayCastOptions small = o;
   small.vulkan_budget_bytes = static_cast<long long>(vk::PairMapBytes(pairs[0])) - 4;

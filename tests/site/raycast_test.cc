@@ -355,10 +355,10 @@ TEST(RayCast, InvalidDisparityUnseen) {
 }
 
 // Two overlapping pairs: a cell's height is the inverse-variance mean of the heights of the pairs
-// that saw it (the first-choice candidates, or where none did, the others: the contract's step
-// 9), with sigma = (sum 1/s_i^2)^-1/2 and the better pair named, here recomputed in double from
-// each pair's line stage. One pair's disparities carry a bias of 0.5 px, so the two pairs'
-// heights differ and the weighting shows.
+// that saw it (the first-choice candidates, or where none did, the others with
+// second_choice_pairs: the contract's step 9), with sigma = (sum 1/s_i^2)^-1/2 and the better pair
+// named, here recomputed in double from each pair's line stage. One pair's disparities carry a bias
+// of 0.5 px, so the two pairs' heights differ and the weighting shows.
 TEST(RayCast, TwoPairsCombinedByPrecision) {
   AnalyticScene scene;
   scene.slope_y = 0.03;
@@ -372,9 +372,11 @@ TEST(RayCast, TwoPairsCombinedByPrecision) {
   }
   const std::vector<RayCastPair> pairs = {a, b};
   const terrain::DemGrid grid = MakeGrid(-2.0, 5.0, 0.1, 41, 46);
-  const terrain::SiteDem dem = RayCastDem(pairs, grid, {}, Backend::kCpuReference);
-  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, {});
-  const CastParams params = MakeCastParams({});
+  RayCastOptions options;
+  options.second_choice_pairs = true;
+  const terrain::SiteDem dem = RayCastDem(pairs, grid, options, Backend::kCpuReference);
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, options);
+  const CastParams params = MakeCastParams(options);
   long long both = 0, fallback = 0;
   for (int row = 0; row < grid.height; ++row) {
     for (int col = 0; col < grid.width; ++col) {

@@ -21,15 +21,16 @@
 //  2. Candidates: the pair is a first-choice candidate for the cell when C(ref) (ref =
 //     reference_height_m) has Cz >= kMinDepthM and border <= u <= W-1-border, border <= v <=
 //     H-1-border, border <= uR <= W-1-border (SPEC.md 1.4: the pair in which the cell would be
-//     visible at the reference height). Where no first-choice candidate gives the cell a height
-//     (step 9), every other pair is tried in index order (steps 3-4 then tell whether the line is
-//     in its view at all): at the rings' short ranges a few decimetres of relief move a point by
-//     many pixels, so the pair that sees the cell at its true height is often not the one that
-//     would see it at the reference height. A pair whose W or H is below 2 is never a candidate
-//     (bilinear needs 2x2 taps). The host's cell boxes of each pair (PairConstants) contain every
-//     cell for which the first-choice test can pass (col0..row1), and every cell whose line
-//     between height_min_m and height_max_m can come into the left view (fcol0..frow1); cells
-//     outside a box skip the pair without changing any result.
+//     visible at the reference height). With second_choice = 1 (RayCastOptions::
+//     second_choice_pairs, off by default), where no first-choice candidate gives the cell a
+//     height (step 9), every other pair is tried in index order (steps 3-4 then tell whether the
+//     line is in its view at all): at the rings' short ranges a few decimetres of relief move a
+//     point by many pixels, so the pair that sees the cell at its true height is often not the one
+//     that would see it at the reference height. A pair whose W or H is below 2 is never a
+//     candidate (bilinear needs 2x2 taps). The host's cell boxes of each pair (PairConstants)
+//     contain every cell for which the first-choice test can pass (col0..row1), and every cell
+//     whose line between height_min_m and height_max_m can come into the left view (fcol0..frow1);
+//     cells outside a box skip the pair without changing any result.
 //  3. Near clip: with a = r[8] (dCz/dz), zh = height_max_m, zl = height_min_m: if a < 0, zh =
 //     min(zh, (kMinDepthM - bz) / a); if a > 0, zl = max(zl, (kMinDepthM - bz) / a); if a == 0
 //     and bz < kMinDepthM the line is out of view. Out of view also when zh <= zl.
@@ -70,8 +71,8 @@
 //  8. Sigma (the triangulated point's vertical error for a disparity error sigma_d, for a
 //     locally level surface: dP/dd = -Z^2/(f B) * ray, whose vertical part is Z*(z* - cam_z)/(f B)
 //     per pixel): Z* = 1 / s*, sigma = max(((sigma_d * Z*) * |z* - cam_z|) / fb, kMinSigmaM).
-//  9. Combination over the pairs that saw the cell (the first-choice ones, or where none did, the
-//     others), in pair index order: w = 1 / (sigma*sigma),
+//  9. Combination over the pairs that saw the cell (the first-choice ones, or where none did and
+//     second_choice is 1, the others), in pair index order: w = 1 / (sigma*sigma),
 //     sw = sw + w, swh = swh + w*z*, count = count + 1, pair = the first index of the smallest
 //     sigma (strict <); height = swh / sw, sigma = sqrt(1 / sw). No pair: UNSEEN (height and
 //     sigma NaN, count 0, pair -1).
@@ -128,6 +129,7 @@ struct PairConstants {
 struct CastParams {
   float ref_z_m, z_min_m, z_max_m;
   float step_px, sigma_px, max_jump_px, max_lr_diff_px, border_px;
+  int second_choice;  // 1: second_choice_pairs (step 2)
 };
 
 // Why a pair gave no height for a cell (tests tell occlusion from the left and the right apart).
