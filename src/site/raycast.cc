@@ -33,13 +33,15 @@ namespace terranav::site {
 //    (StereoMatcherOptions::lr_max_diff_px = 1, terranav/stereo/stereo_matcher.h).
 //  border_px = 2: the candidate test keeps the reference point two pixels inside both images so
 //    that its bilinear taps (and those of the samples around it) stay inside the maps.
-//  second_choice_pairs = false: measured on the development seed of dem_accuracy_test (seed 101,
-//    256 px, pipeline from images, true head, 2 cm, within 10 m), the second-choice pairs filled
-//    1.9 points more of the visible cells (58.1 vs 56.2 %) but brought gross outliers: RMS 4.26 vs
-//    1.74 cm, maximum 300 vs 20 cm. A consistency check (a cell's second-choice heights kept only
-//    where at least two second-choice pairs agreed within 2, 3 or 5 sigma) gave exactly the
-//    figures of no second choice there: no cell was seen by two second-choice pairs, so no other
-//    pair can vouch for one. Off until a check against the neighbouring lines exists.
+//  second_choice_pairs = true, with the neighbour check of step 10 (internal/raycast_stages.h):
+//    measured on the development seed of dem_accuracy_test (seed 101, 256 px, pipeline from
+//    images, true head, 2 cm, within 10 m), the second-choice pairs alone filled 1.9 points more
+//    of the visible cells (58.1 vs 56.2 % without them) but brought gross outliers: RMS 4.26 vs
+//    1.74 cm, maximum 300 vs 20 cm. A check against the other pairs (a cell's second-choice
+//    heights kept only where two second-choice pairs agreed within 2, 3 or 5 sigma) gave exactly
+//    the figures without them: no cell there was seen by two second-choice pairs. The check
+//    against the neighbouring first-choice cells keeps 0.8 of those points (57.0 %) at the RMS
+//    and maximum of no second choice (1.74 and 20.2 cm), so it is on by default.
 //  vulkan_budget_bytes = 512 MiB: the disparity maps of a full acquisition at 1024 px (two
 //    float maps of 4 MiB per pair, ~60 pairs) fit in 512 MiB, within lavapipe's and any discrete
 //    GPU's memory; bigger acquisitions are streamed.
@@ -214,6 +216,58 @@ terrain::SiteDem UnseenDem(const terrain::DemGrid& grid) {
   return dem;
 }
 
+void GateSecondChoice(const std::vector<PairConstants>& consts, const CastParams& params,
+                      terrain::SiteDem& dem) {
+  if (params.second_choice == 0) return;
+  const terrain::DemGrid& grid = dem.grid;
+  const int w = grid.width, h = grid.height;
+  const auto at = [w](int c, int r) { return static_cast<size_t>(r) * w + c; };
+  // A cell's heights came from second-choice pairs when its best pair is not a first-choice
+  // candidate there (a first-choice cell combines first-choice pairs only).
+  std::vector<char> second(static_cast<size_t>(w) * h, 0);
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      const int i = static_cast<int>(dem.pair(c, r));
+      if (i < 0) continue;
+      const PairConstants& pc = consts[static_cast<size_t>(i)];
+      second[at(c, r)] =
+          !(pc.InBox(c, r) && ref::IsCandidate(pc, params, static_cast<float>(grid.X(c)),
+                                               static_cast<float>(grid.Y(r))));
+    }
+  }
+  std::vector<char> drop(second.size(), 0);
+  const int radius = kSecondChoiceRadiusCells;
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      if (!second[at(c, r)]) continue;
+      const double hc = dem.height_m(c, r), sc = dem.sigma_m(c, r);
+      bool agrees = false;
+      for (int dr = -radius; dr <= radius && !agrees; ++dr) {
+        for (int dc = -radius; dc <= radius && !agrees; ++dc) {
+          const int cn = c + dc, rn = r + dr;
+          if (cn < 0 || rn < 0 || cn >= w || rn >= h || second[at(cn, rn)]) continue;
+          const double hn = dem.height_m(cn, rn);
+          if (!std::isfinite(hn)) continue;
+          const double sn = dem.sigma_m(cn, rn);
+          const double dist_m = grid.posting_m * std::sqrt(static_cast<double>(dr * dr + dc * dc));
+          agrees = std::abs(hc - hn) <= kSecondChoiceAgreeSigmas * std::sqrt(sc * sc + sn * sn) +
+                                            kSecondChoiceSlope * dist_m;
+        }
+      }
+      drop[at(c, r)] = !agrees;
+    }
+  }
+  for (int r = 0; r < h; ++r) {
+    for (int c = 0; c < w; ++c) {
+      if (!drop[at(c, r)]) continue;
+      dem.height_m(c, r) = NAN;
+      dem.sigma_m(c, r) = NAN;
+      dem.count(c, r) = 0;
+      dem.pair(c, r) = -1;
+    }
+  }
+}
+
 terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs, const terrain::DemGrid& grid,
                             const RayCastOptions& options, Backend backend,
                             std::shared_ptr<gpu::Context> context, TimingReport* timing) {
@@ -234,8 +288,10 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs, const terrain
   // kAuto: Vulkan on a GPU, else the fast CPU path (gpu::ResolveBackend, logged once); kVulkan
   // without a device throws DeviceUnavailableError.
   if (gpu::ResolveBackend(backend, &context) == Backend::kVulkan) {
-    return vk::RayCastDem(pairs, consts, params, grid, options.vulkan_budget_bytes,
-                          std::move(context), &report);
+    terrain::SiteDem d = vk::RayCastDem(pairs, consts, params, grid, options.vulkan_budget_bytes,
+                                        std::move(context), &report);
+    GateSecondChoice(consts, params, d);  // step 10, the same host code for every backend
+    return d;
   }
   terrain::SiteDem dem = UnseenDem(grid);
   ScopedStageTimer timer(report, "raycast");
@@ -244,6 +300,7 @@ terrain::SiteDem RayCastDem(const std::vector<RayCastPair>& pairs, const terrain
   } else {
     fast::RayCastCells(pairs, consts, params, dem);
   }
+  GateSecondChoice(consts, params, dem);  // step 10
   return dem;
 }
 

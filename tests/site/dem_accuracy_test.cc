@@ -157,15 +157,15 @@ TEST_P(DemAccuracyPosting, TrueDisparities) {
   const BandMetrics& v10 = mv.Band(0, 10);
   EXPECT_LE(v10.rms_m, 0.05) << "target: RMS within 10 m";
   EXPECT_GE(v10.occlusion(), 0.90) << "target: occlusion correctness within 10 m";
-  // TARGET NOT MET: completeness within 10 m >= 90 %. Measured on seed 2027: 72.7 % (5 cm),
-  // 72.7 % (2 cm), without the second-choice pairs (RayCastOptions::second_choice_pairs, off by
-  // default; with them 75.4 and 75.3 %). The loss is the rectified geometry, not the ray cast: the
-  // truth's visibility counts cells both RAW (verged) cameras see, but the rectified views (one
-  // camera for both, zoomed to the valid area) lose the image borders and, at near range (d = f B
-  // / Z = 150 px at 2.5 m on 256 px), the right view's overlap. On the cells inside both
-  // rectified images of some pair the ray cast fills 97.7 % and 97.5 % (99.8 and 99.7 % with the
-  // second-choice pairs), which meets the target; asserted below, with the unrestricted share
-  // held where it stands.
+  // TARGET NOT MET: completeness within 10 m >= 90 %. Measured on seed 2027: 74.7 % (5 cm),
+  // 74.3 % (2 cm), with the second-choice pairs under their neighbour check (the default,
+  // RayCastOptions::second_choice_pairs; 75.4 and 75.3 % with them unchecked, 72.7 % without
+  // them). The loss is the rectified geometry, not the ray cast: the truth's visibility counts
+  // cells both RAW (verged) cameras see, but the rectified views (one camera for both, zoomed to
+  // the valid area) lose the image borders and, at near range (d = f B / Z = 150 px at 2.5 m on
+  // 256 px), the right view's overlap. On the cells inside both rectified images of some pair
+  // the ray cast fills 99.0 % and 98.5 % (99.8 and 99.7 % unchecked), which meets the target;
+  // asserted below, with the unrestricted share held where it stands.
   EXPECT_GE(v10.completeness_overlap(), 0.90) << "target, on the rectified overlap";
   EXPECT_GE(v10.completeness(), 0.70) << "not the target (0.90): the measured share, held";
   // On true disparities the baseline grids exact surface samples, including left pixels no
@@ -216,22 +216,22 @@ TEST(DemAccuracy, PipelineFromImagesWithTheTrueHead) {
   const BandMetrics& v10 = mv.Band(0, 10);
   EXPECT_LE(v10.rms_m, 0.05) << "target: RMS within 10 m";
   EXPECT_GE(v10.occlusion(), 0.90) << "target: occlusion correctness within 10 m";
-  // TARGET NOT MET: completeness within 10 m >= 90 %. Measured on seed 2027: 53.6 % (72.6 % of
-  // the cells in the truth's rectified overlap; 55.3 and 74.3 % with the second-choice pairs,
-  // which brought outliers of metres: RMS 4.38 against 1.79 cm without them); the gridding
-  // baseline fills 60.5 %. Beyond the
+  // TARGET NOT MET: completeness within 10 m >= 90 %. Measured on seed 2027: 54.4 % (73.2 % of
+  // the cells in the truth's rectified overlap; 55.3 and 74.3 % with the second-choice pairs
+  // unchecked, which brought outliers of metres: RMS 4.38 against 1.80 cm now; 53.6 % without
+  // them); the gridding baseline fills 60.5 %. Beyond the
   // rectified overlap (see TrueDisparities) the matcher leaves cells without a disparity and
   // the ray cast turns those lines UNSEEN. The measured share is held, not the target.
   EXPECT_GE(v10.completeness(), 0.50) << "not the target (0.90): the measured share, held";
-  // TARGET NOT MET: sigma calibration 63-73 %. Measured on seed 2027: 49.8 % within one sigma
+  // TARGET NOT MET: sigma calibration 63-73 %. Measured on seed 2027: 49.7 % within one sigma
   // (the ray cast's default disparity_sigma_px = 0.3 is below the matcher's error at 256 px).
   // The measured share is held, not the target.
   EXPECT_GE(v10.sigma_calibration(), 0.45) << "not the target (0.63-0.73): measured, held";
   // Ahead of the baseline: on RMS, 95th percentile, maximum and occlusion correctness in every
-  // band (targets, met). NOT on completeness (47.5 vs 63.3 % within 5 m, 55.5 vs 59.6 % at
+  // band (targets, met). NOT on completeness (49.1 vs 63.3 % within 5 m, 56.0 vs 59.6 % at
   // 5-10 m on seed 2027), not asserted. The maximum (12.2 vs 279.8 cm within 5 m, 22.3 vs
   // 201.1 cm at 5-10 m on seed 2027) was asserted at 5-10 m only while the second-choice pairs
-  // were on (287.0 cm within 5 m, one gross outlier of theirs).
+  // went unchecked (287.0 cm within 5 m, one gross outlier of theirs).
   for (const auto& [r0, r1] : kTargetBands) {
     const BandMetrics& v = mv.Band(r0, r1);
     const BandMetrics& g = mg.Band(r0, r1);

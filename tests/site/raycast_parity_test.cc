@@ -94,8 +94,8 @@ std::vector<RayCastPair> MastPairs(const AnalyticScene& scene, int width, int he
   return pairs;
 }
 
-// With the second-choice pairs (off by default): the cases exercise both candidate passes
-// (DispatcherRunsTheVulkanStage checks the default).
+// With the second-choice pairs (the default): the cases exercise both candidate passes
+// (DispatcherRunsTheVulkanStage checks them off too).
 RayCastOptions SceneOptions() {
   RayCastOptions o;
   o.height_min_m = -0.8;
@@ -348,15 +348,15 @@ TEST_F(RayCastVulkanParity, DispatcherRunsTheVulkanStage) {
   const std::vector<RayCastPair> pairs = MastPairs(scene, 48, 40, true);
   const terrain::DemGrid grid = MakeGrid(-1.5, 3.6, 0.1, 31, 29);
   const RayCastOptions o = SceneOptions();
-  const terrain::SiteDem direct =
-      vk::RayCastDem(pairs, PreparePairs(pairs, grid, o), MakeCastParams(o), grid,
-                     o.vulkan_budget_bytes, ctx_, nullptr, {});
+  terrain::SiteDem direct = vk::RayCastDem(pairs, PreparePairs(pairs, grid, o), MakeCastParams(o),
+                                           grid, o.vulkan_budget_bytes, ctx_, nullptr, {});
+  GateSecondChoice(PreparePairs(pairs, grid, o), MakeCastParams(o), direct);  // step 10
   TimingReport timing;
   const terrain::SiteDem via = RayCastDem(pairs, grid, o, Backend::kVulkan, ctx_, &timing);
   ExpectIdentical(direct, via, "RayCastDem(kVulkan)");
   EXPECT_GT(timing.Get("raycast wait"), 0.0);
   EXPECT_GT(Seen(via), 0);
-  // The default, without the second-choice pairs: the reference's bits, and no cell from them.
+  // Without the second-choice pairs: the reference's bits, and no cell from them.
   RayCastOptions first_only = o;
   first_only.second_choice_pairs = false;
   const terrain::SiteDem reference = RayCastDem(pairs, grid, first_only, Backend::kCpuReference);

@@ -374,9 +374,11 @@ TEST(RayCast, TwoPairsCombinedByPrecision) {
   const terrain::DemGrid grid = MakeGrid(-2.0, 5.0, 0.1, 41, 46);
   RayCastOptions options;
   options.second_choice_pairs = true;
-  const terrain::SiteDem dem = RayCastDem(pairs, grid, options, Backend::kCpuReference);
   const std::vector<PairConstants> consts = PreparePairs(pairs, grid, options);
   const CastParams params = MakeCastParams(options);
+  // The reference stage (steps 2-9), before step 10's neighbour check of second-choice cells.
+  terrain::SiteDem dem = UnseenDem(grid);
+  ref::RayCastCells(pairs, consts, params, dem);
   long long both = 0, fallback = 0;
   for (int row = 0; row < grid.height; ++row) {
     for (int col = 0; col < grid.width; ++col) {

@@ -6,9 +6,10 @@
 // Vertical-line ray casting, for each cell (x, y):
 //  1. candidate pairs: those in which the point (x, y, reference_height_m) projects inside both
 //     rectified images (SPEC 1.4: "the pair in which the cell would be visible at height 0");
-//     with second_choice_pairs (off by default: src/site/raycast.cc), where none of them gives
+//     with second_choice_pairs (on by default: src/site/raycast.cc), where none of them gives
 //     the cell a height, every other pair in whose left view the line comes (at short range a
-//     few decimetres of relief move a point by many pixels);
+//     few decimetres of relief move a point by many pixels), such a height kept only where a
+//     neighbouring cell's first-choice height agrees with it;
 //  2. in each candidate pair, the vertical line (x, y, z), z from height_max_m down to
 //     height_min_m, projects to the left line L1 (u_L(z), v(z)) and the right line L2
 //     (u_L(z) - d_line(z), v(z)), d_line(z) = f B / Z(z) + cx_left - cx_right, where Z(z) is the
@@ -69,12 +70,14 @@ struct RayCastOptions {
   double reference_height_m = 0;  // site z at which a cell must be in view of a pair
   double height_min_m = -4;       // search band along each vertical line, site z [m]
   double height_max_m = 4;
-  double step_px = 0.5;              // sample spacing along L1 in the left image [px], (0, 4]
-  double disparity_sigma_px = 0.3;   // one disparity's standard deviation [px] > 0
-  double max_jump_px = 2;            // larger D_L steps across a crossing are occluding edges
-  double max_lr_diff_px = 1;         // right-map consistency at the crossing [px]
-  double border_px = 2;              // candidate test: this far inside both images [px] >= 0
-  bool second_choice_pairs = false;  // try the other pairs where no first-choice pair saw a cell
+  double step_px = 0.5;             // sample spacing along L1 in the left image [px], (0, 4]
+  double disparity_sigma_px = 0.3;  // one disparity's standard deviation [px] > 0
+  double max_jump_px = 2;           // larger D_L steps across a crossing are occluding edges
+  double max_lr_diff_px = 1;        // right-map consistency at the crossing [px]
+  double border_px = 2;             // candidate test: this far inside both images [px] >= 0
+  // Try the other pairs where no first-choice pair saw a cell; their heights are kept only where
+  // a neighbouring first-choice cell agrees (src/site/internal/raycast_stages.h, step 10).
+  bool second_choice_pairs = true;
   // Vulkan: device memory for the pairs' disparity maps; more pairs are streamed in batches.
   long long vulkan_budget_bytes = 512ll << 20;
   void Validate() const;

@@ -22,15 +22,15 @@
 //     reference_height_m) has Cz >= kMinDepthM and border <= u <= W-1-border, border <= v <=
 //     H-1-border, border <= uR <= W-1-border (SPEC.md 1.4: the pair in which the cell would be
 //     visible at the reference height). With second_choice = 1 (RayCastOptions::
-//     second_choice_pairs, off by default), where no first-choice candidate gives the cell a
-//     height (step 9), every other pair is tried in index order (steps 3-4 then tell whether the
-//     line is in its view at all): at the rings' short ranges a few decimetres of relief move a
-//     point by many pixels, so the pair that sees the cell at its true height is often not the one
-//     that would see it at the reference height. A pair whose W or H is below 2 is never a
-//     candidate (bilinear needs 2x2 taps). The host's cell boxes of each pair (PairConstants)
-//     contain every cell for which the first-choice test can pass (col0..row1), and every cell
-//     whose line between height_min_m and height_max_m can come into the left view (fcol0..frow1);
-//     cells outside a box skip the pair without changing any result.
+//     second_choice_pairs, the default; step 10 then checks its heights), where no first-choice
+//     candidate gives the cell a height (step 9), every other pair is tried in index order (steps
+//     3-4 then tell whether the line is in its view at all): at the rings' short ranges a few
+//     decimetres of relief move a point by many pixels, so the pair that sees the cell at its true
+//     height is often not the one that would see it at the reference height. A pair whose W or H is
+//     below 2 is never a candidate (bilinear needs 2x2 taps). The host's cell boxes of each pair
+//     (PairConstants) contain every cell for which the first-choice test can pass (col0..row1), and
+//     every cell whose line between height_min_m and height_max_m can come into the left view
+//     (fcol0..frow1); cells outside a box skip the pair without changing any result.
 //  3. Near clip: with a = r[8] (dCz/dz), zh = height_max_m, zl = height_min_m: if a < 0, zh =
 //     min(zh, (kMinDepthM - bz) / a); if a > 0, zl = max(zl, (kMinDepthM - bz) / a); if a == 0
 //     and bz < kMinDepthM the line is out of view. Out of view also when zh <= zl.
@@ -76,6 +76,15 @@
 //     sw = sw + w, swh = swh + w*z*, count = count + 1, pair = the first index of the smallest
 //     sigma (strict <); height = swh / sw, sigma = sqrt(1 / sw). No pair: UNSEEN (height and
 //     sigma NaN, count 0, pair -1).
+// 10. Neighbour check of the second-choice cells (second_choice = 1; GateSecondChoice, host code
+//     in double after every backend, so the backends' bits stay equal): a cell whose best pair
+//     is not a first-choice candidate there keeps its height only when some first-choice cell
+//     with a height within kSecondChoiceRadiusCells (a square window; other second-choice cells
+//     do not vouch) agrees: |h - h_n| <= kSecondChoiceAgreeSigmas * sqrt(sigma^2 + sigma_n^2) +
+//     kSecondChoiceSlope * distance; else the cell is UNSEEN. A second-choice pair does not see
+//     the cell at the reference height and its line may meet another surface (outliers of metres
+//     on the lander acquisitions), and a cell is rarely seen by two of them, so no other pair can
+//     vouch for it: its neighbours can.
 #pragma once
 
 #include <algorithm>
@@ -101,6 +110,16 @@ inline constexpr float kMinDepthM = 0.05f;
 // first order; the floor keeps w = 1/sigma^2 <= 1e8 finite in float (0.1 mm is far below any
 // disparity precision at these ranges).
 inline constexpr float kMinSigmaM = 1e-4f;
+
+// Step 10's neighbour check. Radius 2 cells: the nearest first-choice cells across the edge of a
+// second-choice patch (cells behind a rock's shoulder, one or two cells wide at 2 cm). Three
+// sigmas: a two-sided bound that consistent Gaussian errors pass 99.7 % of the time. Slope 1 (45
+// degrees) per metre of distance: steeper than the ground the rings see (the search band's
+// 20 degrees, raycast.cc), so real relief between the two cells passes, while the outliers are
+// metres off at a few centimetres.
+inline constexpr int kSecondChoiceRadiusCells = 2;
+inline constexpr double kSecondChoiceAgreeSigmas = 3;
+inline constexpr double kSecondChoiceSlope = 1;
 
 // Per-pair constants of step 0, as the shader receives them.
 struct PairConstants {
@@ -160,6 +179,10 @@ CastParams MakeCastParams(const RayCastOptions& options);
 std::vector<PairConstants> PreparePairs(const std::vector<RayCastPair>& pairs,
                                         const terrain::DemGrid& grid,
                                         const RayCastOptions& options);
+
+// Step 10 on a cast DEM (every backend's, in RayCastDem).
+void GateSecondChoice(const std::vector<PairConstants>& consts, const CastParams& params,
+                      terrain::SiteDem& dem);
 
 // SiteDem of the grid with every cell UNSEEN (height, sigma NaN; count 0; pair -1).
 terrain::SiteDem UnseenDem(const terrain::DemGrid& grid);
