@@ -433,6 +433,93 @@ TEST(RayCast, TwoPairsCombinedByPrecision) {
 }
 
 // The same input gives the same bits: twice, and on 1, 2 or 3 threads, for both CPU backends.
+// Step 10's neighbour check of second-choice cells: on a smooth slope every second-choice
+// height next to a first-choice cell agrees with it and is kept; moved up 1 m (an outlier),
+// every one is dropped; first-choice cells are never touched; without second choices the check
+// does nothing.
+TEST(RayCast, SecondChoiceHeightsCheckedAgainstTheirNeighbours) {
+  AnalyticScene scene;
+  scene.slope_y = 0.03;
+  RayCastPair a = MastPair(scene, 0);
+  RayCastPair b = MastPair(scene, 25);
+  b.segment = 1;
+  const std::vector<RayCastPair> pairs = {a, b};
+  const terrain::DemGrid grid = MakeGrid(-2.0, 5.0, 0.1, 41, 46);
+  RayCastOptions options;
+  options.second_choice_pairs = true;
+  const std::vector<PairConstants> consts = PreparePairs(pairs, grid, options);
+  const CastParams params = MakeCastParams(options);
+  terrain::SiteDem cast = UnseenDem(grid);
+  ref::RayCastCells(pairs, consts, params, cast);
+  std::vector<char> second(static_cast<size_t>(grid.cells()), 0);
+  const auto at = [&](int c, int r) { return static_cast<size_t>(r) * grid.width + c; };
+  long long num_second = 0;
+  for (int r = 0; r < grid.height; ++r) {
+    for (int c = 0; c < grid.width; ++c) {
+      const int i = static_cast<int>(cast.pair(c, r));
+      if (i < 0) continue;
+      const float x = static_cast<float>(grid.X(c)), y = static_cast<float>(grid.Y(r));
+      second[at(c, r)] = !ref::IsCandidate(consts[static_cast<size_t>(i)], params, x, y);
+      num_second += second[at(c, r)];
+    }
+  }
+  ASSERT_GE(num_second, 10);
+  // A first-choice cell with a height within two cells.
+  const auto has_first_neighbour = [&](int c, int r) {
+    for (int dr = -2; dr <= 2; ++dr) {
+      for (int dc = -2; dc <= 2; ++dc) {
+        const int cn = c + dc, rn = r + dr;
+        if (cn < 0 || rn < 0 || cn >= grid.width || rn >= grid.height) continue;
+        if (!second[at(cn, rn)] && std::isfinite(cast.height_m(cn, rn))) return true;
+      }
+    }
+    return false;
+  };
+  for (double offset_m : {0.0, 1.0}) {
+    terrain::SiteDem dem = cast;
+    for (int r = 0; r < grid.height; ++r) {
+      for (int c = 0; c < grid.width; ++c) {
+        if (second[at(c, r)]) dem.height_m(c, r) += static_cast<float>(offset_m);
+      }
+    }
+    const terrain::SiteDem before = dem;
+    GateSecondChoice(consts, params, dem);
+    long long kept = 0, checked = 0;
+    for (int r = 0; r < grid.height; ++r) {
+      for (int c = 0; c < grid.width; ++c) {
+        if (!second[at(c, r)]) {
+          const float h = dem.height_m(c, r), h0 = before.height_m(c, r);
+          EXPECT_EQ(std::memcmp(&h, &h0, sizeof(float)), 0) << c << ", " << r;
+          EXPECT_EQ(dem.count(c, r), before.count(c, r));
+          continue;
+        }
+        const bool is_kept = std::isfinite(dem.height_m(c, r));
+        kept += is_kept;
+        if (!is_kept) {
+          EXPECT_EQ(dem.count(c, r), 0);
+          EXPECT_EQ(dem.pair(c, r), -1);
+        }
+        if (offset_m == 0 && has_first_neighbour(c, r)) {
+          ++checked;
+          EXPECT_TRUE(is_kept) << "agreeing second-choice height dropped at " << c << ", " << r;
+        }
+      }
+    }
+    if (offset_m == 0) {
+      EXPECT_GE(checked, 10);
+      EXPECT_GE(kept, checked);
+    } else {
+      EXPECT_EQ(kept, 0) << "second-choice heights 1 m off kept";
+    }
+  }
+  // Without second choices the check leaves the DEM as it is.
+  CastParams first_only = params;
+  first_only.second_choice = 0;
+  terrain::SiteDem dem = cast;
+  GateSecondChoice(consts, first_only, dem);
+  EXPECT_EQ(dem.seen_cells(), cast.seen_cells());
+}
+
 TEST(RayCast, DeterministicAcrossRunsAndThreads) {
   AnalyticScene scene;
   scene.slope_x = -0.02;
