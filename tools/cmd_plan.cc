@@ -25,7 +25,7 @@ namespace {
 struct PlanArgs {
   std::string dem, start, goal, rover, out, csv, png, cost_map, cost_png;
   double tether_m = -1;
-  bool single_stage = false, four_connected = false, unseen_passable = false;
+  bool single_stage = false, four_connected = false, unseen_passable = false, no_gap_fill = false;
   double mast_x_m = std::numeric_limits<double>::quiet_NaN();
   double mast_y_m = std::numeric_limits<double>::quiet_NaN();
 };
@@ -89,7 +89,11 @@ int RunPlan(const PlanArgs& a) {
   TN_CHECK(a.tether_m == -1 || (std::isfinite(a.tether_m) && a.tether_m > 0), InvalidArgument,
            "--tether-m=" << a.tether_m << ": must be > 0 [m]");
   const plan::RoverModel rover = plan::ReadRoverJson(rover_path);
-  const plan::ElevationGrid dem = plan::ReadElevationGrid(a.dem);
+  plan::ElevationGrid dem = plan::ReadElevationGrid(a.dem);
+  if (!a.no_gap_fill) {  // the sampling gaps of a DEM from images (plan::FillSmallGaps)
+    const int filled = plan::FillSmallGaps(&dem);
+    if (filled > 0) PrintLine("plan: filled " + std::to_string(filled) + " gap cells of the DEM");
+  }
   plan::TravelCostOptions tco;
   tco.unseen_forbidden = !a.unseen_passable;
   // The mast: as given; else the site origin (a site-frame DEM) when it lies on the map, else the
@@ -186,6 +190,9 @@ void AddPlanCommand(CLI::App& app, Runner* run) {
                 "Stage 1 on the 4-connected grid (the lander paper's) instead of 8-connected");
   cmd->add_flag("--unseen-passable", a->unseen_passable,
                 "Unseen (nodata) cells are passable at high uncertainty instead of forbidden");
+  cmd->add_flag("--no-gap-fill", a->no_gap_fill,
+                "Keep unseen cells inside the seen surface unseen (default: a cell with 5 or more "
+                "of its 8 neighbours seen takes their mean height)");
   CLI::Option* mast_x =
       cmd->add_option("--mast-x-m", a->mast_x_m,
                       "Lander mast and tether anchor east [m] (default: the site origin when on "

@@ -36,9 +36,13 @@ double ElevationGrid::HeightAt(double x_m, double y_m) const {
   const int r0 = std::min(static_cast<int>(r), height() - 2 < 0 ? 0 : height() - 2);
   const int c1 = std::min(c0 + 1, width() - 1), r1 = std::min(r0 + 1, height() - 1);
   const double fc = c - c0, fr = r - r0;
-  const double h00 = height_m(c0, r0), h10 = height_m(c1, r0);
-  const double h01 = height_m(c0, r1), h11 = height_m(c1, r1);
-  return (1 - fr) * ((1 - fc) * h00 + fc * h10) + fr * ((1 - fc) * h01 + fc * h11);
+  const double h[4] = {height_m(c0, r0), height_m(c1, r0), height_m(c0, r1), height_m(c1, r1)};
+  const double wt[4] = {(1 - fr) * (1 - fc), (1 - fr) * fc, fr * (1 - fc), fr * fc};
+  double sum = 0, wsum = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (std::isfinite(h[k])) sum += wt[k] * h[k], wsum += wt[k];
+  }
+  return wsum > 0 ? sum / wsum : kNaN;
 }
 
 ElevationGrid ReadElevationGrid(const std::string& path) {
@@ -97,6 +101,49 @@ ElevationGrid ReadElevationGrid(const std::string& path) {
     CPLFree(wkt);
   }
   return g;
+}
+
+int FillSmallGaps(ElevationGrid* dem, int min_seen_neighbours, int max_passes) {
+  TN_CHECK(min_seen_neighbours >= 1 && min_seen_neighbours <= 8, InvalidArgument,
+           "FillSmallGaps: min_seen_neighbours=" << min_seen_neighbours << ": must be in [1, 8]");
+  TN_CHECK(max_passes >= 1, InvalidArgument,
+           "FillSmallGaps: max_passes=" << max_passes << ": must be >= 1");
+  const int w = dem->width(), h = dem->height();
+  const bool has_sigma = !dem->sigma_m.empty();
+  if (!has_sigma) dem->sigma_m = Image<double>(w, h, 1, 0.0);
+  int filled = 0;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    const Image<double> z = dem->height_m;  // each pass reads the previous one's result
+    const int filled_before = filled;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (std::isfinite(z(x, y))) continue;
+        double sum = 0, sum2 = 0, sigma_sum = 0;
+        int n = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int xk = x + dx, yk = y + dy;
+            if ((dx == 0 && dy == 0) || xk < 0 || yk < 0 || xk >= w || yk >= h) continue;
+            const double v = z(xk, yk);
+            if (!std::isfinite(v)) continue;
+            sum += v;
+            sum2 += v * v;
+            const double s = dem->sigma_m(xk, yk);
+            sigma_sum += std::isfinite(s) ? s : 0.0;
+            ++n;
+          }
+        }
+        if (n < min_seen_neighbours) continue;
+        const double mean = sum / n;
+        const double spread = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+        dem->height_m(x, y) = mean;
+        dem->sigma_m(x, y) = std::hypot(sigma_sum / n, spread);
+        ++filled;
+      }
+    }
+    if (filled == filled_before) break;
+  }
+  return filled;
 }
 
 void TravelCostOptions::Validate() const {
@@ -163,6 +210,8 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
   m.crs_wkt = dem.crs_wkt;
   m.cost = Image<float>(w, h, 1, std::numeric_limits<float>::infinity());
   m.impassable = Image<uint8_t>(w, h, 1, 1);
+  m.obstacle = Image<uint8_t>(w, h, 1, 1);
+  m.point_cost = Image<float>(w, h, 1, std::numeric_limits<float>::infinity());
   m.slope_rad = Image<float>(w, h, 1, NAN);
   m.roughness_m = Image<float>(w, h, 1, NAN);
   m.step_m = Image<float>(w, h, 1, NAN);
@@ -262,13 +311,14 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
       m.roughness_m(x, y) = static_cast<float>(rough);
       m.step_m(x, y) = static_cast<float>(step);
       m.sigma_m(x, y) = static_cast<float>(sigma);
-      bool blocked = false;
-      if (!seen && options.unseen_forbidden) blocked = true;
+      // Obstacles at the cell itself; then the limits of the footprint centred on it.
+      const bool obstacle =
+          (!seen && options.unseen_forbidden) || (std::isfinite(step) && step > rover.max_step_m);
+      bool blocked = obstacle;
       if (seen && !std::isfinite(slope)) blocked = true;  // too few heights around to judge it
       if (std::isfinite(slope) && std::tan(slope) > tan_max) blocked = true;
-      if (std::isfinite(step) && step > rover.max_step_m) blocked = true;
       if (roughness_limit && std::isfinite(rough) && rough > max_rough) blocked = true;
-      if (blocked) continue;
+      if (obstacle) continue;
       double cost = 1;
       if (std::isfinite(slope)) {
         const double s = std::tan(slope) / tan_max;
@@ -277,6 +327,9 @@ TravelCostMap ComputeTravelCostMap(const ElevationGrid& dem, const RoverModel& r
       if (std::isfinite(rough)) cost += options.roughness_weight * rough / rover.clearance_m;
       if (std::isfinite(step)) cost += options.step_weight * step / rover.max_step_m;
       cost += options.uncertainty_weight * sigma / rover.clearance_m;
+      m.point_cost(x, y) = static_cast<float>(cost);
+      m.obstacle(x, y) = 0;
+      if (blocked) continue;
       m.cost(x, y) = static_cast<float>(cost);
       m.impassable(x, y) = 0;
     }

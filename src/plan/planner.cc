@@ -131,13 +131,25 @@ class PoseSearch {
         if (!map.impassable(x, y)) cmin_ = std::min(cmin_, static_cast<double>(map.cost(x, y)));
       }
     }
+    // Belly samples for the clearance test (as EvaluateDrive's, coarser): the footprint every
+    // eighth of its smaller side, no finer than a map cell.
+    const double belly = std::max(post, 0.125 * std::min(rover.length_m, rover.width_m));
+    const int bx = std::max(2, static_cast<int>(std::ceil(rover.length_m / belly))) + 1;
+    const int by = std::max(2, static_cast<int>(std::ceil(rover.width_m / belly))) + 1;
+    for (int i = 0; i < bx; ++i) {
+      for (int j = 0; j < by; ++j) {
+        belly_.emplace_back(-0.5 * rover.length_m + rover.length_m * i / (bx - 1),
+                            -0.5 * rover.width_m + rover.width_m * j / (by - 1));
+      }
+    }
     chassis_ = rover.Chassis();
     height_fn_ = [this](double x, double y) { return dem_.HeightAt(x, y); };
   }
 
   int step_cells() const { return step_cells_; }
   // Mean cost at the evaluation points of the rover at (x, y, heading); inf when a point is off
-  // the map or on an impassable cell.
+  // the map or on an obstacle. The footprint-scale limits (slope, roughness) are the centre's,
+  // judged on the centre line (TravelCostMap::obstacle says why the points are not held to them).
   double FootprintCost(double x, double y, double heading) const {
     const double s = std::sin(heading), c = std::cos(heading);
     double sum = 0;
@@ -148,8 +160,8 @@ class PoseSearch {
       const int cx = static_cast<int>(std::lround(map_.Col(px)));
       const int cy = static_cast<int>(std::lround(map_.Row(py)));
       if (cx < 0 || cy < 0 || cx >= map_.width() || cy >= map_.height()) return kInf;
-      if (map_.impassable(cx, cy)) return kInf;
-      sum += map_.cost(cx, cy);
+      if (map_.obstacle(cx, cy)) return kInf;
+      sum += map_.point_cost(cx, cy);
     }
     return sum / points_.size();
   }
@@ -273,12 +285,27 @@ class PoseSearch {
     return per_m * std::hypot(goal_.x_m - x, goal_.y_m - y);
   }
 
-  // max(|roll| / roll limit, |pitch| / pitch limit) of the settled rover; inf when it cannot stand.
+  // max(|roll| / roll limit, |pitch| / pitch limit) of the settled rover; inf when it cannot stand
+  // or the terrain rises above the clearance under its belly (EvaluateDrive's collision).
   double TipRatio(double x, double y, double heading) const {
     const auto r = terrain::SettleOnContactPlane(
         height_fn_, x, y, Eigen::Vector2d(std::sin(heading), std::cos(heading)), chassis_);
     if (!r.success) return kInf;
     const Eigen::Matrix3d rot = r.site_from_rover.rotation().toRotationMatrix();
+    for (const Eigen::Vector2d& b : belly_) {
+      const Eigen::Vector3d p = r.site_from_rover * Eigen::Vector3d(b.x(), b.y(), 0);
+      const double hz = dem_.HeightAt(p.x(), p.y());
+      if (!std::isfinite(hz)) continue;
+      // The DEM's height one sigma higher (its band and the range error, the cost map's sigma):
+      // a belly that clears the DEM by less than the DEM's error may touch the ground.
+      const int cx =
+          std::clamp(static_cast<int>(std::lround(map_.Col(p.x()))), 0, map_.width() - 1);
+      const int cy =
+          std::clamp(static_cast<int>(std::lround(map_.Row(p.y()))), 0, map_.height() - 1);
+      const double sigma = map_.sigma_m(cx, cy);
+      const double rise = hz + (std::isfinite(sigma) ? sigma : 0.0) - p.z();
+      if (rise * rot(2, 2) > rover_.clearance_m) return kInf;
+    }
     const double pitch = std::asin(std::clamp(rot(2, 0), -1.0, 1.0));
     const double roll = std::asin(std::clamp(rot(2, 1), -1.0, 1.0));
     return std::max(std::abs(roll) / rover_.RollLimitRad(),
@@ -490,7 +517,7 @@ class PoseSearch {
   int step_cells_ = 2, nh_ = 16;
   std::vector<Eigen::Vector2i> vec_;
   std::vector<double> heading_;
-  std::vector<Eigen::Vector2d> points_;
+  std::vector<Eigen::Vector2d> points_, belly_;
   double turn_m_ = 0, cmin_ = 1;
   int wx0_ = 0, wy0_ = 0, ww_ = 0, wh_ = 0;
   size_t n_ = 0;

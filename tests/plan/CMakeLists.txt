@@ -20,3 +20,13 @@ terranav_add_test(plan_cli_test
 add_dependencies(plan_cli_test terranav)
 target_compile_definitions(plan_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>"
                            TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# A path planned on the DEM from a simulated acquisition's images, driven over its true terrain
+# (simulate lander + dem + plan: about 10 s).
+terranav_add_test(plan_dem_drive_test
+  SOURCES plan_dem_drive_test.cc
+  DEPS terranav_plan terranav_core nlohmann_json::nlohmann_json
+  LABELS cli accuracy)
+target_include_directories(plan_dem_drive_test PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+add_dependencies(plan_dem_drive_test terranav)
+target_compile_definitions(plan_dem_drive_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>"
+                           TERRANAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -155,6 +155,11 @@ inline constexpr double kPathCostRel = 1e-9;
 // Stage 2 inside the corridor vs over the whole map (the same search, restricted): the corridor
 // may cut off the optimum; the hierarchical planner is held to within 5 % of it.
 inline constexpr double kHierarchicalCostRel = 0.05;
+// A path planned on the DEM from a lander acquisition's images, driven over the true terrain:
+// the requirement (not a tolerance) is a tip-over margin of at least half the rover's
+// limit, 1 - max(|roll| / limit, |pitch| / limit) >= 0.5; the planner forbids 70 % of the limit
+// on the DEM, so what is held here is that the DEM's error leaves at least 20 points of it.
+inline constexpr double kDemPlanTrueTipoverMarginMin = 0.5;
 // Cost-map terms on analytic planes: exact in double, stored as float32 (relative 6e-8 of
 // values below 1 rad or 1 m); 1e-6 is a float's rounding with room, far below any limit.
 inline constexpr double kCostMapTermAbs = 1e-6;

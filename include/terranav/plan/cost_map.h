@@ -29,7 +29,9 @@ struct ElevationGrid {
   double Col(double x_m) const { return (x_m - x0_m) / posting_m; }
   double Row(double y_m) const { return (y0_m - y_m) / posting_m; }
   bool Contains(double x_m, double y_m) const;  // inside the span of the cell centres
-  // Bilinear height between the four surrounding cell centres; NaN outside or on no data.
+  // Bilinear height between the four surrounding cell centres, the weights of the corners with
+  // data renormalised (a wheel beside a hole stands on its neighbours); NaN outside the map or
+  // where no corner with a non-zero weight has data.
   double HeightAt(double x_m, double y_m) const;
 };
 
@@ -38,6 +40,18 @@ struct ElevationGrid {
 // missing CRS (metres are needed), a non-metric unit, a rotated or non-square grid, or a DEM with
 // no valid height.
 ElevationGrid ReadElevationGrid(const std::string& path);
+
+// Fills the sampling gaps of a DEM made from images: an unseen cell with at least
+// `min_seen_neighbours` of its 8 neighbours seen takes their mean height, and as sigma the hypot
+// of their mean sigma (0 without a sigma band) and the spread (standard deviation) of their
+// heights; repeated on the result until nothing changes (at most max_passes). Such a cell lies
+// inside the seen surface, where no ray of the cameras happened to land (a 256 px pixel at 6 m
+// and 8 degrees of grazing spans about 7 cm of ground along the range, more than a 5 cm cell),
+// not at its edge: a cell beside a straight edge of the seen area has 3 seen neighbours, so the
+// default 5 (more than half the neighbourhood) fills holes and notches but only the corners of a
+// wide unseen area, which stays unseen however many passes run (its edge cells keep 3 or 4); an
+// occlusion shadow behind a rock is such an area. Returns the number of cells filled.
+int FillSmallGaps(ElevationGrid* dem, int min_seen_neighbours = 5, int max_passes = 16);
 
 struct TravelCostOptions {
   // Weights of the cost terms; the cost of a passable cell is
@@ -66,6 +80,15 @@ struct TravelCostOptions {
 struct TravelCostMap {
   Image<float> cost;          // >= 1 where passable; +inf where impassable
   Image<uint8_t> impassable;  // 1: over a limit or unseen-forbidden, 0: passable
+  // What the rover's footprint is held to away from its centre. The slope and roughness are of
+  // the plane over a footprint centred on the cell, so their limits say where the rover's centre
+  // may be; the cells around an obstacle that they block are its halo, already the shape of the
+  // rover. A point of the footprint is blocked only by what lies at the cell itself (a step over
+  // the limit, or unseen-forbidden), and charged the cell's cost with the footprint-scale limits
+  // not applied: counting the halo again at the footprint's points grew every obstacle by a
+  // second half footprint and closed narrow gaps.
+  Image<uint8_t> obstacle;  // 1: a step over the limit or unseen-forbidden (a subset of impassable)
+  Image<float> point_cost;  // >= 1 where !obstacle (the cost formula, limits aside); +inf else
   Image<float> slope_rad, roughness_m, step_m, sigma_m;  // the terms, for inspection
   double x0_m = 0, y0_m = 0, posting_m = 1;
   std::string crs_wkt;
