@@ -21,20 +21,6 @@ step "simulator: operator view and a short rover traverse over generated terrain
 "$TN" simulate view -o "$OUT/sim-view" --seed 1
 "$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration-s 1
 
-step "path planning on the simulated site's true terrain (travel cost map, hierarchical A*)"
-# The traverse's true terrain stands in for the lander's DEM (the DEM step below maps a smaller
-# site): the simulator's rover from the lander to 4 m north-east, then driven over it (the
-# Nanokhod-class default, 3 cm of clearance, finds no way through this 5 cm, rock-strewn grid).
-PLAN_RC=0
-"$TN" plan --dem "$OUT/sim-traverse/truth/terrain.tif" --start 0,0,0 --goal 4,4,90 \
-  --rover "$(dirname "$0")/rovers/sim_rover.json" \
-  -o "$OUT/plan_path.json" --csv "$OUT/plan_path.csv" --png "$OUT/plan_path.png" \
-  --cost-map "$OUT/plan_cost.tif" --cost-png "$OUT/plan_cost.png" || PLAN_RC=$?
-if [[ $PLAN_RC == 0 ]]; then
-  "$TN" simulate traverse -o "$OUT/plan-drive" --terrain "$OUT/sim-traverse/truth/terrain.tif" \
-    --path-json "$OUT/plan_path.json" --no-render || true
-fi
-
 step "lander site DEM: a simulated acquisition turned into a DEM, a hillshade and a textured mesh"
 # 256 px cameras, two rings (38 pairs), the DEM out to 12 m. The head calibration is not built yet:
 # the simulator's true head, cut out of truth.json in the head-model schema (README.md "Head
@@ -52,6 +38,22 @@ awk '/^  "head": \{/ { p = 1; print "{"; next } p && /^  \}/ { print "}"; exit }
 echo "lander DEM: $OUT/lander_dem.tif (gdalinfo, QGIS), $OUT/lander_dem.png (hillshade, UNSEEN in"
 echo "  magenta), $OUT/lander_relief.png, $OUT/lander_mesh.obj (+ .mtl and .png: MeshLab opens it"
 echo "  textured); with the nominal head: $OUT/lander_dem_nominal_head.png"
+
+step "path planning on the lander DEM from the images (travel cost map, hierarchical A*)"
+# The simulator's rover along the outer ring's view at pan 56.9 degrees (the acquisition's 4th
+# segment, sim-lander/manifest.json), 4.5 m to 8 m from the mast: unseen ground is forbidden, so
+# the path stays inside the wedge of ground that pair saw. Then driven over the acquisition's TRUE
+# terrain (truth, for evaluation only) with the contact-plane model.
+PLAN_RC=0
+"$TN" plan --dem "$OUT/lander_dem.tif" --start 3.77,2.45,57 --goal 6.71,4.36,57 \
+  --rover "$(dirname "$0")/rovers/sim_rover.json" \
+  -o "$OUT/plan_path.json" --csv "$OUT/plan_path.csv" --png "$OUT/plan_path.png" \
+  --cost-map "$OUT/plan_cost.tif" --cost-png "$OUT/plan_cost.png" || PLAN_RC=$?
+if [[ $PLAN_RC == 0 ]]; then
+  "$TN" simulate traverse -o "$OUT/plan-drive" --terrain "$OUT/sim-lander/truth/terrain.tif" \
+    --path-json "$OUT/plan_path.json" --no-render || true
+fi
+echo "path: $OUT/plan_path.png (on the DEM's hillshade), $OUT/plan_path.json, $OUT/plan_cost.png"
 
 step "dense stereo"
 if [[ -f "$DATA/middlebury2003-cones/im2.png" ]]; then

@@ -44,10 +44,10 @@ int PlanAndDriveEveryWedge(int seed) {
   const std::string base = testing::TempDir() + "/seed" + std::to_string(seed);
   const std::string ds = base + "/lander";
   // Two rings of 256 px pairs (38), a 16 m terrain at 5 cm, ranges to 7 m.
-  const testing::CommandResult sim =
-      Exec("simulate lander --seed " + std::to_string(seed) + " --extent-m 16 --posting-m 0.05 --image-size-px 256 "
-           "--rings 2 --max-range-m 7 -o " +
-           ds);
+  const testing::CommandResult sim = Exec("simulate lander --seed " + std::to_string(seed) +
+                                          " --extent-m 16 --posting-m 0.05 --image-size-px 256 "
+                                          "--rings 2 --max-range-m 7 -o " +
+                                          ds);
   const char* require = std::getenv("TERRANAV_REQUIRE_EGL");
   if (sim.code == 4 && !(require && std::string(require) == "1")) {
     return -1;
@@ -102,8 +102,9 @@ int PlanAndDriveEveryWedge(int seed) {
 // margin were written while looking at it (and at seed 1, the demo's).
 TEST(PlanOnImageDem, PathsDriveSafelyOverTheTrueTerrainDevelopmentSeed) {
   const int planned = PlanAndDriveEveryWedge(3);
-  if (planned < 0) GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)";
-  // Without a path the checks check nothing (measured: 2 of the 38 wedge and rover pairs, both the simulator's rover).
+  if (planned < 0)
+    GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)";
+  // Without a path the checks check nothing (measured: 2 of the 38 wedge and rover pairs).
   EXPECT_GE(planned, 1) << "no path planned along any outer-ring wedge";
 }
 
@@ -113,7 +114,8 @@ TEST(PlanOnImageDem, PathsDriveSafelyOverTheTrueTerrainDevelopmentSeed) {
 // is of the order of the Nanokhod's 3 cm clearance). Run it with --gtest_also_run_disabled_tests.
 TEST(PlanOnImageDem, DISABLED_PathsDriveSafelyOverTheTrueTerrainHeldOutSeed) {
   const int planned = PlanAndDriveEveryWedge(11);
-  if (planned < 0) GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)";
+  if (planned < 0)
+    GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)";
   EXPECT_GE(planned, 1) << "no path planned along any outer-ring wedge";
 }
 
