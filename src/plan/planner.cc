@@ -302,7 +302,7 @@ class PoseSearch {
           std::clamp(static_cast<int>(std::lround(map_.Col(p.x()))), 0, map_.width() - 1);
       const int cy =
           std::clamp(static_cast<int>(std::lround(map_.Row(p.y()))), 0, map_.height() - 1);
-      const double sigma = map_.sigma_m(cx, cy);
+      const double sigma = map_.sigma_m.empty() ? 0.0 : map_.sigma_m(cx, cy);
       const double rise = hz + (std::isfinite(sigma) ? sigma : 0.0) - p.z();
       if (rise * rot(2, 2) > rover_.clearance_m) return kInf;
     }
@@ -632,8 +632,19 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     cblocked(csc.x(), csc.y()) = 0;
     cblocked(cgc.x(), cgc.y()) = 0;
     internal::GridAStar astar;
-    const internal::GridPathResult g =
-        astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+    internal::GridPathResult g = astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+    if (!g.success) {
+      // The blocked share is a guess at what the rover cannot cross; before saying there is no
+      // corridor, block only the blocks without a passable cell. That grid is a relaxation of
+      // stage 2 (the rover's centre moves between neighbouring passable cells, so it crosses
+      // between neighbouring blocks that hold one), so its failure means there is no path.
+      CoarseGrid(map, k, 1.0, &ccost, &cblocked);  // blocked: no passable cell at all
+      cblocked(csc.x(), csc.y()) = 0;
+      cblocked(cgc.x(), cgc.y()) = 0;
+      const size_t first = g.expanded;
+      g = astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+      g.expanded += first;
+    }
     stats.stage1_ms = Ms(t0);
     stats.stage1_expanded = g.expanded;
     stats.coarse_width = ccost.width();
@@ -650,7 +661,12 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     stats.stage1_cost = g.cost * k * map.posting_m;
     coarse_path = g.cells;
   }
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  // Stage 2 inside the corridor; when it finds no path there, the margin doubles until it does
+  // or the corridor holds every block (the single-stage search: a path there is found). A stage-1
+  // path may cross a thin wall that leaves its blocks open, far from the only gap (the 1 km dom1
+  // surface model's streets); one widening is not enough then.
+  const int whole = std::max(ccost.width(), ccost.height());
+  for (;;) {
     if (!options.single_stage) {
       Image<uint8_t> cmask(ccost.width(), ccost.height(), 1, 0);
       for (const Eigen::Vector2i& c : coarse_path) {
@@ -677,12 +693,11 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     stats.stage2_ms += Ms(t0);
     stats.stage2_expanded += r.stats.stage2_expanded;
     if (r.success || options.single_stage || r.termination == PlanTermination::kExpansionLimit ||
-        attempt == 1) {
+        margin >= whole) {
       res = std::move(r);
       break;
     }
-    margin *= 2;
-    if (margin == 0) margin = 1;
+    margin = std::min(whole, std::max(1, 2 * margin));
   }
   res.stats = stats;
   res.corridor = std::move(corridor);

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "terranav/plan/cost_map.h"
@@ -113,6 +114,79 @@ TEST(PlanPlannerTest, HierarchicalStaysInCorridorAndCostsWithinFivePercentOfSing
     EXPECT_EQ(drive.tipovers, 0);
     EXPECT_EQ(drive.collisions, 0) << drive.ToJson();
     EXPECT_GE(drive.min_tipover_margin, 0.5) << drive.ToJson();
+  }
+}
+
+// The failure of the 1 km dom1 surface model (README.md, "Path planning"), small: a wall two
+// cells thick fills 40 % of the 5-cell stage-1 blocks it crosses, so they stay open and stage 1
+// goes straight through it; the only gap is 24 m away at the far end of the wall, beyond any
+// corridor a fixed number of widenings gives. The hierarchical planner must still find the path
+// the single-stage search finds (it widens its corridor until the path is found or the corridor
+// holds the whole map). A hand-made cost map on flat ground: the wall is impassable, everything
+// else costs 1.
+TEST(PlanPlannerTest, CorridorThroughAThinWallWidensUntilItFindsTheFarGap) {
+  ElevationGrid dem;
+  const int w = 80, h = 120;  // 20 m x 30 m at 25 cm
+  dem.posting_m = 0.25;
+  dem.x0_m = -10;
+  dem.y0_m = 15;
+  dem.height_m = Image<double>(w, h, 1, 0.0);
+  TravelCostMap map;
+  map.x0_m = dem.x0_m, map.y0_m = dem.y0_m, map.posting_m = dem.posting_m;
+  map.cost = Image<float>(w, h, 1, 1.0f);
+  map.point_cost = Image<float>(w, h, 1, 1.0f);
+  map.impassable = Image<uint8_t>(w, h, 1, 0);
+  map.obstacle = Image<uint8_t>(w, h, 1, 0);
+  for (int y = 8; y < h; ++y) {     // rows 0-7 (the northern 2 m) are the gap
+    for (const int x : {41, 42}) {  // block column 8 holds columns 40-44
+      map.cost(x, y) = map.point_cost(x, y) = std::numeric_limits<float>::infinity();
+      map.impassable(x, y) = map.obstacle(x, y) = 1;
+    }
+  }
+  const RoverModel rover = SimRover();
+  const RoverPose2d start{-3, -12, 0}, goal{3, -12, M_PI};
+  PlannerOptions o;
+  o.single_stage = true;
+  const PlanResult s = PlanPath(dem, map, rover, start, goal, o);
+  ExpectPathValid(s, map, false);
+  o.single_stage = false;
+  const PlanResult hp = PlanPath(dem, map, rover, start, goal, o);
+  ExpectPathValid(hp, map, true);
+  EXPECT_LE(hp.cost.Total(), (1 + testing::kHierarchicalCostRel) * s.cost.Total());
+  EXPECT_GT(hp.stats.corridor_margin_used, 2);  // more than the one widening that used to fail
+}
+
+// An obstacle's halo is counted once: a 0.5 m wall across a 6 m map at 5 cm with a 1.3 m gap
+// for the 0.8 m wide simulator's rover. The cost map's footprint plane blocks the centre within
+// about half the footprint (0.45 m) of the wall, leaving 0.4 m of the gap for the centre; when
+// the footprint's evaluation points were also held to that halo, the rover needed 0.9 m + its
+// width + 2 safety margins (1.74 m) and the gap was closed. Now the points are held to the wall's
+// own cells (steps) and the belly to the clearance, and the rover drives through.
+TEST(PlanPlannerTest, ANarrowGapStaysOpen) {
+  ElevationGrid dem;
+  const int n = 121;  // 6 m at 5 cm
+  dem.posting_m = 0.05;
+  dem.x0_m = -3;
+  dem.y0_m = 3;
+  dem.height_m = Image<double>(n, n, 1, 0.0);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      const double px = dem.X(x), py = dem.Y(y);
+      if (std::abs(py) <= 0.15 && std::abs(px) > 0.65) dem.height_m(x, y) = 0.5;
+    }
+  }
+  const RoverModel rover = SimRover();
+  const TravelCostMap map = ComputeTravelCostMap(dem, rover);
+  const RoverPose2d start{0, -2, 0}, goal{0, 2, 0};
+  for (const bool single : {true, false}) {
+    PlannerOptions o;
+    o.single_stage = single;
+    const PlanResult r = PlanPath(dem, map, rover, start, goal, o);
+    ExpectPathValid(r, map, !single);
+    const DriveReport drive =
+        EvaluateDrive([&](double x, double y) { return dem.HeightAt(x, y); }, r.poses, rover);
+    EXPECT_TRUE(drive.success) << drive.ToJson();
+    EXPECT_EQ(drive.collisions, 0) << drive.ToJson();
   }
 }
 

@@ -30,12 +30,14 @@ struct PlannerOptions {
   // whole map cells: "a little larger than the rover", so that a passable coarse cell holds it.
   double coarse_cell_factor = 1.25;  // in [1, 4]
   // A coarse cell is blocked when more than this share of its map cells is impassable; its cost
-  // is the mean over its passable cells.
+  // is the mean over its passable cells. When stage 1 then finds no corridor, it runs again with
+  // only the blocks without a passable cell blocked (a relaxation: no corridor there, no path).
   double coarse_blocked_fraction = 0.5;  // in (0, 1]
   // Corridor half-width around the stage-1 path, in coarse cells; -1: 1 for 8-connected, 2 for
   // 4-connected (an L-shaped 4-connected route around a diagonal is up to 41 % longer, and a
-  // wider margin lets stage 2 cut the corner). When stage 2 finds no path inside, it is retried
-  // once with twice the margin.
+  // wider margin lets stage 2 cut the corner). When stage 2 finds no path inside, the margin
+  // doubles until it does or the corridor holds the whole map (then it is the single-stage
+  // search, so the hierarchical planner finds a path wherever that one does).
   int corridor_margin_cells = -1;
   int num_headings = 16;  // heading bins of stage 2, in [4, 64], a multiple of 4
   // Translation of one operator [m]; 0: half the rover's length, at least two map cells.
