@@ -296,14 +296,19 @@ class PoseSearch {
       const Eigen::Vector3d p = r.site_from_rover * Eigen::Vector3d(b.x(), b.y(), 0);
       const double hz = dem_.HeightAt(p.x(), p.y());
       if (!std::isfinite(hz)) continue;
-      // The DEM's height one sigma higher (its band and the range error, the cost map's sigma):
-      // a belly that clears the DEM by less than the DEM's error may touch the ground.
-      const int cx =
-          std::clamp(static_cast<int>(std::lround(map_.Col(p.x()))), 0, map_.width() - 1);
-      const int cy =
-          std::clamp(static_cast<int>(std::lround(map_.Row(p.y()))), 0, map_.height() - 1);
-      const double sigma = map_.sigma_m.empty() ? 0.0 : map_.sigma_m(cx, cy);
-      const double rise = hz + (std::isfinite(sigma) ? sigma : 0.0) - p.z();
+      // The DEM's height one sigma (its own sigma band, when it has one) higher: a belly that
+      // clears the DEM by less than the DEM's error may touch the ground. (The cost map's range
+      // error from the mast is a cost, a model of what the band does not give, not a margin.)
+      double sigma = 0;
+      if (!dem_.sigma_m.empty()) {
+        const int cx =
+            std::clamp(static_cast<int>(std::lround(dem_.Col(p.x()))), 0, dem_.width() - 1);
+        const int cy =
+            std::clamp(static_cast<int>(std::lround(dem_.Row(p.y()))), 0, dem_.height() - 1);
+        sigma = dem_.sigma_m(cx, cy);
+        if (!std::isfinite(sigma)) sigma = 0;
+      }
+      const double rise = hz + sigma - p.z();
       if (rise * rot(2, 2) > rover_.clearance_m) return kInf;
     }
     const double pitch = std::asin(std::clamp(rot(2, 0), -1.0, 1.0));

@@ -104,14 +104,15 @@ TEST(PlanOnImageDem, PathsDriveSafelyOverTheTrueTerrainDevelopmentSeed) {
   const int planned = PlanAndDriveEveryWedge(3);
   if (planned < 0)
     GTEST_SKIP() << "no EGL context to simulate with (TERRANAV_REQUIRE_EGL=1 fails it)";
-  // Without a path the checks check nothing (measured: 2 of the 38 wedge and rover pairs).
+  // Without a path the checks check nothing (measured: 9 of the 38 wedge and rover pairs).
   EXPECT_GE(planned, 1) << "no path planned along any outer-ring wedge";
 }
 
-// Held-out seed, disabled because it fails: no path is planned along any wedge for either rover
-// (without the belly's one-sigma margin, a Nanokhod path was planned at pan 57 degrees and
-// touched the true ground with its belly at 5 samples, by 3 mm: the DEM's error at 4 m to 6.5 m
-// is of the order of the Nanokhod's 3 cm clearance). Run it with --gtest_also_run_disabled_tests.
+// Held-out seed, disabled because it fails: 6 of the 38 wedge and rover pairs find a path, and
+// the Nanokhod's at pan 57 degrees touches the true ground with its belly at 5 samples, by 3 mm
+// (the DEM's error at 4 m to 6.5 m is of the order of the Nanokhod's 3 cm clearance; the belly
+// test's margin of one sigma of the DEM's band does not cover it). Run it with
+// --gtest_also_run_disabled_tests.
 TEST(PlanOnImageDem, DISABLED_PathsDriveSafelyOverTheTrueTerrainHeldOutSeed) {
   const int planned = PlanAndDriveEveryWedge(11);
   if (planned < 0)
