@@ -131,13 +131,25 @@ class PoseSearch {
         if (!map.impassable(x, y)) cmin_ = std::min(cmin_, static_cast<double>(map.cost(x, y)));
       }
     }
+    // Belly samples for the clearance test (as EvaluateDrive's, coarser): the footprint every
+    // eighth of its smaller side, no finer than a map cell.
+    const double belly = std::max(post, 0.125 * std::min(rover.length_m, rover.width_m));
+    const int bx = std::max(2, static_cast<int>(std::ceil(rover.length_m / belly))) + 1;
+    const int by = std::max(2, static_cast<int>(std::ceil(rover.width_m / belly))) + 1;
+    for (int i = 0; i < bx; ++i) {
+      for (int j = 0; j < by; ++j) {
+        belly_.emplace_back(-0.5 * rover.length_m + rover.length_m * i / (bx - 1),
+                            -0.5 * rover.width_m + rover.width_m * j / (by - 1));
+      }
+    }
     chassis_ = rover.Chassis();
     height_fn_ = [this](double x, double y) { return dem_.HeightAt(x, y); };
   }
 
   int step_cells() const { return step_cells_; }
   // Mean cost at the evaluation points of the rover at (x, y, heading); inf when a point is off
-  // the map or on an impassable cell.
+  // the map or on an obstacle. The footprint-scale limits (slope, roughness) are the centre's,
+  // judged on the centre line (TravelCostMap::obstacle says why the points are not held to them).
   double FootprintCost(double x, double y, double heading) const {
     const double s = std::sin(heading), c = std::cos(heading);
     double sum = 0;
@@ -148,8 +160,8 @@ class PoseSearch {
       const int cx = static_cast<int>(std::lround(map_.Col(px)));
       const int cy = static_cast<int>(std::lround(map_.Row(py)));
       if (cx < 0 || cy < 0 || cx >= map_.width() || cy >= map_.height()) return kInf;
-      if (map_.impassable(cx, cy)) return kInf;
-      sum += map_.cost(cx, cy);
+      if (map_.obstacle(cx, cy)) return kInf;
+      sum += map_.point_cost(cx, cy);
     }
     return sum / points_.size();
   }
@@ -273,12 +285,32 @@ class PoseSearch {
     return per_m * std::hypot(goal_.x_m - x, goal_.y_m - y);
   }
 
-  // max(|roll| / roll limit, |pitch| / pitch limit) of the settled rover; inf when it cannot stand.
+  // max(|roll| / roll limit, |pitch| / pitch limit) of the settled rover; inf when it cannot stand
+  // or the terrain rises above the clearance under its belly (EvaluateDrive's collision).
   double TipRatio(double x, double y, double heading) const {
     const auto r = terrain::SettleOnContactPlane(
         height_fn_, x, y, Eigen::Vector2d(std::sin(heading), std::cos(heading)), chassis_);
     if (!r.success) return kInf;
     const Eigen::Matrix3d rot = r.site_from_rover.rotation().toRotationMatrix();
+    for (const Eigen::Vector2d& b : belly_) {
+      const Eigen::Vector3d p = r.site_from_rover * Eigen::Vector3d(b.x(), b.y(), 0);
+      const double hz = dem_.HeightAt(p.x(), p.y());
+      if (!std::isfinite(hz)) continue;
+      // The DEM's height one sigma (its own sigma band, when it has one) higher: a belly that
+      // clears the DEM by less than the DEM's error may touch the ground. (The cost map's range
+      // error from the mast is a cost, a model of what the band does not give, not a margin.)
+      double sigma = 0;
+      if (!dem_.sigma_m.empty()) {
+        const int cx =
+            std::clamp(static_cast<int>(std::lround(dem_.Col(p.x()))), 0, dem_.width() - 1);
+        const int cy =
+            std::clamp(static_cast<int>(std::lround(dem_.Row(p.y()))), 0, dem_.height() - 1);
+        sigma = dem_.sigma_m(cx, cy);
+        if (!std::isfinite(sigma)) sigma = 0;
+      }
+      const double rise = hz + sigma - p.z();
+      if (rise * rot(2, 2) > rover_.clearance_m) return kInf;
+    }
     const double pitch = std::asin(std::clamp(rot(2, 0), -1.0, 1.0));
     const double roll = std::asin(std::clamp(rot(2, 1), -1.0, 1.0));
     return std::max(std::abs(roll) / rover_.RollLimitRad(),
@@ -490,7 +522,7 @@ class PoseSearch {
   int step_cells_ = 2, nh_ = 16;
   std::vector<Eigen::Vector2i> vec_;
   std::vector<double> heading_;
-  std::vector<Eigen::Vector2d> points_;
+  std::vector<Eigen::Vector2d> points_, belly_;
   double turn_m_ = 0, cmin_ = 1;
   int wx0_ = 0, wy0_ = 0, ww_ = 0, wh_ = 0;
   size_t n_ = 0;
@@ -605,8 +637,19 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     cblocked(csc.x(), csc.y()) = 0;
     cblocked(cgc.x(), cgc.y()) = 0;
     internal::GridAStar astar;
-    const internal::GridPathResult g =
-        astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+    internal::GridPathResult g = astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+    if (!g.success) {
+      // The blocked share is a guess at what the rover cannot cross; before saying there is no
+      // corridor, block only the blocks without a passable cell. That grid is a relaxation of
+      // stage 2 (the rover's centre moves between neighbouring passable cells, so it crosses
+      // between neighbouring blocks that hold one), so its failure means there is no path.
+      CoarseGrid(map, k, 1.0, &ccost, &cblocked);  // blocked: no passable cell at all
+      cblocked(csc.x(), csc.y()) = 0;
+      cblocked(cgc.x(), cgc.y()) = 0;
+      const size_t first = g.expanded;
+      g = astar.Search(ccost, cblocked, csc, cgc, options.connectivity);
+      g.expanded += first;
+    }
     stats.stage1_ms = Ms(t0);
     stats.stage1_expanded = g.expanded;
     stats.coarse_width = ccost.width();
@@ -623,7 +666,12 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     stats.stage1_cost = g.cost * k * map.posting_m;
     coarse_path = g.cells;
   }
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  // Stage 2 inside the corridor; when it finds no path there, the margin doubles until it does
+  // or the corridor holds every block (the single-stage search: a path there is found). A stage-1
+  // path may cross a thin wall that leaves its blocks open, far from the only gap (the 1 km dom1
+  // surface model's streets); one widening is not enough then.
+  const int whole = std::max(ccost.width(), ccost.height());
+  for (;;) {
     if (!options.single_stage) {
       Image<uint8_t> cmask(ccost.width(), ccost.height(), 1, 0);
       for (const Eigen::Vector2i& c : coarse_path) {
@@ -650,12 +698,11 @@ PlanResult PlanPath(const ElevationGrid& dem, const TravelCostMap& map, const Ro
     stats.stage2_ms += Ms(t0);
     stats.stage2_expanded += r.stats.stage2_expanded;
     if (r.success || options.single_stage || r.termination == PlanTermination::kExpansionLimit ||
-        attempt == 1) {
+        margin >= whole) {
       res = std::move(r);
       break;
     }
-    margin *= 2;
-    if (margin == 0) margin = 1;
+    margin = std::min(whole, std::max(1, 2 * margin));
   }
   res.stats = stats;
   res.corridor = std::move(corridor);
