@@ -180,6 +180,16 @@ double ReprojectionError(const Rigid3d& cur_from_ref, int i, const void* context
   return std::max(el, er);
 }
 
+// The three reprojection residuals of a point p in a rectified rig's left camera frame: its left
+// column and row, and its right column, against the observed ul, vl and ur (pixels).
+template <typename T>
+void StereoResiduals(const Intrinsics& k, const T* p, double ul, double vl, double ur,
+                     T* residual) {
+  residual[0] = T(k.f) * p[0] / p[2] + T(k.cx) - T(ul);
+  residual[1] = T(k.fy) * p[1] / p[2] + T(k.cy) - T(vl);
+  residual[2] = T(k.f) * (p[0] - T(k.baseline_m)) / p[2] + T(k.cx) - T(ur);
+}
+
 // Reprojection residuals of one reference point in the current left image (u, v) and the right
 // image (u; its row equals the left one in a rectified rig). Parameters: the rotation vector and
 // translation of reference_from_current.
@@ -195,9 +205,7 @@ struct ReprojectionCost {
                     T(ref_point.z()) - translation[2]};
     T p[3];
     ceres::AngleAxisRotatePoint(minus_w, d, p);
-    residual[0] = T(k.f) * p[0] / p[2] + T(k.cx) - T(ul);
-    residual[1] = T(k.fy) * p[1] / p[2] + T(k.cy) - T(vl);
-    residual[2] = T(k.f) * (p[0] - T(k.baseline_m)) / p[2] + T(k.cx) - T(ur);
+    StereoResiduals(k, p, ul, vl, ur, residual);
     return true;
   }
   Intrinsics k;
@@ -217,9 +225,7 @@ struct ReverseReprojectionCost {
     T p[3];
     ceres::AngleAxisRotatePoint(rotation, c, p);
     for (int i = 0; i < 3; ++i) p[i] += translation[i];
-    residual[0] = T(k.f) * p[0] / p[2] + T(k.cx) - T(ul);
-    residual[1] = T(k.fy) * p[1] / p[2] + T(k.cy) - T(vl);
-    residual[2] = T(k.f) * (p[0] - T(k.baseline_m)) / p[2] + T(k.cx) - T(ur);
+    StereoResiduals(k, p, ul, vl, ur, residual);
     return true;
   }
   Intrinsics k;
