@@ -112,7 +112,7 @@ SequenceErrors RunSequence(const std::string& folder, FeatureType features,
 }
 
 // The held-out sequence: bounds measured on seq06 and justified in tolerances.h. SIFT (2-3 s a
-// frame here) is its own binary with the slow label (nav_kitti_sift_test, TN_KITTI_SIFT).
+// frame here) is its own binary with the long label (nav_kitti_sift_test, TN_KITTI_SIFT).
 #ifndef TN_KITTI_SIFT
 TEST(KittiOdometry, OrbOnTestSequence) {
   TN_REQUIRE_DATA_DIR();
