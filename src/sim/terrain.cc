@@ -111,6 +111,9 @@ void TerrainGenOptions::Validate() const {
                << extent_m / posting_m * albedo_oversample
                << " texels per side exceeds 16383; lower albedo_oversample");
   TN_CHECK_OPTION_GE(threads, 0);
+  TN_CHECK_OPTION_IN(plane_slope_rad, 0, 0.7);
+  TN_CHECK_OPTION(std::isfinite(plane_uphill_azimuth_rad), plane_uphill_azimuth_rad,
+                  "must be finite");
 }
 
 namespace {
@@ -147,6 +150,23 @@ Terrain GenerateTerrain(const TerrainGenOptions& o, TerrainGenStats* stats) {
   t.body_radius_m = o.body_radius_m;
   t.height_m = Image<float>(n, n);
   const uint64_t seed = o.seed;
+  if (o.plane) {
+    // h = tan(slope) * (distance towards the uphill azimuth): linear in x and y, so every
+    // triangle of the grid lies in the one plane (to float32 rounding).
+    const double g = std::tan(o.plane_slope_rad);
+    const double gx = g * std::sin(o.plane_uphill_azimuth_rad),
+                 gy = g * std::cos(o.plane_uphill_azimuth_rad);
+    for (int r = 0; r < n; ++r) {
+      const double y = t.origin_y_m - r * o.posting_m;
+      for (int c = 0; c < n; ++c) {
+        t.height_m(c, r) = static_cast<float>(gx * (t.origin_x_m + c * o.posting_m) + gy * y);
+      }
+    }
+    MakeRegolithAlbedo(t, seed, o.albedo_oversample);
+    t.crs_wkt = internal::SiteCrsWkt(o.body_radius_m);
+    if (stats) *stats = TerrainGenStats{};
+    return t;
+  }
 
   // Relief.
   std::vector<std::pair<double, double>> octaves;  // wavelength, amplitude
@@ -377,6 +397,112 @@ void MakeRegolithAlbedo(Terrain& t, uint64_t seed, int oversample) {
       }
     }
   });
+}
+
+}  // namespace terranav::sim
+
+namespace terranav::sim {
+namespace {
+
+// Index into [0, n) of a mirrored repeat: 0 1 .. n-1 n-1 .. 1 0 0 1 ...
+int Mirror(long long i, int n) {
+  const long long period = 2LL * n;
+  long long m = i % period;
+  if (m < 0) m += period;
+  return static_cast<int>(m < n ? m : period - 1 - m);
+}
+
+bool RowOpaque(ImageView<const uint8_t> alpha, int r) {
+  const uint8_t* a = alpha.row(r);
+  for (int c = 0; c < alpha.width(); ++c) {
+    if (a[c * alpha.channels()] != 255) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void GroundTextureOptions::Validate() const {
+  TN_OPTIONS_SCOPE("GroundTextureOptions");
+  TN_CHECK((first_row == -1 && last_row == -1) || (first_row >= 0 && last_row >= first_row),
+           InvalidArgument,
+           "GroundTextureOptions: first_row=" << first_row << ", last_row=" << last_row
+                                              << ": need 0 <= first_row <= last_row, or both -1");
+  TN_CHECK_OPTION(texel_m == 0 || (texel_m > 0 && texel_m <= 1), texel_m,
+                  "must be 0 (span the terrain) or in (0, 1]");
+}
+
+std::pair<int, int> GroundTextureRows(ImageView<const uint8_t> grey, ImageView<const uint8_t> alpha,
+                                      const GroundTextureOptions& o, const std::string& name) {
+  o.Validate();
+  TN_CHECK(!grey.empty() && grey.channels() == 1, InvalidArgument,
+           name << ": the texture must be a non-empty grey image (has " << grey.width() << "x"
+                << grey.height() << "x" << grey.channels() << ")");
+  TN_CHECK(alpha.empty() || (alpha.width() == grey.width() && alpha.height() == grey.height()),
+           InvalidArgument,
+           name << ": alpha " << alpha.width() << "x" << alpha.height()
+                << " is not the image's size " << grey.width() << "x" << grey.height());
+  if (o.first_row >= 0) {
+    TN_CHECK(o.last_row < grey.height(), InvalidArgument,
+             name << ": rows " << o.first_row << ":" << o.last_row << " outside the image's "
+                  << grey.height() << " rows");
+    if (!alpha.empty()) {
+      for (int r = o.first_row; r <= o.last_row; ++r) {
+        TN_CHECK(RowOpaque(alpha, r), InvalidArgument,
+                 name << ": rows " << o.first_row << ":" << o.last_row << ": row " << r
+                      << " has transparent (sky) pixels");
+      }
+    }
+    return {o.first_row, o.last_row};
+  }
+  if (alpha.empty()) return {0, grey.height() - 1};
+  int best_first = -1, best_len = 0;
+  for (int r = 0; r < grey.height();) {
+    if (!RowOpaque(alpha, r)) {
+      ++r;
+      continue;
+    }
+    const int first = r;
+    while (r < grey.height() && RowOpaque(alpha, r)) ++r;
+    if (r - first > best_len) {
+      best_first = first;
+      best_len = r - first;
+    }
+  }
+  TN_CHECK(best_len > 0, InvalidArgument,
+           name << ": no row is opaque throughout (the alpha channel marks every row as sky)");
+  return {best_first, best_first + best_len - 1};
+}
+
+void DrapeGroundTexture(Terrain& t, ImageView<const uint8_t> grey, ImageView<const uint8_t> alpha,
+                        const GroundTextureOptions& o, const std::string& name) {
+  const auto [first, last] = GroundTextureRows(grey, alpha, o, name);
+  const int rows = last - first + 1;
+  TN_CHECK(t.width() >= 2 && t.height() >= 2, InvalidArgument,
+           "DrapeGroundTexture: the terrain needs at least 2x2 posts");
+  if (o.texel_m == 0) {  // one copy spanning the first to the last post
+    Image<uint8_t> a(grey.width(), rows);
+    for (int r = 0; r < rows; ++r) std::copy_n(grey.row(first + r), grey.width(), a.row(r));
+    t.albedo = std::move(a);
+    return;
+  }
+  const double sx = t.XMax() - t.XMin(), sy = t.YMax() - t.YMin();
+  const long long nx = std::max(1LL, std::llround(sx / o.texel_m)),
+                  ny = std::max(1LL, std::llround(sy / o.texel_m));
+  // 16383: the renderer's texture limit, as TerrainGenOptions' albedo check.
+  TN_CHECK(nx + 1 <= 16383 && ny + 1 <= 16383, InvalidArgument,
+           name << ": texel_m=" << o.texel_m << " gives an albedo of " << nx + 1 << "x" << ny + 1
+                << " texels over the " << sx << " x " << sy
+                << " m terrain, more than 16383 per side; raise texel_m");
+  // Texel (c, r) is centred at (XMin + c * sx / nx, YMax - r * sy / ny) (the renderer's post to
+  // texel mapping) and carries texture pixel (c, r), mirrored at the edges.
+  Image<uint8_t> a(static_cast<int>(nx) + 1, static_cast<int>(ny) + 1);
+  for (int r = 0; r < a.height(); ++r) {
+    const uint8_t* src = grey.row(first + Mirror(r, rows));
+    uint8_t* dst = a.row(r);
+    for (int c = 0; c < a.width(); ++c) dst[c] = src[Mirror(c, grey.width())];
+  }
+  t.albedo = std::move(a);
 }
 
 }  // namespace terranav::sim

@@ -1,12 +1,16 @@
 // Procedural terrain: determinism, the surface definition, crater and rock statistics
-// (Golombek & Rapp 1997 coverage), GeoTIFF round trip, bad options.
+// (Golombek & Rapp 1997 coverage), GeoTIFF round trip, bad options; the planar terrain; the
+// ground texture (rows from the alpha mask, the mirrored tiling at a ground resolution).
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <cmath>
+#include <utility>
 
 #include "terranav/core/error.h"
 #include "terranav/sim/terrain.h"
 #include "testing/data.h"
+#include "testing/tolerances.h"
 
 namespace terranav::sim {
 namespace {
@@ -142,6 +146,163 @@ TEST(TerrainGenerator, RejectsBadOptions) {
   o = TerrainGenOptions{};
   o.rock_k = 0.9;
   EXPECT_THROW(GenerateTerrain(o), InvalidArgument);
+}
+
+TEST(PlaneTerrain, HeightsLieOnThePlane) {
+  TerrainGenOptions o = Small(4);
+  o.plane = true;
+  o.plane_slope_rad = 40 * M_PI / 180;  // the steepest allowed: the largest float32 heights
+  o.plane_uphill_azimuth_rad = 30 * M_PI / 180;
+  const Terrain t = GenerateTerrain(o);
+  ASSERT_EQ(t.width(), 301);
+  const double g = std::tan(o.plane_slope_rad);
+  const Eigen::Vector2d up(std::sin(o.plane_uphill_azimuth_rad),
+                           std::cos(o.plane_uphill_azimuth_rad));
+  auto plane = [&](double x, double y) { return g * up.dot(Eigen::Vector2d(x, y)); };
+  double worst = 0;
+  for (int r = 0; r < t.height(); ++r) {
+    for (int c = 0; c < t.width(); ++c) {
+      const double x = t.origin_x_m + c * t.posting_m, y = t.origin_y_m - r * t.posting_m;
+      worst = std::max(worst, std::abs(t.height_m(c, r) - plane(x, y)));
+    }
+  }
+  EXPECT_LE(worst, testing::kPlaneHeightM);
+  // Between the posts too (the triangulated surface), and the normal is the plane's (a slope
+  // from two heights, each within kPlaneHeightM, one posting apart).
+  const double normal_tol = 2 * testing::kPlaneHeightM / t.posting_m;
+  const Eigen::Vector3d n = Eigen::Vector3d(-g * up.x(), -g * up.y(), 1).normalized();
+  for (double x : {-5.9, -2.013, 0.0, 0.37, 4.444}) {
+    for (double y : {-5.5, -0.021, 0.0, 3.3}) {
+      EXPECT_NEAR(t.HeightAt(x, y), plane(x, y), testing::kPlaneHeightM) << x << "," << y;
+      EXPECT_LT((t.NormalAt(x, y) - n).norm(), normal_tol) << x << "," << y;
+    }
+  }
+  EXPECT_EQ(t.HeightAt(0, 0), 0.0);
+  EXPECT_FALSE(t.albedo.empty());  // the regolith albedo
+  // Level by default: every post exactly 0, no relief, crater or rock.
+  o.plane_slope_rad = 0;
+  TerrainGenStats stats;
+  stats.rocks = stats.craters = -1;
+  const Terrain flat = GenerateTerrain(o, &stats);
+  for (int r = 0; r < flat.height(); ++r) {
+    for (int c = 0; c < flat.width(); ++c) ASSERT_EQ(flat.height_m(c, r), 0.0f) << c << "," << r;
+  }
+  EXPECT_EQ(stats.rocks, 0);
+  EXPECT_EQ(stats.craters, 0);
+}
+
+TEST(PlaneTerrain, RejectsBadSlopes) {
+  TerrainGenOptions o = Small(1);
+  o.plane = true;
+  for (double bad : {-0.1, 0.71, std::nan("")}) {
+    o.plane_slope_rad = bad;
+    try {
+      GenerateTerrain(o);
+      FAIL() << bad;
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("plane_slope_rad"), std::string::npos) << e.what();
+    }
+  }
+  o.plane_slope_rad = 0.1;
+  o.plane_uphill_azimuth_rad = INFINITY;
+  EXPECT_THROW(GenerateTerrain(o), InvalidArgument);
+}
+
+// A 7x13 texture whose rows 0-3 are sky (transparent), row 10 has one sky pixel (a tree top):
+// the ground is the longest run of opaque rows, 4-9.
+struct TestTexture {
+  Image<uint8_t> grey{7, 13}, alpha{7, 13, 1, 255};
+  TestTexture() {
+    for (int r = 0; r < 13; ++r) {
+      for (int c = 0; c < 7; ++c) grey(c, r) = static_cast<uint8_t>(17 * r + c);
+    }
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 7; ++c) alpha(c, r) = r == 3 ? 200 : 0;  // the horizon anti-aliased
+    }
+    alpha(5, 10) = 0;
+  }
+};
+
+int Mirrored(int i, int n) {  // 0 1 .. n-1 n-1 .. 1 0 0 1 .. (written out, not the library's)
+  const int m = i % (2 * n);
+  return m < n ? m : 2 * n - 1 - m;
+}
+
+TEST(GroundTexture, RowsFromTheAlphaMask) {
+  const TestTexture tex;
+  EXPECT_EQ(GroundTextureRows(tex.grey, tex.alpha, {}), std::make_pair(4, 9));
+  EXPECT_EQ(GroundTextureRows(tex.grey, {}, {}), std::make_pair(0, 12));  // no alpha: all rows
+  GroundTextureOptions o;
+  o.first_row = 11;
+  o.last_row = 12;
+  EXPECT_EQ(GroundTextureRows(tex.grey, tex.alpha, o), std::make_pair(11, 12));
+}
+
+TEST(GroundTexture, TiledAtTheGroundResolutionMirrored) {
+  const TestTexture tex;
+  Terrain t = GenerateTerrain(Small(1));  // 12 m, posts at 0.04 m
+  GroundTextureOptions o;
+  o.texel_m = 0.25;
+  DrapeGroundTexture(t, tex.grey, tex.alpha, o);
+  // 48 texels of 0.25 m between the first and the last post (the renderer's texel centres).
+  ASSERT_EQ(t.albedo.width(), 49);
+  ASSERT_EQ(t.albedo.height(), 49);
+  for (int r = 0; r < t.albedo.height(); ++r) {
+    for (int c = 0; c < t.albedo.width(); ++c) {
+      ASSERT_EQ(t.albedo(c, r), tex.grey(Mirrored(c, 7), 4 + Mirrored(r, 6))) << c << "," << r;
+    }
+  }
+  // A texel that does not divide the side: the nearest that does (12 / 37 m).
+  o.texel_m = 0.33;
+  DrapeGroundTexture(t, tex.grey, tex.alpha, o);
+  EXPECT_EQ(t.albedo.width(), 37);
+  // 0: the rows span the terrain, one copy (the former --texture behaviour).
+  o.texel_m = 0;
+  DrapeGroundTexture(t, tex.grey, tex.alpha, o);
+  ASSERT_EQ(t.albedo.width(), 7);
+  ASSERT_EQ(t.albedo.height(), 6);
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 7; ++c) EXPECT_EQ(t.albedo(c, r), tex.grey(c, 4 + r));
+  }
+}
+
+TEST(GroundTexture, RejectsSkyRowsOutsideRowsAndTinyTexels) {
+  const TestTexture tex;
+  Terrain t = GenerateTerrain(Small(1));
+  auto message = [&](const GroundTextureOptions& o, const Image<uint8_t>& alpha) {
+    try {
+      DrapeGroundTexture(t, tex.grey, alpha, o, "pano.png");
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  GroundTextureOptions o;
+  o.first_row = 2;  // sky
+  o.last_row = 6;
+  EXPECT_NE(message(o, tex.alpha).find("pano.png: rows 2:6: row 2 has transparent"),
+            std::string::npos)
+      << message(o, tex.alpha);
+  o.first_row = 8;
+  o.last_row = 10;  // row 10's sky pixel
+  EXPECT_NE(message(o, tex.alpha).find("row 10"), std::string::npos) << message(o, tex.alpha);
+  o.first_row = 5;
+  o.last_row = 13;
+  EXPECT_NE(message(o, tex.alpha).find("outside the image's 13 rows"), std::string::npos);
+  o.first_row = 5;
+  o.last_row = 4;
+  EXPECT_NE(message(o, tex.alpha).find("first_row=5, last_row=4"), std::string::npos);
+  o = GroundTextureOptions{};
+  const Image<uint8_t> all_sky(7, 13, 1, 0);
+  EXPECT_NE(message(o, all_sky).find("no row is opaque"), std::string::npos);
+  o.texel_m = 1e-4;  // 120001 texels over 12 m
+  EXPECT_NE(message(o, tex.alpha).find("more than 16383"), std::string::npos)
+      << message(o, tex.alpha);
+  o.texel_m = -1;
+  EXPECT_NE(message(o, tex.alpha).find("texel_m=-1"), std::string::npos);
+  o.texel_m = 0;
+  const Image<uint8_t> wrong_size(6, 13, 1, 255);
+  EXPECT_NE(message(o, wrong_size).find("not the image's size"), std::string::npos);
 }
 
 TEST(TerrainGeoTiff, RoundTripKeepsGridAndHeights) {

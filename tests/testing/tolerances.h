@@ -147,6 +147,12 @@ inline constexpr double kDisparityReprojectionPx = 1e-3;
 // 2 DN, while the test also requires a 1.5 px wrong disparity to give more than twice the error.
 inline constexpr double kWarpMeanAbsDn = 2.0;
 
+// The planar terrain (TerrainGenOptions::plane) vs its analytic plane: heights are float32
+// (2^-24 = 6e-8 relative) of at most 6 m on the tests' 12 m grid at 40 degrees, 3.6e-7 m, and
+// the triangulated surface interpolates them linearly; 1e-6 m is above that and four orders below
+// the 1 cm of a rock the plane must not have.
+inline constexpr double kPlaneHeightM = 1e-6;
+
 // Path costs of the planner's grid A* vs a plain Dijkstra and scikit-image's MCP_Geometric: the
 // same double sums of the same edge costs in different orders (a few hundred terms of size ~1 to
 // 10) round apart by ~1e-13 relative; two different optimal paths differ by at least one float

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "terranav/core/image.h"
 
@@ -73,6 +74,15 @@ struct TerrainGenOptions {
   double body_radius_m = 3389500;    // [m] Mars
   int albedo_oversample = 4;  // albedo texels per posting, in [1, 16] (image detail below a post)
   int threads = 0;            // 0: NumThreads(); results do not depend on it
+  // A plane instead of relief, craters and rocks (the lander paper's synthetic scene, SPEC 1.1):
+  // height 0 at the site origin, rising at plane_slope_rad towards plane_uphill_azimuth_rad; the
+  // regolith albedo as above (seed, albedo_oversample). The relief, crater and rock fields are
+  // then unused.
+  bool plane = false;
+  // [rad] in [0, 0.7]: 40 degrees, about the angle of repose of loose regolith (no natural
+  // surface is steeper at the scale of a lander's site).
+  double plane_slope_rad = 0;
+  double plane_uphill_azimuth_rad = 0;  // [rad] clockwise from north, finite
   void Validate() const;
 };
 
@@ -103,6 +113,32 @@ Terrain LoadDem(const std::string& path, const DemLoadOptions& options = {});
 // Procedural regolith albedo (fBm plus grain) with `oversample` texels per posting (replaces
 // terrain.albedo).
 void MakeRegolithAlbedo(Terrain& terrain, uint64_t seed, int oversample = 4);
+
+// The ground part of an image as the terrain's albedo (e.g. the rows of a panorama below its
+// horizon: the lander paper textures its synthetic plane with a real Mars image, SPEC 1.1).
+struct GroundTextureOptions {
+  // Rows of the image used, inclusive, 0-based. Both -1: the longest run of rows whose every
+  // pixel is opaque in the alpha channel (255; a Stellarium panorama's sky is transparent), or
+  // every row of an image without alpha. Rows given must hold no transparent pixel.
+  int first_row = -1, last_row = -1;
+  // [m] ground size of one texture pixel, in (0, 1]; the rows are repeated over the terrain,
+  // mirrored at every edge (no seam for any image). The albedo's texel is extent / round(extent /
+  // texel_m), texel_m itself when it divides the terrain's side. 0: the rows span the terrain
+  // (one copy, stretched to the first and last posts).
+  double texel_m = 0;
+  void Validate() const;
+};
+// grey: the texture (1 channel); alpha: empty or grey's size (255 opaque). Replaces
+// terrain.albedo. Throws InvalidArgument naming `name` (the file) and the rows when they are
+// outside the image, hold a transparent pixel, or no row is opaque, and when the albedo would
+// exceed 16383 texels per side (the renderer's texture limit).
+void DrapeGroundTexture(Terrain& terrain, ImageView<const uint8_t> grey,
+                        ImageView<const uint8_t> alpha, const GroundTextureOptions& options,
+                        const std::string& name = "texture");
+// The rows DrapeGroundTexture uses: {first, last}, inclusive (same rules and errors).
+std::pair<int, int> GroundTextureRows(ImageView<const uint8_t> grey, ImageView<const uint8_t> alpha,
+                                      const GroundTextureOptions& options,
+                                      const std::string& name = "texture");
 
 // GeoTIFF truth files in the site frame (float32 heights; nodata NaN). Written atomically.
 void WriteTerrainGeoTiff(const std::string& path, const Terrain& terrain);
