@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <utility>
 
 #include "terranav/core/error.h"
 #include "terranav/core/image_io.h"
@@ -160,15 +162,21 @@ void ReadLander(const Node& root, DatasetManifest& m) {
   m.segments_per_ring = root["segments_per_ring"].Int(1, 100000);
   const Node pairs = root["pairs"];
   const size_t n = pairs.ArraySize();
-  if (n != static_cast<size_t>(m.rings) * m.segments_per_ring) {
-    pairs.Fail("has " + std::to_string(n) + " entries: expected rings x segments_per_ring = " +
+  // The whole layout, or a part of it (`simulate lander --pairs N`): each pair at most once.
+  if (n < 1 || n > static_cast<size_t>(m.rings) * m.segments_per_ring) {
+    pairs.Fail("has " + std::to_string(n) + " entries: expected 1 to rings x segments_per_ring = " +
                std::to_string(m.rings * m.segments_per_ring));
   }
+  std::set<std::pair<int, int>> seen;
   for (size_t i = 0; i < n; ++i) {
     const Node p = pairs.At(i);
     DatasetLanderPair pair;
     pair.ring = p["ring"].Int(0, m.rings - 1);
     pair.segment = p["segment"].Int(0, m.segments_per_ring - 1);
+    if (!seen.insert({pair.ring, pair.segment}).second) {
+      p["segment"].Fail("repeats ring " + std::to_string(pair.ring) + ", segment " +
+                        std::to_string(pair.segment));
+    }
     pair.pan_encoder_rad = p["encoder"]["pan_deg"].Number() * kDeg;
     pair.tilt_encoder_rad = p["encoder"]["tilt_deg"].Number() * kDeg;
     pair.left_image = p["left"]["image"].File(m.folder);

@@ -17,6 +17,16 @@ Rigid3d RotationAbout(const Axis& a, double angle) {
   return Rigid3d(r, a.point_m - r * a.point_m);
 }
 
+// The camera at x_m on the head's cross bar looking north with no vergence, turned by
+// `turn` (a rotation in its own frame): head_from_camera = R0 * turn.
+Rigid3d HeadFromCameraTurned(double x_m, const Eigen::Matrix3d& turn) {
+  Eigen::Matrix3d r0;
+  r0.col(0) = Eigen::Vector3d(1, 0, 0);
+  r0.col(1) = Eigen::Vector3d(0, 0, -1);
+  r0.col(2) = Eigen::Vector3d(0, 1, 0);
+  return Rigid3d(Eigen::Matrix3d(r0 * turn), Eigen::Vector3d(x_m, 0.10, 0.15));
+}
+
 Rigid3d HeadFromCamera(double x_m, double yaw_in_rad) {
   // Camera z forward (north at pan 0, toed in towards the head's centre line), x right, y down.
   const Eigen::Vector3d z(std::sin(yaw_in_rad), std::cos(yaw_in_rad), 0);
@@ -82,8 +92,39 @@ void LanderOptions::Validate() const {
   TN_CHECK(axis_perturbation_rad >= 0 && axis_offset_m >= 0 && rig_rotation_perturbation_rad >= 0 &&
                rig_translation_perturbation_m >= 0 && encoder_noise_rad >= 0,
            InvalidArgument, "LanderOptions: perturbations and noise must be >= 0");
+  TN_CHECK_OPTION_GE(max_pairs, 0);
+  if (!std::isnan(rig_rotation_rad)) {
+    TN_CHECK_OPTION_IN(rig_rotation_rad, 0, M_PI / 2);
+    TN_CHECK(rig_rotation_axis.allFinite() && rig_rotation_axis.norm() > 1e-9, InvalidArgument,
+             "LanderOptions.rig_rotation_axis=(" << rig_rotation_axis.transpose()
+                                                 << "): must be a finite non-zero vector");
+  }
   stereo.render.Validate();
   stereo.sensor.Validate();
+  const LanderLayout layout = PlanLanderLayout(*this);
+  TN_CHECK(max_pairs <= layout.pairs(), InvalidArgument,
+           "LanderOptions.max_pairs=" << max_pairs << ": more than the layout's " << layout.pairs()
+                                      << " pairs (" << layout.tilts_rad.size() << " rings x "
+                                      << layout.segments << " segments)");
+}
+
+LanderLayout PlanLanderLayout(const LanderOptions& o) {
+  // Ring plan: depression of the optical axis per ring.
+  LanderLayout l;
+  double dep = std::atan2(o.mast_height_m, o.inner_range_m) - 0.5 * o.fov_rad;
+  const double far_dep = std::atan2(o.mast_height_m, o.max_range_m);
+  while (true) {
+    l.tilts_rad.push_back(-dep);
+    if (dep - 0.5 * o.fov_rad <= far_dep) break;
+    if (o.max_rings > 0 && static_cast<int>(l.tilts_rad.size()) >= o.max_rings) break;
+    dep -= o.fov_rad - o.ring_overlap_rad;
+  }
+  l.segments = static_cast<int>(std::ceil(2 * M_PI / (o.fov_rad - o.segment_overlap_rad)));
+  return l;
+}
+
+bool LanderLayout::Selected(const LanderOptions& o, int ring, int segment) const {
+  return o.max_pairs == 0 || segment * rings() + ring < o.max_pairs;
 }
 
 LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::string& out_dir,
@@ -117,24 +158,35 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
       Eigen::AngleAxisd(o.rig_rotation_perturbation_rad, RandomUnit(rng)).toRotationMatrix();
   const Eigen::Vector3d dt = o.rig_translation_perturbation_m * RandomUnit(rng);
   res.true_rig = res.nominal_rig;
-  res.true_rig.right_from_left = Rigid3d(dr * res.nominal_rig.right_from_left.RotationMatrix(),
-                                         res.nominal_rig.right_from_left.translation() + dt);
-  truth.head_from_right = truth.head_from_left * res.true_rig.right_from_left.Inverse();
+  if (std::isnan(o.rig_rotation_rad)) {  // the design is nominal, the truth perturbed from it
+    res.true_rig.right_from_left = Rigid3d(dr * res.nominal_rig.right_from_left.RotationMatrix(),
+                                           res.nominal_rig.right_from_left.translation() + dt);
+    truth.head_from_right = truth.head_from_left * res.true_rig.right_from_left.Inverse();
+  } else {
+    // The chosen true rig, each camera turned by half the rotation (about the axis in the camera
+    // frame, opposite senses): right_from_left = R(axis, angle/2) * R(axis, angle/2). The nominal
+    // rig is off from it by the same perturbation (nominal = dr * true, the left camera shared).
+    const Eigen::Vector3d axis = o.rig_rotation_axis.normalized();
+    truth.head_from_left = HeadFromCameraTurned(
+        -0.5 * o.baseline_m, Eigen::AngleAxisd(0.5 * o.rig_rotation_rad, axis).toRotationMatrix());
+    truth.head_from_right = HeadFromCameraTurned(
+        0.5 * o.baseline_m, Eigen::AngleAxisd(-0.5 * o.rig_rotation_rad, axis).toRotationMatrix());
+    res.true_rig.right_from_left = truth.head_from_right.Inverse() * truth.head_from_left;
+    res.nominal_rig.right_from_left = Rigid3d(dr * res.true_rig.right_from_left.RotationMatrix(),
+                                              res.true_rig.right_from_left.translation() + dt);
+    nominal.head_from_left = truth.head_from_left;
+    nominal.head_from_right = nominal.head_from_left * res.nominal_rig.right_from_left.Inverse();
+  }
   res.nominal = nominal;
   res.truth = truth;
 
-  // Ring plan: depression of the optical axis per ring.
-  std::vector<double> tilts;
-  double dep = std::atan2(o.mast_height_m, o.inner_range_m) - 0.5 * o.fov_rad;
-  const double far_dep = std::atan2(o.mast_height_m, o.max_range_m);
-  while (true) {
-    tilts.push_back(-dep);
-    if (dep - 0.5 * o.fov_rad <= far_dep) break;
-    if (o.max_rings > 0 && static_cast<int>(tilts.size()) >= o.max_rings) break;
-    dep -= o.fov_rad - o.ring_overlap_rad;
+  const LanderLayout layout = PlanLanderLayout(o);
+  const std::vector<double>& tilts = layout.tilts_rad;
+  const int segments = layout.segments;
+  int total = 0;
+  for (int ring = 0; ring < layout.rings(); ++ring) {
+    for (int seg = 0; seg < segments; ++seg) total += layout.Selected(o, ring, seg);
   }
-  const int segments = static_cast<int>(std::ceil(2 * M_PI / (o.fov_rad - o.segment_overlap_rad)));
-  const int total = static_cast<int>(tilts.size()) * segments;
   internal::DatasetWriter writer(
       out_dir, "lander", terrain,
       "x east, y north, z up, metres; origin on the ground below the pan-tilt unit", o.seed);
@@ -151,13 +203,17 @@ LanderResult RunLanderScenario(Scene& scene, const LanderOptions& o, const std::
       p.segment = seg;
       p.pan_rad = 2 * M_PI * seg / segments;
       p.tilt_rad = tilts[ring];
+      // Encoder noise and image noise as in the whole acquisition, left-out pairs included: a
+      // pair of a part (max_pairs) is the same pair of the whole.
       p.pan_encoder_rad = p.pan_rad + o.encoder_noise_rad * rng.Normal();
       p.tilt_encoder_rad = p.tilt_rad + o.encoder_noise_rad * rng.Normal();
+      if (!layout.Selected(o, p.ring, seg)) continue;
       const Rigid3d site_from_head = truth.SiteFromHead(p.pan_rad, p.tilt_rad);
       p.site_from_left = site_from_head * truth.head_from_left;
       p.site_from_right = site_from_head * truth.head_from_right;
-      const StereoFrame f =
-          RenderStereo(scene, res.true_rig, p.site_from_left, o.stereo, o.seed * 100003 + done);
+      const int layout_index = p.ring * segments + seg;
+      const StereoFrame f = RenderStereo(scene, res.true_rig, p.site_from_left, o.stereo,
+                                         o.seed * 100003 + layout_index);
 
       char stem[64];
       std::snprintf(stem, sizeof(stem), "pairs/r%d_s%02d_", p.ring, p.segment);

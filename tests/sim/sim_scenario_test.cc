@@ -297,6 +297,154 @@ TEST(LanderScenario, SameSeedSameBytesDifferentSeedsDiffer) {
   EXPECT_NE(ta.at("pairs/r0_s00_left.png"), tc.at("pairs/r0_s00_left.png"));
 }
 
+Rigid3d PoseOf(const nlohmann::json& j) {
+  const std::vector<double> q = j["rotation_wxyz"].get<std::vector<double>>();
+  const std::vector<double> t = j["translation_m"].get<std::vector<double>>();
+  return Rigid3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized(),
+                 Eigen::Vector3d(t[0], t[1], t[2]));
+}
+
+// The first N pairs read segment by segment (LanderOptions::max_pairs), listed ring by ring,
+// each the same bytes as that pair of a larger part; the reader takes the part.
+TEST(LanderScenario, ChosenPairCountIsHonoured) {
+  TN_REQUIRE_EGL();
+  const Terrain t = SiteTerrain(4);
+  Scene scene(Context(), t);
+  LanderOptions o = TinyLander(5);
+  o.max_rings = 2;
+  const LanderLayout layout = PlanLanderLayout(o);
+  ASSERT_EQ(layout.rings(), 2);
+  o.max_pairs = 5;  // segment 0 and 1 of both rings, segment 2 of ring 0
+  const std::string a = testing::TempDir(), b = testing::TempDir();
+  int calls = 0, last_total = 0;
+  const LanderResult r = RunLanderScenario(scene, o, a, [&](int, int total) {
+    ++calls;
+    last_total = total;
+  });
+  EXPECT_EQ(calls, 5);
+  EXPECT_EQ(last_total, 5);
+  const std::vector<std::pair<int, int>> expected = {{0, 0}, {0, 1}, {0, 2}, {1, 0}, {1, 1}};
+  ASSERT_EQ(r.pairs.size(), expected.size());
+  const nlohmann::json m = nlohmann::json::parse(Bytes(a + "/manifest.json"));
+  const nlohmann::json truth = nlohmann::json::parse(Bytes(a + "/truth.json"));
+  ASSERT_EQ(m["pairs"].size(), expected.size());
+  ASSERT_EQ(truth["pairs"].size(), expected.size());
+  EXPECT_EQ(m["rings"], 2);
+  EXPECT_EQ(m["segments_per_ring"], layout.segments);
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(r.pairs[i].ring, expected[i].first) << i;
+    EXPECT_EQ(r.pairs[i].segment, expected[i].second) << i;
+    EXPECT_EQ(m["pairs"][i]["ring"], expected[i].first) << i;
+    EXPECT_EQ(m["pairs"][i]["segment"], expected[i].second) << i;
+  }
+  ExpectObservationsOnly(a, "lander");
+  const DatasetManifest read = ReadDatasetManifest(a);
+  EXPECT_EQ(read.pairs.size(), expected.size());
+  // A part of the part: the same pairs, byte for byte (images, encoder readings).
+  o.max_pairs = 3;
+  const LanderResult r3 = RunLanderScenario(scene, o, b);
+  ASSERT_EQ(r3.pairs.size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    const int k = r3.pairs[i].ring == 0 ? r3.pairs[i].segment : 3 + r3.pairs[i].segment;
+    EXPECT_EQ(r3.pairs[i].pan_encoder_rad, r.pairs[k].pan_encoder_rad);
+    EXPECT_EQ(r3.pairs[i].tilt_encoder_rad, r.pairs[k].tilt_encoder_rad);
+  }
+  const auto ta = Tree(a), tb = Tree(b);
+  int compared = 0;
+  for (const auto& [name, bytes] : tb) {
+    if (name.rfind("pairs/", 0) != 0) continue;
+    ASSERT_TRUE(ta.count(name)) << name;
+    EXPECT_TRUE(ta.at(name) == bytes) << name << " differs from the same pair of the larger part";
+    ++compared;
+  }
+  EXPECT_EQ(compared, 6);  // three pairs, two images each
+  // More pairs than the layout, or a negative count: refused before any work.
+  for (int bad : {layout.pairs() + 1, -1}) {
+    o.max_pairs = bad;
+    try {
+      o.Validate();
+      FAIL() << bad;
+    } catch (const InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find("max_pairs=" + std::to_string(bad)), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+// A chosen true rig rotation (LanderOptions::rig_rotation_rad, _axis): the truth is the
+// requested rotation, the nominal head (the manifest's) is off from it by the requested
+// perturbation, and both heads agree with their rigs and the stored poses with the truth.
+TEST(LanderScenario, ChosenTrueRigRotationAndNominalPerturbation) {
+  TN_REQUIRE_EGL();
+  const Terrain t = SiteTerrain(5);
+  Scene scene(Context(), t);
+  struct Case {
+    Eigen::Vector3d axis;
+    double deg, perturbation_deg;
+  };
+  for (const Case& c :
+       {Case{Eigen::Vector3d(0, 1, 0), 10, 0.5}, Case{Eigen::Vector3d(1, -2, 3), 7, 1.25}}) {
+    LanderOptions o = TinyLander(6);
+    o.max_pairs = 2;
+    o.rig_rotation_axis = c.axis;
+    o.rig_rotation_rad = c.deg * M_PI / 180;
+    o.rig_rotation_perturbation_rad = c.perturbation_deg * M_PI / 180;
+    const std::string out = testing::TempDir();
+    const LanderResult r = RunLanderScenario(scene, o, out);
+    const Eigen::Quaterniond requested(Eigen::AngleAxisd(o.rig_rotation_rad, c.axis.normalized()));
+    EXPECT_LE(r.true_rig.right_from_left.rotation().angularDistance(requested),
+              testing::kChosenRigRad);
+    EXPECT_NEAR(r.true_rig.right_from_left.rotation().angularDistance(
+                    r.nominal_rig.right_from_left.rotation()),
+                o.rig_rotation_perturbation_rad, testing::kChosenRigRad);
+    // Each camera turned by half the rotation: the left's optical axis makes half the angle
+    // with the head's straight ahead (north at pan 0) as far as the axis lets it turn.
+    const Eigen::Vector3d fwd_left = r.truth.head_from_left.RotationMatrix().col(2);
+    const Eigen::Vector3d fwd_right = r.truth.head_from_right.RotationMatrix().col(2);
+    EXPECT_NEAR(std::acos(fwd_left.dot(Eigen::Vector3d::UnitY())),
+                std::acos(fwd_right.dot(Eigen::Vector3d::UnitY())), testing::kChosenRigRad);
+    // The dataset: truth.json's head is the truth, the manifest's the nominal; in each, the
+    // cameras' mounts give that head's rig.
+    const nlohmann::json m = nlohmann::json::parse(Bytes(out + "/manifest.json"));
+    const nlohmann::json truth = nlohmann::json::parse(Bytes(out + "/truth.json"));
+    for (const auto& [head, rig] :
+         {std::pair{m["head"], r.nominal_rig}, std::pair{truth["head"], r.true_rig}}) {
+      const Rigid3d stated = PoseOf(head["rig"]["right_from_left"]);
+      const Rigid3d mounts =
+          PoseOf(head["head_from_right_camera"]).Inverse() * PoseOf(head["head_from_left_camera"]);
+      EXPECT_LE(stated.rotation().angularDistance(rig.right_from_left.rotation()),
+                testing::kChosenRigRad);
+      EXPECT_LE(mounts.rotation().angularDistance(stated.rotation()), testing::kChosenRigRad);
+      EXPECT_LE((mounts.translation() - stated.translation()).norm(), testing::kChosenRigRad);
+    }
+    const DatasetManifest read = ReadDatasetManifest(out);  // also checks mounts against its rig
+    EXPECT_NEAR(read.rig.right_from_left.rotation().angularDistance(requested),
+                o.rig_rotation_perturbation_rad, testing::kChosenRigRad);
+    // The true poses of every rendered pair: right camera = left camera through the true rig.
+    for (const nlohmann::json& p : truth["pairs"]) {
+      const Rigid3d right_from_left = PoseOf(p["poses"]["site_from_right_camera"]).Inverse() *
+                                      PoseOf(p["poses"]["site_from_left_camera"]);
+      EXPECT_LE(right_from_left.rotation().angularDistance(requested), testing::kChosenRigRad);
+    }
+  }
+  // Bad values refused, naming the field.
+  LanderOptions o = TinyLander(6);
+  o.rig_rotation_rad = 100 * M_PI / 180;
+  EXPECT_THROW(o.Validate(), InvalidArgument);
+  o.rig_rotation_rad = -0.1;
+  EXPECT_THROW(o.Validate(), InvalidArgument);
+  o.rig_rotation_rad = 0.1;
+  o.rig_rotation_axis = Eigen::Vector3d::Zero();
+  try {
+    o.Validate();
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("rig_rotation_axis"), std::string::npos) << e.what();
+  }
+  o.rig_rotation_axis = Eigen::Vector3d(0, NAN, 1);
+  EXPECT_THROW(o.Validate(), InvalidArgument);
+}
+
 TEST(TraverseScenario, ShortTraverseWritesFramesAndPoses) {
   TN_REQUIRE_EGL();
   const Terrain t = SiteTerrain(3);

@@ -153,6 +153,13 @@ inline constexpr double kWarpMeanAbsDn = 2.0;
 // the 1 cm of a rock the plane must not have.
 inline constexpr double kPlaneHeightM = 1e-6;
 
+// The lander's chosen true rig rotation (LanderOptions::rig_rotation_rad) vs the requested
+// axis and angle, and the nominal rig's angle from it vs the requested perturbation: a few
+// double compositions of rotations (1e-16 each), and for the dataset's JSON 17 significant
+// digits and a quaternion renormalisation; 1e-9 rad is six orders above that and five below the
+// issue's target for the calibrated rotation (0.0126 deg, 2.2e-4 rad).
+inline constexpr double kChosenRigRad = 1e-9;
+
 // Path costs of the planner's grid A* vs a plain Dijkstra and scikit-image's MCP_Geometric: the
 // same double sums of the same edge costs in different orders (a few hundred terms of size ~1 to
 // 10) round apart by ~1e-13 relative; two different optimal paths differ by at least one float

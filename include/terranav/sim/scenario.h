@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -105,6 +106,13 @@ struct LanderOptions {
   double ring_overlap_rad = 2.0 * M_PI / 180;
   double segment_overlap_rad = 4.0 * M_PI / 180;
   int max_rings = 0;  // 0: as many as max_range_m needs
+  // Pairs rendered; 0: the whole ring/segment layout. N > 0: the first N pairs of the layout read
+  // segment by segment (every ring of segment 0, then every ring of segment 1, ...), so that
+  // N > rings has neighbours in pan and in tilt (9 of the 3 default rings: segments 0-2 of
+  // each). At most the layout's pairs (PlanLanderLayout). Each pair is the same as in the whole
+  // acquisition (its encoder readings and image noise); the dataset lists the chosen pairs in
+  // acquisition order (ring by ring) with the layout's rings and segments_per_ring.
+  int max_pairs = 0;
   // True minus nominal: axis directions tilted by up to this angle, axis points moved, the
   // left-right rotation perturbed about a random axis, encoder readings with Gaussian noise.
   double axis_perturbation_rad = 0.5 * M_PI / 180;
@@ -112,11 +120,32 @@ struct LanderOptions {
   double rig_rotation_perturbation_rad = 0.5 * M_PI / 180;
   double rig_translation_perturbation_m = 0.005;
   double encoder_noise_rad = 0.02 * M_PI / 180;
+  // A chosen true relative rotation of the cameras (the rig's right_from_left rotation):
+  // rig_rotation_rad in [0, pi/2] about rig_rotation_axis (camera frame: x right, y down, z
+  // forward; (0,1,0) verges the rig, 2 x vergence_rad of the default design). Each camera is
+  // turned by half of it from straight ahead, and vergence_rad is unused; the nominal rig (the
+  // manifest's head) is then off from this truth by rig_rotation_perturbation_rad about a random
+  // axis and rig_translation_perturbation_m (the left camera's mount shared). NaN: the design
+  // from vergence_rad is nominal and the truth is perturbed from it.
+  double rig_rotation_rad = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Vector3d rig_rotation_axis = Eigen::Vector3d::UnitY();  // finite, non-zero; normalised
   StereoRenderOptions stereo;
   uint64_t seed = 1;
   LanderOptions();  // sensor defaults: vignetting 0.15, gradient 0.05, noise 1 DN
   void Validate() const;
 };
+
+// The ring/segment layout of an acquisition: the tilt of each ring (its optical axes' elevation,
+// negative downwards, inner ring first) and the segments of every ring (pans 2 pi k / segments).
+struct LanderLayout {
+  std::vector<double> tilts_rad;
+  int segments = 0;
+  int rings() const { return static_cast<int>(tilts_rad.size()); }
+  int pairs() const { return rings() * segments; }
+  // Whether options.max_pairs keeps this pair.
+  bool Selected(const LanderOptions& options, int ring, int segment) const;
+};
+LanderLayout PlanLanderLayout(const LanderOptions& options);
 
 struct LanderPair {
   int ring = 0, segment = 0;
