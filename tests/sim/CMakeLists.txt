@@ -5,6 +5,12 @@ terranav_add_test(sim_scenario_test SOURCES sim_scenario_test.cc DEPS terranav_s
 terranav_add_test(sim_odometry_test SOURCES sim_odometry_test.cc DEPS terranav_sim LABELS unit accuracy)
 terranav_add_test(sim_dem_realdata_test SOURCES sim_dem_realdata_test.cc DEPS terranav_sim GDAL::GDAL
                   LABELS realdata accuracy)
+# simulate lander's calibration-experiment options through the binary: the paper's command at a
+# test's size (realdata: the Mars panorama; ~1.5 s) and every new option's bad values.
+terranav_add_test(sim_lander_cli_test SOURCES sim_lander_cli_test.cc DEPS terranav_sim nlohmann_json::nlohmann_json
+                  LABELS unit cli realdata accuracy)
+add_dependencies(sim_lander_cli_test terranav)
+target_compile_definitions(sim_lander_cli_test PRIVATE TERRANAV_CLI="$<TARGET_FILE:terranav>")
 
 # The CLI end to end on tiny sizes: every simulate subcommand, and bad input exit codes.
 set(_sim_cli_out ${CMAKE_CURRENT_BINARY_DIR}/cli_out)

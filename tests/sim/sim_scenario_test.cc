@@ -340,6 +340,20 @@ TEST(LanderScenario, ChosenPairCountIsHonoured) {
   ExpectObservationsOnly(a, "lander");
   const DatasetManifest read = ReadDatasetManifest(a);
   EXPECT_EQ(read.pairs.size(), expected.size());
+  {  // a pair listed twice is refused by the reader
+    nlohmann::json twice = m;
+    twice["pairs"][4]["ring"] = 0;
+    twice["pairs"][4]["segment"] = 0;
+    std::ofstream(a + "/twice.json") << twice.dump();
+    try {
+      ReadDatasetManifest(a + "/twice.json");
+      FAIL();
+    } catch (const IoError& e) {
+      EXPECT_NE(std::string(e.what()).find("repeats ring 0, segment 0"), std::string::npos)
+          << e.what();
+    }
+    std::filesystem::remove(a + "/twice.json");
+  }
   // A part of the part: the same pairs, byte for byte (images, encoder readings).
   o.max_pairs = 3;
   const LanderResult r3 = RunLanderScenario(scene, o, b);

@@ -159,6 +159,16 @@ inline constexpr double kPlaneHeightM = 1e-6;
 // digits and a quaternion renormalisation; 1e-9 rad is six orders above that and five below the
 // issue's target for the calibrated rotation (0.0126 deg, 2.2e-4 rad).
 inline constexpr double kChosenRigRad = 1e-9;
+// The texture in the rendered images (tests/sim/sim_lander_cli_test.cc): a left image's pixels
+// against the draped panorama at their ground points. What else moves a pixel is the sensor's
+// vignetting (15 %) and gradient (5 %), 1 DN of noise against the texture's ~30 DN, and the
+// renderer's texture filtering; together they leave most of the variance to the texture. 0.8
+// (r^2 = 0.64: two thirds of the image's variance is the panorama's ground) means the texture is
+// there; the control, the same pixels against the albedo half a metre away, shares only the
+// panorama's coarse structure and must stay below 0.3. Measured on the paper's command at 256
+// px: 0.948-0.953 and -0.04-0.14 (ring 0, three pairs).
+inline constexpr double kTextureCorrelationMin = 0.8;
+inline constexpr double kTextureCorrelationControlMax = 0.3;
 
 // Path costs of the planner's grid A* vs a plain Dijkstra and scikit-image's MCP_Geometric: the
 // same double sums of the same edge costs in different orders (a few hundred terms of size ~1 to
