@@ -116,12 +116,11 @@ TEST(SimulateLanderCli, PaperExperimentIsOneCommand) {
     std::vector<double> seen, registered, shifted;
     for (int v = 0; v < image.height(); ++v) {
       for (int u = 0; u < image.width(); ++u) {
-        const Eigen::Vector3d d =
-            site_from_left.RotationMatrix() *
-            Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1);
+        const Eigen::Vector3d d = site_from_left.RotationMatrix() *
+                                  Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1);
         if (d.z() > -1e-3) continue;
-        const Eigen::Vector3d p = site_from_left.translation() - site_from_left.translation().z() /
-                                                                     d.z() * d;
+        const Eigen::Vector3d p =
+            site_from_left.translation() - site_from_left.translation().z() / d.z() * d;
         const double a = albedo_at(p.x(), p.y()), b = albedo_at(p.x() + 0.3, p.y() + 0.4);
         if (std::isnan(a) || std::isnan(b)) continue;
         seen.push_back(image(u, v));
@@ -169,7 +168,8 @@ TEST(SimulateLanderCli, BadValuesExitTwoNamingTheOptionBeforeAnyWork) {
       {"--rig-rotation-perturbation-deg 20", "--rig-rotation-perturbation-deg: value 20"},
       {"--encoder-noise-deg -0.5", "--encoder-noise-deg: value -0.5"},
       {"--terrain plane --plane-slope-deg 50", "--plane-slope-deg: value 50"},
-      {"--plane-slope-deg 5", "--plane-slope-deg, --plane-uphill-azimuth-deg: need --terrain plane"},
+      {"--plane-slope-deg 5",
+       "--plane-slope-deg, --plane-uphill-azimuth-deg: need --terrain plane"},
       {"--texture " + tex + " --texture-rows 9:3", "--texture-rows=9:3: must be FIRST:LAST"},
       {"--texture " + tex + " --texture-rows 2:8",
        "--texture-rows=2:8: --texture " + tex + ": rows 2:8: row 2 has transparent (sky) pixels"},
