@@ -208,28 +208,31 @@ PanoramaView CutPanoramaView(const EquirectPanorama& pano, const PinholeCamera& 
       const int u0 = static_cast<int>(std::floor(u));
       const int v0 = static_cast<int>(std::floor(vv));
       const double fu = u - u0, fv = vv - v0;
-      double c[4] = {0, 0, 0, 0};
+      // Premultiplied-alpha bilinear filtering: each texel's grey counts by its weight times its
+      // alpha, so the ground seen through a pixel is the opaque texels' grey and the colour that a
+      // transparent texel happens to store never leaks into it (straight-alpha filtering blends
+      // it in at the matte's edge, a fringe of the stored sky colour on the ground side that
+      // moves the image's boundary off the matte's half-coverage crossing).
+      double grey_premult = 0, c3 = 0;
       for (int dy = 0; dy < 2; ++dy) {
         for (int dx = 0; dx < 2; ++dx) {
           const double wgt = (dx ? fu : 1 - fu) * (dy ? fv : 1 - fv);
           const int uu = ((u0 + dx) % pw + pw) % pw;
           const int row = v0 + dy;
           const int rr = std::clamp(row, 0, ph - 1);
-          if (nc == 1) {
-            c[0] += wgt * pano.image(uu, rr, 0);
-          } else {
-            for (int k = 0; k < 3; ++k) c[k] += wgt * pano.image(uu, rr, k);
-          }
+          const double grey_texel =
+              nc == 1 ? pano.image(uu, rr, 0)
+                      : GreyOf(pano.image(uu, rr, 0), pano.image(uu, rr, 1), pano.image(uu, rr, 2));
           // Outside the texture: above it sky, below it ground; inside, the alpha (opaque without).
           const double a = row < 0     ? 0.0
                            : row >= ph ? 255.0
                            : has_alpha ? pano.image(uu, rr, 3)
                                        : 255.0;
-          c[3] += wgt * a;
+          c3 += wgt * a;
+          grey_premult += wgt * (a / 255.0) * grey_texel;
         }
       }
-      const double grey_tex = nc == 1 ? c[0] : GreyOf(c[0], c[1], c[2]);
-      const double alpha = c[3] / 255.0;
+      const double alpha = c3 / 255.0;
       double sky_grey = 0;
       switch (options.sky) {
         case PanoramaSky::kFile:
@@ -252,11 +255,11 @@ PanoramaView CutPanoramaView(const EquirectPanorama& pano, const PinholeCamera& 
                      << ", " << y << ") sees sky; use sky=constant or gradient");
         sky_grey = 0;
       }
-      double g = alpha * grey_tex + (1.0 - alpha) * sky_grey;
+      double g = grey_premult + (1.0 - alpha) * sky_grey;
       if (options.noise_sigma > 0) g += noise(rng);
       v.grey(x, y) = static_cast<uint8_t>(std::clamp(std::lround(g), 0L, 255L));
       if (has_alpha) {
-        v.sky_mask(x, y) = c[3] < 127.5 ? 1 : 0;
+        v.sky_mask(x, y) = c3 < 127.5 ? 1 : 0;
         v.ground_coverage(x, y) = static_cast<float>(alpha);
       }
     }

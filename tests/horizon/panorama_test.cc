@@ -202,6 +202,28 @@ TEST(Panorama, CompositesTheSkyAndAddsSeededNoise) {
   EXPECT_EQ(a.first_ground_row, clean.first_ground_row);
 }
 
+// At the matte's edge a pixel is the opaque texels' grey by its ground coverage plus the sky by
+// the rest (premultiplied-alpha filtering): the colour the transparent texels store (200 here)
+// does not reach the composite under any other sky, so the image's half-intensity crossing is
+// the matte's half-coverage crossing.
+TEST(Panorama, EdgePixelsBlendGroundAndSkyByCoverage) {
+  const EquirectPanorama pano = MakePanorama(0);
+  // Narrow enough that a pixel spans less than a texel: the interpolated alpha of the rows
+  // around the horizon takes values strictly between 0 and 1.
+  const PinholeCamera cam = PinholeCamera::FromFov(160, 121, 8 * kDeg);
+  PanoramaViewOptions o;
+  o.sky = PanoramaSky::kConstant;
+  o.sky_grey = 10;
+  const PanoramaView v = CutPanoramaView(pano, cam, WorldFromCamera(0, 0, 0), o);
+  int blended = 0;
+  for (int y = 0; y < cam.height; ++y) {
+    const double c = v.ground_coverage(80, y);
+    EXPECT_EQ(v.grey(80, y), std::lround(c * kGroundGrey + (1 - c) * 10)) << "row " << y;
+    blended += c > 0.05 && c < 0.95;
+  }
+  EXPECT_GE(blended, 2);
+}
+
 TEST(Panorama, GreyPanoramaHasNoMaskAndNeedsASkyAboveItsTexture) {
   EquirectPanorama pano;
   pano.image = Image<uint8_t>(360, 60, 1, 90);  // opaque grey band from -30 to +30 degrees

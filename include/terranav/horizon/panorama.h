@@ -89,8 +89,10 @@ struct PanoramaView {
 // oriented by world_from_camera (camera x right, y down, z forward -> site x east, y north,
 // z up; only the rotation is used; see WorldFromCamera in core/transform.h). Each pixel samples the
 // texture bilinearly at its centre's ray (azimuth wraps at 360; rows above the texture count as
-// transparent sky, rows below as opaque ground, colour clamped to the edge row), the grey level
-// is alpha * texture + (1 - alpha) * sky, plus noise, rounded and clamped to [0, 255].
+// transparent sky, rows below as opaque ground, colour clamped to the edge row) with
+// premultiplied alpha: the grey level is sum_i w_i alpha_i grey_i + (1 - alpha) * sky over the
+// four texels (w_i their bilinear weights, alpha = sum_i w_i alpha_i), so a transparent texel's
+// stored colour never shows, plus noise, rounded and clamped to [0, 255].
 // Throws InvalidArgument for a bad camera, panorama or options, or kFile without a file sky
 // colour when a pixel needs sky.
 PanoramaView CutPanoramaView(const EquirectPanorama& pano, const PinholeCamera& camera,
