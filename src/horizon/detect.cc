@@ -47,6 +47,7 @@ void HorizonDetectorOptions::Validate() const {
   TN_CHECK_OPTION_IN(subpixel_search_px, 0, 16);
   TN_CHECK_OPTION_GE(subpixel_min_contrast_dn, 0);
   TN_CHECK_OPTION_IN(subpixel_max_shift_px, 0, 16);
+  TN_CHECK_OPTION_IN(subpixel_max_shift_black_sky_px, 0, 16);
 }
 
 const char* HorizonTerminationName(HorizonTermination t) {
@@ -556,8 +557,10 @@ std::optional<double> MeanOfRows(const std::vector<double>& column, int from, in
 }
 }  // namespace
 
-std::optional<double> HalfCoverageBoundary(const std::vector<double>& column, int k,
-                                           const HorizonDetectorOptions& o) {
+namespace {
+// The crossing of one half nearest the edge k - 1/2 with the levels read about that edge.
+std::optional<double> CrossingAbout(const std::vector<double>& column, int k,
+                                    const HorizonDetectorOptions& o) {
   const int h = static_cast<int>(column.size());
   if (k <= 0 || k >= h) return std::nullopt;
   // The levels either side of the boundary, which lies between the centres k - 1 and k: the sky
@@ -581,11 +584,30 @@ std::optional<double> HalfCoverageBoundary(const std::vector<double>& column, in
     const double row = (i - 1) + (0.5 - f0) / (f1 - f0);
     if (!best || std::abs(row - (k - 0.5)) < std::abs(*best - (k - 0.5))) best = row;
   }
+  return best;
+}
+}  // namespace
+
+std::optional<double> HalfCoverageBoundary(const std::vector<double>& column, int k,
+                                           const HorizonDetectorOptions& o, bool black_sky) {
+  const int h = static_cast<int>(column.size());
+  if (k <= 0 || k >= h) return std::nullopt;
+  std::optional<double> best = CrossingAbout(column, k, o);
+  // A crossing in another pixel than the one below k's edge means that k was a row off and a
+  // level window held the mixed pixel (its level pulled towards the other side, the midpoint and
+  // so the crossing with it): the levels are read again about the crossing's own edge, once.
+  if (best && black_sky && o.subpixel_reread_levels_black_sky) {
+    const int k2 = static_cast<int>(std::floor(*best)) + 1;  // the first row below the crossing
+    if (k2 != k && k2 > 0 && k2 < h) {
+      const std::optional<double> again = CrossingAbout(column, k2, o);
+      if (again) best = again;
+    }
+  }
   // The integer boundary is the model's (the likelihood of every pixel of the column); the
-  // crossing places it within the pixel on either side of that edge, not farther: a textured
-  // ground pixel next to the edge can sit on the sky's side of the midpoint.
-  if (best)
-    best = std::clamp(*best, k - 0.5 - o.subpixel_max_shift_px, k - 0.5 + o.subpixel_max_shift_px);
+  // crossing places it near that edge, not farther (subpixel_max_shift_px): a textured ground
+  // pixel next to the edge can sit on the sky's side of the midpoint.
+  const double max_shift = black_sky ? o.subpixel_max_shift_black_sky_px : o.subpixel_max_shift_px;
+  if (best) best = std::clamp(*best, k - 0.5 - max_shift, k - 0.5 + max_shift);
   return best;
 }
 
@@ -664,7 +686,7 @@ void Detector::PlaceColumn(ImageView<const uint8_t> grey, int x,
   }
   float row = static_cast<float>(k);
   if (k > 0 && k < h) {
-    const std::optional<double> b = HalfCoverageBoundary(column_, k, options_);
+    const std::optional<double> b = HalfCoverageBoundary(column_, k, options_, sky.black_sky);
     if (b) row = static_cast<float>(std::clamp(*b + 0.5, 0.0, 1.0 * h));  // edge rows
   }
   *k_io = k;

@@ -61,7 +61,11 @@ void CheckSet(const PanoSet& set) {
 // Bounds on the test views, from the development views' figures by one rule (the same for every
 // set): mean |error| <= 2 dev + 0.25 px, p95 <= 2 dev + 1 px, share within 2 px >= dev - 8
 // points, |bias| <= kHorizonMaxBiasPx where the development set meets it, else 2 |dev bias|
-// (the sets that miss the target; README.md "Horizon detection" says why).
+// (the sets that miss the target; README.md "Horizon detection" says why). Grossmugl over black
+// from its development figures with the black-sky sub-pixel rules (-0.15 px bias, 0.18 mean,
+// 0.49 p95, 99.74 %); the other three from their development figures before the views' edge
+// pixels were composited with premultiplied alpha (their development figures are within 0.08 px
+// of those since, the same or better).
 using ::terranav::testing::kHorizonMaxBiasPx;
 
 TEST(HorizonDetectRealdata, MarsFileSky) {
@@ -92,7 +96,7 @@ TEST(HorizonDetectRealdata, GrossmuglFileSkyBlack) {
             14,
             400,
             1400,
-            {0.77, 2.52, 0.915, 0.50}});
+            {0.61, 1.98, 0.917, kHorizonMaxBiasPx}});
 }
 TEST(HorizonDetectRealdata, GrossmuglBrightSky) {
   CheckSet({"stellarium-earth-grossmugl",

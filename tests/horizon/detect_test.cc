@@ -482,6 +482,38 @@ TEST(HorizonStages, HalfCoverageBoundaryIsExactForEverySkyLevel) {
   }
 }
 
+TEST(HorizonStages, HalfCoverageBoundaryUnderABlackSkyRecoversFromARowOff) {
+  // Under a black sky the integer boundary can be a row early (a mixed pixel of a few per cent
+  // ground is out of the sky's noise) or late: the levels are read again about the crossing's
+  // own edge, and the crossing may lie up to subpixel_max_shift_black_sky_px from k's edge, so
+  // the boundary is exact again. Without those rules (another sky) the mixed pixel in a level
+  // window biases it.
+  const HorizonDetectorOptions o;
+  double worst_black = 0, worst_other = 0;
+  for (const auto& [s, g] : std::vector<std::pair<double, double>>{{2, 90}, {1, 40}}) {
+    for (double b = 40.0; b < 42.0; b += 0.05) {
+      const std::vector<double> col = RampColumn(100, b, s, g);
+      const int k = static_cast<int>(std::ceil(b));
+      for (int kk : {k - 1, k + 1}) {
+        const std::optional<double> black = HalfCoverageBoundary(col, kk, o, true);
+        const std::optional<double> other = HalfCoverageBoundary(col, kk, o, false);
+        ASSERT_TRUE(black.has_value() && other.has_value()) << b << " " << kk;
+        worst_black = std::max(worst_black, std::abs(*black - b));
+        worst_other = std::max(worst_other, std::abs(*other - b));
+      }
+    }
+  }
+  EXPECT_LT(worst_black, 1e-9);
+  EXPECT_GT(worst_other, 0.1);  // the bias the black-sky rules remove
+  // Each rule is needed: without the re-read the mixed pixel stays in a window.
+  HorizonDetectorOptions no_reread;
+  no_reread.subpixel_reread_levels_black_sky = false;
+  const std::vector<double> col = RampColumn(100, 40.8, 2, 90);
+  const std::optional<double> r = HalfCoverageBoundary(col, 40, no_reread, true);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_GT(std::abs(*r - 40.8), 0.05);
+}
+
 TEST(HorizonStages, HalfCoverageBoundaryOfASharpEdgeIsUnbiased) {
   // Area coverage of a sharp edge (pixel v covers [v - 1/2, v + 1/2)): the interpolated crossing
   // is off by at most ~0.09 px, by as much above as below over a uniform sub-pixel position.

@@ -140,6 +140,19 @@ struct HorizonDetectorOptions {
   // neighbours; one pixel (the mixed pixel on either side of the edge) lets it place a blended
   // pixel anywhere within itself.
   double subpixel_max_shift_px = 1.0;
+  // Under a black sky the integer boundary may itself count the mixed pixel on the wrong side: a
+  // ground coverage of a few per cent already takes a pixel out of the black sky's noise (2 DN
+  // against a contrast of 50-100 DN), so the class model calls it ground and the edge is a row
+  // early. One pixel more than subpixel_max_shift_px [px], [0, 16].
+  double subpixel_max_shift_black_sky_px = 2.0;
+  // ... and for the same reason, under a black sky, the levels are read again about the
+  // crossing's own edge when the crossing lies in another pixel than the integer boundary's
+  // (once): about the early edge the ground window holds the mixed pixel, which pulls the ground
+  // level, the midpoint and so the crossing up; about the crossing's edge the windows are clear
+  // of it, as the rule assumes. Not under other skies, whose integer boundary is not biased so
+  // (the sky's own noise and texture are as large as a mixed pixel's first few per cent), where a
+  // window moved by a row reads the ground farther from the edge instead.
+  bool subpixel_reread_levels_black_sky = true;
   // Only where s and g differ by this many grey levels (3 sigma of 2 DN sensor noise: the
   // crossing must not be noise) [DN], >= 0.
   double subpixel_min_contrast_dn = 6.0;

@@ -69,7 +69,9 @@ std::optional<int> FirstRowAtOrAbove(const std::vector<double>& column, int from
 // row. Returns the half-coverage boundary (HorizonDetectorOptions, "Sub-pixel boundary") in
 // pixel-centre rows, or nothing where the two levels differ by less than the minimum contrast or
 // the intensity does not cross their midpoint near k.
+// black_sky: DescribeSky's verdict (HorizonDetectorOptions::subpixel_reread_levels_black_sky).
 std::optional<double> HalfCoverageBoundary(const std::vector<double>& column, int k,
-                                           const HorizonDetectorOptions& options);
+                                           const HorizonDetectorOptions& options,
+                                           bool black_sky = false);
 
 }  // namespace terranav::horizon
