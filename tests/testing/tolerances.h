@@ -265,4 +265,19 @@ inline constexpr double kLanderDemNearMedianM = 0.02;
 inline constexpr double kLanderDemNearP90M = 0.08;
 inline constexpr double kLanderDemNearFilled = 0.8;
 
+// --- features: corners and epipolar matching (tests/features/features_test.cc) ---
+// Sub-pixel corners of a texture moved by (3.3, -1.6) px (cubic interpolation): the median corner
+// within 0.2 px of the moved one (measured: 0.15 px with the default 9x9 refinement window; the
+// texture's junctions of several blurred edges bias cornerSubPix by a phase-dependent amount).
+// Integer corners would be off by the shift's fractional part, 0.5 px: 0.2 px asks for the
+// refinement to remove most of it.
+inline constexpr double kCornerShiftMedianPx = 0.2;
+// An NCC match of a warped copy is right when it lies within 1 px of the known map: a wrong
+// partner is at least the corners' minimum distance (6 px, CornerOptions) away; 1 px leaves room
+// for weak corners' sub-pixel error (a few tenths at worst). At least 90 % of the mutual best
+// matches must be right: the rest are the outliers RANSAC is there for (repeated junctions of
+// the texture along the epipolar segment, whose true partner was not detected).
+inline constexpr double kMatchOnMapPx = 1.0;
+inline constexpr double kMatchOnMapShare = 0.9;
+
 }  // namespace terranav::testing
