@@ -13,6 +13,7 @@ add_executable(terranav
   cmd_plan.cc
   cmd_odometry.cc
   cmd_dem.cc
+  cmd_calibrate.cc
 )
 target_compile_definitions(terranav PRIVATE TERRANAV_VERSION="${PROJECT_VERSION}")
 # The shipped rover JSONs (cmd_plan.cc finds them beside the installed binary, else here).

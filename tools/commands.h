@@ -38,6 +38,8 @@ void AddPlanCommand(CLI::App& app, Runner* run);
 void AddOdometryCommand(CLI::App& app, Runner* run);
 // `dem` (cmd_dem.cc): the lander's site DEM from an acquisition.
 void AddDemCommand(CLI::App& app, Runner* run);
+// `calibrate` (cmd_calibrate.cc): the stereo head's relative calibration from a lander acquisition.
+void AddCalibrateCommand(CLI::App& app, Runner* run);
 // `simulate traverse --path-json` (cmd_plan.cc): drives a planned path over a terrain with the
 // contact-plane model, prints the report (and writes it to report_path unless empty); exit 1 on a
 // tip-over, collision or tether overrun.

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     cli::AddPlanCommand(app, &run);
     cli::AddOdometryCommand(app, &run);
     cli::AddDemCommand(app, &run);
+    cli::AddCalibrateCommand(app, &run);
   } catch (const std::exception& e) {  // a CLI definition error is a bug; still no abort
     std::cerr << "terranav: internal error while setting up the command line: " << e.what() << '\n';
     return cli::kExitFailed;

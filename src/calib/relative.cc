@@ -151,10 +151,15 @@ Refined Refine(const StereoRig& rig, const Pooled& p, const std::vector<bool>& i
   problem.SetManifold(tv, new ceres::SphereManifold<3>);
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
+  // The cost is flat along the rotation about the axis across the baseline (it moves points
+  // along their epipolar lines): Ceres' default tolerances stop there early, at minima that
+  // differ by sigmas between starting points. Tolerances at the limit of double precision make
+  // both routes' starts converge to the same minimum.
+  so.max_num_iterations = 200;
   so.logging_type = ceres::SILENT;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
+  so.function_tolerance = 1e-16;
+  so.gradient_tolerance = 1e-16;
+  so.parameter_tolerance = 1e-16;
   so.num_threads = 1;  // a few thousand residuals of 7 parameters: threads cost more than they save
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
@@ -355,6 +360,48 @@ PairCorrespondences MatchPair(ImageView<const uint8_t> left, ImageView<const uin
     out.right_px.push_back(c.right_px);
   }
   return out;
+}
+
+}  // namespace terranav::calib
+
+namespace terranav::calib {
+
+Image<uint8_t> DrawEpipolarResiduals(const RelativeCalibrationResult& r,
+                                     const std::vector<PairCorrespondences>& pairs,
+                                     int left_width_px, int width_px) {
+  TN_CHECK(width_px >= 64 && left_width_px > 0, InvalidArgument,
+           "DrawEpipolarResiduals: width_px=" << width_px << " must be >= 64, left_width_px="
+                                              << left_width_px << " > 0");
+  if (r.residual_nominal_px.size() != pairs.size() || r.num_inliers == 0) return {};
+  const int panel_h = width_px / 3;
+  Image<uint8_t> img(width_px, 2 * panel_h + 4);
+  for (int y = 0; y < img.height(); ++y)
+    for (int x = 0; x < img.width(); ++x) img(x, y) = 255;
+  const double range_px = std::max(3 * r.rms_epipolar_nominal_px, 1.0);
+  auto row_of = [&](double residual_px, int panel) {
+    const double v = std::clamp(residual_px / range_px, -1.0, 1.0);
+    return panel * (panel_h + 4) + static_cast<int>(std::lround((0.5 - 0.5 * v) * (panel_h - 1)));
+  };
+  for (int panel = 0; panel < 2; ++panel) {
+    for (double level : {0.0, 1.0, -1.0}) {
+      if (std::abs(level) > range_px) continue;
+      const int y = row_of(level, panel);
+      for (int x = 0; x < width_px; ++x) img(x, y) = level == 0 ? 128 : 200;
+    }
+  }
+  for (int panel = panel_h; panel < panel_h + 4; ++panel)
+    for (int x = 0; x < width_px; ++x) img(x, panel) = 0;  // the separator
+  for (size_t k = 0; k < pairs.size(); ++k) {
+    for (size_t i = 0; i < pairs[k].left_px.size(); ++i) {
+      if (!r.inlier_mask[k][i]) continue;
+      const int x = std::clamp(
+          static_cast<int>(std::lround(pairs[k].left_px[i].x() / left_width_px * (width_px - 1))),
+          0, width_px - 1);
+      img(x, row_of(r.residual_nominal_px[k][i], 0)) = 0;
+      img(x, row_of(r.residual_calibrated_px[k][i], 1)) = 0;
+    }
+  }
+  return img;
 }
 
 }  // namespace terranav::calib

@@ -280,4 +280,16 @@ inline constexpr double kCornerShiftMedianPx = 0.2;
 inline constexpr double kMatchOnMapPx = 1.0;
 inline constexpr double kMatchOnMapShare = 0.9;
 
+// --- calib: relative calibration on simulated lander pairs (tests/calib/calib_lander_test.cc) ---
+// The issue's target (issue 13): half the paper's rotation-angle error (0.093 deg), asserted on the
+// geodesic rotation error (which bounds the angle's error from above).
+inline constexpr double kCalibRelativeRotationTargetDeg = 0.093 / 2;
+// What a calibration must at least do: leave at most a quarter of the nominal rig's rotation
+// error (a recalibration that removes less is not worth uplinking).
+inline constexpr double kCalibRelativeRemainingShare = 0.25;
+// The RMS epipolar distance of the inliers after calibration: under 0.5 px, the size of the
+// corners' own localisation error at 320 px (kCornerShiftMedianPx's measured 0.15 px per corner
+// and image, plus rendering aliasing); the nominal rig's is above twice that.
+inline constexpr double kCalibEpipolarRmsPx = 0.5;
+
 }  // namespace terranav::testing

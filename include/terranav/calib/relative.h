@@ -112,3 +112,16 @@ PairCorrespondences MatchPair(ImageView<const uint8_t> left, ImageView<const uin
                               TimingReport* timing = nullptr);
 
 }  // namespace terranav::calib
+
+namespace terranav::calib {
+
+// A picture of the epipolar residuals before (top panel) and after (bottom panel) the
+// calibration: every final inlier as a dot at its left-image x (across the panel) and its signed
+// symmetric distance (up the panel, the same scale in both: +-max(3 RMS before, 1) px, a grey
+// zero line and grey lines at +-1 px), black; outliers are left out. width_px wide, two panels of
+// width_px / 3 high. Empty (0x0) when there are no residuals.
+Image<uint8_t> DrawEpipolarResiduals(const RelativeCalibrationResult& result,
+                                     const std::vector<PairCorrespondences>& pairs,
+                                     int left_width_px, int width_px = 768);
+
+}  // namespace terranav::calib
