@@ -11,6 +11,8 @@ terranav_add_bench(bench_horizon_detect SOURCES bench_horizon_detect.cc
 target_include_directories(bench_horizon_detect PRIVATE ${PROJECT_SOURCE_DIR}/shaders/include)
 if(TERRANAV_WITH_EGL)
   terranav_add_bench(bench_sim SOURCES bench_sim.cc DEPS terranav_sim terranav_bench_common)
+  # Relative calibration: seconds per stage on a simulated two-ring acquisition (320 and 512 px).
+  terranav_add_bench(bench_calib SOURCES bench_calib.cc DEPS terranav_calib terranav_sim)
 endif()
 terranav_add_bench(bench_horizon_render SOURCES bench_horizon_render.cc
   DEPS terranav_horizon terranav_terrain terranav_bench_common GDAL::GDAL)

@@ -93,7 +93,7 @@ nlohmann::json Report(const CalibrateArgs& a, const DatasetManifest& m,
   j["parameters"] = params;
   j["baseline_m"] = r.right_from_left.translation().norm();
   j["condition_number"] = std::isfinite(r.condition_number) ? nlohmann::json(r.condition_number)
-                                                             : nlohmann::json(nullptr);
+                                                            : nlohmann::json(nullptr);
   nlohmann::json stages = nlohmann::json::object();
   for (const auto& s : r.timing.stages()) stages[s.stage] = s.ms;
   j["timing_ms"] = stages;
@@ -103,9 +103,9 @@ nlohmann::json Report(const CalibrateArgs& a, const DatasetManifest& m,
 
 int RunCalibrate(const CalibrateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  TN_CHECK(a.stage == "relative", InvalidArgument,
-           "--stage=" << a.stage
-                      << ": must be relative (pan-tilt calibration is not implemented yet)");
+  TN_CHECK(
+      a.stage == "relative", InvalidArgument,
+      "--stage=" << a.stage << ": must be relative (pan-tilt calibration is not implemented yet)");
   calib::RelativeCalibrationOptions o;
   o.route = calib::ParseRelativeRoute(a.route, "--route");
   o.ransac_threshold_px = a.ransac_threshold_px;
@@ -146,8 +146,8 @@ int RunCalibrate(const CalibrateArgs& a) {
                           << rig.left.height);
     TN_CHECK(right.width() == rig.right.width && right.height() == rig.right.height, IoError,
              p.right_image << ": " << right.width() << "x" << right.height()
-                           << " px, the nominal head's right camera is " << rig.right.width
-                           << "x" << rig.right.height);
+                           << " px, the nominal head's right camera is " << rig.right.width << "x"
+                           << rig.right.height);
     pairs.push_back(calib::MatchPair(left.view(), right.view(), rig, mo, &timing));
   }
   calib::RelativeCalibrationResult r = calib::CalibrateRelative(rig, pairs, o);

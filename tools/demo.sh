@@ -22,10 +22,12 @@ step "simulator: operator view and a short rover traverse over generated terrain
 "$TN" simulate traverse -o "$OUT/sim-traverse" --seed 1 --duration-s 1
 
 step "lander site DEM: a simulated acquisition turned into a DEM, a hillshade and a textured mesh"
-# 256 px cameras, two rings (38 pairs), the DEM out to 12 m. The head calibration is not built yet:
-# the simulator's true head, cut out of truth.json in the head-model schema (README.md "Head
-# model JSON"), stands in for its output; `terranav dem` itself reads only the manifest and the
-# images. The second run uses the manifest's nominal head, to show what miscalibration costs.
+# 256 px cameras, two rings (38 pairs), the DEM out to 12 m. `terranav calibrate` recalibrates the
+# cameras' relative pose from the images; the pan-tilt calibration is not built yet, so the
+# simulator's true head, cut out of truth.json in the head-model schema (README.md "Head model
+# JSON"), stands in for the full calibration's output; `terranav dem` itself reads only the
+# manifest and the images. The other runs use the relative calibration's head (nominal axes) and
+# the manifest's nominal head, to show what miscalibration costs.
 "$TN" simulate lander -o "$OUT/sim-lander" --seed 1 --image-size-px 256 --rings 2 --max-range-m 10 \
   --extent-m 24
 awk '/^  "head": \{/ { p = 1; print "{"; next } p && /^  \}/ { print "}"; exit } p { print }' \
@@ -35,9 +37,15 @@ awk '/^  "head": \{/ { p = 1; print "{"; next } p && /^  \}/ { print "}"; exit }
   --relief "$OUT/lander_relief.png" --mesh "$OUT/lander_mesh.obj"
 "$TN" dem "$OUT/sim-lander" -o "$OUT/lander_dem_nominal_head.tif" --resolution-m 0.05 \
   --max-range-m 12 --hillshade "$OUT/lander_dem_nominal_head.png"
+"$TN" calibrate "$OUT/sim-lander" -o "$OUT/lander_head_relative.json" \
+  --report "$OUT/lander_calibration.json" --png "$OUT/lander_calibration_residuals.png"
+"$TN" dem "$OUT/sim-lander" -o "$OUT/lander_dem_relative_head.tif" --head "$OUT/lander_head_relative.json" \
+  --resolution-m 0.05 --max-range-m 12 --hillshade "$OUT/lander_dem_relative_head.png"
 echo "lander DEM: $OUT/lander_dem.tif (gdalinfo, QGIS), $OUT/lander_dem.png (hillshade, UNSEEN in"
 echo "  magenta), $OUT/lander_relief.png, $OUT/lander_mesh.obj (+ .mtl and .png: MeshLab opens it"
-echo "  textured); with the nominal head: $OUT/lander_dem_nominal_head.png"
+echo "  textured); with the nominal head: $OUT/lander_dem_nominal_head.png; the relative calibration:"
+echo "  $OUT/lander_calibration.json, $OUT/lander_calibration_residuals.png (epipolar residuals before"
+echo "  and after), its DEM $OUT/lander_dem_relative_head.png"
 
 step "path planning on the lander DEM from the images (travel cost map, hierarchical A*)"
 # The simulator's rover along the outer ring's view at pan 56.9 degrees (the acquisition's 4th

@@ -195,8 +195,7 @@ const char* RelativeRouteName(RelativeRoute route) {
 RelativeRoute ParseRelativeRoute(const std::string& text, const std::string& flag) {
   if (text == "fundamental") return RelativeRoute::kFundamental;
   if (text == "essential-5pt") return RelativeRoute::kEssential5Point;
-  TN_THROW(InvalidArgument,
-           flag << "=" << text << ": must be one of fundamental, essential-5pt");
+  TN_THROW(InvalidArgument, flag << "=" << text << ": must be one of fundamental, essential-5pt");
 }
 
 void RelativeCalibrationOptions::Validate() const {
@@ -234,9 +233,8 @@ RelativeCalibrationResult CalibrateRelative(const StereoRig& nominal,
   Pooled p;
   for (size_t k = 0; k < pairs.size(); ++k) {
     TN_CHECK(pairs[k].left_px.size() == pairs[k].right_px.size(), InvalidArgument,
-             "CalibrateRelative: pair " << k << " has " << pairs[k].left_px.size()
-                                        << " left and " << pairs[k].right_px.size()
-                                        << " right points");
+             "CalibrateRelative: pair " << k << " has " << pairs[k].left_px.size() << " left and "
+                                        << pairs[k].right_px.size() << " right points");
     r.correspondences_per_pair.push_back(static_cast<int>(pairs[k].left_px.size()));
     for (size_t i = 0; i < pairs[k].left_px.size(); ++i) {
       p.nl.push_back(Normalised(nominal.left, pairs[k].left_px[i]));
@@ -275,9 +273,9 @@ RelativeCalibrationResult CalibrateRelative(const StereoRig& nominal,
       refined = Refine(nominal, p, inlier, refined.right_from_left, o);
       if (round + 1 == o.refinement_rounds) break;
       for (size_t i = 0; i < p.nl.size(); ++i)
-        inlier[i] = Distances(nominal, p.nl[i], p.nr[i], refined.right_from_left)
-                        .cwiseAbs()
-                        .maxCoeff() <= o.ransac_threshold_px;
+        inlier[i] =
+            Distances(nominal, p.nl[i], p.nr[i], refined.right_from_left).cwiseAbs().maxCoeff() <=
+            o.ransac_threshold_px;
       if (std::count(inlier.begin(), inlier.end(), true) < o.min_inliers) break;
     }
   }
@@ -321,11 +319,12 @@ RelativeCalibrationResult CalibrateRelative(const StereoRig& nominal,
   r.condition_number = lo > 0 ? hi / lo : std::numeric_limits<double>::infinity();
   // The sign of the translation comes from the cheirality check alone; a calibrated direction
   // more than 45 degrees from the design's is a wrong decomposition, not a recalibration.
-  const double cos_t = calibrated.translation().normalized().dot(
-      nominal.right_from_left.translation().normalized());
+  const double cos_t =
+      calibrated.translation().normalized().dot(nominal.right_from_left.translation().normalized());
   if (cos_t < std::cos(M_PI / 4)) {
     std::ostringstream s;
-    s << "the calibrated translation direction is " << std::acos(std::clamp(cos_t, -1.0, 1.0)) * 180 / M_PI
+    s << "the calibrated translation direction is "
+      << std::acos(std::clamp(cos_t, -1.0, 1.0)) * 180 / M_PI
       << " deg from the nominal one (more than 45 deg: a wrong decomposition)";
     return Fail(r, s.str());
   }

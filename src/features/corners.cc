@@ -49,8 +49,8 @@ std::vector<Eigen::Vector2d> DetectHarrisCorners(ImageView<const uint8_t> image,
       cv::Mat mask = cv::Mat::zeros(grown.size(), CV_8U);
       mask(cv::Rect(bx0 - grown.x, by0 - grown.y, bx1 - bx0, by1 - by0)).setTo(255);
       std::vector<cv::Point2f> pts;
-      cv::goodFeaturesToTrack(mat(grown), pts, per_bucket, o.quality_level, o.min_distance_px,
-                              mask, o.block_size_px, /*useHarrisDetector=*/true, o.harris_k);
+      cv::goodFeaturesToTrack(mat(grown), pts, per_bucket, o.quality_level, o.min_distance_px, mask,
+                              o.block_size_px, /*useHarrisDetector=*/true, o.harris_k);
       for (const cv::Point2f& p : pts) all.emplace_back(p.x + grown.x, p.y + grown.y);
     }
   }

@@ -73,8 +73,7 @@ std::vector<Correspondence> MatchEpipolarNcc(ImageView<const uint8_t> left,
                                              ImageView<const uint8_t> right,
                                              const std::vector<Eigen::Vector2d>& left_corners,
                                              const std::vector<Eigen::Vector2d>& right_corners,
-                                             const StereoRig& rig,
-                                             const EpipolarMatchOptions& o) {
+                                             const StereoRig& rig, const EpipolarMatchOptions& o) {
   o.Validate();
   rig.Validate("nominal rig");
   TN_CHECK(left.channels() == 1 && right.channels() == 1, InvalidArgument,

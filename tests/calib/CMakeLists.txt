@@ -1,4 +1,8 @@
-# calib tests: relative calibration on simulated lander pairs (accuracy against the true head).
+# calib tests: relative calibration on simulated lander pairs (accuracy against the true head),
+# on real rectified pairs and the OpenCV chessboard set (realdata).
+terranav_add_test(calib_realdata_test SOURCES calib_realdata_test.cc
+                  DEPS terranav_calib opencv_calib3d opencv_imgcodecs opencv_imgproc
+                  LABELS accuracy realdata)
 if(TERRANAV_WITH_EGL)
   # Held-out seed and the planar scene: about 8 s each (rendering 32 pairs dominates), slow.
   terranav_add_test(calib_lander_test SOURCES calib_lander_test.cc DEPS terranav_calib terranav_sim

@@ -88,12 +88,13 @@ double AxisErrorDeg(const Rigid3d& a, const Rigid3d& b) {
   return std::acos(std::clamp(aa.axis().dot(ab.axis()), -1.0, 1.0)) * 180 / M_PI;
 }
 double AngleErrorDeg(const Rigid3d& a, const Rigid3d& b) {
-  return std::abs(Eigen::AngleAxisd(a.rotation()).angle() - Eigen::AngleAxisd(b.rotation()).angle()) *
+  return std::abs(Eigen::AngleAxisd(a.rotation()).angle() -
+                  Eigen::AngleAxisd(b.rotation()).angle()) *
          180 / M_PI;
 }
 double DirectionErrorDeg(const Rigid3d& a, const Rigid3d& b) {
-  return std::acos(std::clamp(
-             a.translation().normalized().dot(b.translation().normalized()), -1.0, 1.0)) *
+  return std::acos(std::clamp(a.translation().normalized().dot(b.translation().normalized()), -1.0,
+                              1.0)) *
          180 / M_PI;
 }
 
@@ -117,8 +118,8 @@ void Report(const char* what, const Acquisition& a, const RelativeCalibrationRes
             const std::vector<PairCorrespondences>* used = nullptr) {
   StereoRig truth = a.nominal;
   truth.right_from_left = a.truth.right_from_left;
-  std::printf("  rms under the true pose %.4f px, the calibrated %.4f px\n", InlierRmsPx(used ? *used : a.pairs, r, truth),
-              r.rms_epipolar_calibrated_px);
+  std::printf("  rms under the true pose %.4f px, the calibrated %.4f px\n",
+              InlierRmsPx(used ? *used : a.pairs, r, truth), r.rms_epipolar_calibrated_px);
   std::printf(
       "%s route %s: success %d (%s) corr %d ransac %d inliers %d; rotation error %.4f deg (nominal "
       "%.4f), angle %.4f, axis %.4f, direction %.4f deg (nominal %.4f); sigma %.4f %.4f %.4f deg; "
@@ -132,8 +133,8 @@ void Report(const char* what, const Acquisition& a, const RelativeCalibrationRes
       DirectionErrorDeg(r.right_from_left, a.truth.right_from_left),
       DirectionErrorDeg(a.nominal.right_from_left, a.truth.right_from_left),
       r.rotation_sigma_rad[0] * 180 / M_PI, r.rotation_sigma_rad[1] * 180 / M_PI,
-      r.rotation_sigma_rad[2] * 180 / M_PI, r.rms_epipolar_nominal_px,
-      r.rms_epipolar_calibrated_px, r.timing.Get("ransac") / 1e3, r.timing.Get("refinement") / 1e3);
+      r.rotation_sigma_rad[2] * 180 / M_PI, r.rms_epipolar_nominal_px, r.rms_epipolar_calibrated_px,
+      r.timing.Get("ransac") / 1e3, r.timing.Get("refinement") / 1e3);
 }
 
 #ifdef TN_CALIB_LONG
@@ -175,7 +176,8 @@ TEST(CalibLander, DISABLED_HeldOutSeedsMeetHalfThePapersAngleError) {
 }
 
 // The same held-out seeds at the paper's image size, 1024 px (f = 2518 px against 787 px: the
-// corners' angular error is 3.2 times smaller); long, its figures in README.md.
+// corners' angular error is 3.2 times smaller); long (about 2 min). Measured: 0.0080 and 0.0305
+// deg (the target 0.0465 deg met), sigma about the vertical axis 0.0044 deg.
 TEST(CalibLander, HeldOutSeedsAtThePapersImageSize) {
   TN_SKIP_WITHOUT_EGL(Context());
   for (uint64_t seed : {3u, 4u}) {

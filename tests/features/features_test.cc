@@ -57,8 +57,8 @@ WarpMatches MatchAgainstWarp(const cv::Mat& left, const cv::Matx33d& h, const St
   out.matches = m.size();
   for (const Correspondence& c : m) {
     const cv::Vec3d p = h * cv::Vec3d(c.left_px.x(), c.left_px.y(), 1);
-    out.on_map += (Eigen::Vector2d(p[0] / p[2], p[1] / p[2]) - c.right_px).norm() <=
-                  testing::kMatchOnMapPx;
+    out.on_map +=
+        (Eigen::Vector2d(p[0] / p[2], p[1] / p[2]) - c.right_px).norm() <= testing::kMatchOnMapPx;
   }
   return out;
 }
@@ -121,7 +121,8 @@ TEST(EpipolarNcc, RotatedRightCameraWithinTheBand) {
   // far plane: H = K R K^-1.
   const Eigen::Matrix3d k = rig.left.K();
   const Eigen::Matrix3d r =
-      Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(1, 1, 0.3).normalized()).toRotationMatrix();
+      Eigen::AngleAxisd(0.8 * M_PI / 180, Eigen::Vector3d(1, 1, 0.3).normalized())
+          .toRotationMatrix();
   const Eigen::Matrix3d h = k * r * k.inverse();
   cv::Matx33d hc;
   for (int i = 0; i < 3; ++i)
@@ -143,8 +144,7 @@ TEST(EpipolarNcc, BandFormulaAndBadOptions) {
   const StereoRig rig = Rig(384, 0.5);
   EpipolarMatchOptions o;
   const double f = rig.right.fx;
-  EXPECT_NEAR(EpipolarBandHalfWidthPx(rig, o),
-              2 + f * std::tan(M_PI / 180) + f * 0.01 / 1.0, 1e-9);
+  EXPECT_NEAR(EpipolarBandHalfWidthPx(rig, o), 2 + f * std::tan(M_PI / 180) + f * 0.01 / 1.0, 1e-9);
   o.window_px = 10;
   EXPECT_THROW(o.Validate(), InvalidArgument);
   CornerOptions c;

@@ -291,5 +291,10 @@ inline constexpr double kCalibRelativeRemainingShare = 0.25;
 // corners' own localisation error at 320 px (kCornerShiftMedianPx's measured 0.15 px per corner
 // and image, plus rendering aliasing); the nominal rig's is above twice that.
 inline constexpr double kCalibEpipolarRmsPx = 0.5;
+// Rectified real pairs (Middlebury, KITTI): the bounds on the recovered rotation's angle
+// from the identity and the translation direction's from the x axis (rectification itself is
+// good to a few hundredths of a pixel, far below what these bounds allow).
+inline constexpr double kCalibRectifiedRotationDeg = 0.05;
+inline constexpr double kCalibRectifiedDirectionDeg = 0.5;
 
 }  // namespace terranav::testing

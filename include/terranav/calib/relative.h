@@ -22,7 +22,7 @@
 namespace terranav::calib {
 
 enum class RelativeRoute {
-  kFundamental,  // the paper's: RANSAC F on pixels (7/8-point), E = K_r^T F K_l
+  kFundamental,      // the paper's: RANSAC F on pixels (7/8-point), E = K_r^T F K_l
   kEssential5Point,  // cv::findEssentialMat (Nistér 2004) on normalised coordinates
 };
 const char* RelativeRouteName(RelativeRoute route);  // "fundamental", "essential-5pt"
@@ -35,9 +35,10 @@ struct PairCorrespondences {
 };
 
 struct RelativeCalibrationOptions {
-  // The 5-point route is the default: on the development seeds (calib_relative_test: lander
-  // seeds 1 and 2) its rotation errors were the smaller or equal ones before refinement and the
-  // refinement converged to the same minimum from both (the test prints both routes' figures).
+  // The 5-point route is the default: on the development seeds (calib_lander_long_test, lander
+  // seeds 1 and 2, 320 px, two rings) its worst rotation error was the smaller, 0.026 deg against
+  // the fundamental route's 0.035 deg (0.017 / 0.005 deg on the other seed); the two differ only
+  // in the RANSAC start and its inliers, the refinement is the same.
   RelativeRoute route = RelativeRoute::kEssential5Point;
   // [px] > 0: RANSAC's inlier threshold on the epipolar distance, and the re-selection's after
   // each refinement. 1 px is about 5 sigma of the sub-pixel corners' error (~0.2 px) and far
@@ -55,7 +56,9 @@ struct RelativeCalibrationOptions {
   // [rad] > 0: a refined rotation whose largest standard deviation exceeds this is refused
   // (success = false, "ill-conditioned"): one pair of a planar scene, or too few or badly spread
   // correspondences, give a minimum the images do not determine. 0.1 deg is twice the issue's
-  // target accuracy (0.0465 deg) and far above what pooled lander pairs give (calib tests).
+  // target accuracy (0.0465 deg); measured: two rings of lander pairs at 320 px 0.018 deg, one
+  // pair of a flat scene 0.155 and 0.205 deg (calib_lander_test). One ring of a flat scene
+  // (0.04 deg) passes it with a wrong answer: it cannot replace calibrating from two rings.
   double max_rotation_sigma_rad = 0.1 * 3.14159265358979323846 / 180;
   uint64_t random_seed = 1;  // RANSAC's (OpenCV's RNG is seeded with it)
   void Validate() const;
@@ -63,15 +66,15 @@ struct RelativeCalibrationOptions {
 
 struct RelativeCalibrationResult {
   bool success = false;
-  std::string reason;  // why not, when !success (one line)
+  std::string reason;       // why not, when !success (one line)
   Rigid3d right_from_left;  // calibrated; |translation| = the nominal baseline
   RelativeRoute route = RelativeRoute::kEssential5Point;
   int num_correspondences = 0;  // pooled, before RANSAC
   int num_ransac_inliers = 0;
   int num_inliers = 0;  // after the last re-selection; the refinement's
   std::vector<int> correspondences_per_pair, inliers_per_pair;
-  // Symmetric epipolar distance [px] (the mean of the left and right image distances, RMS over
-  // the final inliers) with the nominal and with the calibrated rig.
+  // Epipolar distance [px]: RMS over the final inliers of both image distances (the right point's
+  // to the left one's epipolar line and vice versa), with the nominal and the calibrated rig.
   double rms_epipolar_nominal_px = 0, rms_epipolar_calibrated_px = 0;
   // Per correspondence of every pair (pair order): the final inliers, and the signed symmetric
   // distances [px] before and after (for pictures of the residuals).
@@ -95,9 +98,9 @@ RelativeCalibrationResult CalibrateRelative(const StereoRig& nominal_rig,
                                             const std::vector<PairCorrespondences>& pairs,
                                             const RelativeCalibrationOptions& options = {});
 
-// Signed symmetric epipolar distance [px] of one correspondence under right_from_left (the mean
-// of the distance of the right point to the epipolar line of the left one and vice versa, in
-// the undistorted pixels of each camera).
+// Signed symmetric epipolar distance [px] of one correspondence under rig.right_from_left: the
+// RMS of the right point's distance to the left one's epipolar line and the left point's to the
+// right one's, in the undistorted pixels of each camera, with the sign of the first.
 double SymmetricEpipolarDistancePx(const StereoRig& rig, const Eigen::Vector2d& left_px,
                                    const Eigen::Vector2d& right_px);
 

@@ -17,9 +17,9 @@ struct CornerOptions {
   int grid_rows = 8;       // buckets down, >= 1
   // Harris response threshold relative to the strongest response of each bucket, in (0, 1).
   double quality_level = 0.01;
-  double min_distance_px = 6;  // [px] > 0, between two corners
-  int block_size_px = 5;       // [px] odd >= 3: the structure tensor's window
-  double harris_k = 0.04;      // Harris' k, in (0, 0.25)
+  double min_distance_px = 6;     // [px] > 0, between two corners
+  int block_size_px = 5;          // [px] odd >= 3: the structure tensor's window
+  double harris_k = 0.04;         // Harris' k, in (0, 0.25)
   int subpix_half_window_px = 4;  // [px] >= 1: cv::cornerSubPix's half window (9x9 by default)
   // [px] >= 0: no corner closer to the border (the matcher's NCC window must fit around it).
   int border_px = 12;

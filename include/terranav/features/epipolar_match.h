@@ -14,7 +14,7 @@
 namespace terranav::features {
 
 struct EpipolarMatchOptions {
-  int window_px = 11;  // [px] odd >= 3: the NCC window's side
+  int window_px = 11;    // [px] odd >= 3: the NCC window's side
   double min_ncc = 0.8;  // in (-1, 1]: weaker best matches are dropped
   // The supported error of the nominal rig: the band around the predicted epipolar segment is
   // band_margin_px + f * tan(max_rotation_error_rad) + f * max_translation_error_m /
