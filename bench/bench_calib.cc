@@ -1,5 +1,5 @@
 // Relative calibration, seconds per stage (features, matching, RANSAC, refinement) on a small
-// simulated lander acquisition: two rings at 320 px (32 pairs, as calib_lander_test) and at 512 px,
+// simulated lander acquisition: two rings at 320 px (38 pairs, as calib_lander_test) and at 512 px,
 // rendered once before the loops. Not a test (README.md "Benchmarks"):
 //   build/ci/bench/bench_calib
 #include <benchmark/benchmark.h>
@@ -40,7 +40,8 @@ const Acquisition* Get(int size_px) {
   lo.max_rings = 2;
   lo.stereo.render.shadow_map_size = 1024;
   const std::string dir =
-      (std::filesystem::temp_directory_path() / ("bench_calib_" + std::to_string(size_px))).string();
+      (std::filesystem::temp_directory_path() / ("bench_calib_" + std::to_string(size_px)))
+          .string();
   std::filesystem::remove_all(dir);
   sim::RunLanderScenario(scene, lo, dir);
   const DatasetManifest m = ReadDatasetManifest(dir);

@@ -34,7 +34,7 @@ struct Acquisition {
   double match_s = 0, render_s = 0;
 };
 
-// The two inner rings of the default lander head at 320 px (32 pairs of the ground 1.3-6 m out,
+// The two inner rings of the default lander head at 320 px (38 pairs of the ground 1.3-6 m out,
 // on generated terrain with rocks), matched with the nominal rig. Two rings, not one: within a
 // ring the pan turns the head about the vertical, so every pair sees the ground plane at the same
 // place in its camera frame, and one ring is as near-planar as one pair (on dev seed 1 of the flat

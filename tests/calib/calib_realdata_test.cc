@@ -27,8 +27,8 @@ cv::Mat Gray(const std::string& path) {
 }
 
 Rigid3d Perturbed(double baseline) {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180,
-                                                      Eigen::Vector3d(1, 1, 1).normalized())),
+  return Rigid3d(Eigen::Quaterniond(
+                     Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d(1, 1, 1).normalized())),
                  Eigen::Vector3d(-baseline, 0, 0));
 }
 
@@ -54,14 +54,15 @@ Figures Calibrate(const char* name, const std::vector<std::pair<std::string, std
   Figures f;
   f.success = res.success;
   f.rotation_deg = Eigen::AngleAxisd(res.right_from_left.rotation()).angle() * 180 / M_PI;
-  f.direction_deg = std::acos(std::clamp(-res.right_from_left.translation().normalized().x(), -1.0,
-                                         1.0)) *
-                    180 / M_PI;
-  std::printf("%s: success %d (%s), %d of %d correspondences, rotation %.4f deg from identity, "
-              "translation %.4f deg from x, sigma %.4f deg, rms %.3f -> %.3f px\n",
-              name, res.success, res.reason.c_str(), res.num_inliers, res.num_correspondences,
-              f.rotation_deg, f.direction_deg, res.rotation_sigma_rad.maxCoeff() * 180 / M_PI,
-              res.rms_epipolar_nominal_px, res.rms_epipolar_calibrated_px);
+  f.direction_deg =
+      std::acos(std::clamp(-res.right_from_left.translation().normalized().x(), -1.0, 1.0)) * 180 /
+      M_PI;
+  std::printf(
+      "%s: success %d (%s), %d of %d correspondences, rotation %.4f deg from identity, "
+      "translation %.4f deg from x, sigma %.4f deg, rms %.3f -> %.3f px\n",
+      name, res.success, res.reason.c_str(), res.num_inliers, res.num_correspondences,
+      f.rotation_deg, f.direction_deg, res.rotation_sigma_rad.maxCoeff() * 180 / M_PI,
+      res.rms_epipolar_nominal_px, res.rms_epipolar_calibrated_px);
   return f;
 }
 
@@ -147,7 +148,8 @@ TEST(CalibRealData, ChessboardAgainstStereoCalibrate) {
   std::vector<std::vector<cv::Point2f>> lc, rc;
   std::vector<std::pair<std::string, std::string>> files;
   cv::Size size;
-  for (const char* n : {"01", "02", "03", "04", "05", "06", "07", "08", "09", "11", "12", "13", "14"}) {
+  for (const char* n :
+       {"01", "02", "03", "04", "05", "06", "07", "08", "09", "11", "12", "13", "14"}) {
     const std::string l = d + "left" + n + ".jpg", r = d + "right" + n + ".jpg";
     const cv::Mat lm = Gray(l), rm = Gray(r);
     if (lm.empty() || rm.empty()) return;
@@ -193,9 +195,10 @@ TEST(CalibRealData, ChessboardAgainstStereoCalibrate) {
   Eigen::Matrix3d reference;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) reference(i, j) = rot.at<double>(i, j);
-  std::printf("stereoCalibrate: rms %.3f px, rotation %.4f deg from identity, baseline %.3f "
-              "squares\n",
-              rms, Eigen::AngleAxisd(reference).angle() * 180 / M_PI, baseline);
+  std::printf(
+      "stereoCalibrate: rms %.3f px, rotation %.4f deg from identity, baseline %.3f "
+      "squares\n",
+      rms, Eigen::AngleAxisd(reference).angle() * 180 / M_PI, baseline);
   // The board is 0.3-1 m from the cameras in board squares of ~25 mm: the nearest depth 5 squares.
   PairMatchOptions mo;
   mo.matching.min_depth_m = 5;
@@ -210,11 +213,12 @@ TEST(CalibRealData, ChessboardAgainstStereoCalibrate) {
       Eigen::AngleAxisd(Eigen::Quaterniond(reference).conjugate() * res.right_from_left.rotation())
           .angle() *
       180 / M_PI;
-  std::printf("self-calibration: success %d (%s), %d of %d correspondences, %.4f deg from "
-              "stereoCalibrate, sigma %.4f deg, rms %.3f -> %.3f px\n",
-              res.success, res.reason.c_str(), res.num_inliers, res.num_correspondences, angle_deg,
-              res.rotation_sigma_rad.maxCoeff() * 180 / M_PI, res.rms_epipolar_nominal_px,
-              res.rms_epipolar_calibrated_px);
+  std::printf(
+      "self-calibration: success %d (%s), %d of %d correspondences, %.4f deg from "
+      "stereoCalibrate, sigma %.4f deg, rms %.3f -> %.3f px\n",
+      res.success, res.reason.c_str(), res.num_inliers, res.num_correspondences, angle_deg,
+      res.rotation_sigma_rad.maxCoeff() * 180 / M_PI, res.rms_epipolar_nominal_px,
+      res.rms_epipolar_calibrated_px);
   ASSERT_TRUE(res.success) << res.reason;
   EXPECT_LE(angle_deg, 1.0);
 }

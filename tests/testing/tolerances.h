@@ -291,6 +291,14 @@ inline constexpr double kCalibRelativeRemainingShare = 0.25;
 // corners' own localisation error at 320 px (kCornerShiftMedianPx's measured 0.15 px per corner
 // and image, plus rendering aliasing); the nominal rig's is above twice that.
 inline constexpr double kCalibEpipolarRmsPx = 0.5;
+// Synthetic correspondences (tests/calib/calib_relative_test.cc: exact projections plus 0.2 px
+// Gaussian noise per coordinate, 20 % outliers): the estimate is unbiased, so its rotation error
+// stays within 5 of the refinement's own sigmas (a 1 in 1.7 million event for a Gaussian); the
+// inliers' epipolar RMS within 0.3 px (0.2 px noise in each of the two points, projected across
+// the line: about 0.28 px); the nominal's above 2 px (its 0.5 deg error is 11 px at f = 1576).
+inline constexpr double kCalibSyntheticSigmas = 5;
+inline constexpr double kCalibSyntheticRmsPx = 0.3;
+inline constexpr double kCalibSyntheticNominalRmsPx = 2.0;
 // Rectified real pairs (Middlebury, KITTI): the bounds on the recovered rotation's angle
 // from the identity and the translation direction's from the x axis (rectification itself is
 // good to a few hundredths of a pixel, far below what these bounds allow).
