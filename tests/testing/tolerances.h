@@ -288,4 +288,44 @@ inline constexpr double kLanderDemNearMedianM = 0.02;
 inline constexpr double kLanderDemNearP90M = 0.08;
 inline constexpr double kLanderDemNearFilled = 0.8;
 
+// --- features: corners and epipolar matching (tests/features/features_test.cc) ---
+// Sub-pixel corners of a texture moved by (3.3, -1.6) px (cubic interpolation): the median corner
+// within 0.2 px of the moved one (measured: 0.15 px with the default 9x9 refinement window; the
+// texture's junctions of several blurred edges bias cornerSubPix by a phase-dependent amount).
+// Integer corners would be off by the shift's fractional part, 0.5 px: 0.2 px asks for the
+// refinement to remove most of it.
+inline constexpr double kCornerShiftMedianPx = 0.2;
+// An NCC match of a warped copy is right when it lies within 1 px of the known map: a wrong
+// partner is at least the corners' minimum distance (6 px, CornerOptions) away; 1 px leaves room
+// for weak corners' sub-pixel error (a few tenths at worst). At least 90 % of the mutual best
+// matches must be right: the rest are the outliers RANSAC is there for (repeated junctions of
+// the texture along the epipolar segment, whose true partner was not detected).
+inline constexpr double kMatchOnMapPx = 1.0;
+inline constexpr double kMatchOnMapShare = 0.9;
+
+// --- calib: relative calibration on simulated lander pairs (tests/calib/calib_lander_test.cc) ---
+// The issue's target (issue 13): half the paper's rotation-angle error (0.093 deg), asserted on the
+// geodesic rotation error (which bounds the angle's error from above).
+inline constexpr double kCalibRelativeRotationTargetDeg = 0.093 / 2;
+// What a calibration must at least do: leave at most a quarter of the nominal rig's rotation
+// error (a recalibration that removes less is not worth uplinking).
+inline constexpr double kCalibRelativeRemainingShare = 0.25;
+// The RMS epipolar distance of the inliers after calibration: under 0.5 px, the size of the
+// corners' own localisation error at 320 px (kCornerShiftMedianPx's measured 0.15 px per corner
+// and image, plus rendering aliasing); the nominal rig's is above twice that.
+inline constexpr double kCalibEpipolarRmsPx = 0.5;
+// Synthetic correspondences (tests/calib/calib_relative_test.cc: exact projections plus 0.2 px
+// Gaussian noise per coordinate, 20 % outliers): the estimate is unbiased, so its rotation error
+// stays within 5 of the refinement's own sigmas (a 1 in 1.7 million event for a Gaussian); the
+// inliers' epipolar RMS within 0.3 px (0.2 px noise in each of the two points, projected across
+// the line: about 0.28 px); the nominal's above 2 px (its 0.5 deg error is 11 px at f = 1576).
+inline constexpr double kCalibSyntheticSigmas = 5;
+inline constexpr double kCalibSyntheticRmsPx = 0.3;
+inline constexpr double kCalibSyntheticNominalRmsPx = 2.0;
+// Rectified real pairs (Middlebury, KITTI): the issue's bounds on the recovered rotation's angle
+// from the identity and the translation direction's from the x axis (rectification itself is
+// good to a few hundredths of a pixel, far below what these bounds allow).
+inline constexpr double kCalibRectifiedRotationDeg = 0.05;
+inline constexpr double kCalibRectifiedDirectionDeg = 0.5;
+
 }  // namespace terranav::testing
