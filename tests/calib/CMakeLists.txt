@@ -5,7 +5,8 @@ terranav_add_test(calib_realdata_test SOURCES calib_realdata_test.cc
                   DEPS terranav_calib opencv_calib3d opencv_imgcodecs opencv_imgproc
                   LABELS accuracy realdata)
 if(TERRANAV_WITH_EGL)
-  # Held-out seed and the planar scene: about 8 s each (rendering 38 pairs dominates), slow.
+  # Held-out seed and the planar scene: about 8 s each (rendering 38 pairs dominates); the paper's
+  # experiment (9 pairs at 1024 px, two seeds): about 18 s; slow.
   terranav_add_test(calib_lander_test SOURCES calib_lander_test.cc DEPS terranav_calib terranav_sim
                     LABELS accuracy slow)
   # The development seeds of both routes and the disabled held-out target (about 30 s each), long:

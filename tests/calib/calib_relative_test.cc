@@ -16,7 +16,8 @@ StereoRig NominalRig() {
   rig.left = PinholeCamera::FromFov(640, 640, 23.0 * M_PI / 180);
   rig.right = rig.left;
   // Verged by 3 deg about y, the right camera 0.5 m to the left camera's +x.
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(-3 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(-3 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
   rig.right_from_left = Rigid3d(r, -(r * Eigen::Vector3d(0.5, 0, 0)));
   return rig;
 }
@@ -54,7 +55,8 @@ TEST(CalibrateRelative, BothRoutesRecoverAPerturbedRig) {
   const StereoRig nominal = NominalRig();
   StereoRig truth = nominal;
   truth.right_from_left =
-      Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d(1, 2, 3).normalized())) *
+      Rigid3d(Eigen::Quaterniond(
+                  Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d(1, 2, 3).normalized())) *
                   nominal.right_from_left.rotation(),
               nominal.right_from_left.translation() + Eigen::Vector3d(0, 0.004, 0.003));
   const auto pairs = Synthetic(truth, 2000, 0.2, 0.2, 4, 7);

@@ -307,6 +307,9 @@ inline constexpr double kMatchOnMapShare = 0.9;
 // The issue's target (issue 13): half the paper's rotation-angle error (0.093 deg), asserted on the
 // geodesic rotation error (which bounds the angle's error from above).
 inline constexpr double kCalibRelativeRotationTargetDeg = 0.093 / 2;
+// The issue's axis target: half the paper's rotation-axis error (0.0252 deg), the angle between the
+// true and calibrated rotation axes.
+inline constexpr double kCalibPaperAxisTargetDeg = 0.0252 / 2;
 // What a calibration must at least do: leave at most a quarter of the nominal rig's rotation
 // error (a recalibration that removes less is not worth uplinking).
 inline constexpr double kCalibRelativeRemainingShare = 0.25;
